@@ -1,0 +1,55 @@
+# suelo - visual-inertial odometry firmware for small ground robots.
+#
+#   make            host build: build/host/suelo (replay, sim, tools)
+#   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON)
+#   make test       every test: host, ASan+UBSan, and ARM under qemu-arm-static
+#   make test-host | test-san | test-arm    one part alone
+#   make bench      benchmarks (numbers, never pass/fail)
+#   make format     clang-format the tree;  make clean
+#
+# Each target first runs toolchain/setup.sh, which installs whatever a fresh
+# Debian bookworm machine lacks (and does nothing when all is there).
+SHELL := /bin/bash
+BUILD_MK := $(MAKE) --no-print-directory -f mk/build.mk
+SOURCES = $(shell git ls-files '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
+
+.PHONY: all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
+.DEFAULT_GOAL := host
+
+all: host arm
+
+setup:
+	@bash toolchain/setup.sh
+
+host: setup
+	@$(BUILD_MK) VARIANT=host all
+
+arm: setup
+	@$(BUILD_MK) VARIANT=armhf all
+
+test: test-host test-san test-arm
+	@echo "make test: host, sanitizer and ARM test runs all passed"
+
+test-host: setup
+	@$(BUILD_MK) VARIANT=host test
+
+test-san: setup
+	@$(BUILD_MK) VARIANT=san test
+
+test-arm: setup
+	@$(BUILD_MK) VARIANT=armhf test
+
+bench: setup
+	@$(BUILD_MK) VARIANT=host bench
+
+bench-arm: setup
+	@$(BUILD_MK) VARIANT=armhf bench
+
+format:
+	clang-format -i $(SOURCES)
+
+format-check:
+	clang-format --dry-run --Werror $(SOURCES)
+
+clean:
+	rm -rf build

@@ -1,0 +1,193 @@
+#include "firmware/cli.h"
+
+#include <getopt.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "firmware/config.h"
+#include "firmware/log.h"
+
+namespace suelo {
+namespace {
+
+struct Command {
+    const char* name;
+    const char* summary;
+    const char* usage;  // options, one per line
+    int (*handler)(int argc, char** argv, const Command& self);
+};
+
+int usage_error(const Command& c, const char* fmt, const char* arg) {
+    std::fprintf(stderr, "suelo %s: ", c.name);
+    std::fprintf(stderr, fmt, arg);
+    std::fprintf(stderr, "\nusage: suelo %s %s\n", c.name, c.usage);
+    std::fprintf(stderr, "Try 'suelo %s --help'.\n", c.name);
+    return kExitUsage;
+}
+
+void print_help(const Command& c) {
+    std::printf("usage: suelo %s %s\n\n%s\n", c.name, c.usage, c.summary);
+}
+
+// Loads the defaults, then FILE when given; prints every error. Returns true
+// when the configuration is usable.
+bool load_config(const char* file, Config& cfg) {
+    std::vector<ConfigError> errors;
+    bool ok = true;
+    if (file) ok = load_config_file(file, cfg, errors);
+    ok = validate_config(cfg, errors) && ok;
+    for (const auto& e : errors) std::fprintf(stderr, "%s\n", e.str().c_str());
+    if (ok) {
+        log::Level level;
+        if (log::parse_level(cfg.log.level.c_str(), level)) log::set_level(level);
+    }
+    return ok;
+}
+
+// Parses the options shared by every command. Unknown options are usage
+// errors. Returns -1 to go on, or an exit code.
+struct CommonOptions {
+    const char* config = nullptr;
+    bool print = false;
+    bool realtime = false;
+    bool vision_only = false;
+    const char* trajectory = nullptr;
+    const char* route = nullptr;
+    std::vector<const char*> positional;
+};
+
+int parse_options(int argc, char** argv, const Command& c, const char* allowed,
+                  CommonOptions& o) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},       {"config", required_argument, nullptr, 'c'},
+        {"print", no_argument, nullptr, 'p'},      {"realtime", no_argument, nullptr, 'r'},
+        {"vision-only", no_argument, nullptr, 'v'}, {"trajectory", required_argument, nullptr, 't'},
+        {"route", required_argument, nullptr, 'R'}, {nullptr, 0, nullptr, 0},
+    };
+    optind = 1;
+    opterr = 0;
+    for (;;) {
+        int idx = 0;
+        const int ch = getopt_long(argc, argv, "+hc:", kLong, &idx);
+        if (ch == -1) break;
+        if (ch == 'h') {
+            print_help(c);
+            return kExitOk;
+        }
+        if (ch == '?' || ch == ':' || !std::strchr(allowed, ch)) {
+            const char* bad = argv[optind - 1];
+            return usage_error(c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'",
+                               bad);
+        }
+        switch (ch) {
+            case 'c': o.config = optarg; break;
+            case 'p': o.print = true; break;
+            case 'r': o.realtime = true; break;
+            case 'v': o.vision_only = true; break;
+            case 't': o.trajectory = optarg; break;
+            case 'R': o.route = optarg; break;
+        }
+    }
+    for (int i = optind; i < argc; ++i) o.positional.push_back(argv[i]);
+    return -1;
+}
+
+int cmd_config(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cp", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    if (o.print) {
+        print_config(cfg, stdout);
+    } else {
+        std::printf("%s: configuration is valid\n", o.config ? o.config : "defaults");
+    }
+    return kExitOk;
+}
+
+// Commands whose pipelines later issues wire in. They check their arguments
+// and configuration now, then say plainly that this build cannot run them.
+int not_in_this_build(const Command& c, const char* what) {
+    std::fprintf(stderr, "suelo %s: %s is not part of this build yet\n", c.name, what);
+    return kExitFailure;
+}
+
+int cmd_run(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "c", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return not_in_this_build(c, "the robot pipeline (camera, IMU, motors, telemetry)");
+}
+
+int cmd_replay(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "ctrv", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return not_in_this_build(c, "dataset replay");
+}
+
+int cmd_sim(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cRr", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return not_in_this_build(c, "the simulated robot");
+}
+
+const Command kCommands[] = {
+    {"run", "Runs the firmware on the robot with the Linux device backends.",
+     "[--config FILE]", cmd_run},
+    {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
+     "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only]", cmd_replay},
+    {"sim", "Runs the unmodified firmware against the simulated robot.",
+     "[--route NAME] [--config FILE] [--realtime]", cmd_sim},
+    {"config", "Checks a configuration file; --print shows the effective configuration.",
+     "[--config FILE] [--print]", cmd_config},
+};
+
+void print_main_usage(FILE* out) {
+    std::fprintf(out, "usage: suelo <command> [options]\n\ncommands:\n");
+    for (const auto& c : kCommands) std::fprintf(out, "  %-8s %s\n", c.name, c.summary);
+    std::fprintf(out, "\n'suelo <command> --help' describes a command's options.\n");
+}
+
+}  // namespace
+
+int cli_main(int argc, char** argv) {
+    if (argc < 2) {
+        print_main_usage(stderr);
+        return kExitUsage;
+    }
+    const char* name = argv[1];
+    if (std::strcmp(name, "--help") == 0 || std::strcmp(name, "-h") == 0 ||
+        std::strcmp(name, "help") == 0) {
+        print_main_usage(stdout);
+        return kExitOk;
+    }
+    if (std::strcmp(name, "--version") == 0) {
+        std::printf("suelo 0.1 (%s build)\n", SUELO_VARIANT);
+        return kExitOk;
+    }
+    for (const auto& c : kCommands) {
+        if (std::strcmp(name, c.name) == 0) return c.handler(argc - 1, argv + 1, c);
+    }
+    std::fprintf(stderr, "suelo: unknown command '%s'\n", name);
+    print_main_usage(stderr);
+    return kExitUsage;
+}
+
+}  // namespace suelo

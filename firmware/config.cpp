@@ -1,0 +1,344 @@
+#include "firmware/config.h"
+
+#include <ini.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace suelo {
+namespace {
+
+#define FIELD(expr) [](Config& c) -> void* { return &c.expr; }
+
+constexpr double kNoMin = -1e300;
+constexpr double kNoMax = 1e300;
+
+const std::vector<ConfigKey> kKeys = {
+    {"log", "level", KeyType::kChoice, FIELD(log.level), 0, 0, "error|warn|info|debug", "",
+     "Messages below this level are not printed.", "suelo"},
+
+    {"scheduler", "imu_rate_hz", KeyType::kInt, FIELD(scheduler.imu_rate_hz), 10, 1000, nullptr,
+     "Hz", "IMU sampling loop rate.", "thesis Sec. 5.3: sensors at 100 Hz"},
+    {"scheduler", "integrator_period_ms", KeyType::kInt, FIELD(scheduler.integrator_period_ms), 1,
+     1000, nullptr, "ms", "Period of the attitude integrator tick.",
+     "thesis Sec. 5.1: 100 ms interrupt; Eqs. 5.38-5.40"},
+    {"scheduler", "telemetry_rate_hz", KeyType::kInt, FIELD(scheduler.telemetry_rate_hz), 1, 200,
+     nullptr, "Hz", "Pose stream rate.", "suelo"},
+    {"scheduler", "imu_priority", KeyType::kInt, FIELD(scheduler.imu_priority), 0, 99, nullptr,
+     "", "SCHED_FIFO priority of the IMU loop (0: normal scheduling).", "suelo"},
+    {"scheduler", "frame_priority", KeyType::kInt, FIELD(scheduler.frame_priority), 0, 99, nullptr,
+     "", "SCHED_FIFO priority of the frame loop (0: normal scheduling).", "suelo"},
+    {"scheduler", "integrator_priority", KeyType::kInt, FIELD(scheduler.integrator_priority), 0,
+     99, nullptr, "", "SCHED_FIFO priority of the integrator tick (0: normal scheduling).",
+     "suelo"},
+    {"scheduler", "telemetry_priority", KeyType::kInt, FIELD(scheduler.telemetry_priority), 0, 99,
+     nullptr, "", "SCHED_FIFO priority of the telemetry loop (0: normal scheduling).", "suelo"},
+    {"scheduler", "imu_cpu", KeyType::kInt, FIELD(scheduler.imu_cpu), -1, 63, nullptr, "",
+     "CPU the IMU loop is pinned to (-1: any).", "suelo"},
+    {"scheduler", "frame_cpu", KeyType::kInt, FIELD(scheduler.frame_cpu), -1, 63, nullptr, "",
+     "CPU the frame loop is pinned to (-1: any).", "suelo"},
+    {"scheduler", "lock_memory", KeyType::kBool, FIELD(scheduler.lock_memory), 0, 0, nullptr, "",
+     "mlockall() at start so real-time loops never page-fault.", "suelo"},
+
+    {"camera", "device", KeyType::kString, FIELD(camera.device), 0, 0, nullptr, "path",
+     "V4L2 capture device.", "suelo"},
+    {"camera", "width", KeyType::kInt, FIELD(camera.width), 64, 4096, nullptr, "px",
+     "Capture width.", "OV7251: 640x480"},
+    {"camera", "height", KeyType::kInt, FIELD(camera.height), 64, 4096, nullptr, "px",
+     "Capture height.", "OV7251: 640x480"},
+    {"camera", "fps", KeyType::kInt, FIELD(camera.fps), 1, 500, nullptr, "Hz",
+     "Capture frame rate.", "thesis Sec. 6.3: recorded at 90 fps"},
+    {"camera", "height_above_floor_m", KeyType::kDouble, FIELD(camera.height_above_floor_m),
+     0.005, 2.0, nullptr, "m", "Optical centre above the floor; gives the metric scale.",
+     "robot geometry (a few cm)"},
+
+    {"vo", "motion_model", KeyType::kChoice, FIELD(vo.motion_model), 0, 0, "se2|mean", "",
+     "se2: robust rotation+translation fit; mean: the thesis's mean of patch shifts.",
+     "thesis Eq. 5.20 (mean)"},
+    {"vo", "patch_size", KeyType::kInt, FIELD(vo.patch_size), 8, 128, nullptr, "px",
+     "Side m of a tracked patch.", "thesis Eq. 5.1, Table 6.2: 32"},
+    {"vo", "search_area", KeyType::kInt, FIELD(vo.search_area), 12, 256, nullptr, "px",
+     "Side n of the search area around each patch (n > m).", "thesis Eqs. 5.1, 5.3, Table 6.2: 60"},
+    {"vo", "sobel_threshold", KeyType::kInt, FIELD(vo.sobel_threshold), 1, 1020, nullptr,
+     "grey levels", "Binarization threshold Delta on the Sobel responses.",
+     "thesis Eqs. 5.12-5.13 (value not stated; 8 as its re-creation)"},
+    {"vo", "min_edge_pixels", KeyType::kInt, FIELD(vo.min_edge_pixels), 0, 16384, nullptr,
+     "pixels", "Selection threshold Theta on the count of edge pixels.",
+     "thesis Eq. 5.16, Table 6.2: 8/16/24"},
+    {"vo", "rotation_gate_dps", KeyType::kDouble, FIELD(vo.rotation_gate_dps), 0.0, 1000.0,
+     nullptr, "deg/s", "mean mode: no translation integrated above this yaw rate.",
+     "thesis Sec. 5.4: 3 deg/s"},
+
+    {"imu", "i2c_bus", KeyType::kString, FIELD(imu.i2c_bus), 0, 0, nullptr, "path",
+     "i2c-dev bus of the IMU.", "suelo"},
+    {"imu", "gyro_address", KeyType::kInt, FIELD(imu.gyro_address), 0x03, 0x77, "hex", "",
+     "L3GD20H 7-bit address.", "L3GD20H datasheet: 0x6B (SA0 high)"},
+    {"imu", "accel_address", KeyType::kInt, FIELD(imu.accel_address), 0x03, 0x77, "hex", "",
+     "LSM303DLHC accelerometer 7-bit address.", "LSM303DLHC datasheet: 0x19"},
+    {"imu", "mag_address", KeyType::kInt, FIELD(imu.mag_address), 0x03, 0x77, "hex", "",
+     "LSM303DLHC magnetometer 7-bit address.", "LSM303DLHC datasheet: 0x1E"},
+    {"imu", "calibration_samples", KeyType::kInt, FIELD(imu.calibration_samples), 10, 100000,
+     nullptr, "samples", "Samples at rest for gyro bias and accelerometer offset.",
+     "thesis Eqs. 5.22, 5.31"},
+
+    {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|thesis", "",
+     "ahrs: quaternion AHRS with bias estimation; thesis: low-pass + complementary chain.",
+     "thesis Sec. 5.3.5 (thesis mode)"},
+    {"fusion", "lowpass_accel_alpha", KeyType::kDouble, FIELD(fusion.lowpass_accel_alpha), 0.0,
+     0.999, nullptr, "", "thesis mode: low-pass PB1 on the accelerometer.",
+     "thesis Eq. 5.42, Table 5.1: PB1 = 0.9"},
+    {"fusion", "lowpass_mag_alpha", KeyType::kDouble, FIELD(fusion.lowpass_mag_alpha), 0.0, 0.999,
+     nullptr, "", "thesis mode: low-pass PB2 on the magnetometer.",
+     "thesis Eq. 5.42, Table 5.1: PB2 = 0.9"},
+    {"fusion", "lowpass_gyro_alpha", KeyType::kDouble, FIELD(fusion.lowpass_gyro_alpha), 0.0,
+     0.999, nullptr, "", "thesis mode: low-pass PB3 on the gyro.",
+     "thesis Eq. 5.42, Table 5.1: PB3 = 0.6"},
+    {"fusion", "complementary_alpha", KeyType::kDouble, FIELD(fusion.complementary_alpha), 0.0,
+     0.999, nullptr, "", "thesis mode: complementary filter FC weight of the gyro angle.",
+     "thesis Eq. 5.44, Table 5.1: FC = 0.8"},
+
+    {"telemetry", "udp_peer", KeyType::kString, FIELD(telemetry.udp_peer), 0, 0, nullptr,
+     "ipv4:port", "Where the pose stream is sent (empty: no UDP).", "MAVLink GCS port 14550"},
+    {"telemetry", "serial_port", KeyType::kString, FIELD(telemetry.serial_port), 0, 0, nullptr,
+     "path", "Serial port for the pose stream (empty: no serial).", "suelo"},
+    {"telemetry", "serial_baud", KeyType::kInt, FIELD(telemetry.serial_baud), 9600, 921600,
+     nullptr, "baud", "Serial speed, 8N1 (9600, 19200, 38400, 57600, 115200, 230400, 460800, "
+     "921600).", "suelo"},
+};
+
+#undef FIELD
+
+bool choice_ok(const char* choices, const std::string& v) {
+    std::stringstream ss(choices);
+    std::string c;
+    while (std::getline(ss, c, '|'))
+        if (c == v) return true;
+    return false;
+}
+
+// Returns "" when the value is accepted and stored, else the reason.
+std::string apply(const ConfigKey& k, Config& cfg, const char* value) {
+    void* field = k.field(cfg);
+    char* end = nullptr;
+    errno = 0;
+    switch (k.type) {
+        case KeyType::kInt: {
+            const long long v = std::strtoll(value, &end, 0);
+            if (*value == '\0' || *end != '\0' || errno == ERANGE)
+                return std::string("not an integer: '") + value + "'";
+            if (v < k.min || v > k.max) {
+                std::ostringstream os;
+                os << v << " out of range [" << static_cast<long long>(k.min) << ", "
+                   << static_cast<long long>(k.max) << "]";
+                return os.str();
+            }
+            *static_cast<int*>(field) = static_cast<int>(v);
+            return "";
+        }
+        case KeyType::kDouble: {
+            const double v = std::strtod(value, &end);
+            if (*value == '\0' || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+                return std::string("not a number: '") + value + "'";
+            if (v < k.min || v > k.max) {
+                std::ostringstream os;
+                os << value << " out of range [" << k.min << ", " << k.max << "]";
+                return os.str();
+            }
+            *static_cast<double*>(field) = v;
+            return "";
+        }
+        case KeyType::kBool: {
+            static const char* kTrue[] = {"true", "yes", "on", "1"};
+            static const char* kFalse[] = {"false", "no", "off", "0"};
+            for (const char* t : kTrue)
+                if (std::strcmp(value, t) == 0) return *static_cast<bool*>(field) = true, "";
+            for (const char* f : kFalse)
+                if (std::strcmp(value, f) == 0) return *static_cast<bool*>(field) = false, "";
+            return std::string("not a boolean (true/false): '") + value + "'";
+        }
+        case KeyType::kChoice:
+            if (!choice_ok(k.choices, value))
+                return std::string("'") + value + "' is not one of " + k.choices;
+            *static_cast<std::string*>(field) = value;
+            return "";
+        case KeyType::kString:
+            *static_cast<std::string*>(field) = value;
+            return "";
+    }
+    return "unsupported key type";
+}
+
+struct ParseState {
+    const std::string* text;
+    size_t pos = 0;
+    int line = 0;  // line being parsed, 1-based
+    bool at_line_start = true;
+    std::string name;
+    Config* cfg;
+    std::vector<ConfigError>* errors;
+    std::set<std::string> seen;
+};
+
+char* string_reader(char* str, int num, void* stream) {
+    auto* st = static_cast<ParseState*>(stream);
+    if (st->pos >= st->text->size() || num <= 1) return nullptr;
+    if (st->at_line_start) ++st->line;
+    int n = 0;
+    while (n < num - 1 && st->pos < st->text->size()) {
+        const char c = (*st->text)[st->pos++];
+        str[n++] = c;
+        if (c == '\n') break;
+    }
+    str[n] = '\0';
+    st->at_line_start = n > 0 && str[n - 1] == '\n';
+    return str;
+}
+
+int handler(void* user, const char* section, const char* name, const char* value) {
+    auto* st = static_cast<ParseState*>(user);
+    const std::string key = std::string(section) + "." + name;
+    auto fail = [&](const std::string& reason) {
+        st->errors->push_back(ConfigError{st->name, st->line, key, reason});
+        return 0;
+    };
+    const ConfigKey* k = nullptr;
+    for (const auto& c : config_keys())
+        if (std::strcmp(c.section, section) == 0 && std::strcmp(c.name, name) == 0) k = &c;
+    if (!k) return fail(*section ? "unknown key" : "key outside any [section]");
+    if (!st->seen.insert(key).second) return fail("set twice");
+    const std::string why = apply(*k, *st->cfg, value);
+    return why.empty() ? 1 : fail(why);
+}
+
+void format_value(const ConfigKey& k, Config& cfg, std::ostream& os) {
+    void* f = k.field(cfg);
+    switch (k.type) {
+        case KeyType::kInt:
+            if (k.choices && std::strcmp(k.choices, "hex") == 0) {
+                char buf[16];
+                std::snprintf(buf, sizeof buf, "0x%02x", *static_cast<int*>(f));
+                os << buf;
+            } else {
+                os << *static_cast<int*>(f);
+            }
+            break;
+        case KeyType::kDouble: {
+            char buf[40];
+            const double v = *static_cast<double*>(f);
+            std::snprintf(buf, sizeof buf, "%.15g", v);
+            if (std::strtod(buf, nullptr) != v) std::snprintf(buf, sizeof buf, "%.17g", v);
+            os << buf;
+            break;
+        }
+        case KeyType::kBool: os << (*static_cast<bool*>(f) ? "true" : "false"); break;
+        case KeyType::kChoice:
+        case KeyType::kString: os << *static_cast<std::string*>(f); break;
+    }
+}
+
+}  // namespace
+
+const std::vector<ConfigKey>& config_keys() { return kKeys; }
+
+std::string ConfigError::str() const {
+    std::ostringstream os;
+    os << file;
+    if (line > 0) os << ":" << line;
+    os << ": ";
+    if (!key.empty()) os << key << ": ";
+    os << reason;
+    return os.str();
+}
+
+bool load_config_string(const std::string& text, const std::string& name, Config& cfg,
+                        std::vector<ConfigError>& errors) {
+    ParseState st;
+    st.text = &text;
+    st.name = name;
+    st.cfg = &cfg;
+    st.errors = &errors;
+    const size_t before = errors.size();
+    const int r = ini_parse_stream(string_reader, &st, handler, &st);
+    if (r > 0) {
+        // inih reports the first failing line; a syntax error never reached
+        // the handler, so it is not listed yet.
+        bool listed = false;
+        for (size_t i = before; i < errors.size(); ++i) listed |= errors[i].line == r;
+        if (!listed)
+            errors.push_back(
+                ConfigError{name, r, "", "syntax error: expected 'key = value' or '[section]'"});
+    } else if (r < 0) {
+        errors.push_back(ConfigError{name, 0, "", "parser out of memory"});
+    }
+    return errors.size() == before;
+}
+
+bool load_config_file(const std::string& path, Config& cfg, std::vector<ConfigError>& errors) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        errors.push_back(ConfigError{path, 0, "", std::string("cannot open: ") + std::strerror(errno)});
+        return false;
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return load_config_string(ss.str(), path, cfg, errors);
+}
+
+bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
+    const size_t before = errors.size();
+    if (cfg.vo.search_area <= cfg.vo.patch_size)
+        errors.push_back(ConfigError{"config", 0, "vo.search_area",
+                                     "must be larger than vo.patch_size (thesis Eq. 5.3: m < n)"});
+    if (cfg.vo.min_edge_pixels > cfg.vo.patch_size * cfg.vo.patch_size)
+        errors.push_back(ConfigError{"config", 0, "vo.min_edge_pixels",
+                                     "larger than the pixels in a patch: nothing could be selected"});
+    if (!cfg.telemetry.udp_peer.empty()) {
+        const std::string& p = cfg.telemetry.udp_peer;
+        const size_t colon = p.rfind(':');
+        if (colon == std::string::npos || colon == 0 || colon + 1 == p.size())
+            errors.push_back(ConfigError{"config", 0, "telemetry.udp_peer",
+                                         "expected ipv4:port, got '" + p + "'"});
+    }
+    static const int kBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
+    bool baud_ok = false;
+    for (int b : kBauds) baud_ok |= cfg.telemetry.serial_baud == b;
+    if (!baud_ok)
+        errors.push_back(ConfigError{"config", 0, "telemetry.serial_baud",
+                                     std::to_string(cfg.telemetry.serial_baud) +
+                                         " is not a standard serial speed"});
+    return errors.size() == before;
+}
+
+void print_config(const Config& cfg_in, FILE* out) {
+    Config cfg = cfg_in;
+    Config defaults;
+    const char* section = "";
+    std::fprintf(out, "# suelo configuration (suelo config --print)\n");
+    for (const auto& k : config_keys()) {
+        if (std::strcmp(section, k.section) != 0) {
+            section = k.section;
+            std::fprintf(out, "\n[%s]\n", section);
+        }
+        std::ostringstream value, def;
+        format_value(k, cfg, value);
+        format_value(k, defaults, def);
+        std::fprintf(out, "# %s\n", k.doc);
+        std::fprintf(out, "# %s%s%sdefault %s (%s)", k.unit, *k.unit ? ", " : "",
+                     k.type == KeyType::kChoice ? (std::string("one of ") + k.choices + ", ").c_str()
+                                                : "",
+                     def.str().c_str(), k.source);
+        if (k.type == KeyType::kInt || k.type == KeyType::kDouble) {
+            std::ostringstream range;
+            range << k.min << " .. " << k.max;
+            std::fprintf(out, ", range %s", range.str().c_str());
+        }
+        std::fprintf(out, "\n%s = %s\n", k.name, value.str().c_str());
+    }
+}
+
+}  // namespace suelo

@@ -1,0 +1,105 @@
+// The firmware's configuration: one INI file (libinih), every key typed,
+// documented with its unit, default and the origin of the default (an
+// equation or table of the reference thesis where it has one). Unknown keys,
+// malformed values, out-of-range numbers and duplicates are rejected with
+// "file:line: section.key: reason"; nothing is silently ignored.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace suelo {
+
+struct Config {
+    struct Log {
+        std::string level = "info";
+    } log;
+    struct Scheduler {
+        int imu_rate_hz = 100;
+        int integrator_period_ms = 100;
+        int telemetry_rate_hz = 20;
+        int imu_priority = 80;
+        int frame_priority = 70;
+        int integrator_priority = 75;
+        int telemetry_priority = 0;
+        int imu_cpu = -1;
+        int frame_cpu = -1;
+        bool lock_memory = true;
+    } scheduler;
+    struct Camera {
+        std::string device = "/dev/video0";
+        int width = 640;
+        int height = 480;
+        int fps = 90;
+        double height_above_floor_m = 0.05;
+    } camera;
+    struct Vo {
+        std::string motion_model = "se2";
+        int patch_size = 32;
+        int search_area = 60;
+        int sobel_threshold = 8;
+        int min_edge_pixels = 16;
+        double rotation_gate_dps = 3.0;
+    } vo;
+    struct Imu {
+        std::string i2c_bus = "/dev/i2c-1";
+        int gyro_address = 0x6b;
+        int accel_address = 0x19;
+        int mag_address = 0x1e;
+        int calibration_samples = 200;
+    } imu;
+    struct Fusion {
+        std::string mode = "ahrs";
+        double lowpass_accel_alpha = 0.9;
+        double lowpass_mag_alpha = 0.9;
+        double lowpass_gyro_alpha = 0.6;
+        double complementary_alpha = 0.8;
+    } fusion;
+    struct Telemetry {
+        std::string udp_peer = "127.0.0.1:14550";
+        std::string serial_port = "";
+        int serial_baud = 115200;
+    } telemetry;
+};
+
+enum class KeyType { kInt, kDouble, kBool, kString, kChoice };
+
+struct ConfigKey {
+    const char* section;
+    const char* name;
+    KeyType type;
+    void* (*field)(Config&);
+    double min;           // kInt, kDouble
+    double max;
+    const char* choices;  // kChoice: "a|b|c"; kInt: "hex" prints in hex
+    const char* unit;
+    const char* doc;
+    const char* source;   // where the default comes from
+};
+
+const std::vector<ConfigKey>& config_keys();
+
+struct ConfigError {
+    std::string file;
+    int line = 0;
+    std::string key;  // "section.name", or "" for syntax errors
+    std::string reason;
+    std::string str() const;  // "file:line: key: reason"
+};
+
+// Loads `path` over the defaults in `cfg`. Returns true when the file was
+// read and every line was valid; otherwise errors lists every problem and
+// cfg holds the defaults overlaid with the valid lines.
+bool load_config_file(const std::string& path, Config& cfg, std::vector<ConfigError>& errors);
+// The same from a string (tests, built-in presets); `name` is used in errors.
+bool load_config_string(const std::string& text, const std::string& name, Config& cfg,
+                        std::vector<ConfigError>& errors);
+// Checks relations between keys (e.g. patch smaller than its search area).
+bool validate_config(const Config& cfg, std::vector<ConfigError>& errors);
+
+// Writes the effective configuration as a commented INI file that loads back
+// to the same values.
+void print_config(const Config& cfg, FILE* out);
+
+}  // namespace suelo

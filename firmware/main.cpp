@@ -1,0 +1,3 @@
+#include "firmware/cli.h"
+
+int main(int argc, char** argv) { return suelo::cli_main(argc, argv); }

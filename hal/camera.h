@@ -1,0 +1,38 @@
+// Camera: a queue of driver-owned buffers. dequeue() lends the next filled
+// buffer to the caller, who gives it back with requeue() once done with it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "hal/clock.h"
+
+namespace suelo::hal {
+
+enum class PixelFormat : uint8_t { kGrey8, kMjpeg, kYuyv };
+
+struct Frame {
+    const uint8_t* data = nullptr;
+    size_t bytes = 0;          // payload size (compressed size for MJPEG)
+    uint16_t width = 0;
+    uint16_t height = 0;
+    uint32_t stride = 0;       // bytes per row for raw formats
+    PixelFormat format = PixelFormat::kGrey8;
+    TimeNs timestamp = 0;      // exposure time on the HAL clock
+    uint32_t sequence = 0;     // driver frame counter; gaps are drops
+    int buffer_index = -1;     // the driver's buffer, for requeue()
+};
+
+class Camera {
+public:
+    virtual ~Camera() = default;
+    virtual int start() = 0;
+    virtual int stop() = 0;
+    // Waits up to timeout for a frame. Returns 0 with out filled, -EAGAIN on
+    // timeout, -ENODATA at the end of a recorded stream, or a negative errno.
+    virtual int dequeue(Frame& out, TimeNs timeout) = 0;
+    // Returns a buffer obtained from dequeue(). 0 or a negative errno.
+    virtual int requeue(const Frame& frame) = 0;
+};
+
+}  // namespace suelo::hal

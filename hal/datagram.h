@@ -1,0 +1,31 @@
+// Datagram socket (UDP): telemetry out, drive commands in. Never blocks.
+#pragma once
+
+#include <sys/types.h>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace suelo::hal {
+
+struct Endpoint {
+    uint32_t ipv4 = 0;  // host byte order
+    uint16_t port = 0;
+    bool operator==(const Endpoint& o) const { return ipv4 == o.ipv4 && port == o.port; }
+};
+
+// Parses "a.b.c.d:port" or "a.b.c.d" (with default_port). Returns 0 or -EINVAL.
+int parse_endpoint(const char* text, uint16_t default_port, Endpoint& out);
+
+class Datagram {
+public:
+    virtual ~Datagram() = default;
+    // Sends one datagram to the configured peer. Returns bytes sent or a
+    // negative errno (-EAGAIN when the socket buffer is full).
+    virtual ssize_t send(const uint8_t* buf, size_t len) = 0;
+    // Receives one waiting datagram: its length, 0 when none is waiting, or a
+    // negative errno. A datagram longer than len is truncated and counted.
+    virtual ssize_t receive(uint8_t* buf, size_t len, Endpoint* from) = 0;
+};
+
+}  // namespace suelo::hal

@@ -1,0 +1,87 @@
+#include "hal/linux/udp_socket.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "firmware/log.h"
+
+namespace suelo::hal {
+namespace {
+
+sockaddr_in to_sockaddr(const Endpoint& e) {
+    sockaddr_in sa{};
+    sa.sin_family = AF_INET;
+    sa.sin_port = htons(e.port);
+    sa.sin_addr.s_addr = htonl(e.ipv4);
+    return sa;
+}
+
+}  // namespace
+
+UdpSocket::UdpSocket(Sys& sys) : sys_(sys) {}
+
+UdpSocket::~UdpSocket() {
+    if (fd_ >= 0) sys_.close(fd_);
+}
+
+int UdpSocket::open(const Endpoint& local, const Endpoint& peer) {
+    if (fd_ >= 0) return -EBUSY;
+    const int fd = sys_.socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+    if (fd < 0) {
+        LOG_ERROR("udp", "socket failed: %s", std::strerror(-fd));
+        return fd;
+    }
+    sockaddr_in sa = to_sockaddr(local);
+    int r = sys_.bind(fd, reinterpret_cast<const sockaddr*>(&sa), sizeof sa);
+    if (r < 0) {
+        LOG_ERROR("udp", "bind to port %u failed: %s", local.port, std::strerror(-r));
+        sys_.close(fd);
+        return r;
+    }
+    socklen_t len = sizeof sa;
+    if (sys_.getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0) {
+        local_.ipv4 = ntohl(sa.sin_addr.s_addr);
+        local_.port = ntohs(sa.sin_port);
+    } else {
+        local_ = local;
+    }
+    peer_ = peer;
+    fd_ = fd;
+    return 0;
+}
+
+ssize_t UdpSocket::send(const uint8_t* buf, size_t len) {
+    if (fd_ < 0) return -EBADF;
+    const sockaddr_in sa = to_sockaddr(peer_);
+    ssize_t n = sys_.sendto(fd_, buf, len, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&sa),
+                            sizeof sa);
+    // Nobody listening on loopback shows up as ECONNREFUSED on a later send;
+    // that is normal for a telemetry stream nobody watches yet.
+    if (n == -ECONNREFUSED) n = static_cast<ssize_t>(len);
+    return n;
+}
+
+ssize_t UdpSocket::receive(uint8_t* buf, size_t len, Endpoint* from) {
+    if (fd_ < 0) return -EBADF;
+    sockaddr_in sa{};
+    socklen_t sa_len = sizeof sa;
+    const ssize_t n = sys_.recvfrom(fd_, buf, len, MSG_DONTWAIT | MSG_TRUNC,
+                                    reinterpret_cast<sockaddr*>(&sa), &sa_len);
+    if (n == -EAGAIN || n == -EWOULDBLOCK) return 0;
+    if (n < 0) return n;
+    if (from) {
+        from->ipv4 = ntohl(sa.sin_addr.s_addr);
+        from->port = ntohs(sa.sin_port);
+    }
+    if (static_cast<size_t>(n) > len) {  // MSG_TRUNC reports the real length
+        truncated_.fetch_add(1);
+        return static_cast<ssize_t>(len);
+    }
+    return n;
+}
+
+}  // namespace suelo::hal

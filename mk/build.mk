@@ -1,0 +1,78 @@
+# One build variant of suelo. Invoked by the top-level Makefile as
+#   make -f mk/build.mk VARIANT=host|san|armhf <target>
+# Every variant builds the same sources into build/$(VARIANT)/.
+VARIANT ?= host
+BUILD   := build/$(VARIANT)
+
+CXX        := g++
+AR         := ar
+ARCH_FLAGS :=
+MAIN_LDFLAGS :=
+RUN_WRAPPER :=
+OPT        := -O2 -g
+
+ifeq ($(VARIANT),armhf)
+include toolchain/armhf.mk
+endif
+ifeq ($(VARIANT),san)
+OPT        := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
+SAN_LDFLAGS := -fsanitize=address,undefined
+endif
+
+EIGEN_CFLAGS := -isystem /usr/include/eigen3
+CPPFLAGS := -I. $(EIGEN_CFLAGS) -DSUELO_VARIANT=\"$(VARIANT)\"
+CXXFLAGS := -std=c++17 $(OPT) $(ARCH_FLAGS) -Wall -Wextra -Werror -Wshadow \
+            -pthread -MMD -MP
+LDFLAGS  := -pthread $(SAN_LDFLAGS)
+LIBS     := -lgpiod -lturbojpeg -linih -lnettle
+
+# Library: everything but main and the tests.
+LIB_DIRS := firmware hal hal/linux hal/fake drivers vo fusion
+LIB_SRCS := $(filter-out firmware/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
+LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
+LIB      := $(BUILD)/libsuelo.a
+
+TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp)
+TEST_SUPPORT_OBJS := $(TEST_SUPPORT_SRCS:%.cpp=$(BUILD)/obj/%.o)
+TEST_SRCS := $(wildcard tests/test_*.cpp)
+TEST_BINS := $(TEST_SRCS:tests/%.cpp=$(BUILD)/tests/%)
+
+BENCH_SRCS := $(wildcard bench/bench_*.cpp)
+BENCH_BINS := $(BENCH_SRCS:bench/%.cpp=$(BUILD)/bench/%)
+
+MAIN := $(BUILD)/suelo
+
+.PHONY: all main tests benches test bench
+all: main tests benches
+main: $(MAIN)
+tests: $(TEST_BINS)
+benches: $(BENCH_BINS)
+
+$(BUILD)/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+
+$(LIB): $(LIB_OBJS)
+	@mkdir -p $(@D)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(MAIN): $(BUILD)/obj/firmware/main.o $(LIB)
+	$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -lcmocka -o $@
+
+$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+
+# The test runner needs the main binary too (CLI tests run it).
+test: $(TEST_BINS) $(MAIN)
+	@SUELO_BIN=$(abspath $(MAIN)) tests/run.sh "$(VARIANT)" "$(RUN_WRAPPER)" $(TEST_BINS)
+
+bench: $(BENCH_BINS)
+	@for b in $(BENCH_BINS); do $(RUN_WRAPPER) $$b || exit 1; done
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

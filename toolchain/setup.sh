@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs everything a fresh Debian bookworm machine needs to build and test
+# suelo, host and armhf. Idempotent: does nothing when all is already there.
+set -euo pipefail
+
+host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
+           g++-arm-linux-gnueabihf libc6-dev-armhf-cross
+           libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
+           libeigen3-dev nettle-dev)
+arm_pkgs=(libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
+          libcmocka-dev:armhf nettle-dev:armhf)
+
+missing=()
+for p in "${host_pkgs[@]}" "${arm_pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' \
+    || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "toolchain: all packages present"
+  exit 0
+fi
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+echo "toolchain: installing ${missing[*]}"
+if ! dpkg --print-foreign-architectures | grep -qx armhf; then
+  $SUDO dpkg --add-architecture armhf
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "toolchain: done"
