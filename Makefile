@@ -10,7 +10,7 @@
 # Each target first runs toolchain/setup.sh, which installs whatever a fresh
 # Debian bookworm machine lacks (and does nothing when all is there).
 SHELL := /bin/bash
-BUILD_MK := $(MAKE) --no-print-directory -f mk/build.mk
+BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
 .PHONY: all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
@@ -22,28 +22,28 @@ setup:
 	@bash toolchain/setup.sh
 
 host: setup
-	@$(BUILD_MK) VARIANT=host all
+	@$(MAKE) $(BUILD_MK) VARIANT=host all
 
 arm: setup
-	@$(BUILD_MK) VARIANT=armhf all
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf all
 
 test: test-host test-san test-arm
 	@echo "make test: host, sanitizer and ARM test runs all passed"
 
 test-host: setup
-	@$(BUILD_MK) VARIANT=host test
+	@$(MAKE) $(BUILD_MK) VARIANT=host test
 
 test-san: setup
-	@$(BUILD_MK) VARIANT=san test
+	@$(MAKE) $(BUILD_MK) VARIANT=san test
 
 test-arm: setup
-	@$(BUILD_MK) VARIANT=armhf test
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf test
 
 bench: setup
-	@$(BUILD_MK) VARIANT=host bench
+	@$(MAKE) $(BUILD_MK) VARIANT=host bench
 
 bench-arm: setup
-	@$(BUILD_MK) VARIANT=armhf bench
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf bench
 
 format:
 	clang-format -i $(SOURCES)

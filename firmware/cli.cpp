@@ -71,7 +71,7 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed,
     opterr = 0;
     for (;;) {
         int idx = 0;
-        const int ch = getopt_long(argc, argv, "+hc:", kLong, &idx);
+        const int ch = getopt_long(argc, argv, "+:hc:", kLong, &idx);
         if (ch == -1) break;
         if (ch == 'h') {
             print_help(c);

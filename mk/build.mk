@@ -42,7 +42,17 @@ BENCH_BINS := $(BENCH_SRCS:bench/%.cpp=$(BUILD)/bench/%)
 
 MAIN := $(BUILD)/suelo
 
+# Quiet by default; `make V=1` shows the full commands.
+ifeq ($(V),1)
+Q :=
+msg = @true
+else
+Q := @
+msg = @printf '  %-6s %s\n' $(1) $(2)
+endif
+
 .PHONY: all main tests benches test bench
+.SECONDARY:
 all: main tests benches
 main: $(MAIN)
 tests: $(TEST_BINS)
@@ -50,27 +60,31 @@ benches: $(BENCH_BINS)
 
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+	$(call msg,CXX,$(VARIANT)/$<)
+	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
 
 $(LIB): $(LIB_OBJS)
 	@mkdir -p $(@D)
-	rm -f $@
-	$(AR) rcs $@ $^
+	$(call msg,AR,$@)
+	$(Q)rm -f $@ && $(AR) rcs $@ $^
 
 $(MAIN): $(BUILD)/obj/firmware/main.o $(LIB)
-	$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
 
 $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -lcmocka -o $@
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -lcmocka -o $@
 
 $(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
 
 # The test runner needs the main binary too (CLI tests run it).
 test: $(TEST_BINS) $(MAIN)
-	@SUELO_BIN=$(abspath $(MAIN)) tests/run.sh "$(VARIANT)" "$(RUN_WRAPPER)" $(TEST_BINS)
+	@SUELO_CMD="$(RUN_WRAPPER) $(abspath $(MAIN))" tests/run.sh "$(VARIANT)" "$(RUN_WRAPPER)" $(TEST_BINS)
 
 bench: $(BENCH_BINS)
 	@for b in $(BENCH_BINS); do $(RUN_WRAPPER) $$b || exit 1; done

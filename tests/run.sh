@@ -14,8 +14,9 @@ for bin in "$@"; do
   # shellcheck disable=SC2086
   $wrapper "$bin" >"$log" 2>&1
   rc=$?
-  p=$(sed -n 's/^\[  PASSED  \] \([0-9]\+\) test(s)\./\1/p' "$log" | tail -1)
-  f=$(sed -n 's/^\[  FAILED  \] \([0-9]\+\) test(s), listed below:/\1/p' "$log" | tail -1)
+  # stdout and stderr interleave in the log, so match anywhere on a line.
+  p=$(grep -o '\[  PASSED  \] [0-9]* test(s)' "$log" | tail -1 | tr -dc '0-9')
+  f=$(grep -o '\[  FAILED  \] [0-9]* test(s), listed below' "$log" | tail -1 | tr -dc '0-9')
   p=${p:-0}; f=${f:-0}
   if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then f=1; fi   # crashed or aborted
   passed=$((passed + p)); failed=$((failed + f))

@@ -7,7 +7,11 @@ AR           := $(CROSS)ar
 ARCH_FLAGS   := -mcpu=cortex-a17 -mfpu=neon-vfpv4 -mfloat-abi=hard
 PKG_LIBDIR   := /usr/lib/arm-linux-gnueabihf
 # The firmware ships as one static binary; test binaries link dynamically
-# against the armhf multiarch libraries and run under qemu-user.
+# against the armhf multiarch libraries (libcmocka has no static archive) and
+# run under qemu-user. The loader prefix is / (the multiarch libc6:armhf), not
+# /usr/arm-linux-gnueabihf: that prefix pairs the cross package's ld.so
+# (glibc 2.36-8) with the multiarch libc (2.36-9+deb12uN) pulled in by
+# libstdc++, and any program that starts a thread then crashes.
 MAIN_LDFLAGS := -static
-QEMU         := qemu-arm-static -L /usr/arm-linux-gnueabihf
+QEMU         := qemu-arm-static -L /
 RUN_WRAPPER  := $(QEMU)

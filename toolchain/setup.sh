@@ -7,7 +7,7 @@ host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
            g++-arm-linux-gnueabihf libc6-dev-armhf-cross
            libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
            libeigen3-dev nettle-dev)
-arm_pkgs=(libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
+arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
           libcmocka-dev:armhf nettle-dev:armhf)
 
 missing=()

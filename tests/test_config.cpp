@@ -1,0 +1,187 @@
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "firmware/config.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+
+namespace {
+
+std::vector<ConfigError> load(const std::string& text, Config& cfg) {
+    std::vector<ConfigError> errors;
+    load_config_string(text, "t.conf", cfg, errors);
+    return errors;
+}
+
+std::string print_to_string(const Config& cfg) {
+    char* buf = nullptr;
+    size_t len = 0;
+    FILE* f = open_memstream(&buf, &len);
+    print_config(cfg, f);
+    std::fclose(f);
+    std::string s(buf, len);
+    std::free(buf);
+    return s;
+}
+
+}  // namespace
+
+static void test_defaults_are_valid_and_from_the_thesis(void**) {
+    Config cfg;
+    std::vector<ConfigError> errors;
+    assert_true(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 0);
+    assert_int_equal(cfg.vo.patch_size, 32);   // Table 6.2
+    assert_int_equal(cfg.vo.search_area, 60);  // Table 6.2
+    assert_true(cfg.fusion.lowpass_accel_alpha == 0.9);  // Table 5.1 PB1
+    assert_true(cfg.fusion.lowpass_gyro_alpha == 0.6);   // Table 5.1 PB3
+    assert_true(cfg.fusion.complementary_alpha == 0.8);  // Table 5.1 FC
+    assert_int_equal(cfg.scheduler.imu_rate_hz, 100);
+    assert_int_equal(cfg.scheduler.integrator_period_ms, 100);
+    // Every key is documented with where its default comes from.
+    for (const auto& k : config_keys()) {
+        assert_true(std::strlen(k.doc) > 0);
+        assert_true(std::strlen(k.source) > 0);
+    }
+}
+
+static void test_valid_file_sets_values(void**) {
+    Config cfg;
+    const auto errors = load(
+        "; comment\n"
+        "[vo]\n"
+        "patch_size = 40\n"
+        "motion_model = mean   ; the thesis's Eq. 5.20\n"
+        "\n"
+        "[imu]\n"
+        "gyro_address = 0x6a\n"
+        "[scheduler]\n"
+        "lock_memory = off\n"
+        "[camera]\n"
+        "height_above_floor_m = 0.035\n"
+        "[telemetry]\n"
+        "serial_port = /dev/ttyS1\n",
+        cfg);
+    assert_int_equal(errors.size(), 0);
+    assert_int_equal(cfg.vo.patch_size, 40);
+    assert_string_equal(cfg.vo.motion_model.c_str(), "mean");
+    assert_int_equal(cfg.imu.gyro_address, 0x6a);
+    assert_false(cfg.scheduler.lock_memory);
+    assert_true(cfg.camera.height_above_floor_m == 0.035);
+    assert_string_equal(cfg.telemetry.serial_port.c_str(), "/dev/ttyS1");
+    assert_int_equal(cfg.vo.search_area, 60);  // untouched keys keep defaults
+}
+
+static void test_every_error_is_reported_with_its_line(void**) {
+    Config cfg;
+    const auto errors = load(
+        "[vo]\n"                       // 1
+        "patch_size = 32\n"            // 2
+        "patchsize = 40\n"             // 3 unknown key
+        "search_area = sixty\n"        // 4 not an integer
+        "min_edge_pixels = 99999\n"    // 5 out of range
+        "[scheduler]\n"                // 6
+        "lock_memory = maybe\n"        // 7 not a boolean
+        "[vo]\n"                       // 8
+        "patch_size = 24\n"            // 9 set twice
+        "motion_model = affine\n"      // 10 not a choice
+        "[nonsense]\n"                 // 11
+        "x = 1\n"                      // 12 unknown section
+        "[fusion]\n"                   // 13
+        "lowpass_gyro_alpha = 1.5\n",  // 14 out of range
+        cfg);
+    const std::vector<std::string> expect = {
+        "t.conf:3: vo.patchsize: unknown key",
+        "t.conf:4: vo.search_area: not an integer: 'sixty'",
+        "t.conf:5: vo.min_edge_pixels: 99999 out of range [0, 16384]",
+        "t.conf:7: scheduler.lock_memory: not a boolean (true/false): 'maybe'",
+        "t.conf:9: vo.patch_size: set twice",
+        "t.conf:10: vo.motion_model: 'affine' is not one of se2|mean",
+        "t.conf:12: nonsense.x: unknown key",
+        "t.conf:14: fusion.lowpass_gyro_alpha: 1.5 out of range [0, 0.999]",
+    };
+    assert_int_equal(errors.size(), expect.size());
+    for (size_t i = 0; i < expect.size(); ++i)
+        assert_string_equal(errors[i].str().c_str(), expect[i].c_str());
+    // Valid lines still applied, invalid ones did not change anything.
+    assert_int_equal(cfg.vo.patch_size, 32);
+    assert_int_equal(cfg.vo.search_area, 60);
+}
+
+static void test_syntax_error_and_key_outside_section(void**) {
+    Config cfg;
+    auto errors = load("[vo]\npatch_size = 32\nthis line has no equals sign\n", cfg);
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(),
+                        "t.conf:3: syntax error: expected 'key = value' or '[section]'");
+    Config cfg2;
+    errors = load("patch_size = 32\n", cfg2);
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(), "t.conf:1: .patch_size: key outside any [section]");
+}
+
+static void test_integer_rejects_trailing_junk_and_empty(void**) {
+    Config cfg;
+    auto errors = load("[vo]\npatch_size = 32px\nsearch_area =\n", cfg);
+    assert_int_equal(errors.size(), 2);
+    assert_string_equal(errors[0].str().c_str(), "t.conf:2: vo.patch_size: not an integer: '32px'");
+    assert_string_equal(errors[1].str().c_str(), "t.conf:3: vo.search_area: not an integer: ''");
+}
+
+static void test_cross_key_validation(void**) {
+    Config cfg;
+    cfg.vo.patch_size = 64;
+    cfg.vo.search_area = 60;
+    cfg.telemetry.serial_baud = 100000;
+    cfg.telemetry.udp_peer = "localhost";
+    std::vector<ConfigError> errors;
+    assert_false(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 3);
+    assert_string_equal(errors[0].key.c_str(), "vo.search_area");
+    assert_string_equal(errors[1].key.c_str(), "telemetry.udp_peer");
+    assert_string_equal(errors[2].key.c_str(), "telemetry.serial_baud");
+}
+
+static void test_missing_file(void**) {
+    Config cfg;
+    std::vector<ConfigError> errors;
+    assert_false(load_config_file("/nonexistent/suelo.conf", cfg, errors));
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(),
+                        "/nonexistent/suelo.conf: cannot open: No such file or directory");
+}
+
+static void test_print_round_trips(void**) {
+    Config cfg;
+    cfg.vo.patch_size = 40;
+    cfg.imu.mag_address = 0x1e;
+    cfg.fusion.complementary_alpha = 0.123456789012345;
+    cfg.telemetry.serial_port = "/dev/ttyUSB0";
+    const std::string printed = print_to_string(cfg);
+    assert_true(test::contains(printed, "[vo]\n"));
+    assert_true(test::contains(printed, "patch_size = 40\n"));
+    assert_true(test::contains(printed, "mag_address = 0x1e\n"));
+    assert_true(test::contains(printed, "Table 5.1: FC = 0.8"));
+    Config back;
+    const auto errors = load(printed, back);
+    assert_int_equal(errors.size(), 0);
+    assert_string_equal(print_to_string(back).c_str(), printed.c_str());
+    assert_true(back.fusion.complementary_alpha == cfg.fusion.complementary_alpha);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults_are_valid_and_from_the_thesis),
+        cmocka_unit_test(test_valid_file_sets_values),
+        cmocka_unit_test(test_every_error_is_reported_with_its_line),
+        cmocka_unit_test(test_syntax_error_and_key_outside_section),
+        cmocka_unit_test(test_integer_rejects_trailing_junk_and_empty),
+        cmocka_unit_test(test_cross_key_validation),
+        cmocka_unit_test(test_missing_file),
+        cmocka_unit_test(test_print_round_trips),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

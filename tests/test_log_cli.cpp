@@ -1,0 +1,124 @@
+// Logging (levels, rate limiting) and the command line of the suelo binary.
+#include <string>
+#include <vector>
+
+#include "firmware/log.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using test::contains;
+using test::run_suelo;
+
+namespace {
+
+std::vector<std::string> g_lines;
+int64_t g_now = 0;
+
+void capture(log::Level, const char* line, void*) { g_lines.emplace_back(line); }
+int64_t fake_now() { return g_now; }
+
+int setup(void**) {
+    g_lines.clear();
+    g_now = 0;
+    log::set_sink(capture, nullptr);
+    log::set_time_source(fake_now);
+    log::set_level(log::Level::kInfo);
+    return 0;
+}
+
+int teardown(void**) {
+    log::set_sink(nullptr, nullptr);
+    log::set_time_source(nullptr);
+    return 0;
+}
+
+void nack() { LOG_WARN_RL("i2c", "NACK from 0x%02x", 0x6b); }
+
+}  // namespace
+
+static void test_levels_filter(void**) {
+    LOG_INFO("t", "shown %d", 1);
+    LOG_DEBUG("t", "hidden");
+    log::set_level(log::Level::kError);
+    LOG_WARN("t", "hidden too");
+    LOG_ERROR("t", "shown %s", "again");
+    assert_int_equal(g_lines.size(), 2);
+    assert_string_equal(g_lines[0].c_str(), "t: shown 1");
+    assert_string_equal(g_lines[1].c_str(), "t: shown again");
+    log::Level l;
+    assert_true(log::parse_level("debug", l));
+    assert_int_equal(static_cast<int>(l), static_cast<int>(log::Level::kDebug));
+    assert_false(log::parse_level("verbose", l));
+}
+
+static void test_repeated_errors_are_rate_limited(void**) {
+    for (int i = 0; i < 100; ++i) {  // 100 NACKs within one second
+        g_now += 10'000'000;
+        nack();
+    }
+    assert_int_equal(g_lines.size(), log::RateLimit::kBurst);
+    g_now += log::RateLimit::kWindowNs;  // a new window
+    nack();
+    assert_int_equal(g_lines.size(), log::RateLimit::kBurst + 1);
+    assert_string_equal(g_lines.back().c_str(), "i2c: NACK from 0x6b (95 similar suppressed)");
+    g_now += log::RateLimit::kWindowNs;
+    nack();
+    assert_string_equal(g_lines.back().c_str(), "i2c: NACK from 0x6b");
+}
+
+static void test_cli_help_and_usage_errors(void**) {
+    auto r = run_suelo("--help");
+    assert_int_equal(r.exit_code, 0);
+    for (const char* c : {"run", "replay", "sim", "config"}) assert_true(contains(r.output, c));
+    for (const char* c : {"run", "replay", "sim", "config"}) {
+        r = run_suelo(std::string(c) + " --help");
+        assert_int_equal(r.exit_code, 0);
+        assert_true(contains(r.output, std::string("usage: suelo ") + c));
+    }
+    r = run_suelo("replay --frobnicate");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "unknown option '--frobnicate'"));
+    assert_true(contains(r.output, "usage: suelo replay DATASET"));
+    r = run_suelo("replay");
+    assert_int_equal(r.exit_code, 2);
+    r = run_suelo("config --config");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "needs a value"));
+    r = run_suelo("dance");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "unknown command 'dance'"));
+    r = run_suelo("");
+    assert_int_equal(r.exit_code, 2);
+}
+
+static void test_cli_config_print_and_errors(void**) {
+    auto r = run_suelo("config --print");
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "[vo]\n"));
+    assert_true(contains(r.output, "patch_size = 32\n"));
+    assert_true(contains(r.output, "Table 5.1: PB3 = 0.6"));
+    test::TempDir dir;
+    dir.write("bad.conf", "[vo]\npatch_size = 500\n[imu]\nwho = 1\n");
+    r = run_suelo("config --config " + dir.file("bad.conf"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, dir.file("bad.conf") + ":2: vo.patch_size: 500 out of range [8, 128]"));
+    assert_true(contains(r.output, dir.file("bad.conf") + ":4: imu.who: unknown key"));
+    dir.write("good.conf", "[vo]\npatch_size = 40\n");
+    r = run_suelo("config --print --config " + dir.file("good.conf"));
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "patch_size = 40\n"));
+    r = run_suelo("config --config /nonexistent.conf");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "/nonexistent.conf: cannot open"));
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_levels_filter, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_repeated_errors_are_rate_limited, setup, teardown),
+        cmocka_unit_test(test_cli_help_and_usage_errors),
+        cmocka_unit_test(test_cli_config_print_and_errors),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
