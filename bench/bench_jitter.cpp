@@ -19,7 +19,8 @@ struct Spin : LoopTask {
     explicit Spin(int n) : iterations(n) {}
     bool run(hal::TimeNs) override {
         volatile double acc = 0;
-        for (int i = 0; i < iterations; ++i) acc = acc + i * 0.5;
+        for (int i = 0; i < iterations; ++i)
+            acc = acc + i * 0.5;
         return true;
     }
     int iterations;

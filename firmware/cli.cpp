@@ -39,7 +39,8 @@ bool load_config(const char* file, Config& cfg) {
     bool ok = true;
     if (file) ok = load_config_file(file, cfg, errors);
     ok = validate_config(cfg, errors) && ok;
-    for (const auto& e : errors) std::fprintf(stderr, "%s\n", e.str().c_str());
+    for (const auto& e : errors)
+        std::fprintf(stderr, "%s\n", e.str().c_str());
     if (ok) {
         log::Level level;
         if (log::parse_level(cfg.log.level.c_str(), level)) log::set_level(level);
@@ -59,11 +60,10 @@ struct CommonOptions {
     std::vector<const char*> positional;
 };
 
-int parse_options(int argc, char** argv, const Command& c, const char* allowed,
-                  CommonOptions& o) {
+int parse_options(int argc, char** argv, const Command& c, const char* allowed, CommonOptions& o) {
     static const option kLong[] = {
-        {"help", no_argument, nullptr, 'h'},       {"config", required_argument, nullptr, 'c'},
-        {"print", no_argument, nullptr, 'p'},      {"realtime", no_argument, nullptr, 'r'},
+        {"help", no_argument, nullptr, 'h'},        {"config", required_argument, nullptr, 'c'},
+        {"print", no_argument, nullptr, 'p'},       {"realtime", no_argument, nullptr, 'r'},
         {"vision-only", no_argument, nullptr, 'v'}, {"trajectory", required_argument, nullptr, 't'},
         {"route", required_argument, nullptr, 'R'}, {nullptr, 0, nullptr, 0},
     };
@@ -83,15 +83,28 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed,
                                bad);
         }
         switch (ch) {
-            case 'c': o.config = optarg; break;
-            case 'p': o.print = true; break;
-            case 'r': o.realtime = true; break;
-            case 'v': o.vision_only = true; break;
-            case 't': o.trajectory = optarg; break;
-            case 'R': o.route = optarg; break;
+            case 'c':
+                o.config = optarg;
+                break;
+            case 'p':
+                o.print = true;
+                break;
+            case 'r':
+                o.realtime = true;
+                break;
+            case 'v':
+                o.vision_only = true;
+                break;
+            case 't':
+                o.trajectory = optarg;
+                break;
+            case 'R':
+                o.route = optarg;
+                break;
         }
     }
-    for (int i = optind; i < argc; ++i) o.positional.push_back(argv[i]);
+    for (int i = optind; i < argc; ++i)
+        o.positional.push_back(argv[i]);
     return -1;
 }
 
@@ -149,8 +162,8 @@ int cmd_sim(int argc, char** argv, const Command& c) {
 }
 
 const Command kCommands[] = {
-    {"run", "Runs the firmware on the robot with the Linux device backends.",
-     "[--config FILE]", cmd_run},
+    {"run", "Runs the firmware on the robot with the Linux device backends.", "[--config FILE]",
+     cmd_run},
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
      "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only]", cmd_replay},
     {"sim", "Runs the unmodified firmware against the simulated robot.",
@@ -161,7 +174,8 @@ const Command kCommands[] = {
 
 void print_main_usage(FILE* out) {
     std::fprintf(out, "usage: suelo <command> [options]\n\ncommands:\n");
-    for (const auto& c : kCommands) std::fprintf(out, "  %-8s %s\n", c.name, c.summary);
+    for (const auto& c : kCommands)
+        std::fprintf(out, "  %-8s %s\n", c.name, c.summary);
     std::fprintf(out, "\n'suelo <command> --help' describes a command's options.\n");
 }
 

@@ -29,13 +29,12 @@ const std::vector<ConfigKey> kKeys = {
      "thesis Sec. 5.1: 100 ms interrupt; Eqs. 5.38-5.40"},
     {"scheduler", "telemetry_rate_hz", KeyType::kInt, FIELD(scheduler.telemetry_rate_hz), 1, 200,
      nullptr, "Hz", "Pose stream rate.", "suelo"},
-    {"scheduler", "imu_priority", KeyType::kInt, FIELD(scheduler.imu_priority), 0, 99, nullptr,
-     "", "SCHED_FIFO priority of the IMU loop (0: normal scheduling).", "suelo"},
+    {"scheduler", "imu_priority", KeyType::kInt, FIELD(scheduler.imu_priority), 0, 99, nullptr, "",
+     "SCHED_FIFO priority of the IMU loop (0: normal scheduling).", "suelo"},
     {"scheduler", "frame_priority", KeyType::kInt, FIELD(scheduler.frame_priority), 0, 99, nullptr,
      "", "SCHED_FIFO priority of the frame loop (0: normal scheduling).", "suelo"},
-    {"scheduler", "integrator_priority", KeyType::kInt, FIELD(scheduler.integrator_priority), 0,
-     99, nullptr, "", "SCHED_FIFO priority of the integrator tick (0: normal scheduling).",
-     "suelo"},
+    {"scheduler", "integrator_priority", KeyType::kInt, FIELD(scheduler.integrator_priority), 0, 99,
+     nullptr, "", "SCHED_FIFO priority of the integrator tick (0: normal scheduling).", "suelo"},
     {"scheduler", "telemetry_priority", KeyType::kInt, FIELD(scheduler.telemetry_priority), 0, 99,
      nullptr, "", "SCHED_FIFO priority of the telemetry loop (0: normal scheduling).", "suelo"},
     {"scheduler", "imu_cpu", KeyType::kInt, FIELD(scheduler.imu_cpu), -1, 63, nullptr, "",
@@ -53,8 +52,8 @@ const std::vector<ConfigKey> kKeys = {
      "Capture height.", "OV7251: 640x480"},
     {"camera", "fps", KeyType::kInt, FIELD(camera.fps), 1, 500, nullptr, "Hz",
      "Capture frame rate.", "thesis Sec. 6.3: recorded at 90 fps"},
-    {"camera", "height_above_floor_m", KeyType::kDouble, FIELD(camera.height_above_floor_m),
-     0.005, 2.0, nullptr, "m", "Optical centre above the floor; gives the metric scale.",
+    {"camera", "height_above_floor_m", KeyType::kDouble, FIELD(camera.height_above_floor_m), 0.005,
+     2.0, nullptr, "m", "Optical centre above the floor; gives the metric scale.",
      "robot geometry (a few cm)"},
 
     {"vo", "motion_model", KeyType::kChoice, FIELD(vo.motion_model), 0, 0, "se2|mean", "",
@@ -67,11 +66,11 @@ const std::vector<ConfigKey> kKeys = {
     {"vo", "sobel_threshold", KeyType::kInt, FIELD(vo.sobel_threshold), 1, 1020, nullptr,
      "grey levels", "Binarization threshold Delta on the Sobel responses.",
      "thesis Eqs. 5.12-5.13 (value not stated; 8 as its re-creation)"},
-    {"vo", "min_edge_pixels", KeyType::kInt, FIELD(vo.min_edge_pixels), 0, 16384, nullptr,
-     "pixels", "Selection threshold Theta on the count of edge pixels.",
+    {"vo", "min_edge_pixels", KeyType::kInt, FIELD(vo.min_edge_pixels), 0, 16384, nullptr, "pixels",
+     "Selection threshold Theta on the count of edge pixels.",
      "thesis Eq. 5.16, Table 6.2: 8/16/24"},
-    {"vo", "rotation_gate_dps", KeyType::kDouble, FIELD(vo.rotation_gate_dps), 0.0, 1000.0,
-     nullptr, "deg/s", "mean mode: no translation integrated above this yaw rate.",
+    {"vo", "rotation_gate_dps", KeyType::kDouble, FIELD(vo.rotation_gate_dps), 0.0, 1000.0, nullptr,
+     "deg/s", "mean mode: no translation integrated above this yaw rate.",
      "thesis Sec. 5.4: 3 deg/s"},
 
     {"imu", "i2c_bus", KeyType::kString, FIELD(imu.i2c_bus), 0, 0, nullptr, "path",
@@ -95,8 +94,8 @@ const std::vector<ConfigKey> kKeys = {
     {"fusion", "lowpass_mag_alpha", KeyType::kDouble, FIELD(fusion.lowpass_mag_alpha), 0.0, 0.999,
      nullptr, "", "thesis mode: low-pass PB2 on the magnetometer.",
      "thesis Eq. 5.42, Table 5.1: PB2 = 0.9"},
-    {"fusion", "lowpass_gyro_alpha", KeyType::kDouble, FIELD(fusion.lowpass_gyro_alpha), 0.0,
-     0.999, nullptr, "", "thesis mode: low-pass PB3 on the gyro.",
+    {"fusion", "lowpass_gyro_alpha", KeyType::kDouble, FIELD(fusion.lowpass_gyro_alpha), 0.0, 0.999,
+     nullptr, "", "thesis mode: low-pass PB3 on the gyro.",
      "thesis Eq. 5.42, Table 5.1: PB3 = 0.6"},
     {"fusion", "complementary_alpha", KeyType::kDouble, FIELD(fusion.complementary_alpha), 0.0,
      0.999, nullptr, "", "thesis mode: complementary filter FC weight of the gyro angle.",
@@ -106,9 +105,11 @@ const std::vector<ConfigKey> kKeys = {
      "ipv4:port", "Where the pose stream is sent (empty: no UDP).", "MAVLink GCS port 14550"},
     {"telemetry", "serial_port", KeyType::kString, FIELD(telemetry.serial_port), 0, 0, nullptr,
      "path", "Serial port for the pose stream (empty: no serial).", "suelo"},
-    {"telemetry", "serial_baud", KeyType::kInt, FIELD(telemetry.serial_baud), 9600, 921600,
-     nullptr, "baud", "Serial speed, 8N1 (9600, 19200, 38400, 57600, 115200, 230400, 460800, "
-     "921600).", "suelo"},
+    {"telemetry", "serial_baud", KeyType::kInt, FIELD(telemetry.serial_baud), 9600, 921600, nullptr,
+     "baud",
+     "Serial speed, 8N1 (9600, 19200, 38400, 57600, 115200, 230400, 460800, "
+     "921600).",
+     "suelo"},
 };
 
 #undef FIELD
@@ -235,15 +236,21 @@ void format_value(const ConfigKey& k, Config& cfg, std::ostream& os) {
             os << buf;
             break;
         }
-        case KeyType::kBool: os << (*static_cast<bool*>(f) ? "true" : "false"); break;
+        case KeyType::kBool:
+            os << (*static_cast<bool*>(f) ? "true" : "false");
+            break;
         case KeyType::kChoice:
-        case KeyType::kString: os << *static_cast<std::string*>(f); break;
+        case KeyType::kString:
+            os << *static_cast<std::string*>(f);
+            break;
     }
 }
 
 }  // namespace
 
-const std::vector<ConfigKey>& config_keys() { return kKeys; }
+const std::vector<ConfigKey>& config_keys() {
+    return kKeys;
+}
 
 std::string ConfigError::str() const {
     std::ostringstream os;
@@ -268,7 +275,8 @@ bool load_config_string(const std::string& text, const std::string& name, Config
         // inih reports the first failing line; a syntax error never reached
         // the handler, so it is not listed yet.
         bool listed = false;
-        for (size_t i = before; i < errors.size(); ++i) listed |= errors[i].line == r;
+        for (size_t i = before; i < errors.size(); ++i)
+            listed |= errors[i].line == r;
         if (!listed)
             errors.push_back(
                 ConfigError{name, r, "", "syntax error: expected 'key = value' or '[section]'"});
@@ -281,7 +289,8 @@ bool load_config_string(const std::string& text, const std::string& name, Config
 bool load_config_file(const std::string& path, Config& cfg, std::vector<ConfigError>& errors) {
     std::ifstream in(path, std::ios::binary);
     if (!in) {
-        errors.push_back(ConfigError{path, 0, "", std::string("cannot open: ") + std::strerror(errno)});
+        errors.push_back(
+            ConfigError{path, 0, "", std::string("cannot open: ") + std::strerror(errno)});
         return false;
     }
     std::ostringstream ss;
@@ -295,8 +304,9 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
         errors.push_back(ConfigError{"config", 0, "vo.search_area",
                                      "must be larger than vo.patch_size (thesis Eq. 5.3: m < n)"});
     if (cfg.vo.min_edge_pixels > cfg.vo.patch_size * cfg.vo.patch_size)
-        errors.push_back(ConfigError{"config", 0, "vo.min_edge_pixels",
-                                     "larger than the pixels in a patch: nothing could be selected"});
+        errors.push_back(
+            ConfigError{"config", 0, "vo.min_edge_pixels",
+                        "larger than the pixels in a patch: nothing could be selected"});
     if (!cfg.telemetry.udp_peer.empty()) {
         const std::string& p = cfg.telemetry.udp_peer;
         const size_t colon = p.rfind(':');
@@ -306,11 +316,12 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
     }
     static const int kBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
     bool baud_ok = false;
-    for (int b : kBauds) baud_ok |= cfg.telemetry.serial_baud == b;
+    for (int b : kBauds)
+        baud_ok |= cfg.telemetry.serial_baud == b;
     if (!baud_ok)
-        errors.push_back(ConfigError{"config", 0, "telemetry.serial_baud",
-                                     std::to_string(cfg.telemetry.serial_baud) +
-                                         " is not a standard serial speed"});
+        errors.push_back(ConfigError{
+            "config", 0, "telemetry.serial_baud",
+            std::to_string(cfg.telemetry.serial_baud) + " is not a standard serial speed"});
     return errors.size() == before;
 }
 
@@ -328,10 +339,10 @@ void print_config(const Config& cfg_in, FILE* out) {
         format_value(k, cfg, value);
         format_value(k, defaults, def);
         std::fprintf(out, "# %s\n", k.doc);
-        std::fprintf(out, "# %s%s%sdefault %s (%s)", k.unit, *k.unit ? ", " : "",
-                     k.type == KeyType::kChoice ? (std::string("one of ") + k.choices + ", ").c_str()
-                                                : "",
-                     def.str().c_str(), k.source);
+        std::fprintf(
+            out, "# %s%s%sdefault %s (%s)", k.unit, *k.unit ? ", " : "",
+            k.type == KeyType::kChoice ? (std::string("one of ") + k.choices + ", ").c_str() : "",
+            def.str().c_str(), k.source);
         if (k.type == KeyType::kInt || k.type == KeyType::kDouble) {
             std::ostringstream range;
             range << k.min << " .. " << k.max;

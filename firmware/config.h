@@ -70,12 +70,12 @@ struct ConfigKey {
     const char* name;
     KeyType type;
     void* (*field)(Config&);
-    double min;           // kInt, kDouble
+    double min;  // kInt, kDouble
     double max;
     const char* choices;  // kChoice: "a|b|c"; kInt: "hex" prints in hex
     const char* unit;
     const char* doc;
-    const char* source;   // where the default comes from
+    const char* source;  // where the default comes from
 };
 
 const std::vector<ConfigKey>& config_keys();

@@ -29,7 +29,8 @@ void stderr_sink(Level level, const char* line, void*) {
         n = std::snprintf(buf, sizeof buf, "suelo %s %s\n", level_name(level), line);
     }
     if (n < 0) return;
-    const size_t len = static_cast<size_t>(n) < sizeof buf ? static_cast<size_t>(n) : sizeof buf - 1;
+    const size_t len =
+        static_cast<size_t>(n) < sizeof buf ? static_cast<size_t>(n) : sizeof buf - 1;
     ssize_t ignored = ::write(STDERR_FILENO, buf, len);
     (void)ignored;
 }
@@ -54,9 +55,15 @@ void vwrite(Level level, const char* tag, uint32_t suppressed, const char* fmt, 
 
 }  // namespace
 
-void set_level(Level level) { g_level.store(static_cast<int>(level)); }
-Level level() { return static_cast<Level>(g_level.load()); }
-bool enabled(Level level) { return static_cast<int>(level) <= g_level.load(std::memory_order_relaxed); }
+void set_level(Level level) {
+    g_level.store(static_cast<int>(level));
+}
+Level level() {
+    return static_cast<Level>(g_level.load());
+}
+bool enabled(Level level) {
+    return static_cast<int>(level) <= g_level.load(std::memory_order_relaxed);
+}
 
 bool parse_level(const char* text, Level& out) {
     static const struct {
@@ -77,10 +84,14 @@ bool parse_level(const char* text, Level& out) {
 
 const char* level_name(Level level) {
     switch (level) {
-        case Level::kError: return "E";
-        case Level::kWarn: return "W";
-        case Level::kInfo: return "I";
-        case Level::kDebug: return "D";
+        case Level::kError:
+            return "E";
+        case Level::kWarn:
+            return "W";
+        case Level::kInfo:
+            return "I";
+        case Level::kDebug:
+            return "D";
     }
     return "?";
 }
@@ -90,7 +101,9 @@ void set_sink(Sink sink, void* user) {
     g_sink.store(sink ? sink : stderr_sink);
 }
 
-void set_time_source(TimeSource source) { g_time.store(source ? source : steady_now); }
+void set_time_source(TimeSource source) {
+    g_time.store(source ? source : steady_now);
+}
 
 void write(Level level, const char* tag, const char* fmt, ...) {
     va_list ap;

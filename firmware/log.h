@@ -29,17 +29,18 @@ void set_sink(Sink sink, void* user);
 using TimeSource = int64_t (*)();
 void set_time_source(TimeSource source);
 
-void write(Level level, const char* tag, const char* fmt, ...) __attribute__((format(printf, 3, 4)));
+void write(Level level, const char* tag, const char* fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 
 class RateLimit {
-public:
+  public:
     static constexpr uint32_t kBurst = 5;
     static constexpr int64_t kWindowNs = 10'000'000'000;  // 10 s
     // True when this occurrence may be printed; *suppressed is then the
     // number swallowed since the last printed one.
     bool allow(int64_t now_ns, uint32_t* suppressed);
 
-private:
+  private:
     std::atomic<int64_t> window_start_{INT64_MIN};
     std::atomic<uint32_t> in_window_{0};
     std::atomic<uint32_t> suppressed_{0};
@@ -59,11 +60,11 @@ void write_limited(RateLimit& rl, Level level, const char* tag, const char* fmt,
 #define LOG_INFO(tag, ...) SUELO_LOG(::suelo::log::Level::kInfo, tag, __VA_ARGS__)
 #define LOG_DEBUG(tag, ...) SUELO_LOG(::suelo::log::Level::kDebug, tag, __VA_ARGS__)
 
-#define SUELO_LOG_RL(lvl, tag, ...)                                                   \
-    do {                                                                              \
-        static ::suelo::log::RateLimit suelo_rl_;                                     \
-        if (::suelo::log::enabled(lvl))                                               \
-            ::suelo::log::write_limited(suelo_rl_, lvl, tag, __VA_ARGS__);            \
+#define SUELO_LOG_RL(lvl, tag, ...)                                        \
+    do {                                                                   \
+        static ::suelo::log::RateLimit suelo_rl_;                          \
+        if (::suelo::log::enabled(lvl))                                    \
+            ::suelo::log::write_limited(suelo_rl_, lvl, tag, __VA_ARGS__); \
     } while (0)
 #define LOG_ERROR_RL(tag, ...) SUELO_LOG_RL(::suelo::log::Level::kError, tag, __VA_ARGS__)
 #define LOG_WARN_RL(tag, ...) SUELO_LOG_RL(::suelo::log::Level::kWarn, tag, __VA_ARGS__)

@@ -11,7 +11,9 @@ void store_min(std::atomic<int64_t>& a, int64_t v) {
 void store_max(std::atomic<int64_t>& a, int64_t v) {
     if (v > a.load(std::memory_order_relaxed)) a.store(v, std::memory_order_relaxed);
 }
-int64_t ns_to_us(int64_t ns) { return ns / hal::kNsPerUs; }
+int64_t ns_to_us(int64_t ns) {
+    return ns / hal::kNsPerUs;
+}
 
 }  // namespace
 

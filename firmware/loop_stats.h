@@ -15,7 +15,7 @@ namespace suelo {
 // Histogram of non-negative durations in microseconds: exact below 128 us,
 // then 64 sub-buckets per power of two (under 1.6 % error) up to ~17 min.
 class DurationHistogram {
-public:
+  public:
     static constexpr int kLinear = 128;
     static constexpr int kSub = 64;
     static constexpr int kOctaves = 24;
@@ -29,7 +29,7 @@ public:
     static int bin_of(int64_t us);
     static int64_t bin_upper(int bin);
 
-private:
+  private:
     std::array<std::atomic<uint32_t>, kBins> bins_{};
     std::atomic<uint64_t> count_{0};
 };
@@ -50,7 +50,7 @@ struct LoopSummary {
 };
 
 class LoopStats {
-public:
+  public:
     explicit LoopStats(hal::TimeNs nominal_period, hal::TimeNs budget);
 
     void record_wake(hal::TimeNs deadline, hal::TimeNs woke);  // periodic loops
@@ -62,7 +62,7 @@ public:
     hal::TimeNs nominal_period() const { return nominal_; }
     hal::TimeNs budget() const { return budget_; }
 
-private:
+  private:
     const hal::TimeNs nominal_;
     const hal::TimeNs budget_;
     std::atomic<uint64_t> activations_{0};

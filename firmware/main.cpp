@@ -1,3 +1,5 @@
 #include "firmware/cli.h"
 
-int main(int argc, char** argv) { return suelo::cli_main(argc, argv); }
+int main(int argc, char** argv) {
+    return suelo::cli_main(argc, argv);
+}

@@ -24,6 +24,8 @@ int pin_to_cpu(int cpu) {
     return -pthread_setaffinity_np(pthread_self(), sizeof set, &set);
 }
 
-int lock_memory() { return mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 0 : -errno; }
+int lock_memory() {
+    return mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 0 : -errno;
+}
 
 }  // namespace suelo::rt

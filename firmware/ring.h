@@ -21,10 +21,9 @@ template <typename T, size_t Capacity>
 class SpscRing {
     static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0,
                   "SpscRing capacity must be a power of two");
-    static_assert(std::is_trivially_copyable_v<T>,
-                  "SpscRing holds plain samples copied by value");
+    static_assert(std::is_trivially_copyable_v<T>, "SpscRing holds plain samples copied by value");
 
-public:
+  public:
     SpscRing() = default;
     SpscRing(const SpscRing&) = delete;
     SpscRing& operator=(const SpscRing&) = delete;
@@ -62,7 +61,8 @@ public:
     // value" consumers such as telemetry). Returns false when empty.
     bool pop_latest(T& out) {
         bool any = false;
-        while (pop(out)) any = true;
+        while (pop(out))
+            any = true;
         return any;
     }
 
@@ -76,15 +76,15 @@ public:
     uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
     uint64_t pushed() const { return head_.load(std::memory_order_relaxed); }
 
-private:
+  private:
     static constexpr uint64_t kMask = Capacity - 1;
     static constexpr size_t kCacheLine = 64;
 
     alignas(kCacheLine) std::atomic<uint64_t> head_{0};  // written by the producer
-    uint64_t tail_cache_ = 0;                             // producer's view of tail_
+    uint64_t tail_cache_ = 0;                            // producer's view of tail_
     std::atomic<uint64_t> dropped_{0};
     alignas(kCacheLine) std::atomic<uint64_t> tail_{0};  // written by the consumer
-    uint64_t head_cache_ = 0;                             // consumer's view of head_
+    uint64_t head_cache_ = 0;                            // consumer's view of head_
     alignas(kCacheLine) std::array<T, Capacity> slots_{};
 };
 

@@ -14,7 +14,9 @@ Loop::Loop(const LoopSpec& spec, hal::Clock& clock, LoopTask& task)
       task_(task),
       stats_(spec.period, spec.budget > 0 ? spec.budget : spec.period) {}
 
-void Loop::start_at(hal::TimeNs first_deadline) { next_ = first_deadline; }
+void Loop::start_at(hal::TimeNs first_deadline) {
+    next_ = first_deadline;
+}
 
 void Loop::step() {
     if (spec_.kind == LoopKind::kPeriodic) {
@@ -51,7 +53,9 @@ void Loop::poll_event(hal::TimeNs wait) {
     stats_.record_run(done - started);
 }
 
-Scheduler::~Scheduler() { stop(); }
+Scheduler::~Scheduler() {
+    stop();
+}
 
 Loop& Scheduler::add(const LoopSpec& spec, LoopTask& task) {
     loops_.push_back(std::make_unique<Loop>(spec, clock_, task));
@@ -69,17 +73,20 @@ void Scheduler::thread_main(Loop& loop) {
     if (r < 0 && !warned_cpu_.exchange(true)) {
         LOG_WARN("sched", "CPU affinity not applied (%s): loops float", std::strerror(-r));
     }
-    while (running_.load(std::memory_order_acquire)) loop.step();
+    while (running_.load(std::memory_order_acquire))
+        loop.step();
 }
 
 int Scheduler::start(bool lock_memory) {
     if (running_.load()) return -EBUSY;
     if (lock_memory) {
         const int r = rt::lock_memory();
-        if (r < 0) LOG_WARN("sched", "mlockall not permitted (%s): pages may fault", std::strerror(-r));
+        if (r < 0)
+            LOG_WARN("sched", "mlockall not permitted (%s): pages may fault", std::strerror(-r));
     }
     const hal::TimeNs t0 = clock_.now();
-    for (auto& l : loops_) l->start_at(t0 + l->spec().period);
+    for (auto& l : loops_)
+        l->start_at(t0 + l->spec().period);
     running_.store(true, std::memory_order_release);
     for (auto& l : loops_) {
         Loop* lp = l.get();
@@ -99,7 +106,8 @@ void Scheduler::stop() {
 void Scheduler::run_until(hal::TimeNs end) {
     if (!started_inline_) {
         const hal::TimeNs t0 = clock_.now();
-        for (auto& l : loops_) l->start_at(t0 + l->spec().period);
+        for (auto& l : loops_)
+            l->start_at(t0 + l->spec().period);
         started_inline_ = true;
     }
     for (;;) {
@@ -118,18 +126,17 @@ void Scheduler::run_until(hal::TimeNs end) {
 }
 
 void Scheduler::print_summary(FILE* out) const {
-    std::fprintf(out,
-                 "%-12s %8s %10s %10s %10s %10s %10s %10s %9s %7s %6s\n", "loop", "runs",
+    std::fprintf(out, "%-12s %8s %10s %10s %10s %10s %10s %10s %9s %7s %6s\n", "loop", "runs",
                  "period_ms", "jit_min_us", "jit_mean", "jit_max", "jit_p99", "run_max_us",
                  "overruns", "missed", "load%");
     for (const auto& l : loops_) {
         const LoopSummary s = l->stats().summary();
-        std::fprintf(out, "%-12s %8llu %10.3f %10.1f %10.1f %10.1f %10.1f %10.1f %9llu %7llu %6.2f\n",
-                     l->spec().name, static_cast<unsigned long long>(s.activations),
-                     s.period_mean / 1e6, s.jitter_min / 1e3, s.jitter_mean / 1e3,
-                     s.jitter_max / 1e3, s.jitter_p99 / 1e3, s.run_max / 1e3,
-                     static_cast<unsigned long long>(s.overruns),
-                     static_cast<unsigned long long>(s.missed_deadlines), 100.0 * s.load);
+        std::fprintf(
+            out, "%-12s %8llu %10.3f %10.1f %10.1f %10.1f %10.1f %10.1f %9llu %7llu %6.2f\n",
+            l->spec().name, static_cast<unsigned long long>(s.activations), s.period_mean / 1e6,
+            s.jitter_min / 1e3, s.jitter_mean / 1e3, s.jitter_max / 1e3, s.jitter_p99 / 1e3,
+            s.run_max / 1e3, static_cast<unsigned long long>(s.overruns),
+            static_cast<unsigned long long>(s.missed_deadlines), 100.0 * s.load);
     }
 }
 

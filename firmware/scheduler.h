@@ -22,7 +22,7 @@
 namespace suelo {
 
 class LoopTask {
-public:
+  public:
     virtual ~LoopTask() = default;
     // Periodic loops: called once per period with the deadline it was due at;
     // the return value is ignored. Event loops: wait for the next event for at
@@ -43,7 +43,7 @@ struct LoopSpec {
 };
 
 class Loop {
-public:
+  public:
     Loop(const LoopSpec& spec, hal::Clock& clock, LoopTask& task);
 
     // Periodic: first deadline. Event: the time accounting starts.
@@ -58,7 +58,7 @@ public:
     const LoopSpec& spec() const { return spec_; }
     const LoopStats& stats() const { return stats_; }
 
-private:
+  private:
     void step_periodic();
 
     LoopSpec spec_;
@@ -69,7 +69,7 @@ private:
 };
 
 class Scheduler {
-public:
+  public:
     explicit Scheduler(hal::Clock& clock) : clock_(clock) {}
     ~Scheduler();
     Scheduler(const Scheduler&) = delete;
@@ -91,7 +91,7 @@ public:
     const std::vector<std::unique_ptr<Loop>>& loops() const { return loops_; }
     void print_summary(FILE* out) const;
 
-private:
+  private:
     void thread_main(Loop& loop);
 
     hal::Clock& clock_;

@@ -10,7 +10,7 @@
 namespace suelo::hal {
 
 class ByteStream {
-public:
+  public:
     virtual ~ByteStream() = default;
     // Bytes read (0 when nothing is waiting) or a negative errno.
     virtual ssize_t read(uint8_t* buf, size_t len) = 0;

@@ -13,18 +13,18 @@ enum class PixelFormat : uint8_t { kGrey8, kMjpeg, kYuyv };
 
 struct Frame {
     const uint8_t* data = nullptr;
-    size_t bytes = 0;          // payload size (compressed size for MJPEG)
+    size_t bytes = 0;  // payload size (compressed size for MJPEG)
     uint16_t width = 0;
     uint16_t height = 0;
-    uint32_t stride = 0;       // bytes per row for raw formats
+    uint32_t stride = 0;  // bytes per row for raw formats
     PixelFormat format = PixelFormat::kGrey8;
-    TimeNs timestamp = 0;      // exposure time on the HAL clock
-    uint32_t sequence = 0;     // driver frame counter; gaps are drops
-    int buffer_index = -1;     // the driver's buffer, for requeue()
+    TimeNs timestamp = 0;   // exposure time on the HAL clock
+    uint32_t sequence = 0;  // driver frame counter; gaps are drops
+    int buffer_index = -1;  // the driver's buffer, for requeue()
 };
 
 class Camera {
-public:
+  public:
     virtual ~Camera() = default;
     virtual int start() = 0;
     virtual int stop() = 0;

@@ -14,7 +14,7 @@ constexpr TimeNs kNsPerMs = 1000 * 1000;
 constexpr TimeNs kNsPerSec = 1000 * 1000 * 1000;
 
 class Clock {
-public:
+  public:
     virtual ~Clock() = default;
     // Monotonic time since an arbitrary origin.
     virtual TimeNs now() const = 0;

@@ -18,7 +18,7 @@ struct Endpoint {
 int parse_endpoint(const char* text, uint16_t default_port, Endpoint& out);
 
 class Datagram {
-public:
+  public:
     virtual ~Datagram() = default;
     // Sends one datagram to the configured peer. Returns bytes sent or a
     // negative errno (-EAGAIN when the socket buffer is full).

@@ -4,7 +4,7 @@
 namespace suelo::hal {
 
 class GpioOutput {
-public:
+  public:
     virtual ~GpioOutput() = default;
     // Drives the line high (true) or low. Returns 0 or a negative errno.
     virtual int set(bool high) = 0;

@@ -15,7 +15,7 @@ struct I2cStats {
 };
 
 class I2cBus {
-public:
+  public:
     virtual ~I2cBus() = default;
     // Writes tx_len bytes, then (repeated start) reads rx_len bytes. Either
     // length may be zero, not both. Returns 0 or a negative errno

@@ -6,7 +6,7 @@
 namespace suelo::hal {
 
 class Pwm {
-public:
+  public:
     virtual ~Pwm() = default;
     // All return 0 or a negative errno. Duty must not exceed the period.
     virtual int set_period_ns(uint32_t period_ns) = 0;

@@ -34,8 +34,8 @@ static void test_defaults_are_valid_and_from_the_thesis(void**) {
     std::vector<ConfigError> errors;
     assert_true(validate_config(cfg, errors));
     assert_int_equal(errors.size(), 0);
-    assert_int_equal(cfg.vo.patch_size, 32);   // Table 6.2
-    assert_int_equal(cfg.vo.search_area, 60);  // Table 6.2
+    assert_int_equal(cfg.vo.patch_size, 32);             // Table 6.2
+    assert_int_equal(cfg.vo.search_area, 60);            // Table 6.2
     assert_true(cfg.fusion.lowpass_accel_alpha == 0.9);  // Table 5.1 PB1
     assert_true(cfg.fusion.lowpass_gyro_alpha == 0.6);   // Table 5.1 PB3
     assert_true(cfg.fusion.complementary_alpha == 0.8);  // Table 5.1 FC
@@ -120,7 +120,8 @@ static void test_syntax_error_and_key_outside_section(void**) {
     Config cfg2;
     errors = load("patch_size = 32\n", cfg2);
     assert_int_equal(errors.size(), 1);
-    assert_string_equal(errors[0].str().c_str(), "t.conf:1: .patch_size: key outside any [section]");
+    assert_string_equal(errors[0].str().c_str(),
+                        "t.conf:1: .patch_size: key outside any [section]");
 }
 
 static void test_integer_rejects_trailing_junk_and_empty(void**) {

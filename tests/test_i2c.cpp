@@ -15,15 +15,18 @@ using namespace suelo::hal;
 static void test_register_file_auto_increment(void**) {
     FakeI2cBus bus;
     RegisterFileDevice chip;
-    for (int r = 0x28; r < 0x2e; ++r) chip.set_reg(static_cast<uint8_t>(r), static_cast<uint8_t>(r * 3));
+    for (int r = 0x28; r < 0x2e; ++r)
+        chip.set_reg(static_cast<uint8_t>(r), static_cast<uint8_t>(r * 3));
     bus.attach(0x6b, chip);
     uint8_t out[6] = {};
     // With bit 7 the pointer steps through six output registers...
     assert_int_equal(i2c_read_registers(bus, 0x6b, 0x28 | kStAutoIncrement, out, 6), 0);
-    for (int i = 0; i < 6; ++i) assert_int_equal(out[i], (0x28 + i) * 3);
+    for (int i = 0; i < 6; ++i)
+        assert_int_equal(out[i], (0x28 + i) * 3);
     // ...without it an ST chip re-reads the same register.
     assert_int_equal(i2c_read_registers(bus, 0x6b, 0x28, out, 3), 0);
-    for (int i = 0; i < 3; ++i) assert_int_equal(out[i], 0x28 * 3);
+    for (int i = 0; i < 3; ++i)
+        assert_int_equal(out[i], 0x28 * 3);
     assert_int_equal(i2c_write_register(bus, 0x6b, 0x23, 0x20), 0);
     assert_int_equal(chip.reg(0x23), 0x20);
     chip.set_read_only(0x0f);

@@ -24,7 +24,7 @@ const char* kChip = "/sys/class/pwm/pwmchip0";
 // pwmchip0/export: writing a channel number creates pwmN/ and its attributes,
 // as the kernel (and then udev) does.
 class ExportNode final : public FakeNode {
-public:
+  public:
     explicit ExportNode(FakeSys& sys) : sys_(sys) {}
     ssize_t write(const void* buf, size_t len) override {
         const std::string ch(static_cast<const char*>(buf), len);
@@ -42,7 +42,7 @@ public:
     std::vector<std::string> writes;
     std::map<std::string, std::shared_ptr<FakeAttribute>> attrs;
 
-private:
+  private:
     FakeSys& sys_;
 };
 
@@ -58,7 +58,7 @@ static void test_pwm_exports_and_orders_writes(void**) {
     assert_int_equal(pwm.open(), 0);
     assert_int_equal(exp->writes.size(), 1);
     assert_string_equal(exp->writes[0].c_str(), "1");
-    assert_int_equal(pwm.enable(true), -EINVAL);  // no period yet
+    assert_int_equal(pwm.enable(true), -EINVAL);    // no period yet
     assert_int_equal(pwm.set_period_ns(50000), 0);  // 20 kHz
     assert_int_equal(pwm.set_duty_ns(30000), 0);
     assert_int_equal(pwm.set_duty_ns(60000), -EINVAL);
@@ -155,7 +155,8 @@ static void test_udp_loopback_round_trip(void**) {
     const uint8_t msg[] = "pose 1 2 3";
     assert_int_equal(tx.send(msg, sizeof msg), sizeof msg);
     ssize_t n = 0;
-    for (int i = 0; i < 1000 && n == 0; ++i) n = rx.receive(buf, sizeof buf, &from);
+    for (int i = 0; i < 1000 && n == 0; ++i)
+        n = rx.receive(buf, sizeof buf, &from);
     assert_int_equal(n, sizeof msg);
     assert_memory_equal(buf, msg, sizeof msg);
     assert_true(from == tx.local());
@@ -164,7 +165,8 @@ static void test_udp_loopback_round_trip(void**) {
     std::memset(big, 'x', sizeof big);
     assert_int_equal(tx.send(big, sizeof big), sizeof big);
     n = 0;
-    for (int i = 0; i < 1000 && n == 0; ++i) n = rx.receive(buf, sizeof buf, &from);
+    for (int i = 0; i < 1000 && n == 0; ++i)
+        n = rx.receive(buf, sizeof buf, &from);
     assert_int_equal(n, sizeof buf);
     assert_int_equal(rx.truncated(), 1);
 }

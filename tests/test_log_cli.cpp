@@ -15,8 +15,12 @@ namespace {
 std::vector<std::string> g_lines;
 int64_t g_now = 0;
 
-void capture(log::Level, const char* line, void*) { g_lines.emplace_back(line); }
-int64_t fake_now() { return g_now; }
+void capture(log::Level, const char* line, void*) {
+    g_lines.emplace_back(line);
+}
+int64_t fake_now() {
+    return g_now;
+}
 
 int setup(void**) {
     g_lines.clear();
@@ -33,7 +37,9 @@ int teardown(void**) {
     return 0;
 }
 
-void nack() { LOG_WARN_RL("i2c", "NACK from 0x%02x", 0x6b); }
+void nack() {
+    LOG_WARN_RL("i2c", "NACK from 0x%02x", 0x6b);
+}
 
 }  // namespace
 
@@ -70,7 +76,8 @@ static void test_repeated_errors_are_rate_limited(void**) {
 static void test_cli_help_and_usage_errors(void**) {
     auto r = run_suelo("--help");
     assert_int_equal(r.exit_code, 0);
-    for (const char* c : {"run", "replay", "sim", "config"}) assert_true(contains(r.output, c));
+    for (const char* c : {"run", "replay", "sim", "config"})
+        assert_true(contains(r.output, c));
     for (const char* c : {"run", "replay", "sim", "config"}) {
         r = run_suelo(std::string(c) + " --help");
         assert_int_equal(r.exit_code, 0);
@@ -102,7 +109,8 @@ static void test_cli_config_print_and_errors(void**) {
     dir.write("bad.conf", "[vo]\npatch_size = 500\n[imu]\nwho = 1\n");
     r = run_suelo("config --config " + dir.file("bad.conf"));
     assert_int_equal(r.exit_code, 1);
-    assert_true(contains(r.output, dir.file("bad.conf") + ":2: vo.patch_size: 500 out of range [8, 128]"));
+    assert_true(
+        contains(r.output, dir.file("bad.conf") + ":2: vo.patch_size: 500 out of range [8, 128]"));
     assert_true(contains(r.output, dir.file("bad.conf") + ":4: imu.who: unknown key"));
     dir.write("good.conf", "[vo]\npatch_size = 40\n");
     r = run_suelo("config --print --config " + dir.file("good.conf"));

@@ -7,7 +7,8 @@ using suelo::SpscRing;
 
 static void test_fifo_order_and_full(void**) {
     SpscRing<int, 4> ring;
-    for (int i = 0; i < 4; ++i) assert_true(ring.push(i));
+    for (int i = 0; i < 4; ++i)
+        assert_true(ring.push(i));
     assert_false(ring.push(99));  // full: refused and counted, nothing overwritten
     assert_int_equal(ring.dropped(), 1);
     assert_int_equal(ring.size(), 4);
@@ -25,7 +26,8 @@ static void test_wraps_around_many_times(void**) {
     uint32_t next_in = 0, next_out = 0;
     for (int round = 0; round < 1000; ++round) {
         const int n = 1 + round % 8;
-        for (int i = 0; i < n; ++i) assert_true(ring.push(next_in++));
+        for (int i = 0; i < n; ++i)
+            assert_true(ring.push(next_in++));
         for (int i = 0; i < n; ++i) {
             uint32_t v = 0;
             assert_true(ring.pop(v));
@@ -40,7 +42,8 @@ static void test_pop_latest_keeps_newest(void**) {
     SpscRing<int, 8> ring;
     int v = 0;
     assert_false(ring.pop_latest(v));
-    for (int i = 1; i <= 5; ++i) ring.push(i * 10);
+    for (int i = 1; i <= 5; ++i)
+        ring.push(i * 10);
     assert_true(ring.pop_latest(v));
     assert_int_equal(v, 50);
     assert_true(ring.empty());
@@ -60,7 +63,8 @@ static void test_two_thread_stress(void**) {
     std::thread producer([] {
         for (uint64_t i = 0; i < kCount; ++i) {
             const Sample s{i, i * 0x9E3779B97F4A7C15ull};
-            while (!ring.push(s)) std::this_thread::yield();
+            while (!ring.push(s))
+                std::this_thread::yield();
         }
     });
     uint64_t expected = 0;

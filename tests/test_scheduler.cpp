@@ -46,7 +46,8 @@ static void test_exact_periods_on_fake_clock(void**) {
     RecordingTask task(&clock);
     Loop loop(periodic("imu", 10 * kNsPerMs), clock, task);
     loop.start_at(clock.now() + 10 * kNsPerMs);
-    for (int i = 0; i < 100; ++i) loop.step();
+    for (int i = 0; i < 100; ++i)
+        loop.step();
     assert_int_equal(task.deadlines.size(), 100);
     for (size_t i = 0; i < task.deadlines.size(); ++i) {
         assert_int_equal(task.deadlines[i], 1000 * kNsPerMs + (TimeNs(i) + 1) * 10 * kNsPerMs);
@@ -71,7 +72,8 @@ static void test_wake_latency_is_measured_not_accumulated(void**) {
     RecordingTask task(&clock);
     Loop loop(periodic("imu", 10 * kNsPerMs), clock, task);
     loop.start_at(10 * kNsPerMs);
-    for (int i = 0; i < 50; ++i) loop.step();
+    for (int i = 0; i < 50; ++i)
+        loop.step();
     // Absolute deadlines: a constant late wake-up does not shift the grid.
     assert_int_equal(task.deadlines.back(), 500 * kNsPerMs);
     assert_int_equal(task.starts.back(), 500 * kNsPerMs + 250 * kNsPerUs);
@@ -91,7 +93,8 @@ static void test_overrun_and_missed_deadline_accounting(void**) {
     task.work = {2 * kNsPerMs, 7 * kNsPerMs, 25 * kNsPerMs, kNsPerMs, kNsPerMs, kNsPerMs};
     Loop loop(periodic("vo", 10 * kNsPerMs, 5 * kNsPerMs), clock, task);
     loop.start_at(10 * kNsPerMs);
-    for (int i = 0; i < 6; ++i) loop.step();
+    for (int i = 0; i < 6; ++i)
+        loop.step();
     const std::vector<TimeNs> expect = {10, 20, 30, 60, 70, 80};
     assert_int_equal(task.deadlines.size(), expect.size());
     for (size_t i = 0; i < expect.size(); ++i)
@@ -125,7 +128,8 @@ static void test_inline_scheduler_runs_in_deadline_order(void**) {
     sched.run_until(1000 * kNsPerMs);
     assert_int_equal(clock.now(), 1000 * kNsPerMs);
     size_t n_imu = 0, n_tick = 0;
-    for (char c : order) (c == 'i' ? n_imu : n_tick)++;
+    for (char c : order)
+        (c == 'i' ? n_imu : n_tick)++;
     assert_int_equal(n_imu, 100);
     assert_int_equal(n_tick, 10);
     // At 100 ms both are due: the loop added first runs first; the 10th IMU
@@ -154,7 +158,8 @@ static void test_event_loop_counts_only_events(void**) {
     spec.period = 11 * kNsPerMs;
     Loop loop(spec, clock, frames);
     loop.start_at(0);
-    for (int i = 0; i < 30; ++i) loop.poll_event(0);
+    for (int i = 0; i < 30; ++i)
+        loop.poll_event(0);
     const LoopSummary s = loop.stats().summary();
     assert_int_equal(s.activations, 10);
     assert_int_equal(s.period_mean, 11 * kNsPerMs);
@@ -199,8 +204,10 @@ static void test_histogram_bins_and_quantiles(void**) {
         assert_true(up >= v);
         assert_true(up - v <= v / 64 + 1);
     }
-    for (int i = 0; i < 990; ++i) h.add(10);
-    for (int i = 0; i < 10; ++i) h.add(5000);
+    for (int i = 0; i < 990; ++i)
+        h.add(10);
+    for (int i = 0; i < 10; ++i)
+        h.add(5000);
     assert_int_equal(h.quantile(0.99), 10);
     assert_true(h.quantile(0.999) >= 5000);
     assert_true(h.quantile(0.999) <= 5000 + 5000 / 64 + 1);

@@ -3,7 +3,7 @@
 namespace suelo::hal {
 
 class BytePipe::End final : public ByteStream {
-public:
+  public:
     End(Buffer& out, Buffer& in) : out_(out), in_(in) {}
     ssize_t read(uint8_t* buf, size_t len) override {
         size_t n = 0;
@@ -20,12 +20,13 @@ public:
             return err;
         }
         size_t n = 0;
-        while (n < len && out_.bytes.size() < out_.capacity) out_.bytes.push_back(buf[n++]);
+        while (n < len && out_.bytes.size() < out_.capacity)
+            out_.bytes.push_back(buf[n++]);
         return static_cast<ssize_t>(n);
     }
     int fail_err_ = 0;
 
-private:
+  private:
     Buffer& out_;
     Buffer& in_;
 };
@@ -37,10 +38,18 @@ BytePipe::BytePipe(size_t capacity)
       b_(std::make_unique<End>(ba_, ab_)) {}
 
 BytePipe::~BytePipe() = default;
-ByteStream& BytePipe::a() { return *a_; }
-ByteStream& BytePipe::b() { return *b_; }
+ByteStream& BytePipe::a() {
+    return *a_;
+}
+ByteStream& BytePipe::b() {
+    return *b_;
+}
 
-void BytePipe::fail_next_write_a(int err) { a_->fail_err_ = err; }
-void BytePipe::fail_next_write_b(int err) { b_->fail_err_ = err; }
+void BytePipe::fail_next_write_a(int err) {
+    a_->fail_err_ = err;
+}
+void BytePipe::fail_next_write_b(int err) {
+    b_->fail_err_ = err;
+}
 
 }  // namespace suelo::hal

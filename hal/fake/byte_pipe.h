@@ -11,7 +11,7 @@
 namespace suelo::hal {
 
 class BytePipe {
-public:
+  public:
     explicit BytePipe(size_t capacity = 4096);
     ~BytePipe();
     ByteStream& a();
@@ -20,7 +20,7 @@ public:
     void fail_next_write_a(int err);
     void fail_next_write_b(int err);
 
-private:
+  private:
     struct Buffer {
         std::deque<uint8_t> bytes;
         size_t capacity;

@@ -10,7 +10,7 @@
 namespace suelo::hal {
 
 class FakeClock final : public Clock {
-public:
+  public:
     explicit FakeClock(TimeNs start = 0) : now_(start) {}
     TimeNs now() const override { return now_.load(std::memory_order_acquire); }
     void sleep_until(TimeNs deadline) override {
@@ -26,7 +26,7 @@ public:
     void set_wake_latency(TimeNs latency) { wake_latency_.store(latency); }
     uint64_t sleeps() const { return sleeps_.load(); }
 
-private:
+  private:
     std::atomic<TimeNs> now_;
     std::atomic<TimeNs> wake_latency_{0};
     std::atomic<uint64_t> sleeps_{0};

@@ -14,7 +14,7 @@
 namespace suelo::hal {
 
 class RegisterFileDevice {
-public:
+  public:
     RegisterFileDevice() { regs_.fill(0); }
     virtual ~RegisterFileDevice() = default;
 
@@ -39,7 +39,7 @@ public:
     int handle(const uint8_t* tx, size_t tx_len, uint8_t* rx, size_t rx_len);
     uint64_t writes() const { return writes_; }
 
-private:
+  private:
     std::array<uint8_t, 256> regs_{};
     std::array<bool, 256> read_only_{};
     std::array<int, 256> fail_{};
@@ -52,7 +52,7 @@ private:
 };
 
 class FakeI2cBus final : public I2cBus {
-public:
+  public:
     void attach(uint8_t address, RegisterFileDevice& dev) { devices_[address] = &dev; }
     void detach(uint8_t address) { devices_.erase(address); }
     // The next n transfers fail with err before reaching any device.
@@ -64,7 +64,7 @@ public:
                  size_t rx_len) override;
     I2cStats stats() const override { return stats_; }
 
-private:
+  private:
     std::map<uint8_t, RegisterFileDevice*> devices_;
     int fail_count_ = 0;
     int fail_err_ = 0;

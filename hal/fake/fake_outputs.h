@@ -13,7 +13,7 @@
 namespace suelo::hal {
 
 class FakeGpioOutput final : public GpioOutput {
-public:
+  public:
     explicit FakeGpioOutput(const Clock* clock = nullptr) : clock_(clock) {}
     int set(bool high) override {
         if (fail_err_) return fail_err_;
@@ -30,7 +30,7 @@ public:
     const std::vector<Edge>& history() const { return history_; }
     void fail_with(int err) { fail_err_ = err; }
 
-private:
+  private:
     const Clock* clock_;
     bool high_ = false;
     int fail_err_ = 0;
@@ -38,7 +38,7 @@ private:
 };
 
 class FakePwm final : public Pwm {
-public:
+  public:
     int set_period_ns(uint32_t p) override {
         if (fail_err_) return fail_err_;
         if (p == 0 || duty_ns_ > p) return -EINVAL;  // as the kernel does
@@ -63,7 +63,7 @@ public:
     double duty_fraction() const { return period_ns_ ? double(duty_ns_) / period_ns_ : 0.0; }
     void fail_with(int err) { fail_err_ = err; }
 
-private:
+  private:
     uint32_t period_ns_ = 0;
     uint32_t duty_ns_ = 0;
     bool enabled_ = false;

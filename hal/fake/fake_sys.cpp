@@ -86,7 +86,9 @@ int FakeSys::open(const char* path, int) {
     return fd;
 }
 
-int FakeSys::close(int fd) { return fds_.erase(fd) ? 0 : -EBADF; }
+int FakeSys::close(int fd) {
+    return fds_.erase(fd) ? 0 : -EBADF;
+}
 
 int FakeSys::ioctl(int fd, unsigned long request, void* arg) {
     FakeNode* n = node(fd);
@@ -112,8 +114,12 @@ int FakeSys::poll(struct pollfd* fds, nfds_t n, int) {
     return ready;
 }
 
-void* FakeSys::mmap(size_t, int, int, int, off_t) { return MAP_FAILED; }
-int FakeSys::munmap(void*, size_t) { return -EINVAL; }
+void* FakeSys::mmap(size_t, int, int, int, off_t) {
+    return MAP_FAILED;
+}
+int FakeSys::munmap(void*, size_t) {
+    return -EINVAL;
+}
 
 int FakeSys::tcgetattr(int fd, struct termios* t) {
     FakeNode* n = node(fd);

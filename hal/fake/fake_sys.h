@@ -14,7 +14,7 @@
 namespace suelo::hal {
 
 class FakeNode {
-public:
+  public:
     virtual ~FakeNode() = default;
     virtual ssize_t read(void*, size_t) { return -EINVAL; }
     virtual ssize_t write(const void*, size_t) { return -EINVAL; }
@@ -25,7 +25,7 @@ public:
 
 // A sysfs attribute: keeps what was written, optionally refuses writes.
 class FakeAttribute final : public FakeNode {
-public:
+  public:
     explicit FakeAttribute(std::string initial = "") : value_(std::move(initial)) {}
     ssize_t read(void* buf, size_t len) override;
     ssize_t write(const void* buf, size_t len) override;
@@ -33,7 +33,7 @@ public:
     const std::vector<std::string>& writes() const { return writes_; }
     void fail_writes(int err) { fail_err_ = err; }
 
-private:
+  private:
     std::string value_;
     std::vector<std::string> writes_;
     int fail_err_ = 0;
@@ -41,7 +41,7 @@ private:
 
 // /dev/i2c-N: I2C_FUNCS and I2C_RDWR, routed to the chips on a FakeI2cBus.
 class FakeI2cDevNode final : public FakeNode {
-public:
+  public:
     explicit FakeI2cDevNode(FakeI2cBus& bus);
     int ioctl(unsigned long request, void* arg) override;
     // The next n I2C_RDWR calls fail with err (e.g. -EIO, -ETIMEDOUT).
@@ -52,7 +52,7 @@ public:
     void set_funcs(unsigned long funcs) { funcs_ = funcs; }
     uint64_t rdwr_calls() const { return rdwr_calls_; }
 
-private:
+  private:
     FakeI2cBus& bus_;
     unsigned long funcs_;
     int fail_count_ = 0;
@@ -62,7 +62,7 @@ private:
 
 // A tty: remembers its termios settings and what was written to it.
 class FakeTty final : public FakeNode {
-public:
+  public:
     ssize_t read(void* buf, size_t len) override;
     ssize_t write(const void* buf, size_t len) override;
     int tcgetattr(struct termios* t) override {
@@ -77,12 +77,12 @@ public:
     std::string output;  // bytes the program wrote
     std::string input;   // bytes waiting for the program to read
 
-private:
-    struct termios termios_{};
+  private:
+    struct termios termios_ {};
 };
 
 class FakeSys final : public Sys {
-public:
+  public:
     void add(const std::string& path, std::shared_ptr<FakeNode> node) { nodes_[path] = node; }
     void remove(const std::string& path) { nodes_.erase(path); }
     // open() of path fails with err (e.g. -EACCES) until cleared with 0.
@@ -109,7 +109,7 @@ public:
         return -EBADF;
     }
 
-private:
+  private:
     FakeNode* node(int fd);
     std::map<std::string, std::shared_ptr<FakeNode>> nodes_;
     std::map<std::string, int> open_fail_;

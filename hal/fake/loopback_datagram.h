@@ -11,22 +11,22 @@
 namespace suelo::hal {
 
 class LoopbackLink {
-public:
+  public:
     explicit LoopbackLink(size_t queue_limit = 64);
     Datagram& a() { return a_; }
     Datagram& b() { return b_; }
     void drop_next() { drop_next_ = true; }
 
-private:
+  private:
     using Queue = std::deque<std::vector<uint8_t>>;
     class End final : public Datagram {
-    public:
+      public:
         End(LoopbackLink& link, Queue& out, Queue& in, Endpoint self)
             : link_(link), out_(out), in_(in), self_(self) {}
         ssize_t send(const uint8_t* buf, size_t len) override;
         ssize_t receive(uint8_t* buf, size_t len, Endpoint* from) override;
 
-    private:
+      private:
         LoopbackLink& link_;
         Queue& out_;
         Queue& in_;

@@ -7,7 +7,7 @@
 namespace suelo::hal {
 
 class LinuxClock final : public Clock {
-public:
+  public:
     TimeNs now() const override;
     void sleep_until(TimeNs deadline) override;
 };

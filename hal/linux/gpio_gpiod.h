@@ -14,7 +14,7 @@ struct gpiod_line;
 namespace suelo::hal {
 
 class GpiodOutput final : public GpioOutput {
-public:
+  public:
     GpiodOutput() = default;
     ~GpiodOutput() override;
     GpiodOutput(const GpiodOutput&) = delete;
@@ -26,7 +26,7 @@ public:
     int set(bool high) override;
     uint64_t faults() const { return faults_; }
 
-private:
+  private:
     gpiod_chip* chip_ = nullptr;
     gpiod_line* line_ = nullptr;
     std::string name_;

@@ -14,7 +14,9 @@ namespace {
 
 // A NACK (no device, wrong address) will not go away by retrying at once;
 // arbitration loss, timeouts and glitches may.
-bool transient(int err) { return err == -EAGAIN || err == -ETIMEDOUT || err == -EIO; }
+bool transient(int err) {
+    return err == -EAGAIN || err == -ETIMEDOUT || err == -EIO;
+}
 
 }  // namespace
 

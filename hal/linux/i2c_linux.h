@@ -12,7 +12,7 @@
 namespace suelo::hal {
 
 class LinuxI2cBus final : public I2cBus {
-public:
+  public:
     static constexpr int kMaxAttempts = 3;
     static constexpr size_t kMaxTransfer = 64;
 
@@ -29,7 +29,7 @@ public:
     I2cStats stats() const override;
     const std::string& path() const { return path_; }
 
-private:
+  private:
     Sys& sys_;
     std::string path_;
     int fd_ = -1;

@@ -12,7 +12,7 @@
 namespace suelo::hal {
 
 class SysfsPwm final : public Pwm {
-public:
+  public:
     // root is normally "/sys/class/pwm".
     SysfsPwm(Sys& sys, Clock& clock, std::string root, int chip, int channel);
     ~SysfsPwm() override;
@@ -27,7 +27,7 @@ public:
     int enable(bool on) override;
     uint64_t faults() const { return faults_; }
 
-private:
+  private:
     int write_attr(const char* attr, uint32_t value);
 
     Sys& sys_;

@@ -13,7 +13,7 @@ namespace suelo::hal {
 speed_t baud_to_speed(unsigned baud);
 
 class TermiosSerial final : public ByteStream {
-public:
+  public:
     TermiosSerial(Sys& sys, std::string path, unsigned baud);
     ~TermiosSerial() override;
     TermiosSerial(const TermiosSerial&) = delete;
@@ -23,7 +23,7 @@ public:
     ssize_t read(uint8_t* buf, size_t len) override;
     ssize_t write(const uint8_t* buf, size_t len) override;
 
-private:
+  private:
     Sys& sys_;
     std::string path_;
     unsigned baud_;

@@ -17,7 +17,7 @@ R neg_errno(R r) {
 }
 
 class LinuxSys final : public Sys {
-public:
+  public:
     int open(const char* path, int flags) override {
         return neg_errno(::open(path, flags | O_CLOEXEC));
     }

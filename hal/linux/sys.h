@@ -17,7 +17,7 @@
 namespace suelo::hal {
 
 class Sys {
-public:
+  public:
     virtual ~Sys() = default;
     virtual int open(const char* path, int flags) = 0;
     virtual int close(int fd) = 0;
@@ -25,7 +25,8 @@ public:
     virtual ssize_t read(int fd, void* buf, size_t len) = 0;
     virtual ssize_t write(int fd, const void* buf, size_t len) = 0;
     virtual int poll(struct pollfd* fds, nfds_t n, int timeout_ms) = 0;
-    virtual void* mmap(size_t len, int prot, int flags, int fd, off_t offset) = 0;  // MAP_FAILED on error
+    virtual void* mmap(size_t len, int prot, int flags, int fd,
+                       off_t offset) = 0;  // MAP_FAILED on error
     virtual int munmap(void* addr, size_t len) = 0;
     virtual int tcgetattr(int fd, struct termios* t) = 0;
     virtual int tcsetattr(int fd, int actions, const struct termios* t) = 0;

@@ -57,8 +57,8 @@ int UdpSocket::open(const Endpoint& local, const Endpoint& peer) {
 ssize_t UdpSocket::send(const uint8_t* buf, size_t len) {
     if (fd_ < 0) return -EBADF;
     const sockaddr_in sa = to_sockaddr(peer_);
-    ssize_t n = sys_.sendto(fd_, buf, len, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&sa),
-                            sizeof sa);
+    ssize_t n =
+        sys_.sendto(fd_, buf, len, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&sa), sizeof sa);
     // Nobody listening on loopback shows up as ECONNREFUSED on a later send;
     // that is normal for a telemetry stream nobody watches yet.
     if (n == -ECONNREFUSED) n = static_cast<ssize_t>(len);

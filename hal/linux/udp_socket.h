@@ -9,7 +9,7 @@
 namespace suelo::hal {
 
 class UdpSocket final : public Datagram {
-public:
+  public:
     explicit UdpSocket(Sys& sys);
     ~UdpSocket() override;
     UdpSocket(const UdpSocket&) = delete;
@@ -23,7 +23,7 @@ public:
     Endpoint local() const { return local_; }
     uint64_t truncated() const { return truncated_.load(); }
 
-private:
+  private:
     Sys& sys_;
     int fd_ = -1;
     Endpoint local_{};

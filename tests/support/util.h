@@ -7,14 +7,14 @@ namespace suelo::test {
 
 // A fresh directory under build/ (or $TMPDIR) removed by the destructor.
 class TempDir {
-public:
+  public:
     TempDir();
     ~TempDir();
     const std::string& path() const { return path_; }
     std::string file(const std::string& name) const { return path_ + "/" + name; }
     void write(const std::string& name, const std::string& text) const;
 
-private:
+  private:
     std::string path_;
 };
 
