@@ -21,7 +21,7 @@ endif
 
 EIGEN_CFLAGS := -isystem /usr/include/eigen3
 CPPFLAGS := -I. $(EIGEN_CFLAGS) -DSUELO_VARIANT=\"$(VARIANT)\"
-CXXFLAGS := -std=c++17 $(OPT) $(ARCH_FLAGS) -Wall -Wextra -Werror -Wshadow \
+CXXFLAGS := -std=c++17 $(OPT) $(ARCH_FLAGS) -ffp-contract=off -Wall -Wextra -Werror -Wshadow \
             -pthread -MMD -MP
 LDFLAGS  := -pthread $(SAN_LDFLAGS)
 LIBS     := -lgpiod -lturbojpeg -linih -lnettle

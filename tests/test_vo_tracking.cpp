@@ -1,0 +1,215 @@
+// Patch selection, alignment and motion on frames rendered from a procedural
+// floor with known motion between them.
+#include <cmath>
+#include <cstdio>
+
+#include "tests/support/cmocka.h"
+#include "tests/support/render.h"
+#include "vo/kernels.h"
+#include "vo/motion_estimator.h"
+#include "vo/patch_selector.h"
+#include "vo/patch_tracker.h"
+
+using namespace suelo;
+using namespace suelo::vo;
+using test::FloorTexture;
+using test::Pose2;
+
+namespace {
+
+constexpr int kW = 320, kH = 240;
+
+CameraGeometry camera() {
+    CameraGeometry c;
+    c.fx = c.fy = 400.0;
+    c.cx = (kW - 1) / 2.0;
+    c.cy = (kH - 1) / 2.0;
+    c.height_m = 0.04;  // 0.1 mm per pixel
+    return c;
+}
+
+struct Frame {
+    Image l0{kW, kH};
+    Image l1{kW / 2, kH / 2};
+    Pyramid pyr() const { return Pyramid{l0.view(), l1.view()}; }
+    void build() { downsample2(l0.view(), l1.data(), l1.width()); }
+};
+
+void render(const FloorTexture& tex, const Pose2& pose, Frame& f, double brightness = 0) {
+    test::render_view(tex, pose, camera(), f.l0, brightness);
+    f.build();
+}
+
+SelectorParams selector() {
+    SelectorParams s;
+    s.patch = 32;
+    s.area = 60;
+    s.min_eigen = 50.0;
+    return s;
+}
+
+TrackerParams tracker() { return TrackerParams{}; }
+
+constexpr int kMargin = 16;
+
+// Runs selection on a, tracking into b, motion estimation.
+FrameMotion run_pair(const Frame& a, const Frame& b, MotionModel model, PatchSet& ps,
+                     Track* tracks, double pred_dx = 0, double pred_dy = 0) {
+    select_patches(a.l0.view(), selector(), kMargin, ps);
+    for (int i = 0; i < ps.count; ++i)
+        tracks[i] = track_patch(a.pyr(), b.pyr(), ps.patches[i], pred_dx, pred_dy, tracker());
+    return estimate_motion(ps.patches.data(), tracks, ps.count, 32, camera(), model);
+}
+
+}  // namespace
+
+static void test_selection_thesis_rule_and_min_eigen(void**) {
+    FloorTexture tex(3);
+    Frame f;
+    render(tex, Pose2{}, f);
+    PatchSet ps;
+    select_patches(f.l0.view(), selector(), kMargin, ps);
+    assert_int_equal(ps.areas, 4 * 3);  // (320 - 32) / 60 by (240 - 32) / 60
+    assert_true(ps.count >= 10);
+    for (int i = 1; i < ps.count; ++i)
+        assert_true(ps.patches[i - 1].min_eigen >= ps.patches[i].min_eigen);
+    // A flat floor offers nothing; stripes have edge pixels in one
+    // direction only and fail both rules.
+    Image flat(kW, kH), stripes(kW, kH);
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            flat.row(y)[x] = 128;
+            stripes.row(y)[x] = static_cast<uint8_t>((x / 3) % 2 ? 200 : 40);
+        }
+    select_patches(flat.view(), selector(), kMargin, ps);
+    assert_int_equal(ps.count, 0);
+    const Patch s = score_patch(stripes.view(), 100, 100, 32, 8);
+    assert_true(s.min_eigen < 1.0);
+    select_patches(stripes.view(), selector(), kMargin, ps);
+    assert_int_equal(ps.count, 0);
+}
+
+static void test_subpixel_translation_is_recovered(void**) {
+    FloorTexture tex(5);
+    const CameraGeometry cam = camera();
+    const double mpp = cam.height_m / cam.fx;
+    Frame a, b;
+    render(tex, Pose2{}, a);
+    // Forward 0.37 px and right 2.71 px: the floor moves down and left.
+    const double fwd_px = 0.37, right_px = 2.71;
+    render(tex, Pose2{fwd_px * mpp, -right_px * mpp, 0}, b);
+    PatchSet ps;
+    Track tracks[kMaxPatches];
+    const FrameMotion fm = run_pair(a, b, MotionModel::kSe2, ps, tracks);
+    int ok = 0;
+    double worst = 0;
+    for (int i = 0; i < ps.count; ++i) {
+        if (tracks[i].status != TrackStatus::kOk) continue;
+        ++ok;
+        worst = std::fmax(worst, std::hypot(tracks[i].dx - (-right_px), tracks[i].dy - fwd_px));
+    }
+    std::printf("# %d/%d patches tracked, worst shift error %.4f px\n", ok, ps.count, worst);
+    assert_true(ok >= ps.count - 1);
+    assert_true(worst < 0.05);
+    assert_true(fm.valid);
+    assert_true(std::fabs(fm.dx - fwd_px * mpp) < 0.01 * mpp);
+    assert_true(std::fabs(fm.dy - (-right_px * mpp)) < 0.01 * mpp);
+    assert_true(std::fabs(fm.dyaw) < 1e-4);
+}
+
+static void test_rotation_and_translation_are_recovered(void**) {
+    FloorTexture tex(9);
+    const CameraGeometry cam = camera();
+    const double mpp = cam.height_m / cam.fx;
+    Frame a, b;
+    render(tex, Pose2{0.01, 0.02, 0.3}, a);
+    // Move 3 px forward and 1 px left in the body frame, turn 1 degree CCW.
+    const double yaw = 0.3, dyaw = 1.0 * M_PI / 180.0;
+    const double bx = 3 * mpp, by = 1 * mpp;
+    const Pose2 p2{0.01 + std::cos(yaw) * bx - std::sin(yaw) * by,
+                   0.02 + std::sin(yaw) * bx + std::cos(yaw) * by, yaw + dyaw};
+    render(tex, p2, b);
+    PatchSet ps;
+    Track tracks[kMaxPatches];
+    const FrameMotion se2 = run_pair(a, b, MotionModel::kSe2, ps, tracks);
+    std::printf("# se2: dx %.3f px dy %.3f px dyaw %.4f deg, %d inliers, rms %.3f px\n",
+                se2.dx / mpp, se2.dy / mpp, se2.dyaw * 180 / M_PI, se2.inliers, se2.rms_px);
+    assert_true(se2.valid);
+    assert_true(std::fabs(se2.dx - bx) < 0.03 * mpp);
+    assert_true(std::fabs(se2.dy - by) < 0.03 * mpp);
+    assert_true(std::fabs(se2.dyaw - dyaw) < 0.01 * M_PI / 180.0);
+    assert_true(se2.rms_px < 0.05);
+    // The thesis's mean sees no rotation; with the camera on the rotation
+    // axis the mean shift still approximates the translation.
+    const FrameMotion mean = estimate_motion(ps.patches.data(), tracks, ps.count, 32, cam,
+                                             MotionModel::kMean);
+    assert_true(mean.valid);
+    assert_true(mean.dyaw == 0.0);
+    assert_true(mean.rms_px > 10 * se2.rms_px);  // the rotation shows up as residual
+}
+
+static void test_brightness_change_does_not_bias_alignment(void**) {
+    FloorTexture tex(11);
+    const CameraGeometry cam = camera();
+    const double mpp = cam.height_m / cam.fx;
+    Frame a, b;
+    render(tex, Pose2{}, a);
+    render(tex, Pose2{1.5 * mpp, 0.25 * mpp, 0}, b, 12.0);  // brighter by 12 grey levels
+    PatchSet ps;
+    Track tracks[kMaxPatches];
+    const FrameMotion fm = run_pair(a, b, MotionModel::kSe2, ps, tracks);
+    assert_true(fm.valid);
+    assert_true(std::fabs(fm.dx - 1.5 * mpp) < 0.03 * mpp);
+    assert_true(std::fabs(fm.dy - 0.25 * mpp) < 0.03 * mpp);
+}
+
+static void test_large_motion_needs_the_prediction(void**) {
+    FloorTexture tex(13);
+    const CameraGeometry cam = camera();
+    const double mpp = cam.height_m / cam.fx;
+    Frame a, b;
+    render(tex, Pose2{}, a);
+    render(tex, Pose2{22.4 * mpp, 0, 0}, b);  // beyond the +/-14 px search
+    PatchSet ps;
+    Track tracks[kMaxPatches];
+    // With a prediction close to the truth (previous frame's motion), found.
+    const FrameMotion fm = run_pair(a, b, MotionModel::kSe2, ps, tracks, 0.0, 20.0);
+    assert_true(fm.valid);
+    assert_true(std::fabs(fm.dx - 22.4 * mpp) < 0.03 * mpp);
+}
+
+static void test_outliers_are_rejected(void**) {
+    const CameraGeometry cam = camera();
+    const double mpp = cam.height_m / cam.fx;
+    Patch patches[12];
+    Track tracks[12];
+    for (int i = 0; i < 12; ++i) {
+        patches[i].x = 20 + (i % 4) * 70;
+        patches[i].y = 20 + (i / 4) * 70;
+        tracks[i].status = TrackStatus::kOk;
+        tracks[i].dx = 0.0;
+        tracks[i].dy = 2.0;  // 2 px forward
+    }
+    tracks[3].dx = 9.0;  // two gross outliers (a moving shadow, a mismatch)
+    tracks[7].dy = -6.0;
+    tracks[10].status = TrackStatus::kAmbiguous;  // ignored
+    const FrameMotion fm = estimate_motion(patches, tracks, 12, 32, cam, MotionModel::kSe2);
+    assert_true(fm.valid);
+    assert_int_equal(fm.tracked, 11);
+    assert_int_equal(fm.inliers, 9);
+    assert_true(std::fabs(fm.dx - 2.0 * mpp) < 1e-9);
+    assert_true(std::fabs(fm.dy) < 1e-9);
+    assert_true(std::fabs(fm.dyaw) < 1e-9);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_selection_thesis_rule_and_min_eigen),
+        cmocka_unit_test(test_subpixel_translation_is_recovered),
+        cmocka_unit_test(test_rotation_and_translation_are_recovered),
+        cmocka_unit_test(test_brightness_change_does_not_bias_alignment),
+        cmocka_unit_test(test_large_motion_needs_the_prediction),
+        cmocka_unit_test(test_outliers_are_rejected),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

@@ -1,0 +1,106 @@
+#include "vo/kernels.h"
+
+#include <cstdlib>
+
+#if defined(__ARM_NEON)
+#include <arm_neon.h>
+#endif
+
+namespace suelo::vo {
+
+uint32_t sad_scalar(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {
+    uint32_t sum = 0;
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* ra = a + static_cast<long>(y) * a_stride;
+        const uint8_t* rb = b + static_cast<long>(y) * b_stride;
+        for (int x = 0; x < w; ++x) sum += static_cast<uint32_t>(std::abs(ra[x] - rb[x]));
+    }
+    return sum;
+}
+
+void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride) {
+    const int w = src.width / 2, h = src.height / 2;
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* r0 = src.row(2 * y);
+        const uint8_t* r1 = src.row(2 * y + 1);
+        uint8_t* d = dst + static_cast<long>(y) * dst_stride;
+        for (int x = 0; x < w; ++x)
+            d[x] = static_cast<uint8_t>((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+    }
+}
+
+#if defined(__ARM_NEON)
+
+bool have_neon() { return true; }
+
+uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {
+    // 16-bit lane accumulators: a lane gathers w / 8 differences of at most
+    // 255 per row, so 16 rows of a 64-wide block reach 16 * 8 * 255 = 32640;
+    // the lanes are folded into 32 bits every 16 rows, before any overflow.
+    uint32x4_t total = vdupq_n_u32(0);
+    for (int y0 = 0; y0 < h; y0 += 16) {
+        const int y1 = y0 + 16 < h ? y0 + 16 : h;
+        uint16x8_t acc = vdupq_n_u16(0);
+        for (int y = y0; y < y1; ++y) {
+            const uint8_t* ra = a + static_cast<long>(y) * a_stride;
+            const uint8_t* rb = b + static_cast<long>(y) * b_stride;
+            int x = 0;
+            for (; x + 16 <= w; x += 16) {
+                const uint8x16_t va = vld1q_u8(ra + x);
+                const uint8x16_t vb = vld1q_u8(rb + x);
+                acc = vabal_u8(acc, vget_low_u8(va), vget_low_u8(vb));
+                acc = vabal_u8(acc, vget_high_u8(va), vget_high_u8(vb));
+            }
+            for (; x + 8 <= w; x += 8) acc = vabal_u8(acc, vld1_u8(ra + x), vld1_u8(rb + x));
+        }
+        total = vpadalq_u16(total, acc);
+    }
+    uint64x2_t s = vpaddlq_u32(total);
+    return static_cast<uint32_t>(vgetq_lane_u64(s, 0) + vgetq_lane_u64(s, 1));
+}
+
+void downsample2(const ImageView& src, uint8_t* dst, int dst_stride) {
+    const int w = src.width / 2, h = src.height / 2;
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* r0 = src.row(2 * y);
+        const uint8_t* r1 = src.row(2 * y + 1);
+        uint8_t* d = dst + static_cast<long>(y) * dst_stride;
+        int x = 0;
+        for (; x + 8 <= w; x += 8) {
+            const uint8x16_t a = vld1q_u8(r0 + 2 * x);
+            const uint8x16_t b = vld1q_u8(r1 + 2 * x);
+            // Pairwise sums of each row, then of both rows: 16-bit, exact.
+            const uint16x8_t s = vaddq_u16(vpaddlq_u8(a), vpaddlq_u8(b));
+            vst1_u8(d + x, vrshrn_n_u16(s, 2));  // (s + 2) >> 2
+        }
+        for (; x < w; ++x)
+            d[x] = static_cast<uint8_t>((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+    }
+}
+
+#else
+
+bool have_neon() { return false; }
+
+uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {
+    return sad_scalar(a, a_stride, b, b_stride, w, h);
+}
+
+void downsample2(const ImageView& src, uint8_t* dst, int dst_stride) {
+    downsample2_scalar(src, dst, dst_stride);
+}
+
+#endif
+
+void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_stride, int w,
+                int h, int r, uint32_t* out) {
+    const int side = 2 * r + 1;
+    for (int dy = -r; dy <= r; ++dy) {
+        for (int dx = -r; dx <= r; ++dx) {
+            out[(dy + r) * side + (dx + r)] =
+                sad(tmpl, t_stride, origin + static_cast<long>(dy) * i_stride + dx, i_stride, w, h);
+        }
+    }
+}
+
+}  // namespace suelo::vo

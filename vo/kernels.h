@@ -1,0 +1,31 @@
+// The aligner's inner loops, in fixed point. Each kernel has a portable
+// scalar reference (`*_scalar`) and, on ARM, a NEON version; the dispatching
+// name picks NEON where it was compiled in. Both must agree bit for bit
+// (tests/test_vo_kernels.cpp, run natively and under qemu-arm-static).
+#pragma once
+
+#include <cstdint>
+
+#include "vo/image.h"
+
+namespace suelo::vo {
+
+// Sum of absolute differences of a w x h block (w a multiple of 8, w <= 64).
+uint32_t sad_scalar(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h);
+uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h);
+
+// SAD of one template against every offset of a (2r+1) x (2r+1) window:
+// out[(dy + r) * (2r + 1) + (dx + r)] = SAD(template, image at origin + (dx, dy)).
+// The caller guarantees the whole window lies inside the image.
+void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_stride, int w,
+                int h, int r, uint32_t* out);
+
+// 2x2 box downsample: dst is (src.width / 2) x (src.height / 2), rounded
+// to nearest ((a + b + c + d + 2) >> 2).
+void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride);
+void downsample2(const ImageView& src, uint8_t* dst, int dst_stride);
+
+// True when the NEON versions are compiled in.
+bool have_neon();
+
+}  // namespace suelo::vo

@@ -1,0 +1,139 @@
+#include "vo/motion_estimator.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace suelo::vo {
+namespace {
+
+struct Pair {
+    double px, py, qx, qy;  // body-frame floor points, metres
+};
+
+struct Rigid {
+    double c = 1.0, s = 0.0, bx = 0.0, by = 0.0;  // Q = A P + b, A = [c -s; s c]
+};
+
+Rigid fit(const Pair* p, const bool* use, int n) {
+    double w = 0, mpx = 0, mpy = 0, mqx = 0, mqy = 0;
+    for (int i = 0; i < n; ++i) {
+        if (!use[i]) continue;
+        w += 1;
+        mpx += p[i].px;
+        mpy += p[i].py;
+        mqx += p[i].qx;
+        mqy += p[i].qy;
+    }
+    Rigid r;
+    if (w == 0) return r;
+    mpx /= w;
+    mpy /= w;
+    mqx /= w;
+    mqy /= w;
+    double sxx = 0, sxy = 0, syx = 0, syy = 0;
+    for (int i = 0; i < n; ++i) {
+        if (!use[i]) continue;
+        const double ax = p[i].px - mpx, ay = p[i].py - mpy;
+        const double bx = p[i].qx - mqx, by = p[i].qy - mqy;
+        sxx += ax * bx;
+        sxy += ax * by;
+        syx += ay * bx;
+        syy += ay * by;
+    }
+    const double phi = std::atan2(sxy - syx, sxx + syy);
+    r.c = std::cos(phi);
+    r.s = std::sin(phi);
+    r.bx = mqx - (r.c * mpx - r.s * mpy);
+    r.by = mqy - (r.s * mpx + r.c * mpy);
+    return r;
+}
+
+double residual(const Rigid& r, const Pair& p) {
+    const double ex = r.c * p.px - r.s * p.py + r.bx - p.qx;
+    const double ey = r.s * p.px + r.c * p.py + r.by - p.qy;
+    return std::sqrt(ex * ex + ey * ey);
+}
+
+}  // namespace
+
+FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int m,
+                            const CameraGeometry& cam, MotionModel model) {
+    FrameMotion out;
+    std::array<Pair, kMaxPatches> pairs;
+    std::array<bool, kMaxPatches> use{};
+    const double kx = cam.height_m / cam.fx, ky = cam.height_m / cam.fy;
+    const double half = (m - 1) / 2.0;
+    int k = 0;
+    for (int i = 0; i < n && k < kMaxPatches; ++i) {
+        if (tracks[i].status != TrackStatus::kOk) continue;
+        const double u = patches[i].x + half, v = patches[i].y + half;
+        pairs[k] = Pair{-(v - cam.cy) * ky, -(u - cam.cx) * kx, -(v + tracks[i].dy - cam.cy) * ky,
+                        -(u + tracks[i].dx - cam.cx) * kx};
+        use[k] = true;
+        ++k;
+    }
+    out.tracked = k;
+    if (k == 0) return out;
+    const double m_per_px = 0.5 * (kx + ky);
+
+    if (model == MotionModel::kMean) {
+        // Eq. 5.20: t = mean of the shifts; a pure translation moves every
+        // floor point by -t in the body frame.
+        double sx = 0, sy = 0;
+        for (int i = 0; i < k; ++i) {
+            sx += pairs[i].px - pairs[i].qx;
+            sy += pairs[i].py - pairs[i].qy;
+        }
+        out.dx = sx / k;
+        out.dy = sy / k;
+        out.inliers = k;
+        double rr = 0;
+        for (int i = 0; i < k; ++i) {
+            const double ex = pairs[i].px - pairs[i].qx - out.dx, ey = pairs[i].py - pairs[i].qy - out.dy;
+            rr += ex * ex + ey * ey;
+        }
+        out.rms_px = std::sqrt(rr / k) / m_per_px;
+        out.valid = true;
+        return out;
+    }
+
+    if (k < 3) return out;
+    Rigid r = fit(pairs.data(), use.data(), k);
+    for (int round = 0; round < 4; ++round) {
+        std::array<double, kMaxPatches> res, sorted;
+        for (int i = 0; i < k; ++i) sorted[i] = res[i] = residual(r, pairs[i]);
+        std::nth_element(sorted.begin(), sorted.begin() + k / 2, sorted.begin() + k);
+        const double mad = sorted[k / 2];
+        const double limit = std::max(0.25 * m_per_px, 3.0 * 1.4826 * mad);
+        int kept = 0;
+        bool changed = false;
+        for (int i = 0; i < k; ++i) {
+            const bool keep = res[i] <= limit;
+            changed |= keep != use[i];
+            use[i] = keep;
+            kept += keep;
+        }
+        if (kept < 3) return out;
+        r = fit(pairs.data(), use.data(), k);
+        if (!changed) break;
+    }
+    double rr = 0;
+    int inl = 0;
+    for (int i = 0; i < k; ++i) {
+        if (!use[i]) continue;
+        const double e = residual(r, pairs[i]);
+        rr += e * e;
+        ++inl;
+    }
+    // Q = A P + b with A = R(-theta), b = -A t  =>  theta = -phi, t = -A^T b.
+    out.dyaw = -std::atan2(r.s, r.c);
+    out.dx = -(r.c * r.bx + r.s * r.by);
+    out.dy = -(-r.s * r.bx + r.c * r.by);
+    out.inliers = inl;
+    out.rms_px = std::sqrt(rr / inl) / m_per_px;
+    out.valid = true;
+    return out;
+}
+
+}  // namespace suelo::vo

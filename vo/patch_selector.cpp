@@ -1,0 +1,66 @@
+#include "vo/patch_selector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace suelo::vo {
+
+Patch score_patch(const ImageView& img, int x0, int y0, int m, int delta) {
+    Patch p;
+    p.x = x0;
+    p.y = y0;
+    int64_t sxx = 0, syy = 0, sxy = 0;
+    int count = 0;
+    for (int y = y0; y < y0 + m; ++y) {
+        const uint8_t* a = img.row(y - 1);
+        const uint8_t* b = img.row(y);
+        const uint8_t* c = img.row(y + 1);
+        for (int x = x0; x < x0 + m; ++x) {
+            // Eq. 5.7 (vertical edges, d/dx) and Eq. 5.6 (horizontal, d/dy).
+            const int gx = (a[x + 1] + 2 * b[x + 1] + c[x + 1]) - (a[x - 1] + 2 * b[x - 1] + c[x - 1]);
+            const int gy = (c[x - 1] + 2 * c[x] + c[x + 1]) - (a[x - 1] + 2 * a[x] + a[x + 1]);
+            count += (std::abs(gx) > delta) & (std::abs(gy) > delta);  // Eqs. 5.12-5.15
+            sxx += gx * gx;
+            syy += gy * gy;
+            sxy += gx * gy;
+        }
+    }
+    p.edge_pixels = count;
+    const double n = static_cast<double>(m) * m;
+    const double a = sxx / n, c = syy / n, b = sxy / n;
+    p.min_eigen = 0.5 * ((a + c) - std::sqrt((a - c) * (a - c) + 4.0 * b * b));
+    return p;
+}
+
+void select_patches(const ImageView& img, const SelectorParams& prm, int margin, PatchSet& out) {
+    out.count = 0;
+    out.areas = 0;
+    const int n = prm.area, m = prm.patch;
+    const int usable_w = img.width - 2 * margin, usable_h = img.height - 2 * margin;
+    if (usable_w < n || usable_h < n) return;
+    const int cols = usable_w / n, rows = usable_h / n;
+    // Centre the grid in the usable region.
+    const int ox = margin + (usable_w - cols * n) / 2, oy = margin + (usable_h - rows * n) / 2;
+    std::array<Patch, kMaxPatches> cand;
+    int nc = 0;
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            ++out.areas;
+            const int x = ox + c * n + (n - m) / 2, y = oy + r * n + (n - m) / 2;
+            const Patch p = score_patch(img, x, y, m, prm.sobel_threshold);
+            if (p.edge_pixels <= prm.min_edge_pixels) continue;  // Eq. 5.16
+            if (p.min_eigen < prm.min_eigen) continue;
+            if (nc < kMaxPatches) cand[nc++] = p;
+        }
+    }
+    // Best conditioned first; ties broken by position so the order is total.
+    std::sort(cand.begin(), cand.begin() + nc, [](const Patch& a, const Patch& b) {
+        if (a.min_eigen != b.min_eigen) return a.min_eigen > b.min_eigen;
+        return a.y != b.y ? a.y < b.y : a.x < b.x;
+    });
+    out.count = std::min({nc, prm.max_patches, kMaxPatches});
+    std::copy(cand.begin(), cand.begin() + out.count, out.patches.begin());
+}
+
+}  // namespace suelo::vo

@@ -1,0 +1,163 @@
+#include "vo/patch_tracker.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include "vo/kernels.h"
+
+namespace suelo::vo {
+namespace {
+
+constexpr int kMaxPatch = 64;
+constexpr int kMaxRadius = 16;
+
+int round_div2(int v) { return v >= 0 ? (v + 1) / 2 : -((-v + 1) / 2); }
+
+bool inside(const ImageView& img, int x, int y, int w, int h) {
+    return x >= 0 && y >= 0 && x + w <= img.width && y + h <= img.height;
+}
+
+}  // namespace
+
+Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int m, int start_dx,
+                int start_dy, int iterations) {
+    Track t;
+    t.dx = start_dx;
+    t.dy = start_dy;
+    if (m > kMaxPatch || !inside(prev, x0 - 1, y0 - 1, m + 2, m + 2)) return t;
+    // Template gradients (central differences, x2) and the constant
+    // Gauss-Newton Hessian of the inverse-compositional formulation.
+    int16_t gx[kMaxPatch * kMaxPatch], gy[kMaxPatch * kMaxPatch];
+    int64_t hxx = 0, hxy = 0, hyy = 0, sgx = 0, sgy = 0, sum_t = 0;
+    for (int y = 0; y < m; ++y) {
+        const uint8_t* r = prev.row(y0 + y);
+        const uint8_t* up = prev.row(y0 + y - 1);
+        const uint8_t* dn = prev.row(y0 + y + 1);
+        for (int x = 0; x < m; ++x) {
+            const int X = x0 + x;
+            const int ggx = r[X + 1] - r[X - 1], ggy = dn[X] - up[X];
+            gx[y * m + x] = static_cast<int16_t>(ggx);
+            gy[y * m + x] = static_cast<int16_t>(ggy);
+            hxx += ggx * ggx;
+            hxy += ggx * ggy;
+            hyy += ggy * ggy;
+            sgx += ggx;
+            sgy += ggy;
+            sum_t += r[X];
+        }
+    }
+    const double det = static_cast<double>(hxx) * static_cast<double>(hyy) -
+                       static_cast<double>(hxy) * static_cast<double>(hxy);
+    if (det <= 1e-9 * static_cast<double>(hxx + hyy) * static_cast<double>(hxx + hyy) || hxx == 0) {
+        t.status = TrackStatus::kDegenerate;
+        return t;
+    }
+    const double n = static_cast<double>(m) * m;
+    // Position in Q8 (1/256 px).
+    int u = start_dx * 256, v = start_dy * 256;
+    bool converged = false;
+    double residual = 0.0;
+    for (int it = 0; it < iterations; ++it) {
+        const int ix = u >> 8, iy = v >> 8;  // floor, also for negative shifts
+        const int fx = u & 255, fy = v & 255;
+        if (!inside(cur, x0 + ix, y0 + iy, m + 1, m + 1)) {
+            t.status = TrackStatus::kOutOfBounds;
+            return t;
+        }
+        const int w00 = (256 - fx) * (256 - fy), w10 = fx * (256 - fy), w01 = (256 - fx) * fy,
+                  w11 = fx * fy;
+        int64_t bx = 0, by = 0, sum_s = 0, sum_abs = 0;
+        for (int y = 0; y < m; ++y) {
+            const uint8_t* c0 = cur.row(y0 + iy + y) + x0 + ix;
+            const uint8_t* c1 = c0 + cur.stride;
+            const uint8_t* tr = prev.row(y0 + y) + x0;
+            for (int x = 0; x < m; ++x) {
+                // Bilinear sample in Q8 intensity, rounded.
+                const int s = (c0[x] * w00 + c0[x + 1] * w10 + c1[x] * w01 + c1[x + 1] * w11 + 128) >> 8;
+                const int e = s - (tr[x] << 8);
+                bx += gx[y * m + x] * e;
+                by += gy[y * m + x] * e;
+                sum_s += s;
+                sum_abs += std::abs(e);
+            }
+        }
+        // Mean normalization: remove the brightness offset between the patches,
+        // sum(g * (e - mean_e)) = sum(g * e) - mean_e * sum(g).
+        const double mean_e = (static_cast<double>(sum_s) - 256.0 * static_cast<double>(sum_t)) / n;
+        const double bxn = static_cast<double>(bx) - mean_e * static_cast<double>(sgx);
+        const double byn = static_cast<double>(by) - mean_e * static_cast<double>(sgy);
+        residual = static_cast<double>(sum_abs) / (256.0 * n);
+        // Gradients are x2 and errors x256: the step in Q8 is 2 * H^-1 b.
+        const double step_x = 2.0 * (static_cast<double>(hyy) * bxn - static_cast<double>(hxy) * byn) / det;
+        const double step_y = 2.0 * (static_cast<double>(hxx) * byn - static_cast<double>(hxy) * bxn) / det;
+        if (!std::isfinite(step_x) || !std::isfinite(step_y) || std::fabs(step_x) > 512.0 ||
+            std::fabs(step_y) > 512.0)
+            break;
+        const int sx = static_cast<int>(std::lround(step_x)), sy = static_cast<int>(std::lround(step_y));
+        u -= sx;
+        v -= sy;
+        if (std::abs(sx) <= 1 && std::abs(sy) <= 1) {
+            converged = true;
+            break;
+        }
+    }
+    t.dx = u / 256.0;
+    t.dy = v / 256.0;
+    t.residual = residual;
+    t.status = converged ? TrackStatus::kOk : TrackStatus::kNoConvergence;
+    return t;
+}
+
+Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
+                  double pred_dy, const TrackerParams& p) {
+    Track out;
+    const int m = p.patch, m1 = m / 2;
+    const int r1 = p.coarse_radius < kMaxRadius ? p.coarse_radius : kMaxRadius;
+    // Step 1: half resolution, around the prediction.
+    const int pdx = static_cast<int>(std::lround(pred_dx)), pdy = static_cast<int>(std::lround(pred_dy));
+    const int tx1 = patch.x / 2, ty1 = patch.y / 2;
+    const int cx1 = tx1 + round_div2(pdx), cy1 = ty1 + round_div2(pdy);
+    if (!inside(prev.level1, tx1, ty1, m1, m1) ||
+        !inside(cur.level1, cx1 - r1, cy1 - r1, m1 + 2 * r1, m1 + 2 * r1))
+        return out;
+    uint32_t costs[(2 * kMaxRadius + 1) * (2 * kMaxRadius + 1)];
+    const int side = 2 * r1 + 1;
+    sad_window(prev.level1.row(ty1) + tx1, prev.level1.stride, cur.level1.row(cy1) + cx1,
+               cur.level1.stride, m1, m1, r1, costs);
+    int best = 0;
+    for (int i = 1; i < side * side; ++i)
+        if (costs[i] < costs[best]) best = i;
+    const int bx = best % side, by = best / side;
+    uint32_t second = UINT32_MAX;
+    for (int i = 0; i < side * side; ++i) {
+        if (std::abs(i % side - bx) <= 1 && std::abs(i / side - by) <= 1) continue;
+        if (costs[i] < second) second = costs[i];
+    }
+    if (second != UINT32_MAX && static_cast<double>(costs[best]) > p.uniqueness * second) {
+        out.status = TrackStatus::kAmbiguous;
+        return out;
+    }
+    // Step 2: full resolution, +/- 1 around the coarse optimum.
+    const int dx0 = 2 * (cx1 - tx1 + bx - r1), dy0 = 2 * (cy1 - ty1 + by - r1);
+    const int cx = patch.x + dx0, cy = patch.y + dy0;
+    if (!inside(cur.level0, cx - 1, cy - 1, m + 2, m + 2)) return out;
+    uint32_t fine[9];
+    sad_window(prev.level0.row(patch.y) + patch.x, prev.level0.stride, cur.level0.row(cy) + cx,
+               cur.level0.stride, m, m, 1, fine);
+    int fb = 0;
+    for (int i = 1; i < 9; ++i)
+        if (fine[i] < fine[fb]) fb = i;
+    const int dx1 = dx0 + fb % 3 - 1, dy1 = dy0 + fb / 3 - 1;
+    // Step 3: sub-pixel.
+    out = refine_lk(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations);
+    out.best_sad = fine[fb];
+    if (out.status == TrackStatus::kOk) {
+        if (std::fabs(out.dx - dx1) > 1.5 || std::fabs(out.dy - dy1) > 1.5)
+            out.status = TrackStatus::kNoConvergence;
+        else if (out.residual > p.max_residual)
+            out.status = TrackStatus::kBadResidual;
+    }
+    return out;
+}
+
+}  // namespace suelo::vo

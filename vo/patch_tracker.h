@@ -1,0 +1,58 @@
+// Aligns each selected patch of the previous frame in the current one
+// (thesis Eqs. 5.17-5.18, done coarse to fine and to sub-pixel precision):
+//  1. integer SAD search over +/- coarse_radius on the half-resolution level,
+//     around the predicted shift, with a uniqueness test (best against the
+//     best cost away from it);
+//  2. integer SAD refinement +/- 1 pixel at full resolution;
+//  3. inverse-compositional Lucas-Kanade on the full-resolution patch, with
+//     mean-normalized intensities (robust to exposure changes), in fixed
+//     point: Q8 sub-pixel positions, integer sums, a 2x2 solve per step.
+// Pure computation: no allocation, no I/O.
+#pragma once
+
+#include <cstdint>
+
+#include "vo/image.h"
+#include "vo/patch_selector.h"
+
+namespace suelo::vo {
+
+struct TrackerParams {
+    int patch = 32;
+    int coarse_radius = 7;        // half-resolution pixels: +/-14 at full resolution
+    int lk_iterations = 10;
+    double uniqueness = 0.92;     // best SAD must be below this fraction of the runner-up
+    double max_residual = 12.0;   // mean |error| per pixel after alignment, grey levels
+};
+
+enum class TrackStatus : uint8_t {
+    kOk,
+    kOutOfBounds,   // search window or refinement leaves the image
+    kAmbiguous,     // failed the uniqueness test
+    kNoConvergence, // Lucas-Kanade did not settle or drifted off the SAD optimum
+    kBadResidual,   // aligned, but does not look like the template
+    kDegenerate,    // singular Hessian (no texture)
+};
+
+struct Track {
+    double dx = 0.0, dy = 0.0;  // shift of the patch from previous to current frame, px
+    double residual = 0.0;
+    uint32_t best_sad = 0;
+    TrackStatus status = TrackStatus::kOutOfBounds;
+};
+
+// A frame and its half-resolution level.
+struct Pyramid {
+    ImageView level0;
+    ImageView level1;
+};
+
+// Tracks one patch. pred_dx/dy: predicted shift in full-resolution pixels.
+Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
+                  double pred_dy, const TrackerParams& p);
+
+// Sub-pixel refinement alone (step 3), from an integer start; exposed for tests.
+Track refine_lk(const ImageView& prev, const ImageView& cur, int x, int y, int m, int start_dx,
+                int start_dy, int iterations);
+
+}  // namespace suelo::vo
