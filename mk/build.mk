@@ -58,10 +58,16 @@ main: $(MAIN)
 tests: $(TEST_BINS)
 benches: $(BENCH_BINS)
 
+# The VO hot loops: -O3 lets GCC vectorize the scalar reference kernels on
+# x86 (psadbw); on ARM the NEON intrinsics are used either way.
+ifneq ($(VARIANT),san)
+$(BUILD)/obj/vo/%.o: OPT_VO := -O3
+endif
+
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(call msg,CXX,$(VARIANT)/$<)
-	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(OPT_VO) -c $< -o $@
 
 $(LIB): $(LIB_OBJS)
 	@mkdir -p $(@D)
@@ -77,7 +83,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -lcmocka -o $@
 
-$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(LIB)
+$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(BUILD)/obj/tests/support/render.o $(LIB)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@

@@ -13,8 +13,10 @@ using namespace suelo::vo;
 static void test_sad_matches_scalar(void**) {
     std::mt19937 rng(42);
     std::vector<uint8_t> a(200 * 200), b(200 * 200);
-    for (auto& p : a) p = static_cast<uint8_t>(rng());
-    for (auto& p : b) p = static_cast<uint8_t>(rng());
+    for (auto& p : a)
+        p = static_cast<uint8_t>(rng());
+    for (auto& p : b)
+        p = static_cast<uint8_t>(rng());
     // Extremes too: all 0 against all 255 maximizes every lane.
     std::vector<uint8_t> zeros(200 * 200, 0), full(200 * 200, 255);
     int cases = 0;
@@ -37,8 +39,10 @@ static void test_sad_matches_scalar(void**) {
 static void test_sad_window_matches_brute_force(void**) {
     std::mt19937 rng(7);
     std::vector<uint8_t> img(128 * 128), tmpl(32 * 32);
-    for (auto& p : img) p = static_cast<uint8_t>(rng());
-    for (auto& p : tmpl) p = static_cast<uint8_t>(rng());
+    for (auto& p : img)
+        p = static_cast<uint8_t>(rng());
+    for (auto& p : tmpl)
+        p = static_cast<uint8_t>(rng());
     const int r = 5;
     std::vector<uint32_t> out((2 * r + 1) * (2 * r + 1));
     const uint8_t* origin = img.data() + 40 * 128 + 40;
@@ -54,7 +58,8 @@ static void test_downsample_matches_scalar(void**) {
     for (int w : {16, 30, 64, 641}) {
         const int h = 9;
         std::vector<uint8_t> src(static_cast<size_t>(w) * h);
-        for (auto& p : src) p = static_cast<uint8_t>(rng());
+        for (auto& p : src)
+            p = static_cast<uint8_t>(rng());
         const ImageView v{src.data(), w, h, w};
         std::vector<uint8_t> d1((w / 2) * (h / 2)), d2((w / 2) * (h / 2));
         downsample2(v, d1.data(), w / 2);

@@ -48,13 +48,15 @@ SelectorParams selector() {
     return s;
 }
 
-TrackerParams tracker() { return TrackerParams{}; }
+TrackerParams tracker() {
+    return TrackerParams{};
+}
 
 constexpr int kMargin = 16;
 
 // Runs selection on a, tracking into b, motion estimation.
-FrameMotion run_pair(const Frame& a, const Frame& b, MotionModel model, PatchSet& ps,
-                     Track* tracks, double pred_dx = 0, double pred_dy = 0) {
+FrameMotion run_pair(const Frame& a, const Frame& b, MotionModel model, PatchSet& ps, Track* tracks,
+                     double pred_dx = 0, double pred_dy = 0) {
     select_patches(a.l0.view(), selector(), kMargin, ps);
     for (int i = 0; i < ps.count; ++i)
         tracks[i] = track_patch(a.pyr(), b.pyr(), ps.patches[i], pred_dx, pred_dy, tracker());
@@ -141,8 +143,8 @@ static void test_rotation_and_translation_are_recovered(void**) {
     assert_true(se2.rms_px < 0.05);
     // The thesis's mean sees no rotation; with the camera on the rotation
     // axis the mean shift still approximates the translation.
-    const FrameMotion mean = estimate_motion(ps.patches.data(), tracks, ps.count, 32, cam,
-                                             MotionModel::kMean);
+    const FrameMotion mean =
+        estimate_motion(ps.patches.data(), tracks, ps.count, 32, cam, MotionModel::kMean);
     assert_true(mean.valid);
     assert_true(mean.dyaw == 0.0);
     assert_true(mean.rms_px > 10 * se2.rms_px);  // the rotation shows up as residual

@@ -17,7 +17,7 @@ struct ImageView {
 };
 
 class Image {
-public:
+  public:
     Image() = default;
     Image(int width, int height) { resize(width, height); }
     // Start-up only: allocates.
@@ -32,7 +32,7 @@ public:
     int height() const { return height_; }
     ImageView view() const { return ImageView{pixels_.data(), width_, height_, width_}; }
 
-private:
+  private:
     int width_ = 0;
     int height_ = 0;
     std::vector<uint8_t> pixels_;

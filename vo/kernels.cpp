@@ -13,7 +13,8 @@ uint32_t sad_scalar(const uint8_t* a, int a_stride, const uint8_t* b, int b_stri
     for (int y = 0; y < h; ++y) {
         const uint8_t* ra = a + static_cast<long>(y) * a_stride;
         const uint8_t* rb = b + static_cast<long>(y) * b_stride;
-        for (int x = 0; x < w; ++x) sum += static_cast<uint32_t>(std::abs(ra[x] - rb[x]));
+        for (int x = 0; x < w; ++x)
+            sum += static_cast<uint32_t>(std::abs(ra[x] - rb[x]));
     }
     return sum;
 }
@@ -25,13 +26,16 @@ void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride) {
         const uint8_t* r1 = src.row(2 * y + 1);
         uint8_t* d = dst + static_cast<long>(y) * dst_stride;
         for (int x = 0; x < w; ++x)
-            d[x] = static_cast<uint8_t>((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+            d[x] = static_cast<uint8_t>(
+                (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
     }
 }
 
 #if defined(__ARM_NEON)
 
-bool have_neon() { return true; }
+bool have_neon() {
+    return true;
+}
 
 uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {
     // 16-bit lane accumulators: a lane gathers w / 8 differences of at most
@@ -51,7 +55,8 @@ uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int
                 acc = vabal_u8(acc, vget_low_u8(va), vget_low_u8(vb));
                 acc = vabal_u8(acc, vget_high_u8(va), vget_high_u8(vb));
             }
-            for (; x + 8 <= w; x += 8) acc = vabal_u8(acc, vld1_u8(ra + x), vld1_u8(rb + x));
+            for (; x + 8 <= w; x += 8)
+                acc = vabal_u8(acc, vld1_u8(ra + x), vld1_u8(rb + x));
         }
         total = vpadalq_u16(total, acc);
     }
@@ -74,13 +79,16 @@ void downsample2(const ImageView& src, uint8_t* dst, int dst_stride) {
             vst1_u8(d + x, vrshrn_n_u16(s, 2));  // (s + 2) >> 2
         }
         for (; x < w; ++x)
-            d[x] = static_cast<uint8_t>((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+            d[x] = static_cast<uint8_t>(
+                (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
     }
 }
 
 #else
 
-bool have_neon() { return false; }
+bool have_neon() {
+    return false;
+}
 
 uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {
     return sad_scalar(a, a_stride, b, b_stride, w, h);

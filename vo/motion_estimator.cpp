@@ -90,7 +90,8 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
         out.inliers = k;
         double rr = 0;
         for (int i = 0; i < k; ++i) {
-            const double ex = pairs[i].px - pairs[i].qx - out.dx, ey = pairs[i].py - pairs[i].qy - out.dy;
+            const double ex = pairs[i].px - pairs[i].qx - out.dx,
+                         ey = pairs[i].py - pairs[i].qy - out.dy;
             rr += ex * ex + ey * ey;
         }
         out.rms_px = std::sqrt(rr / k) / m_per_px;
@@ -102,7 +103,8 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
     Rigid r = fit(pairs.data(), use.data(), k);
     for (int round = 0; round < 4; ++round) {
         std::array<double, kMaxPatches> res, sorted;
-        for (int i = 0; i < k; ++i) sorted[i] = res[i] = residual(r, pairs[i]);
+        for (int i = 0; i < k; ++i)
+            sorted[i] = res[i] = residual(r, pairs[i]);
         std::nth_element(sorted.begin(), sorted.begin() + k / 2, sorted.begin() + k);
         const double mad = sorted[k / 2];
         const double limit = std::max(0.25 * m_per_px, 3.0 * 1.4826 * mad);

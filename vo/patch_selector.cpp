@@ -18,7 +18,8 @@ Patch score_patch(const ImageView& img, int x0, int y0, int m, int delta) {
         const uint8_t* c = img.row(y + 1);
         for (int x = x0; x < x0 + m; ++x) {
             // Eq. 5.7 (vertical edges, d/dx) and Eq. 5.6 (horizontal, d/dy).
-            const int gx = (a[x + 1] + 2 * b[x + 1] + c[x + 1]) - (a[x - 1] + 2 * b[x - 1] + c[x - 1]);
+            const int gx =
+                (a[x + 1] + 2 * b[x + 1] + c[x + 1]) - (a[x - 1] + 2 * b[x - 1] + c[x - 1]);
             const int gy = (c[x - 1] + 2 * c[x] + c[x + 1]) - (a[x - 1] + 2 * a[x] + a[x + 1]);
             count += (std::abs(gx) > delta) & (std::abs(gy) > delta);  // Eqs. 5.12-5.15
             sxx += gx * gx;

@@ -11,7 +11,9 @@ namespace {
 constexpr int kMaxPatch = 64;
 constexpr int kMaxRadius = 16;
 
-int round_div2(int v) { return v >= 0 ? (v + 1) / 2 : -((-v + 1) / 2); }
+int round_div2(int v) {
+    return v >= 0 ? (v + 1) / 2 : -((-v + 1) / 2);
+}
 
 bool inside(const ImageView& img, int x, int y, int w, int h) {
     return x >= 0 && y >= 0 && x + w <= img.width && y + h <= img.height;
@@ -73,7 +75,8 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
             const uint8_t* tr = prev.row(y0 + y) + x0;
             for (int x = 0; x < m; ++x) {
                 // Bilinear sample in Q8 intensity, rounded.
-                const int s = (c0[x] * w00 + c0[x + 1] * w10 + c1[x] * w01 + c1[x + 1] * w11 + 128) >> 8;
+                const int s =
+                    (c0[x] * w00 + c0[x + 1] * w10 + c1[x] * w01 + c1[x + 1] * w11 + 128) >> 8;
                 const int e = s - (tr[x] << 8);
                 bx += gx[y * m + x] * e;
                 by += gy[y * m + x] * e;
@@ -88,12 +91,15 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
         const double byn = static_cast<double>(by) - mean_e * static_cast<double>(sgy);
         residual = static_cast<double>(sum_abs) / (256.0 * n);
         // Gradients are x2 and errors x256: the step in Q8 is 2 * H^-1 b.
-        const double step_x = 2.0 * (static_cast<double>(hyy) * bxn - static_cast<double>(hxy) * byn) / det;
-        const double step_y = 2.0 * (static_cast<double>(hxx) * byn - static_cast<double>(hxy) * bxn) / det;
+        const double step_x =
+            2.0 * (static_cast<double>(hyy) * bxn - static_cast<double>(hxy) * byn) / det;
+        const double step_y =
+            2.0 * (static_cast<double>(hxx) * byn - static_cast<double>(hxy) * bxn) / det;
         if (!std::isfinite(step_x) || !std::isfinite(step_y) || std::fabs(step_x) > 512.0 ||
             std::fabs(step_y) > 512.0)
             break;
-        const int sx = static_cast<int>(std::lround(step_x)), sy = static_cast<int>(std::lround(step_y));
+        const int sx = static_cast<int>(std::lround(step_x)),
+                  sy = static_cast<int>(std::lround(step_y));
         u -= sx;
         v -= sy;
         if (std::abs(sx) <= 1 && std::abs(sy) <= 1) {
@@ -114,7 +120,8 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     const int m = p.patch, m1 = m / 2;
     const int r1 = p.coarse_radius < kMaxRadius ? p.coarse_radius : kMaxRadius;
     // Step 1: half resolution, around the prediction.
-    const int pdx = static_cast<int>(std::lround(pred_dx)), pdy = static_cast<int>(std::lround(pred_dy));
+    const int pdx = static_cast<int>(std::lround(pred_dx)),
+              pdy = static_cast<int>(std::lround(pred_dy));
     const int tx1 = patch.x / 2, ty1 = patch.y / 2;
     const int cx1 = tx1 + round_div2(pdx), cy1 = ty1 + round_div2(pdy);
     if (!inside(prev.level1, tx1, ty1, m1, m1) ||

@@ -19,19 +19,19 @@ namespace suelo::vo {
 
 struct TrackerParams {
     int patch = 32;
-    int coarse_radius = 7;        // half-resolution pixels: +/-14 at full resolution
+    int coarse_radius = 7;  // half-resolution pixels: +/-14 at full resolution
     int lk_iterations = 10;
-    double uniqueness = 0.92;     // best SAD must be below this fraction of the runner-up
-    double max_residual = 12.0;   // mean |error| per pixel after alignment, grey levels
+    double uniqueness = 0.92;    // best SAD must be below this fraction of the runner-up
+    double max_residual = 12.0;  // mean |error| per pixel after alignment, grey levels
 };
 
 enum class TrackStatus : uint8_t {
     kOk,
-    kOutOfBounds,   // search window or refinement leaves the image
-    kAmbiguous,     // failed the uniqueness test
-    kNoConvergence, // Lucas-Kanade did not settle or drifted off the SAD optimum
-    kBadResidual,   // aligned, but does not look like the template
-    kDegenerate,    // singular Hessian (no texture)
+    kOutOfBounds,    // search window or refinement leaves the image
+    kAmbiguous,      // failed the uniqueness test
+    kNoConvergence,  // Lucas-Kanade did not settle or drifted off the SAD optimum
+    kBadResidual,    // aligned, but does not look like the template
+    kDegenerate,     // singular Hessian (no texture)
 };
 
 struct Track {

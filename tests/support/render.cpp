@@ -14,7 +14,9 @@ uint32_t hash(int32_t x, int32_t y, uint32_t s) {
     return h;
 }
 
-double smooth(double t) { return t * t * (3.0 - 2.0 * t); }
+double smooth(double t) {
+    return t * t * (3.0 - 2.0 * t);
+}
 
 }  // namespace
 

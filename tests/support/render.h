@@ -12,12 +12,12 @@ namespace suelo::test {
 // Smooth value noise in three octaves on a hashed lattice: deterministic,
 // textured at every scale the tracker looks at, never periodic.
 class FloorTexture {
-public:
+  public:
     explicit FloorTexture(uint32_t seed = 1, double cell_m = 0.0004) : seed_(seed), cell_(cell_m) {}
     // Grey level 0..255 at floor point (X, Y), metres.
     double at(double X, double Y) const;
 
-private:
+  private:
     double octave(double x, double y, uint32_t salt) const;
     uint32_t seed_;
     double cell_;

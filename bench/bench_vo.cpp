@@ -1,0 +1,92 @@
+// VO core throughput on 640x480 frames rendered from the procedural floor
+// (selection + alignment + motion; decode excluded), for suelo's defaults
+// and for the thesis's settings (patch 32, area 60, no min-eigen rule, mean
+// of shifts). Numbers only.
+//   bench_vo [frames]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "tests/support/render.h"
+#include "vo/kernels.h"
+#include "vo/visual_odometry.h"
+
+using namespace suelo;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+void run(const char* name, vo::VoParams params, const std::vector<vo::Image>& frames, int n) {
+    vo::VisualOdometry odo(params, 640, 480);
+    // Time selection and alignment separately on one pair, then the whole.
+    vo::PatchSet ps;
+    auto t0 = Clock::now();
+    const int reps = 200;
+    for (int i = 0; i < reps; ++i) vo::select_patches(frames[0].view(), params.selector, 18, ps);
+    const double sel_ms = ms_since(t0) / reps;
+    int used = 0;
+    t0 = Clock::now();
+    for (int i = 0; i < n; ++i) {
+        const vo::FrameMotion m = odo.process(frames[i % frames.size()].view(), NAN);
+        used += m.inliers;
+    }
+    const double total_ms = ms_since(t0);
+    std::printf("%-22s %7.3f ms/frame  %8.0f frames/s   selection %.3f ms (%d patches)  "
+                "mean inliers %.1f\n",
+                name, total_ms / n, 1000.0 * n / total_ms, sel_ms, ps.count,
+                static_cast<double>(used) / (n - 1));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int n = argc > 1 ? std::atoi(argv[1]) : 400;
+    vo::CameraGeometry cam;
+    cam.fx = cam.fy = 500;
+    cam.cx = 319.5;
+    cam.cy = 239.5;
+    cam.height_m = 0.05;
+    // A forward drive with a slow turn, 1.5 px per frame.
+    test::FloorTexture tex(21, 0.0004);
+    std::vector<vo::Image> frames(40, vo::Image(640, 480));
+    test::Pose2 pose;
+    for (auto& f : frames) {
+        test::render_view(tex, pose, cam, f);
+        pose.x += 1.5e-4 * std::cos(pose.yaw);
+        pose.y += 1.5e-4 * std::sin(pose.yaw);
+        pose.yaw += 0.002;
+    }
+    std::printf("bench_vo: %d frames of 640x480, %s kernels\n", n, vo::have_neon() ? "NEON" : "scalar");
+    // The SAD kernel alone: dispatching version against the scalar reference
+    // (on ARM, NEON against scalar; on x86 both are the compiler's code).
+    {
+        const vo::ImageView a = frames[0].view(), b = frames[1].view();
+        uint32_t acc = 0;
+        auto t0 = Clock::now();
+        for (int i = 0; i < 20000; ++i) acc += vo::sad(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
+        const double fast = ms_since(t0);
+        t0 = Clock::now();
+        for (int i = 0; i < 20000; ++i)
+            acc += vo::sad_scalar(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
+        const double ref = ms_since(t0);
+        std::printf("sad 32x32: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%u]\n",
+                    fast * 1e6 / 20000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 20000,
+                    ref / fast, acc & 1);
+    }
+    vo::VoParams suelo_params;
+    suelo_params.camera = cam;
+    suelo_params.selector.min_eigen = 50.0;
+    run("suelo (se2, min-eig)", suelo_params, frames, n);
+    vo::VoParams thesis = suelo_params;
+    thesis.selector.min_eigen = 0.0;
+    thesis.model = vo::MotionModel::kMean;
+    thesis.predict = false;
+    run("thesis thresholds+mean", thesis, frames, n);
+    return 0;
+}
