@@ -28,7 +28,8 @@ void run(const char* name, vo::VoParams params, const std::vector<vo::Image>& fr
     vo::PatchSet ps;
     auto t0 = Clock::now();
     const int reps = 200;
-    for (int i = 0; i < reps; ++i) vo::select_patches(frames[0].view(), params.selector, 18, ps);
+    for (int i = 0; i < reps; ++i)
+        vo::select_patches(frames[0].view(), params.selector, 18, ps);
     const double sel_ms = ms_since(t0) / reps;
     int used = 0;
     t0 = Clock::now();
@@ -37,10 +38,11 @@ void run(const char* name, vo::VoParams params, const std::vector<vo::Image>& fr
         used += m.inliers;
     }
     const double total_ms = ms_since(t0);
-    std::printf("%-22s %7.3f ms/frame  %8.0f frames/s   selection %.3f ms (%d patches)  "
-                "mean inliers %.1f\n",
-                name, total_ms / n, 1000.0 * n / total_ms, sel_ms, ps.count,
-                static_cast<double>(used) / (n - 1));
+    std::printf(
+        "%-22s %7.3f ms/frame  %8.0f frames/s   selection %.3f ms (%d patches)  "
+        "mean inliers %.1f\n",
+        name, total_ms / n, 1000.0 * n / total_ms, sel_ms, ps.count,
+        static_cast<double>(used) / (n - 1));
 }
 
 }  // namespace
@@ -62,14 +64,16 @@ int main(int argc, char** argv) {
         pose.y += 1.5e-4 * std::sin(pose.yaw);
         pose.yaw += 0.002;
     }
-    std::printf("bench_vo: %d frames of 640x480, %s kernels\n", n, vo::have_neon() ? "NEON" : "scalar");
+    std::printf("bench_vo: %d frames of 640x480, %s kernels\n", n,
+                vo::have_neon() ? "NEON" : "scalar");
     // The SAD kernel alone: dispatching version against the scalar reference
     // (on ARM, NEON against scalar; on x86 both are the compiler's code).
     {
         const vo::ImageView a = frames[0].view(), b = frames[1].view();
         uint32_t acc = 0;
         auto t0 = Clock::now();
-        for (int i = 0; i < 20000; ++i) acc += vo::sad(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
+        for (int i = 0; i < 20000; ++i)
+            acc += vo::sad(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
         const double fast = ms_since(t0);
         t0 = Clock::now();
         for (int i = 0; i < 20000; ++i)

@@ -40,6 +40,7 @@ struct Config {
         int search_area = 60;
         int sobel_threshold = 8;
         int min_edge_pixels = 16;
+        double min_eigen = 50.0;
         double rotation_gate_dps = 3.0;
     } vo;
     struct Imu {

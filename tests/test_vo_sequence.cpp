@@ -24,8 +24,12 @@ void* operator new(size_t n) {
     if (void* p = std::malloc(n ? n : 1)) return p;
     throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, size_t) noexcept {
+    std::free(p);
+}
 
 namespace {
 
@@ -105,7 +109,8 @@ static void test_no_allocation_per_frame(void**) {
         test::render_view(tex, Pose2{i * 3e-4, 0, 0}, params().camera, frames[i]);
     const long before = g_allocations.load();
     int valid = 0;
-    for (int k = 0; k < 30; ++k) valid += odo.process(frames[k % 3].view(), NAN).valid;
+    for (int k = 0; k < 30; ++k)
+        valid += odo.process(frames[k % 3].view(), NAN).valid;
     assert_int_equal(g_allocations.load() - before, 0);
     assert_true(valid >= 20);  // the frames were really processed
 }

@@ -7,8 +7,7 @@
 
 namespace suelo::vo {
 
-VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
-    : params_(params) {
+VisualOdometry::VisualOdometry(const VoParams& params, int width, int height) : params_(params) {
     params_.tracker.patch = params_.selector.patch;
     // Keep room for the full search around every patch.
     margin_ = 2 * params_.tracker.coarse_radius + 4;
@@ -36,7 +35,8 @@ void VisualOdometry::predict_shift(const Patch& p, const FrameMotion& m, double&
 FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
     const int nxt = cur_ ^ 1;
     Image& l0 = level0_[nxt];
-    for (int y = 0; y < l0.height(); ++y) std::memcpy(l0.row(y), frame.row(y), l0.width());
+    for (int y = 0; y < l0.height(); ++y)
+        std::memcpy(l0.row(y), frame.row(y), l0.width());
     downsample2(l0.view(), level1_[nxt].data(), level1_[nxt].width());
 
     FrameMotion motion;

@@ -22,7 +22,7 @@ struct VoParams {
 };
 
 class VisualOdometry {
-public:
+  public:
     VisualOdometry(const VoParams& params, int width, int height);
 
     // Feeds one grey frame (same size as constructed). Returns the motion
@@ -35,7 +35,7 @@ public:
     const std::array<Track, kMaxPatches>& tracks() const { return tracks_; }
     void reset() { have_prev_ = false; }
 
-private:
+  private:
     void predict_shift(const Patch& p, const FrameMotion& m, double& du, double& dv) const;
 
     VoParams params_;
