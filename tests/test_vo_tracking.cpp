@@ -204,6 +204,52 @@ static void test_outliers_are_rejected(void**) {
     assert_true(std::fabs(fm.dyaw) < 1e-9);
 }
 
+static void test_distortion_round_trip_and_motion(void**) {
+    CameraGeometry cam;
+    cam.fx = cam.fy = 420;
+    cam.cx = 319.5;
+    cam.cy = 239.5;
+    cam.height_m = 0.055;
+    cam.k1 = -0.06;
+    cam.k2 = 0.01;
+    cam.p1 = 0.001;
+    cam.p2 = -0.0005;
+    for (double u : {0.0, 100.0, 319.5, 639.0})
+        for (double v : {0.0, 239.5, 479.0}) {
+            double ud, vd, uu, vu;
+            distort_pixel(cam, u, v, ud, vd);
+            undistort_pixel(cam, ud, vd, uu, vu);
+            assert_true(std::fabs(uu - u) < 1e-6 && std::fabs(vu - v) < 1e-6);
+        }
+    double ud, vd;
+    distort_pixel(cam, 0.0, 0.0, ud, vd);
+    assert_true(ud > 1.0 && vd > 1.0);  // barrel: corners pulled inwards
+    // A 2 px forward motion seen through the lens: tracks measured in the
+    // distorted image, motion recovered exactly once undistorted.
+    Patch patches[9];
+    Track tracks[9];
+    for (int i = 0; i < 9; ++i) {
+        patches[i].x = 40 + (i % 3) * 250;
+        patches[i].y = 40 + (i / 3) * 180;
+        const double u = patches[i].x + 15.5, v = patches[i].y + 15.5;
+        double uu, vu, u2, v2;
+        undistort_pixel(cam, u, v, uu, vu);
+        distort_pixel(cam, uu, vu + 2.0, u2, v2);
+        tracks[i].status = TrackStatus::kOk;
+        tracks[i].dx = u2 - u;
+        tracks[i].dy = v2 - v;
+    }
+    const FrameMotion fm = estimate_motion(patches, tracks, 9, 32, cam, MotionModel::kSe2);
+    const double mpp = cam.height_m / cam.fx;
+    assert_true(fm.valid);
+    assert_int_equal(fm.inliers, 9);
+    assert_true(std::fabs(fm.dx - 2.0 * mpp) < 1e-9);
+    assert_true(std::fabs(fm.dy) < 1e-9);
+    cam.k1 = cam.k2 = cam.p1 = cam.p2 = 0;  // ignoring the lens: biased
+    const FrameMotion naive = estimate_motion(patches, tracks, 9, 32, cam, MotionModel::kSe2);
+    assert_true(std::fabs(naive.dx - 2.0 * mpp) > 0.01 * mpp);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_selection_thesis_rule_and_min_eigen),
@@ -212,6 +258,7 @@ int main() {
         cmocka_unit_test(test_brightness_change_does_not_bias_alignment),
         cmocka_unit_test(test_large_motion_needs_the_prediction),
         cmocka_unit_test(test_outliers_are_rejected),
+        cmocka_unit_test(test_distortion_round_trip_and_motion),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

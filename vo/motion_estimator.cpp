@@ -57,6 +57,29 @@ double residual(const Rigid& r, const Pair& p) {
 
 }  // namespace
 
+void distort_pixel(const CameraGeometry& c, double u, double v, double& ud, double& vd) {
+    const double x = (u - c.cx) / c.fx, y = (v - c.cy) / c.fy;
+    const double r2 = x * x + y * y, radial = 1.0 + r2 * (c.k1 + r2 * c.k2);
+    const double xd = x * radial + 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x);
+    const double yd = y * radial + c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y;
+    ud = xd * c.fx + c.cx;
+    vd = yd * c.fy + c.cy;
+}
+
+void undistort_pixel(const CameraGeometry& c, double u, double v, double& uu, double& vu) {
+    const double xd = (u - c.cx) / c.fx, yd = (v - c.cy) / c.fy;
+    double x = xd, y = yd;
+    for (int i = 0; i < 20; ++i) {
+        const double r2 = x * x + y * y, radial = 1.0 + r2 * (c.k1 + r2 * c.k2);
+        const double dx = 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x);
+        const double dy = c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y;
+        x = (xd - dx) / radial;
+        y = (yd - dy) / radial;
+    }
+    uu = x * c.fx + c.cx;
+    vu = y * c.fy + c.cy;
+}
+
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int m,
                             const CameraGeometry& cam, MotionModel model) {
     FrameMotion out;
@@ -67,9 +90,14 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
     int k = 0;
     for (int i = 0; i < n && k < kMaxPatches; ++i) {
         if (tracks[i].status != TrackStatus::kOk) continue;
-        const double u = patches[i].x + half, v = patches[i].y + half;
-        pairs[k] = Pair{-(v - cam.cy) * ky, -(u - cam.cx) * kx, -(v + tracks[i].dy - cam.cy) * ky,
-                        -(u + tracks[i].dx - cam.cx) * kx};
+        double u = patches[i].x + half, v = patches[i].y + half;
+        double u2 = u + tracks[i].dx, v2 = v + tracks[i].dy;
+        if (cam.distorted()) {
+            undistort_pixel(cam, u, v, u, v);
+            undistort_pixel(cam, u2, v2, u2, v2);
+        }
+        pairs[k] =
+            Pair{-(v - cam.cy) * ky, -(u - cam.cx) * kx, -(v2 - cam.cy) * ky, -(u2 - cam.cx) * kx};
         use[k] = true;
         ++k;
     }

@@ -21,7 +21,16 @@ struct CameraGeometry {
     double fx = 500.0, fy = 500.0;  // focal lengths, px
     double cx = 319.5, cy = 239.5;  // principal point, px
     double height_m = 0.05;         // optical centre above the floor
+    // Radial-tangential distortion (OpenCV / EuRoC "radial-tangential").
+    double k1 = 0.0, k2 = 0.0, p1 = 0.0, p2 = 0.0;
+    bool distorted() const { return k1 != 0.0 || k2 != 0.0 || p1 != 0.0 || p2 != 0.0; }
 };
+
+// Pixel (u, v) of the distorted image -> ideal pinhole pixel (fixed-point
+// iteration of the inverse model, converged to < 1e-6 px for |k1| < 0.3).
+void undistort_pixel(const CameraGeometry& cam, double u, double v, double& uu, double& vu);
+// The forward model, ideal -> distorted pixel (for tests and rendering).
+void distort_pixel(const CameraGeometry& cam, double u, double v, double& ud, double& vd);
 
 enum class MotionModel { kSe2, kMean };
 
