@@ -1,5 +1,6 @@
 // Patch selection, alignment and motion on frames rendered from a procedural
 // floor with known motion between them.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -250,6 +251,36 @@ static void test_distortion_round_trip_and_motion(void**) {
     assert_true(std::fabs(naive.dx - 2.0 * mpp) > 0.01 * mpp);
 }
 
+static void test_camera_model_mapping(void**) {
+    CameraGeometry cam;
+    cam.fx = cam.fy = 420;
+    cam.cx = 319.5;
+    cam.cy = 239.5;
+    cam.height_m = 0.055;
+    double X, Y;
+    // Default mounting: image up = forward, image right = right.
+    assert_true(pixel_to_floor(cam, 319.5, 239.5 - 42.0, X, Y));
+    assert_true(std::fabs(X - 0.0055) < 1e-12 && std::fabs(Y) < 1e-12);
+    assert_true(pixel_to_floor(cam, 319.5 + 42.0, 239.5, X, Y));
+    assert_true(std::fabs(X) < 1e-12 && std::fabs(Y + 0.0055) < 1e-12);
+    // A camera turned 90 degrees (image up = robot left), 2 cm ahead of the
+    // rotation axis, with distortion: the two mappings invert each other.
+    const double R[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
+    std::copy(R, R + 9, cam.R_bc);
+    cam.t_bc[0] = 0.02;
+    assert_true(pixel_to_floor(cam, 319.5, 239.5 - 42.0, X, Y));
+    assert_true(std::fabs(X - 0.02) < 1e-12 && std::fabs(Y - 0.0055) < 1e-12);
+    cam.k1 = -0.06;
+    cam.k2 = 0.01;
+    for (double u : {5.0, 320.0, 630.0})
+        for (double v : {5.0, 240.0, 470.0}) {
+            double u2, v2;
+            assert_true(pixel_to_floor(cam, u, v, X, Y));
+            assert_true(floor_to_pixel(cam, X, Y, u2, v2));
+            assert_true(std::fabs(u2 - u) < 1e-6 && std::fabs(v2 - v) < 1e-6);
+        }
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_selection_thesis_rule_and_min_eigen),
@@ -259,6 +290,7 @@ int main() {
         cmocka_unit_test(test_large_motion_needs_the_prediction),
         cmocka_unit_test(test_outliers_are_rejected),
         cmocka_unit_test(test_distortion_round_trip_and_motion),
+        cmocka_unit_test(test_camera_model_mapping),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

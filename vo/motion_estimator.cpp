@@ -57,53 +57,26 @@ double residual(const Rigid& r, const Pair& p) {
 
 }  // namespace
 
-void distort_pixel(const CameraGeometry& c, double u, double v, double& ud, double& vd) {
-    const double x = (u - c.cx) / c.fx, y = (v - c.cy) / c.fy;
-    const double r2 = x * x + y * y, radial = 1.0 + r2 * (c.k1 + r2 * c.k2);
-    const double xd = x * radial + 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x);
-    const double yd = y * radial + c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y;
-    ud = xd * c.fx + c.cx;
-    vd = yd * c.fy + c.cy;
-}
-
-void undistort_pixel(const CameraGeometry& c, double u, double v, double& uu, double& vu) {
-    const double xd = (u - c.cx) / c.fx, yd = (v - c.cy) / c.fy;
-    double x = xd, y = yd;
-    for (int i = 0; i < 20; ++i) {
-        const double r2 = x * x + y * y, radial = 1.0 + r2 * (c.k1 + r2 * c.k2);
-        const double dx = 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x);
-        const double dy = c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y;
-        x = (xd - dx) / radial;
-        y = (yd - dy) / radial;
-    }
-    uu = x * c.fx + c.cx;
-    vu = y * c.fy + c.cy;
-}
-
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int m,
                             const CameraGeometry& cam, MotionModel model) {
     FrameMotion out;
     std::array<Pair, kMaxPatches> pairs;
     std::array<bool, kMaxPatches> use{};
-    const double kx = cam.height_m / cam.fx, ky = cam.height_m / cam.fy;
     const double half = (m - 1) / 2.0;
     int k = 0;
     for (int i = 0; i < n && k < kMaxPatches; ++i) {
         if (tracks[i].status != TrackStatus::kOk) continue;
-        double u = patches[i].x + half, v = patches[i].y + half;
-        double u2 = u + tracks[i].dx, v2 = v + tracks[i].dy;
-        if (cam.distorted()) {
-            undistort_pixel(cam, u, v, u, v);
-            undistort_pixel(cam, u2, v2, u2, v2);
-        }
-        pairs[k] =
-            Pair{-(v - cam.cy) * ky, -(u - cam.cx) * kx, -(v2 - cam.cy) * ky, -(u2 - cam.cx) * kx};
+        const double u = patches[i].x + half, v = patches[i].y + half;
+        Pair& pr = pairs[k];
+        if (!pixel_to_floor(cam, u, v, pr.px, pr.py) ||
+            !pixel_to_floor(cam, u + tracks[i].dx, v + tracks[i].dy, pr.qx, pr.qy))
+            continue;
         use[k] = true;
         ++k;
     }
     out.tracked = k;
     if (k == 0) return out;
-    const double m_per_px = 0.5 * (kx + ky);
+    const double m_per_px = cam.metres_per_pixel();
 
     if (model == MotionModel::kMean) {
         // Eq. 5.20: t = mean of the shifts; a pure translation moves every

@@ -1,9 +1,7 @@
 // Robot motion between two frames from the patch shifts.
 //
-// Patch centres are mapped from pixels to the floor plane in the robot's
-// body frame (x forward, y left, metres): the camera looks straight down
-// from height h on the rotation axis, image up = forward, image right =
-// right, so X = -(v - cy) h / fy and Y = -(u - cx) h / fx. A floor point P
+// Patch centres (and their tracked positions) are mapped from pixels to the
+// floor plane in the robot's body frame (camera_model.h). A floor point P
 // seen in the previous frame is seen at Q = R(-theta) (P - t) after the robot
 // moved by (t, theta); the fit finds that rigid motion.
 //
@@ -12,25 +10,11 @@
 //  - kMean: the thesis's mean of the shifts (Eq. 5.20), no rotation.
 #pragma once
 
+#include "vo/camera_model.h"
 #include "vo/patch_selector.h"
 #include "vo/patch_tracker.h"
 
 namespace suelo::vo {
-
-struct CameraGeometry {
-    double fx = 500.0, fy = 500.0;  // focal lengths, px
-    double cx = 319.5, cy = 239.5;  // principal point, px
-    double height_m = 0.05;         // optical centre above the floor
-    // Radial-tangential distortion (OpenCV / EuRoC "radial-tangential").
-    double k1 = 0.0, k2 = 0.0, p1 = 0.0, p2 = 0.0;
-    bool distorted() const { return k1 != 0.0 || k2 != 0.0 || p1 != 0.0 || p2 != 0.0; }
-};
-
-// Pixel (u, v) of the distorted image -> ideal pinhole pixel (fixed-point
-// iteration of the inverse model, converged to < 1e-6 px for |k1| < 0.3).
-void undistort_pixel(const CameraGeometry& cam, double u, double v, double& uu, double& vu);
-// The forward model, ideal -> distorted pixel (for tests and rendering).
-void distort_pixel(const CameraGeometry& cam, double u, double v, double& ud, double& vd);
 
 enum class MotionModel { kSe2, kMean };
 

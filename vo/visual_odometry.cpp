@@ -22,12 +22,13 @@ void VisualOdometry::predict_shift(const Patch& p, const FrameMotion& m, double&
     const CameraGeometry& c = params_.camera;
     const double half = (params_.selector.patch - 1) / 2.0;
     const double u = p.x + half, v = p.y + half;
-    const double X = -(v - c.cy) * c.height_m / c.fy, Y = -(u - c.cx) * c.height_m / c.fx;
+    double X = 0, Y = 0, u2 = u, v2 = v;
+    du = dv = 0;
+    if (!pixel_to_floor(c, u, v, X, Y)) return;
     // Q = R(-dyaw) (P - t)
     const double cs = std::cos(m.dyaw), sn = std::sin(m.dyaw);
     const double px = X - m.dx, py = Y - m.dy;
-    const double qx = cs * px + sn * py, qy = -sn * px + cs * py;
-    const double u2 = -qy * c.fx / c.height_m + c.cx, v2 = -qx * c.fy / c.height_m + c.cy;
+    if (!floor_to_pixel(c, cs * px + sn * py, -sn * px + cs * py, u2, v2)) return;
     du = u2 - u;
     dv = v2 - v;
 }

@@ -44,8 +44,8 @@ void render_view(const FloorTexture& tex, const Pose2& pose, const vo::CameraGeo
         uint8_t* row = out.row(v);
         for (int u = 0; u < out.width(); ++u) {
             // Pixel -> body frame (x forward, y left) -> world.
-            const double bx = -(v - cam.cy) * cam.height_m / cam.fy;
-            const double by = -(u - cam.cx) * cam.height_m / cam.fx;
+            double bx = 0, by = 0;
+            vo::pixel_to_floor(cam, u, v, bx, by);
             const double wx = pose.x + c * bx - s * by;
             const double wy = pose.y + s * bx + c * by;
             double g = tex.at(wx, wy) + brightness;
