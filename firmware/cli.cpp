@@ -9,6 +9,7 @@
 
 #include "firmware/config.h"
 #include "firmware/log.h"
+#include "firmware/replay_runner.h"
 
 namespace suelo {
 namespace {
@@ -71,7 +72,7 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
     opterr = 0;
     for (;;) {
         int idx = 0;
-        const int ch = getopt_long(argc, argv, "+:hc:", kLong, &idx);
+        const int ch = getopt_long(argc, argv, ":hc:", kLong, &idx);
         if (ch == -1) break;
         if (ch == 'h') {
             print_help(c);
@@ -148,7 +149,16 @@ int cmd_replay(int argc, char** argv, const Command& c) {
     if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
-    return not_in_this_build(c, "dataset replay");
+    ReplayOptions ro;
+    ro.dataset = o.positional[0];
+    ro.trajectory = o.trajectory;
+    ro.realtime = o.realtime;
+    ro.vision_only = o.vision_only;
+    ReplaySummary sum;
+    if (run_replay(ro, cfg, sum) != 0) return kExitFailure;
+    print_replay_summary(sum, stdout);
+    std::printf("trajectory    %s\n", o.trajectory);
+    return kExitOk;
 }
 
 int cmd_sim(int argc, char** argv, const Command& c) {

@@ -1,0 +1,166 @@
+#include "firmware/pipeline.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "firmware/log.h"
+
+namespace suelo {
+
+Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall,
+                   hal::Camera& camera, hal::ImuSource* imu, PoseSink& sink)
+    : params_(params),
+      clock_(clock),
+      wall_(wall),
+      camera_(camera),
+      imu_(params.use_imu ? imu : nullptr),
+      sink_(sink),
+      decoder_(params.width, params.height),
+      grey_(params.width, params.height),
+      vo_(params.vo, params.width, params.height),
+      gyro_(params.calibration_samples) {}
+
+void Pipeline::add_loops(Scheduler& sched) {
+    LoopSpec imu;
+    imu.name = "imu";
+    imu.period = 10 * hal::kNsPerMs;
+    imu.fifo_priority = 80;
+    sched.add(imu, imu_task_);
+    LoopSpec frame;
+    frame.name = "frame";
+    frame.kind = LoopKind::kEvent;
+    frame.period = 11 * hal::kNsPerMs;
+    frame.fifo_priority = 70;
+    sched.add(frame, frame_task_);
+    LoopSpec out;
+    out.name = "output";
+    out.period = 50 * hal::kNsPerMs;
+    sched.add(out, output_task_);
+}
+
+bool Pipeline::ImuTask::run(hal::TimeNs) {
+    if (!p_.imu_) return true;
+    hal::ImuSample s;
+    while (p_.imu_->poll(s) > 0) p_.imu_ring_.push(s);  // a full ring counts the drop
+    return true;
+}
+
+bool Pipeline::FrameTask::run(hal::TimeNs wait) {
+    bool any = false;
+    for (;;) {
+        hal::Frame f;
+        const int r = p_.camera_.dequeue(f, any ? 0 : wait);
+        if (r == -EAGAIN) break;
+        if (r == -ENODATA) {
+            p_.finished_.store(true);
+            break;
+        }
+        any = true;
+        if (r < 0) {
+            p_.skipped_.fetch_add(1, std::memory_order_relaxed);
+            std::snprintf(p_.skip_reason_, sizeof p_.skip_reason_, "camera: %s", std::strerror(-r));
+            LOG_WARN_RL("frame", "frame skipped: %s", std::strerror(-r));
+            continue;
+        }
+        p_.process_frame(f);
+        p_.camera_.requeue(f);
+    }
+    return any;
+}
+
+bool Pipeline::OutputTask::run(hal::TimeNs) {
+    fusion::PoseSample s;
+    while (p_.pose_ring_.pop(s)) p_.sink_.write(s);
+    return true;
+}
+
+void Pipeline::flush() {
+    fusion::PoseSample s;
+    while (pose_ring_.pop(s)) sink_.write(s);
+}
+
+void Pipeline::process_frame(const hal::Frame& f) {
+    // Gyro samples up to now (the IMU loop runs ahead of the frames).
+    hal::ImuSample s;
+    while (imu_ring_.pop(s)) {
+        gyro_.add(s.t, s.gyro[2]);
+        imu_samples_.fetch_add(1, std::memory_order_relaxed);
+    }
+
+    const hal::TimeNs t0 = wall_.now();
+    int r = 0;
+    if (f.format == hal::PixelFormat::kMjpeg) {
+        r = decoder_.decode(f.data, f.bytes, grey_.data());
+    } else if (f.format == hal::PixelFormat::kGrey8 && f.width == params_.width &&
+               f.height == params_.height) {
+        for (int y = 0; y < params_.height; ++y)
+            std::memcpy(grey_.row(y), f.data + static_cast<size_t>(y) * f.stride, params_.width);
+    } else {
+        r = -EINVAL;
+    }
+    const hal::TimeNs t1 = wall_.now();
+    decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
+    if (r < 0) {
+        skipped_.fetch_add(1, std::memory_order_relaxed);
+        std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence,
+                      decoder_.last_error());
+        LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, decoder_.last_error());
+        return;
+    }
+
+    double gyro_yaw = 0.0;
+    const bool have_gyro = imu_ && gyro_.yaw_at(f.timestamp, gyro_yaw);
+    const double gyro_dyaw = have_gyro && have_prev_yaw_ ? gyro_yaw - prev_gyro_yaw_ : NAN;
+    const vo::FrameMotion m = vo_.process(grey_.view(), gyro_dyaw);
+    frames_.fetch_add(1, std::memory_order_relaxed);
+
+    if (have_prev_frame_) {
+        double dyaw = 0.0, dx = m.dx, dy = m.dy;
+        bool valid = m.valid;
+        if (params_.heading == HeadingSource::kGyro && !std::isnan(gyro_dyaw)) {
+            dyaw = gyro_dyaw;
+        } else if (m.valid) {
+            dyaw = m.dyaw;
+        }
+        if (!m.valid) {
+            invalid_.fetch_add(1, std::memory_order_relaxed);
+            dx = dy = 0.0;
+        }
+        if (params_.vo.model == vo::MotionModel::kMean && !std::isnan(gyro_dyaw)) {
+            // Sec. 5.4: no translation while turning faster than the gate.
+            const double dt = 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t);
+            if (dt > 0 && std::fabs(gyro_dyaw / dt) * 180.0 / M_PI > params_.rotation_gate_dps) {
+                dx = dy = 0.0;
+                gated_.fetch_add(1, std::memory_order_relaxed);
+            }
+        }
+        pose_.apply(f.timestamp, dx, dy, dyaw, m.inliers, valid);
+    } else {
+        pose_.start(f.timestamp);
+    }
+    have_prev_frame_ = true;
+    if (have_gyro) {
+        prev_gyro_yaw_ = gyro_yaw;
+        have_prev_yaw_ = true;
+    }
+    vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);
+    pose_ring_.push(pose_.pose());
+}
+
+PipelineStats Pipeline::stats() const {
+    PipelineStats s;
+    s.frames = frames_.load();
+    s.skipped = skipped_.load();
+    s.invalid_motion = invalid_.load();
+    s.gated = gated_.load();
+    s.imu_samples = imu_samples_.load();
+    s.imu_dropped = imu_ring_.dropped();
+    s.pose_dropped = pose_ring_.dropped();
+    s.decode_ns = decode_ns_.load();
+    s.vo_ns = vo_ns_.load();
+    return s;
+}
+
+}  // namespace suelo

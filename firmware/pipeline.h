@@ -1,0 +1,117 @@
+// The odometry pipeline as the scheduler runs it, the same on the robot,
+// in replay and in the simulator:
+//   IMU loop (periodic)   ImuSource -> imu ring
+//   frame loop (event)    Camera -> MJPEG decode -> VO (gyro yaw as the
+//                         prediction hint) -> heading + pose -> pose ring
+//   output loop (periodic) pose ring -> PoseSink (trajectory file, telemetry)
+// Loops talk only through the SPSC rings, so each may run on its own
+// thread. Everything is allocated in the constructor.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "drivers/mjpeg_decoder.h"
+#include "firmware/ring.h"
+#include "firmware/scheduler.h"
+#include "fusion/gyro_yaw.h"
+#include "fusion/planar_pose.h"
+#include "hal/camera.h"
+#include "hal/imu_sample.h"
+#include "vo/visual_odometry.h"
+
+namespace suelo {
+
+enum class HeadingSource {
+    kVision,  // the SE(2) fit's rotation (no IMU needed)
+    kGyro,    // integrated gyro z (the thesis's choice, Sec. 5.4)
+};
+
+struct PipelineParams {
+    vo::VoParams vo;
+    int width = 640, height = 480;
+    HeadingSource heading = HeadingSource::kVision;
+    bool use_imu = true;          // false: vision only, IMU samples ignored
+    int calibration_samples = 200;
+    double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
+};
+
+class PoseSink {
+public:
+    virtual ~PoseSink() = default;
+    virtual void write(const fusion::PoseSample& pose) = 0;
+};
+
+struct PipelineStats {
+    uint64_t frames = 0;         // frames that went through VO
+    uint64_t skipped = 0;        // unreadable or undecodable frames
+    uint64_t invalid_motion = 0; // frames whose motion could not be estimated
+    uint64_t gated = 0;          // mean model: translation dropped while turning
+    uint64_t imu_samples = 0;
+    uint64_t imu_dropped = 0;
+    uint64_t pose_dropped = 0;
+    int64_t decode_ns = 0;       // wall time in the decoder
+    int64_t vo_ns = 0;           // wall time in VO + fusion
+};
+
+class Pipeline {
+public:
+    Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall,
+             hal::Camera& camera, hal::ImuSource* imu, PoseSink& sink);
+
+    // Adds the three loops to a scheduler (before it starts).
+    void add_loops(Scheduler& sched);
+    // True once the camera reported the end of its stream.
+    bool finished() const { return finished_.load(); }
+    // Writes out whatever poses are still in the ring (after the loops stop).
+    void flush();
+    PipelineStats stats() const;
+    const drivers::MjpegDecoder& decoder() const { return decoder_; }
+    const char* last_skip_reason() const { return skip_reason_; }
+
+private:
+    struct ImuTask : LoopTask {
+        explicit ImuTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs) override;
+        Pipeline& p_;
+    };
+    struct FrameTask : LoopTask {
+        explicit FrameTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs wait) override;
+        Pipeline& p_;
+    };
+    struct OutputTask : LoopTask {
+        explicit OutputTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs) override;
+        Pipeline& p_;
+    };
+
+    void process_frame(const hal::Frame& f);
+
+    PipelineParams params_;
+    hal::Clock& clock_;
+    hal::Clock& wall_;
+    hal::Camera& camera_;
+    hal::ImuSource* imu_;
+    PoseSink& sink_;
+    drivers::MjpegDecoder decoder_;
+    vo::Image grey_;
+    vo::VisualOdometry vo_;
+    fusion::GyroYaw gyro_;
+    fusion::PlanarPose pose_;
+    SpscRing<hal::ImuSample, 512> imu_ring_;
+    SpscRing<fusion::PoseSample, 1024> pose_ring_;
+    ImuTask imu_task_{*this};
+    FrameTask frame_task_{*this};
+    OutputTask output_task_{*this};
+    std::atomic<bool> finished_{false};
+    bool have_prev_frame_ = false;
+    bool have_prev_yaw_ = false;
+    double prev_gyro_yaw_ = 0.0;
+    // Frame-loop counters (read by others through stats()).
+    std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0};
+    std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
+    char skip_reason_[256] = "";
+};
+
+}  // namespace suelo

@@ -1,0 +1,154 @@
+#include "firmware/replay_runner.h"
+
+#include <cerrno>
+#include <cstring>
+
+#include "firmware/pipeline.h"
+#include "hal/linux/clock_linux.h"
+#include "hal/replay/euroc_dataset.h"
+#include "hal/replay/replay_devices.h"
+
+namespace suelo {
+namespace {
+
+class TumWriter final : public PoseSink {
+public:
+    explicit TumWriter(FILE* f) : f_(f) {}
+    void write(const fusion::PoseSample& p) override {
+        std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * static_cast<double>(p.t),
+                     p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+        ++written;
+    }
+    uint64_t written = 0;
+
+private:
+    FILE* f_;
+};
+
+PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool vision_only) {
+    PipelineParams p;
+    p.width = ds.width;
+    p.height = ds.height;
+    p.vo.camera = ds.camera;
+    p.vo.selector.patch = cfg.vo.patch_size;
+    p.vo.selector.area = cfg.vo.search_area;
+    p.vo.selector.sobel_threshold = cfg.vo.sobel_threshold;
+    p.vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
+    p.vo.selector.min_eigen = cfg.vo.min_eigen;
+    p.vo.tracker.patch = cfg.vo.patch_size;
+    // The search area's slack, (n - m) / 2 at full resolution, searched at half.
+    p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
+    p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
+    p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
+    p.calibration_samples = cfg.imu.calibration_samples;
+    p.use_imu = !vision_only && !ds.imu.empty();
+    p.heading = (cfg.fusion.mode == "thesis" && p.use_imu) ? HeadingSource::kGyro
+                                                           : HeadingSource::kVision;
+    return p;
+}
+
+}  // namespace
+
+int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
+    hal::EurocDataset ds;
+    std::string error;
+    if (!hal::load_euroc(opt.dataset, ds, error)) {
+        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
+        return 1;
+    }
+    const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
+    for (size_t i = 0; i < shown; ++i) std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
+    if (ds.problems.size() > shown)
+        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n", ds.problems.size() - shown);
+    FILE* out = std::fopen(opt.trajectory.c_str(), "w");
+    if (!out) {
+        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
+                     std::strerror(errno));
+        return 1;
+    }
+    std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
+
+    const PipelineParams params = params_from(cfg, ds, opt.vision_only);
+    hal::LinuxClock wall;
+    hal::TimeNs start = ds.frames.front().t;
+    if (!ds.imu.empty() && ds.imu.front().t < start) start = ds.imu.front().t;
+    start -= 1;
+    const hal::TimeNs end = ds.frames.back().t;
+
+    hal::ReplayClock replay_clock(start);
+    hal::OffsetClock real_clock(wall, start);
+    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : replay_clock;
+    hal::ReplayCamera camera(ds, clock);
+    hal::ReplayImu imu(ds, clock);
+    TumWriter writer(out);
+    Pipeline pipeline(params, clock, wall, camera, &imu, writer);
+    Scheduler sched(clock);
+    pipeline.add_loops(sched);
+    camera.start();
+
+    const hal::TimeNs wall0 = wall.now();
+    int last_decile = 0;
+    auto progress = [&] {
+        const int decile = static_cast<int>(10 * camera.next_index() / ds.frames.size());
+        if (!opt.quiet && decile > last_decile) {
+            last_decile = decile;
+            std::fprintf(stderr, "suelo replay: %3d%% (%zu/%zu frames)\n", decile * 10,
+                         camera.next_index(), ds.frames.size());
+        }
+    };
+    if (opt.realtime) {
+        sched.start(cfg.scheduler.lock_memory);
+        while (!pipeline.finished()) {
+            wall.sleep_until(wall.now() + 200 * hal::kNsPerMs);
+            progress();
+        }
+        sched.stop();
+    } else {
+        while (!pipeline.finished() && clock.now() <= end + hal::kNsPerSec) {
+            sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+            progress();
+        }
+    }
+    pipeline.flush();
+    camera.stop();
+    const bool write_ok = std::fflush(out) == 0 && !std::ferror(out);
+    std::fclose(out);
+    if (!write_ok) {
+        std::fprintf(stderr, "suelo replay: %s: write failed\n", opt.trajectory.c_str());
+        return 1;
+    }
+
+    const PipelineStats st = pipeline.stats();
+    sum.frames_in_dataset = ds.frames.size();
+    sum.frames = st.frames;
+    sum.skipped = st.skipped;
+    sum.invalid_motion = st.invalid_motion;
+    sum.bad_rows = ds.skipped_rows;
+    sum.wall_s = 1e-9 * static_cast<double>(wall.now() - wall0);
+    sum.recording_s = 1e-9 * static_cast<double>(end - ds.frames.front().t);
+    sum.fps = sum.wall_s > 0 ? static_cast<double>(st.frames + st.skipped) / sum.wall_s : 0;
+    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * sum.wall_s / sum.recording_s : 0;
+    const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
+    sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
+    sum.vo_ms = st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+    if (st.skipped > 0)
+        std::fprintf(stderr, "suelo replay: last skipped frame: %s\n", pipeline.last_skip_reason());
+    return 0;
+}
+
+void print_replay_summary(const ReplaySummary& s, FILE* out) {
+    std::fprintf(out,
+                 "frames        %llu of %llu (skipped %llu, no motion %llu, bad index rows %llu)\n"
+                 "time          %.2f s for %.2f s of recording\n"
+                 "frames/s      %.1f (thesis Eq. 6.2)\n"
+                 "realtime      %.2f %% (thesis Eq. 6.3: processing / recording time)\n"
+                 "ms/frame      decode %.3f, vo %.3f\n",
+                 static_cast<unsigned long long>(s.frames),
+                 static_cast<unsigned long long>(s.frames_in_dataset),
+                 static_cast<unsigned long long>(s.skipped),
+                 static_cast<unsigned long long>(s.invalid_motion),
+                 static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
+                 s.realtime_ratio, s.decode_ms, s.vo_ms);
+}
+
+}  // namespace suelo

@@ -1,0 +1,41 @@
+// `suelo replay`: the pipeline on a recorded dataset, as fast as possible on
+// the inline scheduler and a replay clock (deterministic: same input, same
+// output, bit for bit), or in real time on threads.
+#pragma once
+
+#include <cstdio>
+#include <string>
+
+#include "firmware/config.h"
+
+namespace suelo {
+
+struct ReplayOptions {
+    std::string dataset;
+    std::string trajectory;  // TUM output
+    bool realtime = false;
+    bool vision_only = false;
+    bool quiet = false;      // no progress lines
+};
+
+struct ReplaySummary {
+    uint64_t frames_in_dataset = 0;
+    uint64_t frames = 0;
+    uint64_t skipped = 0;
+    uint64_t invalid_motion = 0;
+    uint64_t bad_rows = 0;
+    double wall_s = 0;
+    double recording_s = 0;
+    double fps = 0;            // thesis Eq. 6.2
+    double realtime_ratio = 0; // thesis Eq. 6.3, percent
+    double decode_ms = 0;      // per frame
+    double vo_ms = 0;          // per frame
+};
+
+// Returns 0 on success, 1 when the dataset or output cannot be used (the
+// reason is printed to stderr).
+int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& summary);
+
+void print_replay_summary(const ReplaySummary& s, FILE* out);
+
+}  // namespace suelo

@@ -1,0 +1,38 @@
+// Pose composition (thesis Sec. 5.4, Eq. 5.45) for a robot on a floor:
+// rotation from the heading source, translation accumulated from the
+// vision increments rotated into the world frame (world = start pose, x
+// forward at start, z up). Carries a quality figure (inliers of the last
+// increment, count of frames without a valid increment).
+#pragma once
+
+#include <cstdint>
+
+#include "hal/clock.h"
+
+namespace suelo::fusion {
+
+struct PoseSample {
+    hal::TimeNs t = 0;
+    double x = 0, y = 0, z = 0;  // metres, world
+    double yaw = 0;              // rad
+    double qx = 0, qy = 0, qz = 0, qw = 1;
+    int inliers = 0;
+    bool valid_increment = false;
+};
+
+class PlanarPose {
+public:
+    // The first frame: the pose is the origin at time t.
+    void start(hal::TimeNs t) { pose_.t = t; }
+    // Applies one frame's increment: translation (dx, dy) in the previous
+    // body frame and the heading change dyaw (an exact SE(2) composition).
+    void apply(hal::TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid);
+    const PoseSample& pose() const { return pose_; }
+    uint64_t invalid_increments() const { return invalid_; }
+
+private:
+    PoseSample pose_;
+    uint64_t invalid_ = 0;
+};
+
+}  // namespace suelo::fusion
