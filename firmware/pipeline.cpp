@@ -20,7 +20,8 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       decoder_(params.width, params.height),
       grey_(params.width, params.height),
       vo_(params.vo, params.width, params.height),
-      gyro_(params.calibration_samples) {}
+      gyro_(params.calibration_samples),
+      heading_(params.heading_fusion) {}
 
 void Pipeline::add_loops(Scheduler& sched) {
     LoopSpec imu;
@@ -117,12 +118,21 @@ void Pipeline::process_frame(const hal::Frame& f) {
     frames_.fetch_add(1, std::memory_order_relaxed);
 
     if (have_prev_frame_) {
-        double dyaw = 0.0, dx = m.dx, dy = m.dy;
-        bool valid = m.valid;
-        if (params_.heading == HeadingSource::kGyro && !std::isnan(gyro_dyaw)) {
-            dyaw = gyro_dyaw;
-        } else if (m.valid) {
-            dyaw = m.dyaw;
+        double dx = m.dx, dy = m.dy;
+        const bool valid = m.valid;
+        const bool has_gyro = !std::isnan(gyro_dyaw);
+        const double dt = 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t);
+        double dyaw = 0.0;
+        switch (params_.heading) {
+            case HeadingSource::kFused:
+                dyaw = heading_.step(dt, has_gyro, gyro_dyaw, m.valid, m.dyaw);
+                break;
+            case HeadingSource::kGyro:
+                dyaw = has_gyro ? gyro_dyaw : (m.valid ? m.dyaw : 0.0);
+                break;
+            case HeadingSource::kVision:
+                dyaw = m.valid ? m.dyaw : 0.0;
+                break;
         }
         if (!m.valid) {
             invalid_.fetch_add(1, std::memory_order_relaxed);
@@ -130,7 +140,6 @@ void Pipeline::process_frame(const hal::Frame& f) {
         }
         if (params_.vo.model == vo::MotionModel::kMean && !std::isnan(gyro_dyaw)) {
             // Sec. 5.4: no translation while turning faster than the gate.
-            const double dt = 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t);
             if (dt > 0 && std::fabs(gyro_dyaw / dt) * 180.0 / M_PI > params_.rotation_gate_dps) {
                 dx = dy = 0.0;
                 gated_.fetch_add(1, std::memory_order_relaxed);

@@ -15,6 +15,7 @@
 #include "firmware/ring.h"
 #include "firmware/scheduler.h"
 #include "fusion/gyro_yaw.h"
+#include "fusion/heading_fusion.h"
 #include "fusion/planar_pose.h"
 #include "hal/camera.h"
 #include "hal/imu_sample.h"
@@ -23,6 +24,7 @@
 namespace suelo {
 
 enum class HeadingSource {
+    kFused,   // gyro and vision rotation (fusion/heading_fusion.h)
     kVision,  // the SE(2) fit's rotation (no IMU needed)
     kGyro,    // integrated gyro z (the thesis's choice, Sec. 5.4)
 };
@@ -30,7 +32,8 @@ enum class HeadingSource {
 struct PipelineParams {
     vo::VoParams vo;
     int width = 640, height = 480;
-    HeadingSource heading = HeadingSource::kVision;
+    HeadingSource heading = HeadingSource::kFused;
+    fusion::HeadingFusionParams heading_fusion;
     bool use_imu = true;          // false: vision only, IMU samples ignored
     int calibration_samples = 200;
     double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
@@ -98,6 +101,7 @@ private:
     vo::Image grey_;
     vo::VisualOdometry vo_;
     fusion::GyroYaw gyro_;
+    fusion::HeadingFusion heading_;
     fusion::PlanarPose pose_;
     SpscRing<hal::ImuSample, 512> imu_ring_;
     SpscRing<fusion::PoseSample, 1024> pose_ring_;

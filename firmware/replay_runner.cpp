@@ -42,8 +42,12 @@ PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool 
     p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
     p.calibration_samples = cfg.imu.calibration_samples;
     p.use_imu = !vision_only && !ds.imu.empty();
-    p.heading = (cfg.fusion.mode == "thesis" && p.use_imu) ? HeadingSource::kGyro
-                                                           : HeadingSource::kVision;
+    p.heading = !p.use_imu                    ? HeadingSource::kVision
+                : cfg.fusion.mode == "thesis" ? HeadingSource::kGyro
+                : cfg.fusion.mode == "vision" ? HeadingSource::kVision
+                                              : HeadingSource::kFused;
+    p.heading_fusion.vision_weight = cfg.fusion.vision_weight;
+    p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
     return p;
 }
 

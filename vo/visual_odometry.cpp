@@ -7,59 +7,116 @@
 
 namespace suelo::vo {
 
-VisualOdometry::VisualOdometry(const VoParams& params, int width, int height) : params_(params) {
+Se2 compose(const Se2& a, const Se2& b) {
+    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+    return Se2{a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, a.yaw + b.yaw};
+}
+
+Se2 inverse(const Se2& a) {
+    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+    return Se2{-(c * a.x + s * a.y), -(-s * a.x + c * a.y), -a.yaw};
+}
+
+VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
+    : params_(params) {
     params_.tracker.patch = params_.selector.patch;
     // Keep room for the full search around every patch.
     margin_ = 2 * params_.tracker.coarse_radius + 4;
-    for (int i = 0; i < 2; ++i) {
+    for (int i = 0; i < 3; ++i) {
         level0_[i].resize(width, height);
         level1_[i].resize(width / 2, height / 2);
     }
 }
 
-void VisualOdometry::predict_shift(const Patch& p, const FrameMotion& m, double& du,
-                                   double& dv) const {
+void VisualOdometry::predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const {
     const CameraGeometry& c = params_.camera;
     const double half = (params_.selector.patch - 1) / 2.0;
     const double u = p.x + half, v = p.y + half;
     double X = 0, Y = 0, u2 = u, v2 = v;
     du = dv = 0;
     if (!pixel_to_floor(c, u, v, X, Y)) return;
-    // Q = R(-dyaw) (P - t)
-    const double cs = std::cos(m.dyaw), sn = std::sin(m.dyaw);
-    const double px = X - m.dx, py = Y - m.dy;
+    // Q = R(-yaw) (P - t)
+    const double cs = std::cos(m.yaw), sn = std::sin(m.yaw);
+    const double px = X - m.x, py = Y - m.y;
     if (!floor_to_pixel(c, cs * px + sn * py, -sn * px + cs * py, u2, v2)) return;
     du = u2 - u;
     dv = v2 - v;
 }
 
-FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
-    const int nxt = cur_ ^ 1;
-    Image& l0 = level0_[nxt];
-    for (int y = 0; y < l0.height(); ++y)
-        std::memcpy(l0.row(y), frame.row(y), l0.width());
-    downsample2(l0.view(), level1_[nxt].data(), level1_[nxt].width());
-
-    FrameMotion motion;
-    if (have_prev_) {
-        const Pyramid prev{level0_[cur_].view(), level1_[cur_].view()};
-        const Pyramid cur{level0_[nxt].view(), level1_[nxt].view()};
-        FrameMotion pred = last_.valid ? last_ : FrameMotion{};
-        if (!std::isnan(dyaw_hint)) pred.dyaw = dyaw_hint;
-        const PatchSet& ps = sets_[cur_];
-        for (int i = 0; i < ps.count; ++i) {
-            double du = 0, dv = 0;
-            if (params_.predict) predict_shift(ps.patches[i], pred, du, dv);
-            tracks_[i] = track_patch(prev, cur, ps.patches[i], du, dv, params_.tracker);
-        }
-        motion = estimate_motion(ps.patches.data(), tracks_.data(), ps.count,
-                                 params_.selector.patch, params_.camera, params_.model);
-        last_ = motion;
+FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted) {
+    const Pyramid a{level0_[from].view(), level1_[from].view()};
+    const Pyramid b{level0_[to].view(), level1_[to].view()};
+    const PatchSet& ps = sets_[from];
+    for (int i = 0; i < ps.count; ++i) {
+        double du = 0, dv = 0;
+        if (params_.predict) predict_shift(ps.patches[i], predicted, du, dv);
+        tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker);
     }
-    select_patches(level0_[nxt].view(), params_.selector, margin_, sets_[nxt]);
-    cur_ = nxt;
-    have_prev_ = true;
-    return motion;
+    FrameMotion m = estimate_motion(ps.patches.data(), tracks_.data(), ps.count,
+                                    params_.selector.patch, params_.camera, params_.model);
+    if (m.inliers < params_.min_inliers) m.valid = false;
+    return m;
+}
+
+void VisualOdometry::make_keyframe(int index) {
+    select_patches(level0_[index].view(), params_.selector, margin_, sets_[index]);
+    key_ = index;
+    key_to_prev_ = Se2{};
+    ++keyframes_;
+}
+
+FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
+    // The buffer that is neither the keyframe nor the previous frame.
+    int cur = 0;
+    while (cur == key_ || cur == prev_) ++cur;
+    Image& l0 = level0_[cur];
+    for (int y = 0; y < l0.height(); ++y) std::memcpy(l0.row(y), frame.row(y), l0.width());
+    downsample2(l0.view(), level1_[cur].data(), level1_[cur].width());
+
+    if (!have_key_) {
+        make_keyframe(cur);
+        prev_ = cur;
+        have_key_ = true;
+        velocity_ = Se2{};
+        return FrameMotion{};
+    }
+
+    Se2 step = velocity_;
+    if (!std::isnan(dyaw_hint)) step.yaw = dyaw_hint;
+    FrameMotion m = track(key_, cur, compose(key_to_prev_, step));
+    Se2 key_to_cur{m.dx, m.dy, m.dyaw};
+    Se2 increment;
+    if (m.valid) {
+        increment = compose(inverse(key_to_prev_), key_to_cur);
+    } else if (prev_ != key_) {
+        // The keyframe lost the view: measure from the previous frame instead.
+        ++fallbacks_;
+        make_keyframe(prev_);
+        m = track(key_, cur, step);
+        key_to_cur = Se2{m.dx, m.dy, m.dyaw};
+        increment = key_to_cur;
+    }
+    FrameMotion out = m;
+    out.dx = increment.x;
+    out.dy = increment.y;
+    out.dyaw = increment.yaw;
+    if (!m.valid) {
+        // Lost: start again from this frame.
+        make_keyframe(cur);
+        prev_ = cur;
+        velocity_ = Se2{};
+        return out;
+    }
+    velocity_ = increment;
+    key_to_prev_ = key_to_cur;
+    prev_ = cur;
+    const double shift_px = std::hypot(key_to_cur.x, key_to_cur.y) / params_.camera.metres_per_pixel();
+    const int patches = sets_[key_].count;
+    if (shift_px > params_.rekey_shift_px ||
+        std::fabs(key_to_cur.yaw) > params_.rekey_yaw_deg * M_PI / 180.0 ||
+        m.inliers < params_.rekey_inlier_fraction * patches)
+        make_keyframe(cur);
+    return out;
 }
 
 }  // namespace suelo::vo

@@ -1,11 +1,17 @@
-// Frame-to-frame visual odometry: keeps the previous frame's pyramid and
-// patches, tracks them into each new frame with a constant-velocity
-// prediction, and returns the robot's motion between the two frames.
+// Keyframe visual odometry. Patches are selected on a keyframe and tracked
+// into every new frame (with a prediction from the motion so far), so the
+// per-frame alignment errors do not add up frame after frame: the error
+// grows per keyframe, not per frame. A new keyframe is taken when the view
+// has moved or turned too far for translation-only patch alignment, or when
+// too few patches still track; if the keyframe loses the frame altogether,
+// the previous frame takes over as keyframe and the increment is measured
+// from it. Each call returns the motion since the previous frame.
 // Everything is allocated in the constructor; process() allocates nothing.
 #pragma once
 
 #include <array>
 
+#include "vo/camera_model.h"
 #include "vo/image.h"
 #include "vo/motion_estimator.h"
 #include "vo/patch_selector.h"
@@ -18,11 +24,22 @@ struct VoParams {
     TrackerParams tracker;
     CameraGeometry camera;
     MotionModel model = MotionModel::kSe2;
-    bool predict = true;  // constant-velocity prediction of each patch's shift
+    bool predict = true;            // predict each patch's shift from the motion so far
+    double rekey_shift_px = 10.0;   // new keyframe past this image shift...
+    double rekey_yaw_deg = 3.0;     // ...or this rotation from the keyframe
+    double rekey_inlier_fraction = 0.6;
+    int min_inliers = 6;
 };
 
+// A planar rigid motion: translation in the earlier body frame, then yaw.
+struct Se2 {
+    double x = 0, y = 0, yaw = 0;
+};
+Se2 compose(const Se2& a, const Se2& b);
+Se2 inverse(const Se2& a);
+
 class VisualOdometry {
-  public:
+public:
     VisualOdometry(const VoParams& params, int width, int height);
 
     // Feeds one grey frame (same size as constructed). Returns the motion
@@ -31,22 +48,29 @@ class VisualOdometry {
     // or NaN when there is none; it replaces the rotation in the prediction.
     FrameMotion process(const ImageView& frame, double dyaw_hint);
 
-    const PatchSet& patches() const { return sets_[cur_]; }
+    const PatchSet& patches() const { return sets_[key_]; }
     const std::array<Track, kMaxPatches>& tracks() const { return tracks_; }
-    void reset() { have_prev_ = false; }
+    uint64_t keyframes() const { return keyframes_; }
+    uint64_t fallbacks() const { return fallbacks_; }
+    void reset() { have_key_ = false; }
 
-  private:
-    void predict_shift(const Patch& p, const FrameMotion& m, double& du, double& dv) const;
+private:
+    void predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const;
+    FrameMotion track(int from, int to, const Se2& predicted);
+    void make_keyframe(int index);
 
     VoParams params_;
     int margin_;
-    std::array<Image, 2> level0_;
-    std::array<Image, 2> level1_;
-    std::array<PatchSet, 2> sets_;
+    std::array<Image, 3> level0_;
+    std::array<Image, 3> level1_;
+    std::array<PatchSet, 3> sets_;
     std::array<Track, kMaxPatches> tracks_;
-    int cur_ = 0;
-    bool have_prev_ = false;
-    FrameMotion last_;
+    int key_ = 0, prev_ = 0;
+    bool have_key_ = false;
+    Se2 key_to_prev_;  // robot motion from the keyframe to the previous frame
+    Se2 velocity_;     // last per-frame increment
+    uint64_t keyframes_ = 0;
+    uint64_t fallbacks_ = 0;
 };
 
 }  // namespace suelo::vo

@@ -1,0 +1,33 @@
+// Heading from the gyro and the vision rotation together. The gyro's
+// increments are smooth but drift with its bias; vision's are unbiased but
+// noisier and fail on poor texture. Per frame:
+//   g' = g - b * dt                       (gyro increment, bias-corrected)
+//   dyaw = (1 - w) g' + w v               (w: vision weight, when v is valid)
+//   b += (dt / tau) ((g - v) / dt - b)    (bias tracks the discrepancy rate)
+// With no valid vision the corrected gyro carries on alone; with no gyro,
+// vision alone. Pure computation.
+#pragma once
+
+#include <cstdint>
+
+namespace suelo::fusion {
+
+struct HeadingFusionParams {
+    double vision_weight = 0.1;       // w
+    double bias_time_constant_s = 5;  // tau
+};
+
+class HeadingFusion {
+public:
+    explicit HeadingFusion(const HeadingFusionParams& p) : p_(p) {}
+    // gyro_dyaw / vision_dyaw: increments over the frame interval dt (s);
+    // pass has_* = false for a missing one. Returns the fused increment.
+    double step(double dt, bool has_gyro, double gyro_dyaw, bool has_vision, double vision_dyaw);
+    double bias() const { return bias_; }
+
+private:
+    HeadingFusionParams p_;
+    double bias_ = 0.0;  // residual gyro bias, rad/s
+};
+
+}  // namespace suelo::fusion
