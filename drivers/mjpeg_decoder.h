@@ -13,12 +13,12 @@ namespace suelo::drivers {
 
 struct DecoderStats {
     uint64_t decoded = 0;
-    uint64_t corrupt = 0;       // decoder errors and warnings
-    uint64_t wrong_size = 0;    // valid JPEG of another resolution
+    uint64_t corrupt = 0;     // decoder errors and warnings
+    uint64_t wrong_size = 0;  // valid JPEG of another resolution
 };
 
 class MjpegDecoder {
-public:
+  public:
     MjpegDecoder(int width, int height);
     ~MjpegDecoder();
     MjpegDecoder(const MjpegDecoder&) = delete;
@@ -32,7 +32,7 @@ public:
     const DecoderStats& stats() const { return stats_; }
     bool ok() const { return handle_ != nullptr; }
 
-private:
+  private:
     void* handle_;
     int width_, height_;
     DecoderStats stats_;

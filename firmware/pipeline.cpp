@@ -44,7 +44,8 @@ void Pipeline::add_loops(Scheduler& sched) {
 bool Pipeline::ImuTask::run(hal::TimeNs) {
     if (!p_.imu_) return true;
     hal::ImuSample s;
-    while (p_.imu_->poll(s) > 0) p_.imu_ring_.push(s);  // a full ring counts the drop
+    while (p_.imu_->poll(s) > 0)
+        p_.imu_ring_.push(s);  // a full ring counts the drop
     return true;
 }
 
@@ -61,8 +62,9 @@ bool Pipeline::FrameTask::run(hal::TimeNs wait) {
         any = true;
         if (r < 0) {
             p_.skipped_.fetch_add(1, std::memory_order_relaxed);
-            std::snprintf(p_.skip_reason_, sizeof p_.skip_reason_, "camera: %s", std::strerror(-r));
-            LOG_WARN_RL("frame", "frame skipped: %s", std::strerror(-r));
+            std::snprintf(p_.skip_reason_, sizeof p_.skip_reason_, "camera: %s (%s)",
+                          std::strerror(-r), p_.camera_.last_error());
+            LOG_WARN_RL("frame", "frame skipped: %s", p_.skip_reason_);
             continue;
         }
         p_.process_frame(f);
@@ -73,13 +75,15 @@ bool Pipeline::FrameTask::run(hal::TimeNs wait) {
 
 bool Pipeline::OutputTask::run(hal::TimeNs) {
     fusion::PoseSample s;
-    while (p_.pose_ring_.pop(s)) p_.sink_.write(s);
+    while (p_.pose_ring_.pop(s))
+        p_.sink_.write(s);
     return true;
 }
 
 void Pipeline::flush() {
     fusion::PoseSample s;
-    while (pose_ring_.pop(s)) sink_.write(s);
+    while (pose_ring_.pop(s))
+        sink_.write(s);
 }
 
 void Pipeline::process_frame(const hal::Frame& f) {

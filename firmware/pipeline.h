@@ -34,33 +34,33 @@ struct PipelineParams {
     int width = 640, height = 480;
     HeadingSource heading = HeadingSource::kFused;
     fusion::HeadingFusionParams heading_fusion;
-    bool use_imu = true;          // false: vision only, IMU samples ignored
+    bool use_imu = true;  // false: vision only, IMU samples ignored
     int calibration_samples = 200;
     double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
 };
 
 class PoseSink {
-public:
+  public:
     virtual ~PoseSink() = default;
     virtual void write(const fusion::PoseSample& pose) = 0;
 };
 
 struct PipelineStats {
-    uint64_t frames = 0;         // frames that went through VO
-    uint64_t skipped = 0;        // unreadable or undecodable frames
-    uint64_t invalid_motion = 0; // frames whose motion could not be estimated
-    uint64_t gated = 0;          // mean model: translation dropped while turning
+    uint64_t frames = 0;          // frames that went through VO
+    uint64_t skipped = 0;         // unreadable or undecodable frames
+    uint64_t invalid_motion = 0;  // frames whose motion could not be estimated
+    uint64_t gated = 0;           // mean model: translation dropped while turning
     uint64_t imu_samples = 0;
     uint64_t imu_dropped = 0;
     uint64_t pose_dropped = 0;
-    int64_t decode_ns = 0;       // wall time in the decoder
-    int64_t vo_ns = 0;           // wall time in VO + fusion
+    int64_t decode_ns = 0;  // wall time in the decoder
+    int64_t vo_ns = 0;      // wall time in VO + fusion
 };
 
 class Pipeline {
-public:
-    Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall,
-             hal::Camera& camera, hal::ImuSource* imu, PoseSink& sink);
+  public:
+    Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall, hal::Camera& camera,
+             hal::ImuSource* imu, PoseSink& sink);
 
     // Adds the three loops to a scheduler (before it starts).
     void add_loops(Scheduler& sched);
@@ -72,7 +72,7 @@ public:
     const drivers::MjpegDecoder& decoder() const { return decoder_; }
     const char* last_skip_reason() const { return skip_reason_; }
 
-private:
+  private:
     struct ImuTask : LoopTask {
         explicit ImuTask(Pipeline& p) : p_(p) {}
         bool run(hal::TimeNs) override;

@@ -12,16 +12,16 @@ namespace suelo {
 namespace {
 
 class TumWriter final : public PoseSink {
-public:
+  public:
     explicit TumWriter(FILE* f) : f_(f) {}
     void write(const fusion::PoseSample& p) override {
-        std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * static_cast<double>(p.t),
-                     p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+        std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+                     1e-9 * static_cast<double>(p.t), p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
         ++written;
     }
     uint64_t written = 0;
 
-private:
+  private:
     FILE* f_;
 };
 
@@ -61,9 +61,11 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         return 1;
     }
     const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
-    for (size_t i = 0; i < shown; ++i) std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
+    for (size_t i = 0; i < shown; ++i)
+        std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
     if (ds.problems.size() > shown)
-        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n", ds.problems.size() - shown);
+        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n",
+                     ds.problems.size() - shown);
     FILE* out = std::fopen(opt.trajectory.c_str(), "w");
     if (!out) {
         std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
@@ -134,7 +136,8 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * sum.wall_s / sum.recording_s : 0;
     const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
     sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
-    sum.vo_ms = st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+    sum.vo_ms =
+        st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
     if (st.skipped > 0)
         std::fprintf(stderr, "suelo replay: last skipped frame: %s\n", pipeline.last_skip_reason());
     return 0;

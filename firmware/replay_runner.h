@@ -15,7 +15,7 @@ struct ReplayOptions {
     std::string trajectory;  // TUM output
     bool realtime = false;
     bool vision_only = false;
-    bool quiet = false;      // no progress lines
+    bool quiet = false;  // no progress lines
 };
 
 struct ReplaySummary {
@@ -26,10 +26,10 @@ struct ReplaySummary {
     uint64_t bad_rows = 0;
     double wall_s = 0;
     double recording_s = 0;
-    double fps = 0;            // thesis Eq. 6.2
-    double realtime_ratio = 0; // thesis Eq. 6.3, percent
-    double decode_ms = 0;      // per frame
-    double vo_ms = 0;          // per frame
+    double fps = 0;             // thesis Eq. 6.2
+    double realtime_ratio = 0;  // thesis Eq. 6.3, percent
+    double decode_ms = 0;       // per frame
+    double vo_ms = 0;           // per frame
 };
 
 // Returns 0 on success, 1 when the dataset or output cannot be used (the

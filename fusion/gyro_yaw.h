@@ -13,7 +13,7 @@
 namespace suelo::fusion {
 
 class GyroYaw {
-public:
+  public:
     explicit GyroYaw(int calibration_samples) : calib_n_(calibration_samples) {}
 
     // Samples must arrive in time order; others are ignored and counted.
@@ -27,7 +27,7 @@ public:
     bool yaw_at(hal::TimeNs t, double& yaw) const;
     uint64_t out_of_order() const { return out_of_order_; }
 
-private:
+  private:
     static constexpr int kHist = 256;
     struct Entry {
         hal::TimeNs t;

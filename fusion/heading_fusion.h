@@ -18,14 +18,14 @@ struct HeadingFusionParams {
 };
 
 class HeadingFusion {
-public:
+  public:
     explicit HeadingFusion(const HeadingFusionParams& p) : p_(p) {}
     // gyro_dyaw / vision_dyaw: increments over the frame interval dt (s);
     // pass has_* = false for a missing one. Returns the fused increment.
     double step(double dt, bool has_gyro, double gyro_dyaw, bool has_vision, double vision_dyaw);
     double bias() const { return bias_; }
 
-private:
+  private:
     HeadingFusionParams p_;
     double bias_ = 0.0;  // residual gyro bias, rad/s
 };

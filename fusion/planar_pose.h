@@ -21,7 +21,7 @@ struct PoseSample {
 };
 
 class PlanarPose {
-public:
+  public:
     // The first frame: the pose is the origin at time t.
     void start(hal::TimeNs t) { pose_.t = t; }
     // Applies one frame's increment: translation (dx, dy) in the previous
@@ -30,7 +30,7 @@ public:
     const PoseSample& pose() const { return pose_; }
     uint64_t invalid_increments() const { return invalid_; }
 
-private:
+  private:
     PoseSample pose_;
     uint64_t invalid_ = 0;
 };

@@ -33,6 +33,8 @@ class Camera {
     virtual int dequeue(Frame& out, TimeNs timeout) = 0;
     // Returns a buffer obtained from dequeue(). 0 or a negative errno.
     virtual int requeue(const Frame& frame) = 0;
+    // What went wrong in the last failed call, for messages ("" if unknown).
+    virtual const char* last_error() const { return ""; }
 };
 
 }  // namespace suelo::hal

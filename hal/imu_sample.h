@@ -19,7 +19,7 @@ struct MagSample {
 // Where the IMU loop gets its samples: the chip drivers on the robot, a
 // recorded dataset in replay, the simulator in sim.
 class ImuSource {
-public:
+  public:
     virtual ~ImuSource() = default;
     // 1 with `out` filled, 0 when no new sample is due yet, or a negative errno.
     virtual int poll(ImuSample& out) = 0;

@@ -17,8 +17,7 @@ Se2 inverse(const Se2& a) {
     return Se2{-(c * a.x + s * a.y), -(-s * a.x + c * a.y), -a.yaw};
 }
 
-VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
-    : params_(params) {
+VisualOdometry::VisualOdometry(const VoParams& params, int width, int height) : params_(params) {
     params_.tracker.patch = params_.selector.patch;
     // Keep room for the full search around every patch.
     margin_ = 2 * params_.tracker.coarse_radius + 4;
@@ -68,9 +67,11 @@ void VisualOdometry::make_keyframe(int index) {
 FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
     // The buffer that is neither the keyframe nor the previous frame.
     int cur = 0;
-    while (cur == key_ || cur == prev_) ++cur;
+    while (cur == key_ || cur == prev_)
+        ++cur;
     Image& l0 = level0_[cur];
-    for (int y = 0; y < l0.height(); ++y) std::memcpy(l0.row(y), frame.row(y), l0.width());
+    for (int y = 0; y < l0.height(); ++y)
+        std::memcpy(l0.row(y), frame.row(y), l0.width());
     downsample2(l0.view(), level1_[cur].data(), level1_[cur].width());
 
     if (!have_key_) {
@@ -110,7 +111,8 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
     velocity_ = increment;
     key_to_prev_ = key_to_cur;
     prev_ = cur;
-    const double shift_px = std::hypot(key_to_cur.x, key_to_cur.y) / params_.camera.metres_per_pixel();
+    const double shift_px =
+        std::hypot(key_to_cur.x, key_to_cur.y) / params_.camera.metres_per_pixel();
     const int patches = sets_[key_].count;
     if (shift_px > params_.rekey_shift_px ||
         std::fabs(key_to_cur.yaw) > params_.rekey_yaw_deg * M_PI / 180.0 ||

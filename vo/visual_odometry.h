@@ -24,9 +24,9 @@ struct VoParams {
     TrackerParams tracker;
     CameraGeometry camera;
     MotionModel model = MotionModel::kSe2;
-    bool predict = true;            // predict each patch's shift from the motion so far
-    double rekey_shift_px = 10.0;   // new keyframe past this image shift...
-    double rekey_yaw_deg = 3.0;     // ...or this rotation from the keyframe
+    bool predict = true;           // predict each patch's shift from the motion so far
+    double rekey_shift_px = 10.0;  // new keyframe past this image shift...
+    double rekey_yaw_deg = 3.0;    // ...or this rotation from the keyframe
     double rekey_inlier_fraction = 0.6;
     int min_inliers = 6;
 };
@@ -39,7 +39,7 @@ Se2 compose(const Se2& a, const Se2& b);
 Se2 inverse(const Se2& a);
 
 class VisualOdometry {
-public:
+  public:
     VisualOdometry(const VoParams& params, int width, int height);
 
     // Feeds one grey frame (same size as constructed). Returns the motion
@@ -54,7 +54,7 @@ public:
     uint64_t fallbacks() const { return fallbacks_; }
     void reset() { have_key_ = false; }
 
-private:
+  private:
     void predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const;
     FrameMotion track(int from, int to, const Se2& predicted);
     void make_keyframe(int index);

@@ -13,8 +13,10 @@ namespace {
 
 std::string trim(const std::string& s) {
     size_t a = 0, b = s.size();
-    while (a < b && (s[a] == ' ' || s[a] == '\t' || s[a] == '\r')) ++a;
-    while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r')) --b;
+    while (a < b && (s[a] == ' ' || s[a] == '\t' || s[a] == '\r'))
+        ++a;
+    while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r'))
+        --b;
     return s.substr(a, b - a);
 }
 
@@ -40,7 +42,8 @@ std::vector<std::string> split(const std::string& line, char sep) {
     std::vector<std::string> f;
     std::stringstream ss(line);
     std::string item;
-    while (std::getline(ss, item, sep)) f.push_back(item);
+    while (std::getline(ss, item, sep))
+        f.push_back(item);
     if (!line.empty() && line.back() == sep) f.emplace_back();
     return f;
 }
@@ -129,7 +132,8 @@ bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& er
     c.p2 = dist[3];
     c.height_m = height[0];
     for (int r = 0; r < 3; ++r) {
-        for (int col = 0; col < 3; ++col) c.R_bc[r * 3 + col] = tbs[r * 4 + col];
+        for (int col = 0; col < 3; ++col)
+            c.R_bc[r * 3 + col] = tbs[r * 4 + col];
         c.t_bc[r] = tbs[r * 4 + 3];
     }
     ds.width = static_cast<int>(res[0]);
@@ -177,7 +181,8 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
         bool ok = true;
         for (int i = 0; n > 0 && i < n; ++i) {
             if (!parse_double(f[i + 1], v[i])) {
-                skip("field " + std::to_string(i + 2) + " is not a number: '" + trim(f[i + 1]) + "'");
+                skip("field " + std::to_string(i + 2) + " is not a number: '" + trim(f[i + 1]) +
+                     "'");
                 ok = false;
                 break;
             }
@@ -232,7 +237,8 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
                  [&](TimeNs t, const double* v, const std::string&) {
                      MagSample m;
                      m.t = t;
-                     for (int i = 0; i < 3; ++i) m.field[i] = v[i];
+                     for (int i = 0; i < 3; ++i)
+                         m.field[i] = v[i];
                      ds.mag.push_back(m);
                  });
     }

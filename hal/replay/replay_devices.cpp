@@ -41,8 +41,7 @@ int ReplayCamera::dequeue(Frame& out, TimeNs timeout) {
     }
     size_t len = 0;
     ssize_t n;
-    while (len < buffer_.size() &&
-           (n = ::read(fd, buffer_.data() + len, buffer_.size() - len)) > 0)
+    while (len < buffer_.size() && (n = ::read(fd, buffer_.data() + len, buffer_.size() - len)) > 0)
         len += static_cast<size_t>(n);
     const bool too_big = len == buffer_.size();
     ::close(fd);

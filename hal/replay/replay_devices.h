@@ -15,7 +15,7 @@
 namespace suelo::hal {
 
 class ReplayCamera final : public Camera {
-public:
+  public:
     static constexpr size_t kMaxFrameBytes = 4 << 20;
 
     ReplayCamera(const EurocDataset& ds, Clock& clock);
@@ -27,9 +27,9 @@ public:
     int dequeue(Frame& out, TimeNs timeout) override;
     int requeue(const Frame& frame) override;
     size_t next_index() const { return next_; }
-    const char* last_error() const { return error_; }
+    const char* last_error() const override { return error_; }
 
-private:
+  private:
     const EurocDataset& ds_;
     Clock& clock_;
     std::vector<uint8_t> buffer_;
@@ -40,12 +40,12 @@ private:
 };
 
 class ReplayImu final : public ImuSource {
-public:
+  public:
     ReplayImu(const EurocDataset& ds, const Clock& clock) : ds_(ds), clock_(clock) {}
     int poll(ImuSample& out) override;
     bool done() const { return next_ >= ds_.imu.size(); }
 
-private:
+  private:
     const EurocDataset& ds_;
     const Clock& clock_;
     size_t next_ = 0;
@@ -54,25 +54,25 @@ private:
 // A clock for replays: time moves only when someone sleeps, straight to the
 // deadline.
 class ReplayClock final : public Clock {
-public:
+  public:
     explicit ReplayClock(TimeNs start) : now_(start) {}
     TimeNs now() const override { return now_; }
     void sleep_until(TimeNs deadline) override {
         if (deadline > now_) now_ = deadline;
     }
 
-private:
+  private:
     TimeNs now_;
 };
 
 // The real monotonic clock shifted so that it reads `start` now.
 class OffsetClock final : public Clock {
-public:
+  public:
     OffsetClock(Clock& base, TimeNs start) : base_(base), offset_(start - base.now()) {}
     TimeNs now() const override { return base_.now() + offset_; }
     void sleep_until(TimeNs deadline) override { base_.sleep_until(deadline - offset_); }
 
-private:
+  private:
     Clock& base_;
     TimeNs offset_;
 };

@@ -1,0 +1,107 @@
+#include "tests/support/dataset.h"
+
+#include <sys/stat.h>
+#include <turbojpeg.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace suelo::test {
+namespace {
+
+void mkdirs(const std::string& path) {
+    std::string cur;
+    std::stringstream ss(path);
+    std::string part;
+    while (std::getline(ss, part, '/')) {
+        cur += part + "/";
+        if (!part.empty()) mkdir(cur.c_str(), 0755);
+    }
+}
+
+}  // namespace
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+void write_file(const std::string& path, const std::string& bytes) {
+    std::ofstream out(path, std::ios::binary);
+    out << bytes;
+}
+
+Pose2 drive_pose(const DriveSpec& d, double t) {
+    // At rest, then constant speed and yaw rate: an arc.
+    if (t <= d.rest_s) return Pose2{};
+    const double s = t - d.rest_s;
+    if (std::fabs(d.yaw_rate) < 1e-12) return Pose2{d.speed * s, 0, 0};
+    const double r = d.speed / d.yaw_rate, yaw = d.yaw_rate * s;
+    return Pose2{r * std::sin(yaw), r * (1 - std::cos(yaw)), yaw};
+}
+
+WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
+    WrittenDataset w;
+    vo::CameraGeometry& cam = w.camera;
+    cam.fx = cam.fy = 400.0;
+    cam.cx = (d.width - 1) / 2.0;
+    cam.cy = (d.height - 1) / 2.0;
+    cam.height_m = 0.04;
+    const std::string base = root + "/mav0";
+    mkdirs(base + "/cam0/data");
+    mkdirs(base + "/imu0");
+    {
+        std::ofstream y(base + "/cam0/sensor.yaml");
+        y << "sensor_type: camera\nT_BS:\n  cols: 4\n  rows: 4\n"
+             "  data: [0.0, -1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, "
+             "0.0, 1.0]\n"
+          << "rate_hz: " << d.fps << "\nresolution: [" << d.width << ", " << d.height << "]\n"
+          << "camera_model: pinhole\nintrinsics: [" << cam.fx << ", " << cam.fy << ", " << cam.cx
+          << ", " << cam.cy << "]\ndistortion_model: radial-tangential\n"
+          << "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\nheight_above_floor_m: "
+          << cam.height_m << "\n";
+    }
+    FloorTexture tex(d.seed);
+    vo::Image img(d.width, d.height);
+    tjhandle tj = tjInitCompress();
+    std::ofstream csv(base + "/cam0/data.csv");
+    csv << "#timestamp [ns],filename\n";
+    const int n = static_cast<int>(d.duration_s * d.fps);
+    for (int k = 0; k < n; ++k) {
+        const double t = 0.005 + k / d.fps;
+        const Pose2 p = drive_pose(d, t);
+        render_view(tex, p, cam, img);
+        unsigned char* jpeg = nullptr;
+        unsigned long size = 0;
+        if (tjCompress2(tj, img.data(), d.width, d.width, d.height, TJPF_GRAY, &jpeg, &size,
+                        TJSAMP_GRAY, d.jpeg_quality, 0) != 0)
+            throw std::runtime_error(tjGetErrorStr2(tj));
+        const long long ns = std::llround(t * 1e9);
+        const std::string name = std::to_string(ns) + ".jpg";
+        write_file(base + "/cam0/data/" + name,
+                   std::string(reinterpret_cast<char*>(jpeg), size));
+        tjFree(jpeg);
+        csv << ns << "," << name << "\n";
+        w.t.push_back(t);
+        w.truth.push_back(p);
+    }
+    tjDestroy(tj);
+    std::ofstream imu(base + "/imu0/data.csv");
+    imu << "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
+    char line[200];
+    for (int k = 0; k <= static_cast<int>(d.duration_s * 100) + 2; ++k) {
+        const double t = k * 0.01;
+        const double rate = (t > d.rest_s ? d.yaw_rate : 0.0) + d.gyro_bias;
+        std::snprintf(line, sizeof line, "%lld,0.0,0.0,%.9f,0.0,0.0,9.80665\n",
+                      static_cast<long long>(k) * 10000000LL, rate);
+        imu << line;
+    }
+    return w;
+}
+
+}  // namespace suelo::test

@@ -1,0 +1,39 @@
+// Writes small EuRoC/ASL datasets for the replay tests: frames rendered from
+// the procedural floor along a known drive, JPEG-encoded with TurboJPEG, an
+// IMU stream whose gyro z is the drive's yaw rate plus a constant bias, and
+// the camera yaml. The drive starts with the robot at rest so the gyro bias
+// calibration sees a still robot.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tests/support/render.h"
+
+namespace suelo::test {
+
+struct DriveSpec {
+    int width = 320, height = 240;
+    double fps = 90.0;
+    double rest_s = 0.3;       // standing still first
+    double duration_s = 1.0;   // total
+    double speed = 0.02;       // m/s forward after the rest
+    double yaw_rate = 0.3;     // rad/s after the rest
+    double gyro_bias = 0.01;   // rad/s
+    int jpeg_quality = 95;
+    uint32_t seed = 31;
+};
+
+struct WrittenDataset {
+    std::vector<double> t;      // frame times, s
+    std::vector<Pose2> truth;   // pose at each frame
+    vo::CameraGeometry camera;
+};
+
+Pose2 drive_pose(const DriveSpec& d, double t);
+WrittenDataset write_dataset(const std::string& root, const DriveSpec& d);
+
+std::string read_file(const std::string& path);
+void write_file(const std::string& path, const std::string& bytes);
+
+}  // namespace suelo::test

@@ -1,0 +1,219 @@
+// suelo replay on datasets the test writes itself: accuracy against the
+// known drive, bit-for-bit determinism, and every kind of bad input.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "firmware/replay_runner.h"
+#include "hal/replay/euroc_dataset.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using test::contains;
+
+namespace {
+
+struct TumPose {
+    double t, x, y, yaw;
+};
+
+std::vector<TumPose> read_tum(const std::string& path) {
+    std::vector<TumPose> out;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        std::istringstream ss(line);
+        double t, x, y, z, qx, qy, qz, qw;
+        ss >> t >> x >> y >> z >> qx >> qy >> qz >> qw;
+        out.push_back(TumPose{t, x, y, 2 * std::atan2(qz, qw)});
+    }
+    return out;
+}
+
+Config test_config() {
+    Config cfg;
+    cfg.imu.calibration_samples = 20;  // the first 0.2 s of the 0.3 s rest
+    cfg.scheduler.lock_memory = false;
+    return cfg;
+}
+
+int replay(const std::string& ds, const std::string& out, ReplaySummary& sum,
+           bool vision_only = false, const Config& cfg = test_config()) {
+    ReplayOptions o;
+    o.dataset = ds;
+    o.trajectory = out;
+    o.vision_only = vision_only;
+    o.quiet = true;
+    return run_replay(o, cfg, sum);
+}
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+}  // namespace
+
+static void test_replay_follows_the_drive(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    const auto w = test::write_dataset(dir.path(), d);
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.frames, w.t.size());
+    assert_int_equal(sum.skipped, 0);
+    assert_int_equal(sum.invalid_motion, 0);
+    const auto est = read_tum(dir.file("out.tum"));
+    assert_int_equal(est.size(), w.t.size());
+    const test::Pose2& end = w.truth.back();
+    const double dist = d.speed * (d.duration_s - d.rest_s);
+    const double err = std::hypot(est.back().x - end.x, est.back().y - end.y);
+    std::printf("# %zu frames, %.1f mm driven, end error %.3f mm, yaw error %.3f deg\n",
+                est.size(), dist * 1e3, err * 1e3, wrap(est.back().yaw - end.yaw) * 180 / M_PI);
+    assert_true(err < 0.01 * dist);
+    assert_true(std::fabs(wrap(est.back().yaw - end.yaw)) < 0.2 * M_PI / 180);
+    assert_true(std::fabs(est.front().t - w.t.front()) < 1e-9);
+    // Vision only gives the same kind of answer without the IMU.
+    ReplaySummary vs;
+    assert_int_equal(replay(dir.path(), dir.file("vision.tum"), vs, true), 0);
+    const auto ev = read_tum(dir.file("vision.tum"));
+    assert_true(std::hypot(ev.back().x - end.x, ev.back().y - end.y) < 0.01 * dist);
+}
+
+static void test_replay_is_deterministic(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.6;
+    test::write_dataset(dir.path(), d);
+    ReplaySummary a, b;
+    assert_int_equal(replay(dir.path(), dir.file("a.tum"), a), 0);
+    assert_int_equal(replay(dir.path(), dir.file("b.tum"), b), 0);
+    const std::string ta = test::read_file(dir.file("a.tum"));
+    assert_true(ta.size() > 1000);
+    assert_string_equal(ta.c_str(), test::read_file(dir.file("b.tum")).c_str());
+}
+
+static void test_bad_frames_are_skipped_and_counted(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.6;
+    const auto w = test::write_dataset(dir.path(), d);
+    const std::string data = dir.path() + "/mav0/cam0/data/";
+    auto name = [&](int k) { return data + std::to_string(std::llround(w.t[k] * 1e9)) + ".jpg"; };
+    test::write_file(name(10), "this is not a jpeg at all");                  // corrupt
+    const std::string good = test::read_file(name(20));
+    test::write_file(name(20), good.substr(0, good.size() / 2));               // truncated
+    std::remove(name(30).c_str());                                             // missing
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.skipped, 3);
+    assert_int_equal(sum.frames, w.t.size() - 3);
+    assert_int_equal(read_tum(dir.file("out.tum")).size(), w.t.size() - 3);
+    // The trajectory still ends where the robot did: the gaps cost little.
+    const auto est = read_tum(dir.file("out.tum"));
+    const double dist = d.speed * (d.duration_s - d.rest_s);
+    assert_true(std::hypot(est.back().x - w.truth.back().x, est.back().y - w.truth.back().y) <
+                0.03 * dist);
+}
+
+static void test_bad_index_rows_are_reported_with_lines(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.5;
+    test::write_dataset(dir.path(), d);
+    const std::string csv = dir.path() + "/mav0/cam0/data.csv";
+    std::string text = test::read_file(csv);
+    std::istringstream in(text);
+    std::string line, out;
+    int n = 0;
+    while (std::getline(in, line)) {
+        ++n;
+        if (n == 3) line = "12345";                      // short row
+        if (n == 5) line = "12x45,foo.jpg";              // non-numeric timestamp
+        if (n == 7) line = "1000,back.jpg";              // goes backwards
+        out += line + "\n";
+    }
+    test::write_file(csv, out);
+    hal::EurocDataset ds;
+    std::string error;
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    assert_int_equal(ds.skipped_rows, 3);
+    assert_int_equal(ds.problems.size(), 3);
+    assert_true(contains(ds.problems[0], "data.csv:3: expected 2 fields, got 1"));
+    assert_true(contains(ds.problems[1], "data.csv:5: timestamp is not an integer: '12x45'"));
+    assert_true(contains(ds.problems[2], "data.csv:7: timestamp 1000 does not increase"));
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.bad_rows, 3);
+}
+
+static void test_bad_camera_yaml_and_missing_parts(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.4;
+    test::write_dataset(dir.path(), d);
+    const std::string yaml = dir.path() + "/mav0/cam0/sensor.yaml";
+    const std::string good = test::read_file(yaml);
+    hal::EurocDataset ds;
+    std::string error;
+    // A missing key names the file and the key.
+    std::string text = good;
+    text.erase(text.find("height_above_floor_m"));
+    test::write_file(yaml, text);
+    assert_false(hal::load_euroc(dir.path(), ds, error));
+    assert_string_equal(error.c_str(), (yaml + ": missing key 'height_above_floor_m'").c_str());
+    // A malformed list says what it expected.
+    text = good;
+    text.replace(text.find("intrinsics: ["), 13, "intrinsics: [400, ");
+    test::write_file(yaml, text);
+    assert_false(hal::load_euroc(dir.path(), ds, error));
+    assert_true(contains(error, "intrinsics: expected a list of 4 numbers"));
+    test::write_file(yaml, good);
+    // No IMU: loads, says so, and replays vision only.
+    std::remove((dir.path() + "/mav0/imu0/data.csv").c_str());
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    assert_true(ds.imu.empty());
+    assert_true(contains(ds.problems.back(), "no IMU: vision only"));
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_true(sum.frames > 30);
+    // Not a dataset at all.
+    assert_false(hal::load_euroc(dir.file("nothing-here"), ds, error));
+    assert_true(contains(error, "nothing-here/mav0/cam0/sensor.yaml: cannot open"));
+}
+
+static void test_cli_replay(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.5;
+    test::write_dataset(dir.path(), d);
+    dir.write("c.conf", "[imu]\ncalibration_samples = 20\n[scheduler]\nlock_memory = false\n");
+    auto r = test::run_suelo("replay " + dir.path() + " --trajectory " + dir.file("o.tum") +
+                             " --config " + dir.file("c.conf"));
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "frames        45 of 45"));
+    assert_true(contains(r.output, "frames/s"));
+    assert_true(contains(r.output, "thesis Eq. 6.3"));
+    assert_true(contains(r.output, "ms/frame      decode"));
+    r = test::run_suelo("replay " + dir.file("missing") + " --trajectory " + dir.file("o.tum"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "missing/mav0/cam0/sensor.yaml: cannot open"));
+    r = test::run_suelo("replay " + dir.path() + " --trajectory /nonexistent-dir/o.tum");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "/nonexistent-dir/o.tum: cannot write"));
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_replay_follows_the_drive),
+        cmocka_unit_test(test_replay_is_deterministic),
+        cmocka_unit_test(test_bad_frames_are_skipped_and_counted),
+        cmocka_unit_test(test_bad_index_rows_are_reported_with_lines),
+        cmocka_unit_test(test_bad_camera_yaml_and_missing_parts),
+        cmocka_unit_test(test_cli_replay),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
