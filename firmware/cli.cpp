@@ -58,6 +58,10 @@ struct CommonOptions {
     bool vision_only = false;
     const char* trajectory = nullptr;
     const char* route = nullptr;
+    const char* plot = nullptr;
+    const char* frame = nullptr;
+    const char* patch = nullptr;
+    const char* out = nullptr;
     std::vector<const char*> positional;
 };
 
@@ -66,7 +70,9 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
         {"help", no_argument, nullptr, 'h'},        {"config", required_argument, nullptr, 'c'},
         {"print", no_argument, nullptr, 'p'},       {"realtime", no_argument, nullptr, 'r'},
         {"vision-only", no_argument, nullptr, 'v'}, {"trajectory", required_argument, nullptr, 't'},
-        {"route", required_argument, nullptr, 'R'}, {nullptr, 0, nullptr, 0},
+        {"route", required_argument, nullptr, 'R'},  {"plot", required_argument, nullptr, 'P'},
+        {"frame", required_argument, nullptr, 'F'},  {"patch", required_argument, nullptr, 'X'},
+        {"out", required_argument, nullptr, 'o'},    {nullptr, 0, nullptr, 0},
     };
     optind = 1;
     opterr = 0;
@@ -101,6 +107,18 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
                 break;
             case 'R':
                 o.route = optarg;
+                break;
+            case 'P':
+                o.plot = optarg;
+                break;
+            case 'F':
+                o.frame = optarg;
+                break;
+            case 'X':
+                o.patch = optarg;
+                break;
+            case 'o':
+                o.out = optarg;
                 break;
         }
     }
@@ -143,7 +161,7 @@ int cmd_run(int argc, char** argv, const Command& c) {
 
 int cmd_replay(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "ctrv", o);
+    const int r = parse_options(argc, argv, c, "ctrvP", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
@@ -154,10 +172,12 @@ int cmd_replay(int argc, char** argv, const Command& c) {
     ro.trajectory = o.trajectory;
     ro.realtime = o.realtime;
     ro.vision_only = o.vision_only;
+    if (o.plot) ro.plot = o.plot;
     ReplaySummary sum;
     if (run_replay(ro, cfg, sum) != 0) return kExitFailure;
     print_replay_summary(sum, stdout);
     std::printf("trajectory    %s\n", o.trajectory);
+    if (o.plot) std::printf("plot          %s\n", o.plot);
     return kExitOk;
 }
 
@@ -175,7 +195,8 @@ const Command kCommands[] = {
     {"run", "Runs the firmware on the robot with the Linux device backends.", "[--config FILE]",
      cmd_run},
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
-     "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only]", cmd_replay},
+     "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg]",
+     cmd_replay},
     {"sim", "Runs the unmodified firmware against the simulated robot.",
      "[--route NAME] [--config FILE] [--realtime]", cmd_sim},
     {"config", "Checks a configuration file; --print shows the effective configuration.",

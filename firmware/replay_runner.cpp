@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "firmware/pipeline.h"
+#include "firmware/svg_plot.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/replay/euroc_dataset.h"
 #include "hal/replay/replay_devices.h"
@@ -13,8 +14,9 @@ namespace {
 
 class TumWriter final : public PoseSink {
   public:
-    explicit TumWriter(FILE* f) : f_(f) {}
+    TumWriter(FILE* f, std::vector<XY>* keep) : f_(f), keep_(keep) {}
     void write(const fusion::PoseSample& p) override {
+        if (keep_) keep_->push_back(XY{p.x, p.y});
         std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
                      1e-9 * static_cast<double>(p.t), p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
         ++written;
@@ -23,6 +25,7 @@ class TumWriter final : public PoseSink {
 
   private:
     FILE* f_;
+    std::vector<XY>* keep_;
 };
 
 PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool vision_only) {
@@ -86,7 +89,9 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : replay_clock;
     hal::ReplayCamera camera(ds, clock);
     hal::ReplayImu imu(ds, clock);
-    TumWriter writer(out);
+    std::vector<XY> track;
+    if (!opt.plot.empty()) track.reserve(ds.frames.size());
+    TumWriter writer(out, opt.plot.empty() ? nullptr : &track);
     Pipeline pipeline(params, clock, wall, camera, &imu, writer);
     Scheduler sched(clock);
     pipeline.add_loops(sched);
@@ -122,6 +127,21 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     if (!write_ok) {
         std::fprintf(stderr, "suelo replay: %s: write failed\n", opt.trajectory.c_str());
         return 1;
+    }
+
+    if (!opt.plot.empty()) {
+        std::vector<Series> series;
+        if (!ds.groundtruth.empty()) {
+            Series gt{"ground truth", "#888888", {}};
+            for (const auto& g : ds.groundtruth) gt.points.push_back(XY{g.x, g.y});
+            series.push_back(gt);
+        }
+        series.push_back(Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
+        if (!write_trajectory_svg(opt.plot, opt.dataset, series)) {
+            std::fprintf(stderr, "suelo replay: %s: cannot write plot: %s\n", opt.plot.c_str(),
+                         std::strerror(errno));
+            return 1;
+        }
     }
 
     const PipelineStats st = pipeline.stats();

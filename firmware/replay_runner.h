@@ -16,6 +16,7 @@ struct ReplayOptions {
     bool realtime = false;
     bool vision_only = false;
     bool quiet = false;  // no progress lines
+    std::string plot;    // SVG of the trajectory (and ground truth), if set
 };
 
 struct ReplaySummary {

@@ -177,7 +177,7 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
                  std::to_string(last) + ")");
             continue;
         }
-        double v[8] = {};
+        double v[16] = {};
         bool ok = true;
         for (int i = 0; n > 0 && i < n; ++i) {
             if (!parse_double(f[i + 1], v[i])) {
@@ -241,6 +241,21 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
                          m.field[i] = v[i];
                      ds.mag.push_back(m);
                  });
+    }
+    const std::string gt_path = base + "/state_groundtruth_estimate0/data.csv";
+    std::ifstream gt_probe(gt_path);
+    if (gt_probe) {
+        std::string gt_error;
+        read_csv(gt_path, 16, ds, gt_error, [&](TimeNs t, const double* v, const std::string&) {
+            // p_x p_y p_z q_w q_x q_y q_z ...
+            GroundTruthPose g;
+            g.t = t;
+            g.x = v[0];
+            g.y = v[1];
+            g.z = v[2];
+            g.yaw = std::atan2(2 * (v[3] * v[6] + v[4] * v[5]), 1 - 2 * (v[5] * v[5] + v[6] * v[6]));
+            ds.groundtruth.push_back(g);
+        });
     }
     return true;
 }

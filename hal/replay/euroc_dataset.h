@@ -6,6 +6,7 @@
 //                           height_above_floor_m, T_BS, resolution
 //   mav0/imu0/data.csv      t, w_x, w_y, w_z [rad/s], a_x, a_y, a_z [m/s^2]
 //   mav0/mag0/data.csv      t, m_x, m_y, m_z [gauss] (optional)
+//   mav0/state_groundtruth_estimate0/data.csv  EuRoC ground truth (optional)
 // Loading reads the index files only (frames are read one at a time during
 // replay). Problems are reported as "file:line: reason"; a bad row is
 // skipped and counted, a missing file or yaml key makes loading fail.
@@ -26,6 +27,11 @@ struct DatasetFrame {
     std::string path;  // absolute or relative to the working directory
 };
 
+struct GroundTruthPose {
+    TimeNs t = 0;
+    double x = 0, y = 0, z = 0, yaw = 0;
+};
+
 struct EurocDataset {
     std::string root;
     int width = 0, height = 0;
@@ -34,6 +40,8 @@ struct EurocDataset {
     std::vector<DatasetFrame> frames;
     std::vector<ImuSample> imu;
     std::vector<MagSample> mag;
+    std::vector<GroundTruthPose> groundtruth;  // optional
+
     std::vector<std::string> problems;  // every skipped row, "file:line: reason"
     uint64_t skipped_rows = 0;
 };

@@ -1,0 +1,32 @@
+// Small SVG figures written as text: trajectories seen from above (estimate
+// against ground truth), and the error-surface views. No library needed for
+// a handful of lines and rectangles.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace suelo {
+
+struct XY {
+    double x, y;
+};
+
+struct Series {
+    std::string label;
+    std::string colour;  // any SVG colour
+    std::vector<XY> points;
+};
+
+// Top view of the series (x forward at start = up, y left = left), equal
+// axes, with a scale bar. Returns false when the file cannot be written.
+bool write_trajectory_svg(const std::string& path, const std::string& title,
+                          const std::vector<Series>& series);
+
+// Heat map of a w x h cost grid (row-major) with the marked cell, next to an
+// isometric wireframe of the same surface.
+bool write_surface_svg(const std::string& path, const std::string& title,
+                       const std::vector<double>& cost, int w, int h, int mark_x, int mark_y,
+                       double sub_x, double sub_y);
+
+}  // namespace suelo
