@@ -70,9 +70,9 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
         {"help", no_argument, nullptr, 'h'},        {"config", required_argument, nullptr, 'c'},
         {"print", no_argument, nullptr, 'p'},       {"realtime", no_argument, nullptr, 'r'},
         {"vision-only", no_argument, nullptr, 'v'}, {"trajectory", required_argument, nullptr, 't'},
-        {"route", required_argument, nullptr, 'R'},  {"plot", required_argument, nullptr, 'P'},
-        {"frame", required_argument, nullptr, 'F'},  {"patch", required_argument, nullptr, 'X'},
-        {"out", required_argument, nullptr, 'o'},    {nullptr, 0, nullptr, 0},
+        {"route", required_argument, nullptr, 'R'}, {"plot", required_argument, nullptr, 'P'},
+        {"frame", required_argument, nullptr, 'F'}, {"patch", required_argument, nullptr, 'X'},
+        {"out", required_argument, nullptr, 'o'},   {nullptr, 0, nullptr, 0},
     };
     optind = 1;
     opterr = 0;

@@ -56,6 +56,10 @@ const std::vector<ConfigKey> kKeys = {
      2.0, nullptr, "m", "Optical centre above the floor; gives the metric scale.",
      "robot geometry (a few cm)"},
 
+    {"camera", "vignetting_exponent", KeyType::kDouble, FIELD(camera.vignetting_exponent), 0.0, 4.0,
+     nullptr, "", "Vignetting correction: gain (1 + r^2)^k, r the normalized radius (0: off).",
+     "natural cos^4 falloff: k = 2"},
+
     {"vo", "motion_model", KeyType::kChoice, FIELD(vo.motion_model), 0, 0, "se2|mean", "",
      "se2: robust rotation+translation fit; mean: the thesis's mean of patch shifts.",
      "thesis Eq. 5.20 (mean)"},

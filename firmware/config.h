@@ -33,6 +33,7 @@ struct Config {
         int height = 480;
         int fps = 90;
         double height_above_floor_m = 0.05;
+        double vignetting_exponent = 2.0;
     } camera;
     struct Vo {
         std::string motion_model = "se2";

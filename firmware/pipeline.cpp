@@ -19,8 +19,9 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       sink_(sink),
       decoder_(params.width, params.height),
       grey_(params.width, params.height),
+      flat_(params.vo.camera, params.width, params.height, params.vignetting_exponent),
       vo_(params.vo, params.width, params.height),
-      gyro_(params.calibration_samples),
+      gyro_(params.calibration_samples, params.tilt_time_constant_s),
       heading_(params.heading_fusion) {}
 
 void Pipeline::add_loops(Scheduler& sched) {
@@ -90,7 +91,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     // Gyro samples up to now (the IMU loop runs ahead of the frames).
     hal::ImuSample s;
     while (imu_ring_.pop(s)) {
-        gyro_.add(s.t, s.gyro[2]);
+        gyro_.add(s.t, s.gyro, s.accel);
         imu_samples_.fetch_add(1, std::memory_order_relaxed);
     }
 
@@ -105,6 +106,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     } else {
         r = -EINVAL;
     }
+    if (r == 0) flat_.apply(grey_.data());
     const hal::TimeNs t1 = wall_.now();
     decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
     if (r < 0) {
@@ -115,9 +117,10 @@ void Pipeline::process_frame(const hal::Frame& f) {
         return;
     }
 
-    double gyro_yaw = 0.0;
-    const bool have_gyro = imu_ && gyro_.yaw_at(f.timestamp, gyro_yaw);
-    const double gyro_dyaw = have_gyro && have_prev_yaw_ ? gyro_yaw - prev_gyro_yaw_ : NAN;
+    fusion::BodyAngles angles;
+    const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
+    const bool have_delta = have_gyro && have_prev_yaw_;
+    const double gyro_dyaw = have_delta ? angles.z - prev_angles_.z : NAN;
     const vo::FrameMotion m = vo_.process(grey_.view(), gyro_dyaw);
     frames_.fetch_add(1, std::memory_order_relaxed);
 
@@ -141,6 +144,13 @@ void Pipeline::process_frame(const hal::Frame& f) {
         if (!m.valid) {
             invalid_.fetch_add(1, std::memory_order_relaxed);
             dx = dy = 0.0;
+        } else if (params_.tilt_compensation && have_delta) {
+            // Pitching nose-down by d (about +y) turns the camera backwards and
+            // the floor seems to move forward: the fit reads -h d of motion in
+            // x. Rolling by d about +x reads +h d in y.
+            const double h = params_.vo.camera.height_m;
+            dx += h * (angles.y - prev_angles_.y);
+            dy -= h * (angles.x - prev_angles_.x);
         }
         if (params_.vo.model == vo::MotionModel::kMean && !std::isnan(gyro_dyaw)) {
             // Sec. 5.4: no translation while turning faster than the gate.
@@ -155,7 +165,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     }
     have_prev_frame_ = true;
     if (have_gyro) {
-        prev_gyro_yaw_ = gyro_yaw;
+        prev_angles_ = angles;
         have_prev_yaw_ = true;
     }
     vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);

@@ -14,11 +14,12 @@
 #include "drivers/mjpeg_decoder.h"
 #include "firmware/ring.h"
 #include "firmware/scheduler.h"
-#include "fusion/gyro_yaw.h"
+#include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
 #include "fusion/planar_pose.h"
 #include "hal/camera.h"
 #include "hal/imu_sample.h"
+#include "vo/flat_field.h"
 #include "vo/visual_odometry.h"
 
 namespace suelo {
@@ -37,6 +38,11 @@ struct PipelineParams {
     bool use_imu = true;  // false: vision only, IMU samples ignored
     int calibration_samples = 200;
     double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
+    // Remove the floor shift that a tilt change of the chassis between two
+    // frames causes (height * d_tilt), using the gyro's x and y rates.
+    bool tilt_compensation = true;
+    double vignetting_exponent = 2.0;  // vo/flat_field.h; 0 = off
+    double tilt_time_constant_s = 1.0;
 };
 
 class PoseSink {
@@ -99,8 +105,9 @@ class Pipeline {
     PoseSink& sink_;
     drivers::MjpegDecoder decoder_;
     vo::Image grey_;
+    vo::FlatField flat_;
     vo::VisualOdometry vo_;
-    fusion::GyroYaw gyro_;
+    fusion::GyroIntegrator gyro_;
     fusion::HeadingFusion heading_;
     fusion::PlanarPose pose_;
     SpscRing<hal::ImuSample, 512> imu_ring_;
@@ -111,7 +118,7 @@ class Pipeline {
     std::atomic<bool> finished_{false};
     bool have_prev_frame_ = false;
     bool have_prev_yaw_ = false;
-    double prev_gyro_yaw_ = 0.0;
+    fusion::BodyAngles prev_angles_;
     // Frame-loop counters (read by others through stats()).
     std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};

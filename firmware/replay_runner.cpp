@@ -43,6 +43,7 @@ PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool 
     p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
     p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
     p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
+    p.vignetting_exponent = cfg.camera.vignetting_exponent;
     p.calibration_samples = cfg.imu.calibration_samples;
     p.use_imu = !vision_only && !ds.imu.empty();
     p.heading = !p.use_imu                    ? HeadingSource::kVision
@@ -133,10 +134,12 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         std::vector<Series> series;
         if (!ds.groundtruth.empty()) {
             Series gt{"ground truth", "#888888", {}};
-            for (const auto& g : ds.groundtruth) gt.points.push_back(XY{g.x, g.y});
+            for (const auto& g : ds.groundtruth)
+                gt.points.push_back(XY{g.x, g.y});
             series.push_back(gt);
         }
-        series.push_back(Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
+        series.push_back(
+            Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
         if (!write_trajectory_svg(opt.plot, opt.dataset, series)) {
             std::fprintf(stderr, "suelo replay: %s: cannot write plot: %s\n", opt.plot.c_str(),
                          std::strerror(errno));

@@ -10,10 +10,14 @@ namespace {
 std::string escape(const std::string& s) {
     std::string o;
     for (char c : s) {
-        if (c == '<') o += "&lt;";
-        else if (c == '>') o += "&gt;";
-        else if (c == '&') o += "&amp;";
-        else o += c;
+        if (c == '<')
+            o += "&lt;";
+        else if (c == '>')
+            o += "&gt;";
+        else if (c == '&')
+            o += "&amp;";
+        else
+            o += c;
     }
     return o;
 }
@@ -21,7 +25,8 @@ std::string escape(const std::string& s) {
 // Viridis-like ramp from dark blue (low) to yellow (high).
 std::string ramp(double t) {
     t = std::clamp(t, 0.0, 1.0);
-    const double r = 68 + t * (253 - 68), g = 1 + t * (231 - 1), b = 84 + (1 - t) * 0 + t * (37 - 84);
+    const double r = 68 + t * (253 - 68), g = 1 + t * (231 - 1),
+                 b = 84 + (1 - t) * 0 + t * (37 - 84);
     char buf[16];
     std::snprintf(buf, sizeof buf, "#%02x%02x%02x", static_cast<int>(r), static_cast<int>(g),
                   static_cast<int>(b));
@@ -110,16 +115,19 @@ bool write_surface_svg(const std::string& path, const std::string& title,
     const double ix = 600, iy = 300, ux = 150.0 / w, uy = 150.0 / h, hz = 200;
     auto px = [&](int x, int y) { return ix + (x * ux - y * uy) * 0.9; };
     auto py = [&](int x, int y) {
-        return iy + (x * ux + y * uy) * 0.45 - hz * (cost[static_cast<size_t>(y) * w + x] - lo) / range;
+        return iy + (x * ux + y * uy) * 0.45 -
+               hz * (cost[static_cast<size_t>(y) * w + x] - lo) / range;
     };
     for (int y = 0; y < h; ++y) {
         std::fprintf(f, "<polyline fill=\"none\" stroke=\"#335\" stroke-width=\"0.6\" points=\"");
-        for (int x = 0; x < w; ++x) std::fprintf(f, "%.1f,%.1f ", px(x, y), py(x, y));
+        for (int x = 0; x < w; ++x)
+            std::fprintf(f, "%.1f,%.1f ", px(x, y), py(x, y));
         std::fprintf(f, "\"/>\n");
     }
     for (int x = 0; x < w; ++x) {
         std::fprintf(f, "<polyline fill=\"none\" stroke=\"#335\" stroke-width=\"0.6\" points=\"");
-        for (int y = 0; y < h; ++y) std::fprintf(f, "%.1f,%.1f ", px(x, y), py(x, y));
+        for (int y = 0; y < h; ++y)
+            std::fprintf(f, "%.1f,%.1f ", px(x, y), py(x, y));
         std::fprintf(f, "\"/>\n");
     }
     std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"red\"/>\n", px(mx, my),

@@ -53,7 +53,9 @@ int replay(const std::string& ds, const std::string& out, ReplaySummary& sum,
     return run_replay(o, cfg, sum);
 }
 
-double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+double wrap(double a) {
+    return std::atan2(std::sin(a), std::cos(a));
+}
 
 }  // namespace
 
@@ -71,8 +73,8 @@ static void test_replay_follows_the_drive(void**) {
     const test::Pose2& end = w.truth.back();
     const double dist = d.speed * (d.duration_s - d.rest_s);
     const double err = std::hypot(est.back().x - end.x, est.back().y - end.y);
-    std::printf("# %zu frames, %.1f mm driven, end error %.3f mm, yaw error %.3f deg\n",
-                est.size(), dist * 1e3, err * 1e3, wrap(est.back().yaw - end.yaw) * 180 / M_PI);
+    std::printf("# %zu frames, %.1f mm driven, end error %.3f mm, yaw error %.3f deg\n", est.size(),
+                dist * 1e3, err * 1e3, wrap(est.back().yaw - end.yaw) * 180 / M_PI);
     assert_true(err < 0.01 * dist);
     assert_true(std::fabs(wrap(est.back().yaw - end.yaw)) < 0.2 * M_PI / 180);
     assert_true(std::fabs(est.front().t - w.t.front()) < 1e-9);
@@ -103,10 +105,10 @@ static void test_bad_frames_are_skipped_and_counted(void**) {
     const auto w = test::write_dataset(dir.path(), d);
     const std::string data = dir.path() + "/mav0/cam0/data/";
     auto name = [&](int k) { return data + std::to_string(std::llround(w.t[k] * 1e9)) + ".jpg"; };
-    test::write_file(name(10), "this is not a jpeg at all");                  // corrupt
+    test::write_file(name(10), "this is not a jpeg at all");  // corrupt
     const std::string good = test::read_file(name(20));
-    test::write_file(name(20), good.substr(0, good.size() / 2));               // truncated
-    std::remove(name(30).c_str());                                             // missing
+    test::write_file(name(20), good.substr(0, good.size() / 2));  // truncated
+    std::remove(name(30).c_str());                                // missing
     ReplaySummary sum;
     assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
     assert_int_equal(sum.skipped, 3);
@@ -131,9 +133,9 @@ static void test_bad_index_rows_are_reported_with_lines(void**) {
     int n = 0;
     while (std::getline(in, line)) {
         ++n;
-        if (n == 3) line = "12345";                      // short row
-        if (n == 5) line = "12x45,foo.jpg";              // non-numeric timestamp
-        if (n == 7) line = "1000,back.jpg";              // goes backwards
+        if (n == 3) line = "12345";          // short row
+        if (n == 5) line = "12x45,foo.jpg";  // non-numeric timestamp
+        if (n == 7) line = "1000,back.jpg";  // goes backwards
         out += line + "\n";
     }
     test::write_file(csv, out);

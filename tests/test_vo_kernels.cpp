@@ -73,11 +73,33 @@ static void test_downsample_matches_scalar(void**) {
     }
 }
 
+static void test_gain_matches_scalar(void**) {
+    std::mt19937 rng(5);
+    const int n = 1003;  // not a multiple of 8: the tail runs too
+    std::vector<uint8_t> a(n), b;
+    std::vector<uint16_t> g(n);
+    for (int i = 0; i < n; ++i) {
+        a[i] = static_cast<uint8_t>(rng());
+        g[i] = static_cast<uint16_t>(rng() % 1200);  // gains 0 .. 4.7
+    }
+    g[0] = 256;
+    g[1] = 65535;  // saturates
+    a[1] = 255;
+    b = a;
+    const uint8_t first = a[0];
+    apply_gain(a.data(), g.data(), n);
+    apply_gain_scalar(b.data(), g.data(), n);
+    assert_memory_equal(a.data(), b.data(), n);
+    assert_int_equal(a[0], first);  // gain 1.0 leaves the pixel alone
+    assert_int_equal(a[1], 255);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sad_matches_scalar),
         cmocka_unit_test(test_sad_window_matches_brute_force),
         cmocka_unit_test(test_downsample_matches_scalar),
+        cmocka_unit_test(test_gain_matches_scalar),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

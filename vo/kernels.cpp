@@ -31,10 +31,31 @@ void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride) {
     }
 }
 
+void apply_gain_scalar(uint8_t* p, const uint16_t* g, int n) {
+    for (int i = 0; i < n; ++i) {
+        const uint32_t v = (static_cast<uint32_t>(p[i]) * g[i] + 128) >> 8;
+        p[i] = static_cast<uint8_t>(v > 255 ? 255 : v);
+    }
+}
+
 #if defined(__ARM_NEON)
 
 bool have_neon() {
     return true;
+}
+
+void apply_gain(uint8_t* p, const uint16_t* g, int n) {
+    int i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const uint16x8_t px = vmovl_u8(vld1_u8(p + i));
+        const uint16x8_t gn = vld1q_u16(g + i);
+        const uint32x4_t lo = vmull_u16(vget_low_u16(px), vget_low_u16(gn));
+        const uint32x4_t hi = vmull_u16(vget_high_u16(px), vget_high_u16(gn));
+        // (v + 128) >> 8, saturating to 16 and then 8 bits.
+        const uint16x8_t v = vcombine_u16(vqrshrn_n_u32(lo, 8), vqrshrn_n_u32(hi, 8));
+        vst1_u8(p + i, vqmovn_u16(v));
+    }
+    apply_gain_scalar(p + i, g + i, n - i);
 }
 
 uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {
@@ -88,6 +109,10 @@ void downsample2(const ImageView& src, uint8_t* dst, int dst_stride) {
 
 bool have_neon() {
     return false;
+}
+
+void apply_gain(uint8_t* p, const uint16_t* g, int n) {
+    apply_gain_scalar(p, g, n);
 }
 
 uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {

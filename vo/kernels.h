@@ -25,6 +25,11 @@ void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_
 void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride);
 void downsample2(const ImageView& src, uint8_t* dst, int dst_stride);
 
+// Per-pixel gain in Q8 (256 = 1.0): out = min(255, (p * g + 128) >> 8), in
+// place over n pixels. Flat-field / vignetting correction.
+void apply_gain_scalar(uint8_t* pixels, const uint16_t* gain_q8, int n);
+void apply_gain(uint8_t* pixels, const uint16_t* gain_q8, int n);
+
 // True when the NEON versions are compiled in.
 bool have_neon();
 

@@ -253,7 +253,8 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
             g.x = v[0];
             g.y = v[1];
             g.z = v[2];
-            g.yaw = std::atan2(2 * (v[3] * v[6] + v[4] * v[5]), 1 - 2 * (v[5] * v[5] + v[6] * v[6]));
+            g.yaw =
+                std::atan2(2 * (v[3] * v[6] + v[4] * v[5]), 1 - 2 * (v[5] * v[5] + v[6] * v[6]));
             ds.groundtruth.push_back(g);
         });
     }

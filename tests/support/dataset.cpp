@@ -63,8 +63,8 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
           << "rate_hz: " << d.fps << "\nresolution: [" << d.width << ", " << d.height << "]\n"
           << "camera_model: pinhole\nintrinsics: [" << cam.fx << ", " << cam.fy << ", " << cam.cx
           << ", " << cam.cy << "]\ndistortion_model: radial-tangential\n"
-          << "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\nheight_above_floor_m: "
-          << cam.height_m << "\n";
+          << "distortion_coefficients: [0.0, 0.0, 0.0, 0.0]\nheight_above_floor_m: " << cam.height_m
+          << "\n";
     }
     FloorTexture tex(d.seed);
     vo::Image img(d.width, d.height);
@@ -83,8 +83,7 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
             throw std::runtime_error(tjGetErrorStr2(tj));
         const long long ns = std::llround(t * 1e9);
         const std::string name = std::to_string(ns) + ".jpg";
-        write_file(base + "/cam0/data/" + name,
-                   std::string(reinterpret_cast<char*>(jpeg), size));
+        write_file(base + "/cam0/data/" + name, std::string(reinterpret_cast<char*>(jpeg), size));
         tjFree(jpeg);
         csv << ns << "," << name << "\n";
         w.t.push_back(t);

@@ -15,18 +15,18 @@ namespace suelo::test {
 struct DriveSpec {
     int width = 320, height = 240;
     double fps = 90.0;
-    double rest_s = 0.3;       // standing still first
-    double duration_s = 1.0;   // total
-    double speed = 0.02;       // m/s forward after the rest
-    double yaw_rate = 0.3;     // rad/s after the rest
-    double gyro_bias = 0.01;   // rad/s
+    double rest_s = 0.3;      // standing still first
+    double duration_s = 1.0;  // total
+    double speed = 0.02;      // m/s forward after the rest
+    double yaw_rate = 0.3;    // rad/s after the rest
+    double gyro_bias = 0.01;  // rad/s
     int jpeg_quality = 95;
     uint32_t seed = 31;
 };
 
 struct WrittenDataset {
-    std::vector<double> t;      // frame times, s
-    std::vector<Pose2> truth;   // pose at each frame
+    std::vector<double> t;     // frame times, s
+    std::vector<Pose2> truth;  // pose at each frame
     vo::CameraGeometry camera;
 };
 

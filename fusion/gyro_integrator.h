@@ -1,0 +1,63 @@
+// Angles from the gyro: bias of each axis from N samples at rest (thesis
+// Eq. 5.22: the mean of the first samples), then trapezoid integration
+// (Eqs. 5.38-5.40) at the samples' own timestamps. The integrated yaw is
+// good for short-term increments (the heading change between two frames).
+// Roll and pitch (relative to the rest attitude) are complementary-filtered
+// with the accelerometer's tilt (thesis Eq. 5.44, here with a time
+// constant): the gyro passes the chassis wobble, the accelerometer keeps the
+// angle from drifting, so tilt changes between frames can be removed from
+// the floor shifts the camera sees.
+// Keeps a short history so the angles can be read at any recent instant (a
+// frame's exposure time). Pure computation: no clock, no allocation.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "hal/clock.h"
+
+namespace suelo::fusion {
+
+struct BodyAngles {
+    double x = 0, y = 0, z = 0;  // rad, integrated rates about body x, y, z
+};
+
+class GyroIntegrator {
+public:
+    GyroIntegrator(int calibration_samples, double tilt_time_constant_s)
+        : calib_n_(calibration_samples), tilt_tau_(tilt_time_constant_s) {}
+
+    // Samples must arrive in time order; others are ignored and counted.
+    // accel (m/s^2) may be null: roll and pitch are then the plain integrals.
+    void add(hal::TimeNs t, const double rate[3], const double* accel);
+    bool calibrated() const { return calibrated_; }
+    const double* bias() const { return bias_; }
+    // Integrated angles at time t: linear between stored samples, held at
+    // the ends of the history. False before calibration.
+    bool angles_at(hal::TimeNs t, BodyAngles& out) const;
+    uint64_t out_of_order() const { return out_of_order_; }
+
+private:
+    static constexpr int kHist = 256;
+    struct Entry {
+        hal::TimeNs t;
+        BodyAngles a;
+    };
+    int calib_n_;
+    double tilt_tau_;
+    int calib_seen_ = 0;
+    double calib_sum_[3] = {0, 0, 0};
+    double calib_acc_[3] = {0, 0, 0};
+    double rest_roll_ = 0, rest_pitch_ = 0;
+    bool calibrated_ = false;
+    double bias_[3] = {0, 0, 0};
+    hal::TimeNs last_t_ = INT64_MIN;
+    double last_rate_[3] = {0, 0, 0};
+    BodyAngles angles_;
+    std::array<Entry, kHist> hist_{};
+    int head_ = 0;
+    int count_ = 0;
+    uint64_t out_of_order_ = 0;
+};
+
+}  // namespace suelo::fusion
