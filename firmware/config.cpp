@@ -116,6 +116,13 @@ const std::vector<ConfigKey> kKeys = {
      0.999, nullptr, "", "thesis mode: complementary filter FC weight of the gyro angle.",
      "thesis Eq. 5.44, Table 5.1: FC = 0.8"},
 
+    {"fusion", "tilt_compensation", KeyType::kBool, FIELD(fusion.tilt_compensation), 0, 0,
+     nullptr, "", "Remove the floor shift caused by the chassis tilting between frames.",
+     "suelo: height x tilt change"},
+    {"fusion", "tilt_time_constant_s", KeyType::kDouble, FIELD(fusion.tilt_time_constant_s), 0.0,
+     100.0, nullptr, "s", "Roll/pitch complementary filter: gyro below, accelerometer beyond.",
+     "thesis Eq. 5.44 as a time constant"},
+
     {"telemetry", "udp_peer", KeyType::kString, FIELD(telemetry.udp_peer), 0, 0, nullptr,
      "ipv4:port", "Where the pose stream is sent (empty: no UDP).", "MAVLink GCS port 14550"},
     {"telemetry", "serial_port", KeyType::kString, FIELD(telemetry.serial_port), 0, 0, nullptr,

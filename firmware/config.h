@@ -57,8 +57,10 @@ struct Config {
         double lowpass_mag_alpha = 0.9;
         double lowpass_gyro_alpha = 0.6;
         double complementary_alpha = 0.8;
-        double vision_weight = 0.1;
-        double bias_time_constant_s = 5.0;
+        double vision_weight = 0.6;
+        double bias_time_constant_s = 3.0;
+        bool tilt_compensation = true;
+        double tilt_time_constant_s = 1.0;
     } fusion;
     struct Telemetry {
         std::string udp_peer = "127.0.0.1:14550";

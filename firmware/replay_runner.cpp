@@ -44,6 +44,8 @@ PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool 
     p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
     p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
     p.vignetting_exponent = cfg.camera.vignetting_exponent;
+    p.tilt_compensation = cfg.fusion.tilt_compensation;
+    p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
     p.calibration_samples = cfg.imu.calibration_samples;
     p.use_imu = !vision_only && !ds.imu.empty();
     p.heading = !p.use_imu                    ? HeadingSource::kVision

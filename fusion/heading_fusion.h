@@ -13,8 +13,8 @@
 namespace suelo::fusion {
 
 struct HeadingFusionParams {
-    double vision_weight = 0.1;       // w
-    double bias_time_constant_s = 5;  // tau
+    double vision_weight = 0.6;       // w
+    double bias_time_constant_s = 3;  // tau
 };
 
 class HeadingFusion {
