@@ -42,6 +42,7 @@ struct Config {
         int sobel_threshold = 8;
         int min_edge_pixels = 16;
         double min_eigen = 50.0;
+        int max_patches = 64;
         double rotation_gate_dps = 3.0;
     } vo;
     struct Imu {

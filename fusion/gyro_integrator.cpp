@@ -39,7 +39,8 @@ void GyroIntegrator::add(hal::TimeNs t, const double rate[3], const double* acce
     }
     const double dt = static_cast<double>(t - last_t_) * 1e-9;
     double r[3];
-    for (int i = 0; i < 3; ++i) r[i] = rate[i] - bias_[i];
+    for (int i = 0; i < 3; ++i)
+        r[i] = rate[i] - bias_[i];
     angles_.x += 0.5 * (r[0] + last_rate_[0]) * dt;  // trapezoid
     angles_.y += 0.5 * (r[1] + last_rate_[1]) * dt;
     angles_.z += 0.5 * (r[2] + last_rate_[2]) * dt;
@@ -50,7 +51,8 @@ void GyroIntegrator::add(hal::TimeNs t, const double rate[3], const double* acce
         angles_.x += k * ((roll - rest_roll_) - angles_.x);
         angles_.y += k * ((pitch - rest_pitch_) - angles_.y);
     }
-    for (int i = 0; i < 3; ++i) last_rate_[i] = r[i];
+    for (int i = 0; i < 3; ++i)
+        last_rate_[i] = r[i];
     last_t_ = t;
     hist_[head_] = Entry{t, angles_};
     head_ = (head_ + 1) % kHist;

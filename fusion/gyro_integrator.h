@@ -23,7 +23,7 @@ struct BodyAngles {
 };
 
 class GyroIntegrator {
-public:
+  public:
     GyroIntegrator(int calibration_samples, double tilt_time_constant_s)
         : calib_n_(calibration_samples), tilt_tau_(tilt_time_constant_s) {}
 
@@ -37,7 +37,7 @@ public:
     bool angles_at(hal::TimeNs t, BodyAngles& out) const;
     uint64_t out_of_order() const { return out_of_order_; }
 
-private:
+  private:
     static constexpr int kHist = 256;
     struct Entry {
         hal::TimeNs t;

@@ -1,6 +1,7 @@
 // Fixed-point kernels: the dispatching versions (NEON on ARM) must equal the
 // scalar references bit for bit. On x86 both names run the scalar code, so
 // this test is meaningful under qemu-arm-static, where make test-arm runs it.
+#include <algorithm>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -94,12 +95,52 @@ static void test_gain_matches_scalar(void**) {
     assert_int_equal(a[1], 255);
 }
 
+static void test_lk_row_matches_scalar(void**) {
+    std::mt19937 rng(9);
+    std::vector<uint8_t> c0(40), c1(40), t(40);
+    std::vector<int16_t> gx(40), gy(40);
+    int cases = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+        for (int i = 0; i < 40; ++i) {
+            c0[i] = static_cast<uint8_t>(rng());
+            c1[i] = static_cast<uint8_t>(rng());
+            t[i] = static_cast<uint8_t>(rng());
+            gx[i] = static_cast<int16_t>(static_cast<int>(rng() % 1021) - 510);
+            gy[i] = static_cast<int16_t>(static_cast<int>(rng() % 1021) - 510);
+        }
+        if (trial == 0) {  // extremes: all 255 against template 0, full gradients
+            std::fill(c0.begin(), c0.end(), 255);
+            std::fill(c1.begin(), c1.end(), 255);
+            std::fill(t.begin(), t.end(), 0);
+            std::fill(gx.begin(), gx.end(), 510);
+            std::fill(gy.begin(), gy.end(), -510);
+        }
+        const int n = 1 + trial % 32, fx = trial == 0 ? 0 : static_cast<int>(rng() % 256),
+                  fy = static_cast<int>(rng() % 256);
+        int32_t a[4] = {1, 2, 3, 4}, b[4] = {1, 2, 3, 4};
+        lk_row(c0.data(), c1.data(), t.data(), gx.data(), gy.data(), n, fx, fy, a);
+        lk_row_scalar(c0.data(), c1.data(), t.data(), gx.data(), gy.data(), n, fx, fy, b);
+        for (int k = 0; k < 4; ++k)
+            assert_int_equal(a[k], b[k]);
+        ++cases;
+    }
+    // A known value: fx = fy = 0 samples c0 exactly; e = 256 (c0 - t).
+    int32_t o[4] = {0, 0, 0, 0};
+    const uint8_t p0[9] = {10, 20, 30, 40, 50, 60, 70, 80, 90}, z[9] = {}, tt[8] = {0};
+    const int16_t g[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+    lk_row(p0, z, tt, g, g, 8, 0, 0, o);
+    assert_int_equal(o[0], 256 * (10 + 20 + 30 + 40 + 50 + 60 + 70 + 80));
+    assert_int_equal(o[2], 256 * 360);
+    assert_int_equal(cases, 200);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sad_matches_scalar),
         cmocka_unit_test(test_sad_window_matches_brute_force),
         cmocka_unit_test(test_downsample_matches_scalar),
         cmocka_unit_test(test_gain_matches_scalar),
+        cmocka_unit_test(test_lk_row_matches_scalar),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -5,6 +5,8 @@ CXX          := $(CROSS)g++
 CC           := $(CROSS)gcc
 AR           := $(CROSS)ar
 ARCH_FLAGS   := -mcpu=cortex-a17 -mfpu=neon-vfpv4 -mfloat-abi=hard
+# Everything is built with this one compiler: the GCC 7.1 ABI note is noise.
+ARCH_FLAGS   += -Wno-psabi
 PKG_LIBDIR   := /usr/lib/arm-linux-gnueabihf
 # The firmware ships as one static binary; test binaries link dynamically
 # against the armhf multiarch libraries (libcmocka has no static archive) and

@@ -17,7 +17,8 @@ FlatField::FlatField(const CameraGeometry& cam, int width, int height, double ex
             const double xn = (u - cam.cx) / cam.fx, yn = (v - cam.cy) / cam.fy;
             double g = std::pow(1.0 + xn * xn + yn * yn, exponent);
             if (g > 4.0) g = 4.0;
-            gain_[static_cast<size_t>(y) * width + x] = static_cast<uint16_t>(std::lround(256.0 * g));
+            gain_[static_cast<size_t>(y) * width + x] =
+                static_cast<uint16_t>(std::lround(256.0 * g));
         }
     }
 }

@@ -16,7 +16,7 @@
 namespace suelo::vo {
 
 class FlatField {
-public:
+  public:
     // exponent 0 disables the correction.
     FlatField(const CameraGeometry& cam, int width, int height, double exponent);
     bool enabled() const { return !gain_.empty(); }
@@ -24,7 +24,7 @@ public:
     void apply(uint8_t* pixels) const;
     uint16_t gain_at(int x, int y) const { return gain_[static_cast<size_t>(y) * width_ + x]; }
 
-private:
+  private:
     int width_, height_;
     std::vector<uint16_t> gain_;
 };

@@ -4,6 +4,18 @@
 
 #if defined(__ARM_NEON)
 #include <arm_neon.h>
+
+namespace {
+// ARMv7 has no across-vector add; fold pairwise.
+inline int32_t vaddvq_s32_compat(int32x4_t v) {
+    const int32x2_t p = vadd_s32(vget_low_s32(v), vget_high_s32(v));
+    return vget_lane_s32(vpadd_s32(p, p), 0);
+}
+inline uint32_t vaddvq_u32_compat(uint32x4_t v) {
+    const uint32x2_t p = vadd_u32(vget_low_u32(v), vget_high_u32(v));
+    return vget_lane_u32(vpadd_u32(p, p), 0);
+}
+}  // namespace
 #endif
 
 namespace suelo::vo {
@@ -38,10 +50,67 @@ void apply_gain_scalar(uint8_t* p, const uint16_t* g, int n) {
     }
 }
 
+void lk_row_scalar(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
+                   const int16_t* gy, int n, int fx, int fy, int32_t out[4]) {
+    int32_t bx = 0, by = 0, ss = 0, sa = 0;
+    for (int x = 0; x < n; ++x) {
+        const int h0 = c0[x] * (256 - fx) + c0[x + 1] * fx;
+        const int h1 = c1[x] * (256 - fx) + c1[x + 1] * fx;
+        const int s = (h0 * (256 - fy) + h1 * fy + 128) >> 8;
+        const int e = s - (t[x] << 8);
+        bx += gx[x] * e;
+        by += gy[x] * e;
+        ss += s;
+        sa += e < 0 ? -e : e;
+    }
+    out[0] += bx;
+    out[1] += by;
+    out[2] += ss;
+    out[3] += sa;
+}
+
 #if defined(__ARM_NEON)
 
 bool have_neon() {
     return true;
+}
+
+void lk_row(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
+            const int16_t* gy, int n, int fx, int fy, int32_t out[4]) {
+    const uint16x8_t wx0 = vdupq_n_u16(static_cast<uint16_t>(256 - fx));
+    const uint16x8_t wx1 = vdupq_n_u16(static_cast<uint16_t>(fx));
+    const uint16x4_t wy0 = vdup_n_u16(static_cast<uint16_t>(256 - fy));
+    const uint16x4_t wy1 = vdup_n_u16(static_cast<uint16_t>(fy));
+    int32x4_t abx = vdupq_n_s32(0), aby = vdupq_n_s32(0), aa = vdupq_n_s32(0);
+    uint32x4_t as = vdupq_n_u32(0);
+    int x = 0;
+    for (; x + 8 <= n; x += 8) {
+        // Horizontal pass: at most 255 * 256, exact in 16 bits.
+        const uint16x8_t h0 = vmlaq_u16(vmulq_u16(vmovl_u8(vld1_u8(c0 + x)), wx0),
+                                        vmovl_u8(vld1_u8(c0 + x + 1)), wx1);
+        const uint16x8_t h1 = vmlaq_u16(vmulq_u16(vmovl_u8(vld1_u8(c1 + x)), wx0),
+                                        vmovl_u8(vld1_u8(c1 + x + 1)), wx1);
+        // Vertical pass in 32 bits, then (v + 128) >> 8 back to 16.
+        const uint32x4_t vlo = vmlal_u16(vmull_u16(vget_low_u16(h0), wy0), vget_low_u16(h1), wy1);
+        const uint32x4_t vhi = vmlal_u16(vmull_u16(vget_high_u16(h0), wy0), vget_high_u16(h1), wy1);
+        const uint16x8_t s = vcombine_u16(vrshrn_n_u32(vlo, 8), vrshrn_n_u32(vhi, 8));
+        const uint16x8_t tq = vshll_n_u8(vld1_u8(t + x), 8);
+        const int32x4_t elo = vreinterpretq_s32_u32(vsubl_u16(vget_low_u16(s), vget_low_u16(tq)));
+        const int32x4_t ehi = vreinterpretq_s32_u32(vsubl_u16(vget_high_u16(s), vget_high_u16(tq)));
+        const int16x8_t g1 = vld1q_s16(gx + x), g2 = vld1q_s16(gy + x);
+        abx = vmlaq_s32(abx, vmovl_s16(vget_low_s16(g1)), elo);
+        abx = vmlaq_s32(abx, vmovl_s16(vget_high_s16(g1)), ehi);
+        aby = vmlaq_s32(aby, vmovl_s16(vget_low_s16(g2)), elo);
+        aby = vmlaq_s32(aby, vmovl_s16(vget_high_s16(g2)), ehi);
+        as = vpadalq_u16(as, s);
+        aa = vaddq_s32(aa, vaddq_s32(vabsq_s32(elo), vabsq_s32(ehi)));
+    }
+    int32_t tail[4] = {0, 0, 0, 0};
+    lk_row_scalar(c0 + x, c1 + x, t + x, gx + x, gy + x, n - x, fx, fy, tail);
+    out[0] += vaddvq_s32_compat(abx) + tail[0];
+    out[1] += vaddvq_s32_compat(aby) + tail[1];
+    out[2] += static_cast<int32_t>(vaddvq_u32_compat(as)) + tail[2];
+    out[3] += vaddvq_s32_compat(aa) + tail[3];
 }
 
 void apply_gain(uint8_t* p, const uint16_t* g, int n) {
@@ -113,6 +182,11 @@ bool have_neon() {
 
 void apply_gain(uint8_t* p, const uint16_t* g, int n) {
     apply_gain_scalar(p, g, n);
+}
+
+void lk_row(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
+            const int16_t* gy, int n, int fx, int fy, int32_t out[4]) {
+    lk_row_scalar(c0, c1, t, gx, gy, n, fx, fy, out);
 }
 
 uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h) {

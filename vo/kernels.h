@@ -30,6 +30,17 @@ void downsample2(const ImageView& src, uint8_t* dst, int dst_stride);
 void apply_gain_scalar(uint8_t* pixels, const uint16_t* gain_q8, int n);
 void apply_gain(uint8_t* pixels, const uint16_t* gain_q8, int n);
 
+// One row of the Lucas-Kanade sums: bilinear sample of the current image at
+// a Q8 sub-pixel offset (fx, fy in 0..255) from rows c0/c1, in Q8 intensity
+// s = ((c0[x](256-fx) + c0[x+1]fx)(256-fy) + (c1[x](256-fx) + c1[x+1]fx)fy
+//      + 128) >> 8,
+// error e = s - 256 t[x], and out += {sum gx e, sum gy e, sum s, sum |e|}.
+// n <= 32 keeps every sum inside int32.
+void lk_row_scalar(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
+                   const int16_t* gy, int n, int fx, int fy, int32_t out[4]);
+void lk_row(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
+            const int16_t* gy, int n, int fx, int fy, int32_t out[4]);
+
 // True when the NEON versions are compiled in.
 bool have_neon();
 

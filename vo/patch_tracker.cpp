@@ -1,5 +1,6 @@
 #include "vo/patch_tracker.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -57,7 +58,7 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
     const double n = static_cast<double>(m) * m;
     // Position in Q8 (1/256 px).
     int u = start_dx * 256, v = start_dy * 256;
-    bool converged = false;
+    int last_step = 1 << 20;
     double residual = 0.0;
     for (int it = 0; it < iterations; ++it) {
         const int ix = u >> 8, iy = v >> 8;  // floor, also for negative shifts
@@ -66,22 +67,20 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
             t.status = TrackStatus::kOutOfBounds;
             return t;
         }
-        const int w00 = (256 - fx) * (256 - fy), w10 = fx * (256 - fy), w01 = (256 - fx) * fy,
-                  w11 = fx * fy;
         int64_t bx = 0, by = 0, sum_s = 0, sum_abs = 0;
         for (int y = 0; y < m; ++y) {
             const uint8_t* c0 = cur.row(y0 + iy + y) + x0 + ix;
             const uint8_t* c1 = c0 + cur.stride;
             const uint8_t* tr = prev.row(y0 + y) + x0;
-            for (int x = 0; x < m; ++x) {
-                // Bilinear sample in Q8 intensity, rounded.
-                const int s =
-                    (c0[x] * w00 + c0[x + 1] * w10 + c1[x] * w01 + c1[x + 1] * w11 + 128) >> 8;
-                const int e = s - (tr[x] << 8);
-                bx += gx[y * m + x] * e;
-                by += gy[y * m + x] * e;
-                sum_s += s;
-                sum_abs += std::abs(e);
+            // Row sums in chunks of 32 pixels stay inside int32.
+            for (int x = 0; x < m; x += 32) {
+                const int len = m - x < 32 ? m - x : 32;
+                int32_t acc[4] = {0, 0, 0, 0};
+                lk_row(c0 + x, c1 + x, tr + x, gx + y * m + x, gy + y * m + x, len, fx, fy, acc);
+                bx += acc[0];
+                by += acc[1];
+                sum_s += acc[2];
+                sum_abs += acc[3];
             }
         }
         // Mean normalization: remove the brightness offset between the patches,
@@ -102,11 +101,12 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
                   sy = static_cast<int>(std::lround(step_y));
         u -= sx;
         v -= sy;
-        if (std::abs(sx) <= 1 && std::abs(sy) <= 1) {
-            converged = true;
-            break;
-        }
+        last_step = std::max(std::abs(sx), std::abs(sy));
+        if (last_step <= 2) break;  // settled to 2/256 px
     }
+    // Noise can leave the last steps dithering by a few 1/256 px; that is
+    // converged for our purpose (under 0.02 px).
+    const bool converged = last_step <= 4;
     t.dx = u / 256.0;
     t.dy = v / 256.0;
     t.residual = residual;
@@ -135,6 +135,7 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     for (int i = 1; i < side * side; ++i)
         if (costs[i] < costs[best]) best = i;
     const int bx = best % side, by = best / side;
+    const bool at_edge = bx == 0 || by == 0 || bx == side - 1 || by == side - 1;
     uint32_t second = UINT32_MAX;
     for (int i = 0; i < side * side; ++i) {
         if (std::abs(i % side - bx) <= 1 && std::abs(i / side - by) <= 1) continue;
@@ -158,6 +159,7 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     // Step 3: sub-pixel.
     out = refine_lk(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations);
     out.best_sad = fine[fb];
+    out.coarse_at_edge = at_edge;
     if (out.status == TrackStatus::kOk) {
         if (std::fabs(out.dx - dx1) > 1.5 || std::fabs(out.dy - dy1) > 1.5)
             out.status = TrackStatus::kNoConvergence;

@@ -19,7 +19,8 @@ namespace suelo::vo {
 
 struct TrackerParams {
     int patch = 32;
-    int coarse_radius = 7;  // half-resolution pixels: +/-14 at full resolution
+    int coarse_radius = 7;     // half-resolution pixels: +/-14 at full resolution
+    int predicted_radius = 3;  // tried first when the prediction is trusted
     int lk_iterations = 10;
     double uniqueness = 0.92;    // best SAD must be below this fraction of the runner-up
     double max_residual = 12.0;  // mean |error| per pixel after alignment, grey levels
@@ -38,6 +39,7 @@ struct Track {
     double dx = 0.0, dy = 0.0;  // shift of the patch from previous to current frame, px
     double residual = 0.0;
     uint32_t best_sad = 0;
+    bool coarse_at_edge = false;  // the coarse optimum lay on the search window's edge
     TrackStatus status = TrackStatus::kOutOfBounds;
 };
 

@@ -42,13 +42,19 @@ void VisualOdometry::predict_shift(const Patch& p, const Se2& m, double& du, dou
     dv = v2 - v;
 }
 
-FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted) {
+FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool trusted) {
+    TrackerParams narrow = params_.tracker;
+    narrow.coarse_radius = params_.tracker.predicted_radius;
     const Pyramid a{level0_[from].view(), level1_[from].view()};
     const Pyramid b{level0_[to].view(), level1_[to].view()};
     const PatchSet& ps = sets_[from];
     for (int i = 0; i < ps.count; ++i) {
         double du = 0, dv = 0;
         if (params_.predict) predict_shift(ps.patches[i], predicted, du, dv);
+        if (trusted) {
+            tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow);
+            if (tracks_[i].status == TrackStatus::kOk && !tracks_[i].coarse_at_edge) continue;
+        }
         tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker);
     }
     FrameMotion m = estimate_motion(ps.patches.data(), tracks_.data(), ps.count,
@@ -79,12 +85,13 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
         prev_ = cur;
         have_key_ = true;
         velocity_ = Se2{};
+        velocity_known_ = false;
         return FrameMotion{};
     }
 
     Se2 step = velocity_;
     if (!std::isnan(dyaw_hint)) step.yaw = dyaw_hint;
-    FrameMotion m = track(key_, cur, compose(key_to_prev_, step));
+    FrameMotion m = track(key_, cur, compose(key_to_prev_, step), velocity_known_);
     Se2 key_to_cur{m.dx, m.dy, m.dyaw};
     Se2 increment;
     if (m.valid) {
@@ -93,7 +100,7 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
         // The keyframe lost the view: measure from the previous frame instead.
         ++fallbacks_;
         make_keyframe(prev_);
-        m = track(key_, cur, step);
+        m = track(key_, cur, step, velocity_known_);
         key_to_cur = Se2{m.dx, m.dy, m.dyaw};
         increment = key_to_cur;
     }
@@ -106,9 +113,11 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
         make_keyframe(cur);
         prev_ = cur;
         velocity_ = Se2{};
+        velocity_known_ = false;
         return out;
     }
     velocity_ = increment;
+    velocity_known_ = true;
     key_to_prev_ = key_to_cur;
     prev_ = cur;
     const double shift_px =

@@ -56,7 +56,9 @@ class VisualOdometry {
 
   private:
     void predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const;
-    FrameMotion track(int from, int to, const Se2& predicted);
+    // trusted: the prediction comes from measured motion, so the small
+    // search window is tried first.
+    FrameMotion track(int from, int to, const Se2& predicted, bool trusted);
     void make_keyframe(int index);
 
     VoParams params_;
@@ -69,6 +71,7 @@ class VisualOdometry {
     bool have_key_ = false;
     Se2 key_to_prev_;  // robot motion from the keyframe to the previous frame
     Se2 velocity_;     // last per-frame increment
+    bool velocity_known_ = false;
     uint64_t keyframes_ = 0;
     uint64_t fallbacks_ = 0;
 };
