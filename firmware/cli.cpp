@@ -3,11 +3,13 @@
 #include <getopt.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "firmware/config.h"
+#include "firmware/error_surface.h"
 #include "firmware/log.h"
 #include "firmware/replay_runner.h"
 
@@ -191,6 +193,33 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     return not_in_this_build(c, "the simulated robot");
 }
 
+int cmd_error_surface(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cFXo", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (!o.frame) return usage_error(c, "%s", "--frame K is required");
+    ErrorSurfaceOptions eo;
+    eo.dataset = o.positional[0];
+    char* end = nullptr;
+    eo.frame = static_cast<int>(std::strtol(o.frame, &end, 10));
+    if (*o.frame == '\0' || *end != '\0')
+        return usage_error(c, "--frame '%s' is not a number", o.frame);
+    if (o.patch) {
+        int x = 0, y = 0;
+        char tail = 0;
+        if (std::sscanf(o.patch, "%d,%d%c", &x, &y, &tail) != 2)
+            return usage_error(c, "--patch '%s' is not X,Y", o.patch);
+        eo.have_patch = true;
+        eo.patch_x = x;
+        eo.patch_y = y;
+    }
+    if (o.out) eo.out = o.out;
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return run_error_surface(eo, cfg) == 0 ? kExitOk : kExitFailure;
+}
+
 const Command kCommands[] = {
     {"run", "Runs the firmware on the robot with the Linux device backends.", "[--config FILE]",
      cmd_run},
@@ -199,6 +228,10 @@ const Command kCommands[] = {
      cmd_replay},
     {"sim", "Runs the unmodified firmware against the simulated robot.",
      "[--route NAME] [--config FILE] [--realtime]", cmd_sim},
+    {"error-surface",
+     "Draws one patch's photometric error over its search area (SVG), with the aligner's "
+     "optimum.",
+     "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
     {"config", "Checks a configuration file; --print shows the effective configuration.",
      "[--config FILE] [--print]", cmd_config},
 };
@@ -206,7 +239,7 @@ const Command kCommands[] = {
 void print_main_usage(FILE* out) {
     std::fprintf(out, "usage: suelo <command> [options]\n\ncommands:\n");
     for (const auto& c : kCommands)
-        std::fprintf(out, "  %-8s %s\n", c.name, c.summary);
+        std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
     std::fprintf(out, "\n'suelo <command> --help' describes a command's options.\n");
 }
 

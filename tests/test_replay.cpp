@@ -208,6 +208,33 @@ static void test_cli_replay(void**) {
     assert_true(contains(r.output, "/nonexistent-dir/o.tum: cannot write"));
 }
 
+static void test_error_surface_tool(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.5;
+    test::write_dataset(dir.path(), d);
+    auto r =
+        test::run_suelo("error-surface " + dir.path() + " --frame 35 --out " + dir.file("s.svg"));
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "aligner       ok, shift"));
+    const std::string svg = test::read_file(dir.file("s.svg"));
+    assert_true(contains(svg, "<svg"));
+    assert_true(contains(svg, "stroke=\"red\""));  // the optimum is marked
+    assert_true(svg.size() > 10000);               // 29 x 29 cells and the wireframe
+    r = test::run_suelo("error-surface " + dir.path() + " --frame 35 --patch 100,80 --out " +
+                        dir.file("p.svg"));
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "top-left 100,80"));
+    r = test::run_suelo("error-surface " + dir.path() + " --frame 9999");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "--frame 9999: the dataset has frames 1..44"));
+    r = test::run_suelo("error-surface " + dir.path() + " --frame 3 --patch 2,2");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "must lie inside"));
+    r = test::run_suelo("error-surface " + dir.path() + " --frame 3 --patch nope");
+    assert_int_equal(r.exit_code, 2);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_replay_follows_the_drive),
@@ -216,6 +243,7 @@ int main() {
         cmocka_unit_test(test_bad_index_rows_are_reported_with_lines),
         cmocka_unit_test(test_bad_camera_yaml_and_missing_parts),
         cmocka_unit_test(test_cli_replay),
+        cmocka_unit_test(test_error_surface_tool),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
