@@ -9,7 +9,11 @@
 #include <cstdlib>
 #include <vector>
 
+#include <turbojpeg.h>
+
+#include "drivers/mjpeg_decoder.h"
 #include "tests/support/render.h"
+#include "vo/flat_field.h"
 #include "vo/kernels.h"
 #include "vo/visual_odometry.h"
 
@@ -82,6 +86,53 @@ int main(int argc, char** argv) {
         std::printf("sad 32x32: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%u]\n",
                     fast * 1e6 / 20000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 20000,
                     ref / fast, acc & 1);
+    }
+    // The Lucas-Kanade row kernel, same comparison.
+    {
+        const vo::ImageView a = frames[0].view();
+        std::vector<int16_t> g(32, 7);
+        int32_t acc[4] = {0, 0, 0, 0};
+        auto t0 = Clock::now();
+        for (int i = 0; i < 200000; ++i)
+            vo::lk_row(a.row(100) + (i % 300), a.row(101) + (i % 300), a.row(50), g.data(),
+                       g.data(), 32, i & 255, (i >> 3) & 255, acc);
+        const double fast = ms_since(t0);
+        t0 = Clock::now();
+        for (int i = 0; i < 200000; ++i)
+            vo::lk_row_scalar(a.row(100) + (i % 300), a.row(101) + (i % 300), a.row(50), g.data(),
+                              g.data(), 32, i & 255, (i >> 3) & 255, acc);
+        const double ref = ms_since(t0);
+        std::printf("lk row 32 px: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%d]\n",
+                    fast * 1e6 / 200000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 200000,
+                    ref / fast, acc[0] & 1);
+    }
+    // Decode (libjpeg-turbo to grey) and the vignetting correction, per frame.
+    {
+        tjhandle tj = tjInitCompress();
+        std::vector<std::vector<unsigned char>> jpegs;
+        for (const auto& f : frames) {
+            unsigned char* buf = nullptr;
+            unsigned long size = 0;
+            tjCompress2(tj, f.view().data, 640, 640, 480, TJPF_GRAY, &buf, &size, TJSAMP_GRAY, 80,
+                        0);
+            jpegs.emplace_back(buf, buf + size);
+            tjFree(buf);
+        }
+        tjDestroy(tj);
+        drivers::MjpegDecoder dec(640, 480);
+        vo::Image out(640, 480);
+        auto t0 = Clock::now();
+        for (int i = 0; i < n; ++i) {
+            const auto& j = jpegs[i % jpegs.size()];
+            if (dec.decode(j.data(), j.size(), out.data()) != 0) return 1;
+        }
+        const double dec_ms = ms_since(t0) / n;
+        const vo::FlatField flat(cam, 640, 480, 2.0);
+        t0 = Clock::now();
+        for (int i = 0; i < n; ++i) flat.apply(out.data());
+        const double flat_ms = ms_since(t0) / n;
+        std::printf("decode 640x480 JPEG q80 %.3f ms/frame (%.0f frames/s), vignetting %.3f ms\n",
+                    dec_ms, 1000.0 / dec_ms, flat_ms);
     }
     vo::VoParams suelo_params;
     suelo_params.camera = cam;
