@@ -129,7 +129,8 @@ int main(int argc, char** argv) {
         const double dec_ms = ms_since(t0) / n;
         const vo::FlatField flat(cam, 640, 480, 2.0);
         t0 = Clock::now();
-        for (int i = 0; i < n; ++i) flat.apply(out.data());
+        for (int i = 0; i < n; ++i)
+            flat.apply(out.data());
         const double flat_ms = ms_since(t0) / n;
         std::printf("decode 640x480 JPEG q80 %.3f ms/frame (%.0f frames/s), vignetting %.3f ms\n",
                     dec_ms, 1000.0 / dec_ms, flat_ms);

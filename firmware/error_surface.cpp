@@ -28,7 +28,8 @@ bool load_frame(const hal::EurocDataset& ds, size_t k, drivers::MjpegDecoder& de
     std::vector<uint8_t> bytes;
     uint8_t buf[65536];
     size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
+        bytes.insert(bytes.end(), buf, buf + n);
     std::fclose(f);
     if (dec.decode(bytes.data(), bytes.size(), img.data()) != 0) {
         std::fprintf(stderr, "suelo error-surface: %s: %s\n", path.c_str(), dec.last_error());
@@ -114,22 +115,23 @@ int run_error_surface(const ErrorSurfaceOptions& opt, const Config& cfg) {
     tp.coarse_radius = r / 2;
     const vo::Track t = vo::track_patch(vo::Pyramid{a.view(), a1.view()},
                                         vo::Pyramid{b.view(), b1.view()}, patch, 0, 0, tp);
-    static const char* kStatus[] = {"ok", "out of bounds", "ambiguous", "no convergence",
+    static const char* kStatus[] = {"ok",           "out of bounds", "ambiguous", "no convergence",
                                     "bad residual", "degenerate"};
-    std::printf("patch         top-left %d,%d, %dx%d, edge pixels %d (Eq. 5.16), min eigenvalue %.1f\n",
-                patch.x, patch.y, m, m, patch.edge_pixels, patch.min_eigen);
+    std::printf(
+        "patch         top-left %d,%d, %dx%d, edge pixels %d (Eq. 5.16), min eigenvalue %.1f\n",
+        patch.x, patch.y, m, m, patch.edge_pixels, patch.min_eigen);
     std::printf("surface       +/-%d px, SSD minimum %.0f at shift %d,%d\n", r, cost[best],
                 best % side - r, best / side - r);
     std::printf("aligner       %s, shift %.3f,%.3f px, residual %.2f\n",
                 kStatus[static_cast<int>(t.status)], t.dx, t.dy, t.residual);
-    const int mx = static_cast<int>(std::lround(t.dx)) + r, my = static_cast<int>(std::lround(t.dy)) + r;
+    const int mx = static_cast<int>(std::lround(t.dx)) + r,
+              my = static_cast<int>(std::lround(t.dy)) + r;
     const bool on_grid = mx >= 0 && my >= 0 && mx < side && my < side;
     char title[200];
     std::snprintf(title, sizeof title, "SSD of patch (%d,%d) between frames %d and %d", patch.x,
                   patch.y, opt.frame - 1, opt.frame);
     if (!write_surface_svg(opt.out, title, cost, side, side, on_grid ? mx : best % side,
-                           on_grid ? my : best / side,
-                           on_grid ? t.dx - std::lround(t.dx) : 0.0,
+                           on_grid ? my : best / side, on_grid ? t.dx - std::lround(t.dx) : 0.0,
                            on_grid ? t.dy - std::lround(t.dy) : 0.0)) {
         std::fprintf(stderr, "suelo error-surface: %s: cannot write: %s\n", opt.out.c_str(),
                      std::strerror(errno));

@@ -13,8 +13,8 @@ namespace suelo {
 
 struct ErrorSurfaceOptions {
     std::string dataset;
-    int frame = 1;             // K >= 1
-    bool have_patch = false;   // else: the best-conditioned selected patch
+    int frame = 1;                 // K >= 1
+    bool have_patch = false;       // else: the best-conditioned selected patch
     int patch_x = 0, patch_y = 0;  // top-left corner in frame K-1
     std::string out = "error-surface.svg";
 };

@@ -18,6 +18,7 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       imu_(params.use_imu ? imu : nullptr),
       sink_(sink),
       decoder_(params.width, params.height),
+      png_(params.width, params.height),
       grey_(params.width, params.height),
       flat_(params.vo.camera, params.width, params.height, params.vignetting_exponent),
       vo_(params.vo, params.width, params.height),
@@ -97,8 +98,13 @@ void Pipeline::process_frame(const hal::Frame& f) {
 
     const hal::TimeNs t0 = wall_.now();
     int r = 0;
+    const char* why = "unsupported pixel format";
     if (f.format == hal::PixelFormat::kMjpeg) {
         r = decoder_.decode(f.data, f.bytes, grey_.data());
+        why = decoder_.last_error();
+    } else if (f.format == hal::PixelFormat::kPng) {
+        r = png_.decode(f.data, f.bytes, grey_.data());
+        why = png_.last_error();
     } else if (f.format == hal::PixelFormat::kGrey8 && f.width == params_.width &&
                f.height == params_.height) {
         for (int y = 0; y < params_.height; ++y)
@@ -111,9 +117,8 @@ void Pipeline::process_frame(const hal::Frame& f) {
     decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
     if (r < 0) {
         skipped_.fetch_add(1, std::memory_order_relaxed);
-        std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence,
-                      decoder_.last_error());
-        LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, decoder_.last_error());
+        std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
+        LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
         return;
     }
 

@@ -12,6 +12,7 @@
 #include <cstdint>
 
 #include "drivers/mjpeg_decoder.h"
+#include "drivers/png_decoder.h"
 #include "firmware/ring.h"
 #include "firmware/scheduler.h"
 #include "fusion/gyro_integrator.h"
@@ -104,6 +105,7 @@ class Pipeline {
     hal::ImuSource* imu_;
     PoseSink& sink_;
     drivers::MjpegDecoder decoder_;
+    drivers::PngDecoder png_;
     vo::Image grey_;
     vo::FlatField flat_;
     vo::VisualOdometry vo_;

@@ -9,7 +9,7 @@
 
 namespace suelo::hal {
 
-enum class PixelFormat : uint8_t { kGrey8, kMjpeg, kYuyv };
+enum class PixelFormat : uint8_t { kGrey8, kMjpeg, kYuyv, kPng };
 
 struct Frame {
     const uint8_t* data = nullptr;

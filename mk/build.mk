@@ -24,7 +24,7 @@ CPPFLAGS := -I. $(EIGEN_CFLAGS) -DSUELO_VARIANT=\"$(VARIANT)\"
 CXXFLAGS := -std=c++17 $(OPT) $(ARCH_FLAGS) -ffp-contract=off -Wall -Wextra -Werror -Wshadow \
             -pthread -MMD -MP
 LDFLAGS  := -pthread $(SAN_LDFLAGS)
-LIBS     := -lgpiod -lturbojpeg -linih -lnettle
+LIBS     := -lgpiod -lturbojpeg -lpng16 -lz -linih -lnettle -lm
 
 # Library: everything but main and the tests.
 LIB_DIRS := firmware hal hal/linux hal/fake hal/replay drivers vo fusion

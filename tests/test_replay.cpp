@@ -235,6 +235,26 @@ static void test_error_surface_tool(void**) {
     assert_int_equal(r.exit_code, 2);
 }
 
+static void test_png_frames(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.6;
+    d.png = true;
+    const auto w = test::write_dataset(dir.path(), d);
+    const std::string first =
+        dir.path() + "/mav0/cam0/data/" + std::to_string(std::llround(w.t[15] * 1e9)) + ".png";
+    const std::string bytes = test::read_file(first);
+    test::write_file(first, bytes.substr(0, bytes.size() / 3));  // truncated PNG
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.skipped, 1);
+    assert_int_equal(sum.frames, w.t.size() - 1);
+    const auto est = read_tum(dir.file("out.tum"));
+    const double dist = d.speed * (d.duration_s - d.rest_s);
+    assert_true(std::hypot(est.back().x - w.truth.back().x, est.back().y - w.truth.back().y) <
+                0.02 * dist);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_replay_follows_the_drive),
@@ -244,6 +264,7 @@ int main() {
         cmocka_unit_test(test_bad_camera_yaml_and_missing_parts),
         cmocka_unit_test(test_cli_replay),
         cmocka_unit_test(test_error_surface_tool),
+        cmocka_unit_test(test_png_frames),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

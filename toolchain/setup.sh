@@ -6,9 +6,9 @@ set -euo pipefail
 host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
            g++-arm-linux-gnueabihf libc6-dev-armhf-cross
            libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
-           libeigen3-dev nettle-dev)
+           libeigen3-dev nettle-dev libpng-dev zlib1g-dev)
 arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
-          libcmocka-dev:armhf nettle-dev:armhf)
+          libcmocka-dev:armhf nettle-dev:armhf libpng-dev:armhf zlib1g-dev:armhf)
 
 missing=()
 for p in "${host_pkgs[@]}" "${arm_pkgs[@]}"; do

@@ -1,10 +1,12 @@
 #include "tests/support/dataset.h"
 
+#include <png.h>
 #include <sys/stat.h>
 #include <turbojpeg.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -76,12 +78,28 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
         const double t = 0.005 + k / d.fps;
         const Pose2 p = drive_pose(d, t);
         render_view(tex, p, cam, img);
+        const long long ns = std::llround(t * 1e9);
+        if (d.png) {
+            const std::string name = std::to_string(ns) + ".png";
+            png_image pi;
+            std::memset(&pi, 0, sizeof pi);
+            pi.version = PNG_IMAGE_VERSION;
+            pi.width = static_cast<png_uint_32>(d.width);
+            pi.height = static_cast<png_uint_32>(d.height);
+            pi.format = PNG_FORMAT_GRAY;
+            if (!png_image_write_to_file(&pi, (base + "/cam0/data/" + name).c_str(), 0, img.data(),
+                                         d.width, nullptr))
+                throw std::runtime_error(pi.message);
+            csv << ns << "," << name << "\n";
+            w.t.push_back(t);
+            w.truth.push_back(p);
+            continue;
+        }
         unsigned char* jpeg = nullptr;
         unsigned long size = 0;
         if (tjCompress2(tj, img.data(), d.width, d.width, d.height, TJPF_GRAY, &jpeg, &size,
                         TJSAMP_GRAY, d.jpeg_quality, 0) != 0)
             throw std::runtime_error(tjGetErrorStr2(tj));
-        const long long ns = std::llround(t * 1e9);
         const std::string name = std::to_string(ns) + ".jpg";
         write_file(base + "/cam0/data/" + name, std::string(reinterpret_cast<char*>(jpeg), size));
         tjFree(jpeg);

@@ -21,6 +21,7 @@ struct DriveSpec {
     double yaw_rate = 0.3;    // rad/s after the rest
     double gyro_bias = 0.01;  // rad/s
     int jpeg_quality = 95;
+    bool png = false;  // lossless PNG frames instead of JPEG
     uint32_t seed = 31;
 };
 
