@@ -43,6 +43,7 @@ struct Config {
         int min_edge_pixels = 16;
         double min_eigen = 50.0;
         int max_patches = 64;
+        bool forward_backward = true;
         double rotation_gate_dps = 3.0;
     } vo;
     struct Imu {

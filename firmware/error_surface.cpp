@@ -115,8 +115,9 @@ int run_error_surface(const ErrorSurfaceOptions& opt, const Config& cfg) {
     tp.coarse_radius = r / 2;
     const vo::Track t = vo::track_patch(vo::Pyramid{a.view(), a1.view()},
                                         vo::Pyramid{b.view(), b1.view()}, patch, 0, 0, tp);
-    static const char* kStatus[] = {"ok",           "out of bounds", "ambiguous", "no convergence",
-                                    "bad residual", "degenerate"};
+    static const char* kStatus[] = {
+        "ok",           "out of bounds", "ambiguous",   "no convergence",
+        "bad residual", "degenerate",    "inconsistent"};
     std::printf(
         "patch         top-left %d,%d, %dx%d, edge pixels %d (Eq. 5.16), min eigenvalue %.1f\n",
         patch.x, patch.y, m, m, patch.edge_pixels, patch.min_eigen);

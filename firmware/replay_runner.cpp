@@ -39,6 +39,7 @@ PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool 
     p.vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
     p.vo.selector.min_eigen = cfg.vo.min_eigen;
     p.vo.selector.max_patches = cfg.vo.max_patches;
+    p.vo.forward_backward = cfg.vo.forward_backward;
     p.vo.tracker.patch = cfg.vo.patch_size;
     // The search area's slack, (n - m) / 2 at full resolution, searched at half.
     p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;

@@ -281,6 +281,29 @@ static void test_camera_model_mapping(void**) {
         }
 }
 
+static void test_forward_backward_check(void**) {
+    FloorTexture tex(29);
+    const CameraGeometry cam = camera();
+    const double mpp = cam.height_m / cam.fx;
+    Frame a, b;
+    render(tex, Pose2{}, a);
+    render(tex, Pose2{2.3 * mpp, -1.2 * mpp, 0}, b);
+    PatchSet ps;
+    Track tracks[kMaxPatches];
+    run_pair(a, b, MotionModel::kSe2, ps, tracks);
+    int consistent = 0, ok = 0;
+    for (int i = 0; i < ps.count; ++i) {
+        if (tracks[i].status != TrackStatus::kOk) continue;
+        ++ok;
+        consistent += check_backward(a.l0.view(), b.l0.view(), ps.patches[i], 32, tracks[i]);
+        Track wrong = tracks[i];
+        wrong.dx += 5.0;  // a mismatch: the patch found elsewhere does not lead back
+        assert_false(check_backward(a.l0.view(), b.l0.view(), ps.patches[i], 32, wrong));
+    }
+    assert_true(ok >= 10);
+    assert_int_equal(consistent, ok);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_selection_thesis_rule_and_min_eigen),
@@ -291,6 +314,7 @@ int main() {
         cmocka_unit_test(test_outliers_are_rejected),
         cmocka_unit_test(test_distortion_round_trip_and_motion),
         cmocka_unit_test(test_camera_model_mapping),
+        cmocka_unit_test(test_forward_backward_check),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

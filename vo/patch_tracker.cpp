@@ -114,6 +114,21 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
     return t;
 }
 
+bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& patch, int m,
+                    const Track& t) {
+    const int bx = patch.x + static_cast<int>(std::lround(t.dx));
+    const int by = patch.y + static_cast<int>(std::lround(t.dy));
+    if (!inside(cur, bx, by, m, m) || !inside(prev, patch.x - 2, patch.y - 2, m + 4, m + 4))
+        return false;
+    uint32_t costs[25];
+    sad_window(cur.row(by) + bx, cur.stride, prev.row(patch.y) + patch.x, prev.stride, m, m, 2,
+               costs);
+    int best = 0;
+    for (int i = 1; i < 25; ++i)
+        if (costs[i] < costs[best]) best = i;
+    return std::abs(best % 5 - 2) <= 1 && std::abs(best / 5 - 2) <= 1;
+}
+
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
                   double pred_dy, const TrackerParams& p) {
     Track out;

@@ -33,6 +33,7 @@ enum class TrackStatus : uint8_t {
     kNoConvergence,  // Lucas-Kanade did not settle or drifted off the SAD optimum
     kBadResidual,    // aligned, but does not look like the template
     kDegenerate,     // singular Hessian (no texture)
+    kInconsistent,   // tracking back from the found position does not return
 };
 
 struct Track {
@@ -52,6 +53,12 @@ struct Pyramid {
 // Tracks one patch. pred_dx/dy: predicted shift in full-resolution pixels.
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
                   double pred_dy, const TrackerParams& p);
+
+// Forward-backward consistency: the found patch, searched for back in the
+// previous frame (integer SAD, +/-2 px), must come back to within 1 px of
+// where it started. Returns false for an inconsistent track.
+bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& patch, int m,
+                    const Track& t);
 
 // Sub-pixel refinement alone (step 3), from an integer start; exposed for tests.
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x, int y, int m, int start_dx,

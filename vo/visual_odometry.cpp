@@ -57,6 +57,14 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
         }
         tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker);
     }
+    if (params_.forward_backward) {
+        for (int i = 0; i < ps.count; ++i) {
+            if (tracks_[i].status == TrackStatus::kOk &&
+                !check_backward(a.level0, b.level0, ps.patches[i], params_.selector.patch,
+                                tracks_[i]))
+                tracks_[i].status = TrackStatus::kInconsistent;
+        }
+    }
     FrameMotion m = estimate_motion(ps.patches.data(), tracks_.data(), ps.count,
                                     params_.selector.patch, params_.camera, params_.model);
     if (m.inliers < params_.min_inliers) m.valid = false;

@@ -29,6 +29,7 @@ struct VoParams {
     double rekey_yaw_deg = 3.0;    // ...or this rotation from the keyframe
     double rekey_inlier_fraction = 0.6;
     int min_inliers = 6;
+    bool forward_backward = true;  // check_backward() on every track
 };
 
 // A planar rigid motion: translation in the earlier body frame, then yaw.
