@@ -33,6 +33,10 @@ struct Config {
         int height = 480;
         int fps = 90;
         double height_above_floor_m = 0.05;
+        double fx = 420.0, fy = 420.0, cx = 319.5, cy = 239.5;
+        double k1 = 0.0, k2 = 0.0, p1 = 0.0, p2 = 0.0;
+        double mount_yaw_deg = 0.0;
+        double offset_x_m = 0.0, offset_y_m = 0.0;
         double vignetting_exponent = 2.0;
     } camera;
     struct Vo {
