@@ -22,6 +22,8 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+double g_decode_ms = 0, g_flat_ms = 0;  // measured before the VO runs
+
 double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -42,11 +44,14 @@ void run(const char* name, vo::VoParams params, const std::vector<vo::Image>& fr
         used += m.inliers;
     }
     const double total_ms = ms_since(t0);
+    const double vo_ms = total_ms / n, pipe_ms = g_decode_ms + g_flat_ms + vo_ms;
     std::printf(
-        "%-22s %7.3f ms/frame  %8.0f frames/s   selection %.3f ms (%d patches)  "
-        "mean inliers %.1f\n",
-        name, total_ms / n, 1000.0 * n / total_ms, sel_ms, ps.count,
-        static_cast<double>(used) / (n - 1));
+        "%-24s VO %.3f ms/frame (%.0f frames/s); selection %.3f ms per keyframe "
+        "(%d patches, %llu keyframes), the rest alignment + motion; %.1f inliers\n",
+        name, vo_ms, 1000.0 / vo_ms, sel_ms, ps.count,
+        static_cast<unsigned long long>(odo.keyframes()), static_cast<double>(used) / (n - 1));
+    std::printf("%-24s pipeline: decode + vignetting + VO %.3f ms/frame, %.0f frames/s\n", name,
+                pipe_ms, 1000.0 / pipe_ms);
 }
 
 }  // namespace
@@ -134,6 +139,8 @@ int main(int argc, char** argv) {
         const double flat_ms = ms_since(t0) / n;
         std::printf("decode 640x480 JPEG q80 %.3f ms/frame (%.0f frames/s), vignetting %.3f ms\n",
                     dec_ms, 1000.0 / dec_ms, flat_ms);
+        g_decode_ms = dec_ms;
+        g_flat_ms = flat_ms;
     }
     vo::VoParams suelo_params;
     suelo_params.camera = cam;

@@ -24,7 +24,8 @@ vo::CameraGeometry camera_from_config(const Config& cfg) {
     for (int r = 0; r < 3; ++r)
         for (int k = 0; k < 3; ++k) {
             double v = 0;
-            for (int j = 0; j < 3; ++j) v += rz[r * 3 + j] * base[j * 3 + k];
+            for (int j = 0; j < 3; ++j)
+                v += rz[r * 3 + j] * base[j * 3 + k];
             g.R_bc[r * 3 + k] = v;
         }
     g.t_bc[0] = c.offset_x_m;
