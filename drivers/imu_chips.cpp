@@ -1,0 +1,163 @@
+#include "drivers/imu_chips.h"
+
+#include <cerrno>
+#include <cmath>
+
+namespace suelo::drivers {
+namespace {
+
+constexpr double kG = 9.80665;
+constexpr double kDegToRad = M_PI / 180.0;
+
+int16_t le16(const uint8_t* p) { return static_cast<int16_t>(p[0] | (p[1] << 8)); }
+int16_t be16(const uint8_t* p) { return static_cast<int16_t>((p[0] << 8) | p[1]); }
+uint8_t r(l3gd20h::Register x) { return static_cast<uint8_t>(x); }
+uint8_t r(lsm303_accel::Register x) { return static_cast<uint8_t>(x); }
+uint8_t r(lsm303_mag::Register x) { return static_cast<uint8_t>(x); }
+
+// Configuration tables (thesis Sec. 5.3 values, plus block data update so a
+// burst read never mixes two samples).
+const RegisterSetting kGyroInit[] = {
+    // 100 Hz (DR = 00 with LOW_ODR = 0), normal mode, all axes.
+    {r(l3gd20h::Register::kLowOdr), 0x00, 0x01},
+    {r(l3gd20h::Register::kCtrl1), l3gd20h::kCtrl1PowerOn | l3gd20h::kCtrl1AllAxes, 0xf0},
+    {r(l3gd20h::Register::kCtrl4), l3gd20h::kCtrl4Bdu | l3gd20h::kCtrl4Fs2000, 0x50},
+};
+const RegisterSetting kAccelInit[] = {
+    {r(lsm303_accel::Register::kCtrlReg1), lsm303_accel::kCtrlReg1_100HzAllAxes, 0xa8},
+    {r(lsm303_accel::Register::kCtrlReg4),
+     lsm303_accel::kCtrlReg4Bdu | lsm303_accel::kCtrlReg4HighRes, 0x70},
+};
+const RegisterSetting kMagInit[] = {
+    {r(lsm303_mag::Register::kCraRegM), lsm303_mag::kCra30Hz, 0x8b},
+    {r(lsm303_mag::Register::kCrbRegM), lsm303_mag::kCrbGain1_3, 0xdf},
+    {r(lsm303_mag::Register::kMrRegM), lsm303_mag::kMrContinuous, 0x03},
+};
+
+constexpr hal::TimeNs kGyroPeriod = 10 * hal::kNsPerMs;
+constexpr hal::TimeNs kAccelPeriod = 10 * hal::kNsPerMs;
+constexpr hal::TimeNs kMagPeriod = 33 * hal::kNsPerMs;
+
+}  // namespace
+
+void convert_gyro(const uint8_t raw[6], double out[3]) {
+    for (int i = 0; i < 3; ++i) out[i] = le16(raw + 2 * i) * l3gd20h::kDpsPerLsb * kDegToRad;
+}
+
+void convert_accel(const uint8_t raw[6], double out[3]) {
+    // 12 bits, left-justified in 16: shift keeps the sign.
+    for (int i = 0; i < 3; ++i) out[i] = (le16(raw + 2 * i) >> 4) * lsm303_accel::kGPerLsb * kG;
+}
+
+void convert_mag(const uint8_t raw[6], double out[3]) {
+    out[0] = be16(raw + 0) / lsm303_mag::kLsbPerGaussXY;
+    out[2] = be16(raw + 2) / lsm303_mag::kLsbPerGaussZ;  // the chip sends X, Z, Y
+    out[1] = be16(raw + 4) / lsm303_mag::kLsbPerGaussXY;
+}
+
+// --- L3GD20H ---------------------------------------------------------------
+
+L3gd20h::L3gd20h(hal::I2cBus& bus, hal::Clock& clock, uint8_t address)
+    : StSensor(bus, clock, address, kGyroInit, sizeof kGyroInit / sizeof kGyroInit[0], kGyroPeriod,
+               true) {}
+
+int L3gd20h::check_identity() {
+    const int res = read_regs(r(l3gd20h::Register::kWhoAmI), &who_am_i_, 1);
+    if (res < 0) return res;
+    return (who_am_i_ == l3gd20h::kWhoAmIValue || who_am_i_ == l3gd20h::kWhoAmIL3gd20) ? 0 : -ENODEV;
+}
+
+int L3gd20h::request_reset() { return write_reg(r(l3gd20h::Register::kCtrl5), l3gd20h::kCtrl5Boot); }
+
+int L3gd20h::read_raw(uint8_t* raw) {
+    uint8_t buf[7];  // STATUS then OUT_X_L .. OUT_Z_H in one burst
+    const int res = read_regs(r(l3gd20h::Register::kStatus), buf, sizeof buf);
+    if (res < 0) return res;
+    if ((buf[0] & l3gd20h::kStatusZyxda) == 0) return 0;
+    for (int i = 0; i < 6; ++i) raw[i] = buf[i + 1];
+    return 1;
+}
+
+int L3gd20h::poll(Vec3Sample& out) {
+    uint8_t raw[6];
+    hal::TimeNs t = 0;
+    if (step(raw, t) != 1) return 0;
+    out.t = t;
+    convert_gyro(raw, out.v);
+    return 1;
+}
+
+// --- LSM303DLHC accelerometer -----------------------------------------------
+
+Lsm303Accel::Lsm303Accel(hal::I2cBus& bus, hal::Clock& clock, uint8_t address)
+    : StSensor(bus, clock, address, kAccelInit, sizeof kAccelInit / sizeof kAccelInit[0],
+               kAccelPeriod, true) {}
+
+int Lsm303Accel::check_identity() {
+    // The accelerometer has no WHO_AM_I; its control register answers with a
+    // plausible value (power-on default 0x07) or we are talking to nothing.
+    uint8_t v = 0;
+    return read_regs(r(lsm303_accel::Register::kCtrlReg1), &v, 1);
+}
+
+int Lsm303Accel::request_reset() {
+    return write_reg(r(lsm303_accel::Register::kCtrlReg5), lsm303_accel::kCtrlReg5Boot);
+}
+
+int Lsm303Accel::read_raw(uint8_t* raw) {
+    uint8_t buf[7];
+    const int res = read_regs(r(lsm303_accel::Register::kStatusReg), buf, sizeof buf);
+    if (res < 0) return res;
+    if ((buf[0] & lsm303_accel::kStatusZyxda) == 0) return 0;
+    for (int i = 0; i < 6; ++i) raw[i] = buf[i + 1];
+    return 1;
+}
+
+int Lsm303Accel::poll(Vec3Sample& out) {
+    uint8_t raw[6];
+    hal::TimeNs t = 0;
+    if (step(raw, t) != 1) return 0;
+    out.t = t;
+    convert_accel(raw, out.v);
+    return 1;
+}
+
+// --- LSM303DLHC magnetometer -----------------------------------------------
+
+Lsm303Mag::Lsm303Mag(hal::I2cBus& bus, hal::Clock& clock, uint8_t address)
+    : StSensor(bus, clock, address, kMagInit, sizeof kMagInit / sizeof kMagInit[0], kMagPeriod,
+               false) {}
+
+int Lsm303Mag::check_identity() {
+    uint8_t id[3];
+    const int res = read_regs(r(lsm303_mag::Register::kIraRegM), id, 3);
+    if (res < 0) return res;
+    for (int i = 0; i < 3; ++i)
+        if (id[i] != lsm303_mag::kIdentity[i]) return -ENODEV;
+    return 0;
+}
+
+int Lsm303Mag::request_reset() {
+    // No reboot bit: put it to sleep; CONFIGURE sets it up from scratch.
+    return write_reg(r(lsm303_mag::Register::kMrRegM), 0x03);
+}
+
+int Lsm303Mag::read_raw(uint8_t* raw) {
+    uint8_t sr = 0;
+    int res = read_regs(r(lsm303_mag::Register::kSrRegM), &sr, 1);
+    if (res < 0) return res;
+    if ((sr & lsm303_mag::kSrDrdy) == 0) return 0;
+    res = read_regs(r(lsm303_mag::Register::kOutXHM), raw, 6);
+    return res < 0 ? res : 1;
+}
+
+int Lsm303Mag::poll(Vec3Sample& out) {
+    uint8_t raw[6];
+    hal::TimeNs t = 0;
+    if (step(raw, t) != 1) return 0;
+    out.t = t;
+    convert_mag(raw, out.v);
+    return 1;
+}
+
+}  // namespace suelo::drivers

@@ -1,0 +1,227 @@
+// The IMU chip drivers against register-file emulators on the fake bus:
+// conversions against datasheet figures, the init sequence byte for byte,
+// NACKs, stuck data, a wrong chip, a chip that resets mid-run.
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "drivers/imu_chips.h"
+#include "hal/fake/fake_clock.h"
+#include "hal/fake/fake_i2c.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/st_emulators.h"
+
+using namespace suelo;
+using namespace suelo::drivers;
+using hal::kNsPerMs;
+using Writes = std::vector<std::pair<uint8_t, uint8_t>>;
+
+namespace {
+
+// Polls every 10 ms (the IMU loop) until a sample arrives or n polls pass.
+template <typename Driver, typename Emu, typename Feed>
+bool poll_until_sample(Driver& d, Emu& emu, hal::FakeClock& clock, Feed feed, Vec3Sample& out,
+                       int n = 20) {
+    for (int i = 0; i < n; ++i) {
+        clock.advance(10 * kNsPerMs);
+        feed(emu);
+        if (d.poll(out) == 1) return true;
+    }
+    return false;
+}
+
+bool near(double a, double b, double tol) { return std::fabs(a - b) <= tol; }
+
+}  // namespace
+
+static void test_conversions_against_the_datasheets(void**) {
+    double v[3];
+    // L3GD20H, 2000 dps: 70 mdps/LSB. 1000 LSB = 70 dps; -1 LSB = -0.07 dps.
+    const uint8_t g[6] = {0xe8, 0x03, 0xff, 0xff, 0x00, 0x80};
+    convert_gyro(g, v);
+    assert_true(near(v[0], 70.0 * M_PI / 180, 1e-12));
+    assert_true(near(v[1], -0.07 * M_PI / 180, 1e-12));
+    assert_true(near(v[2], -32768 * 0.07 * M_PI / 180, 1e-9));  // full scale, 2294 dps
+    // LSM303DLHC accel, +/-2 g high resolution: 1 mg per 12-bit LSB, left-justified.
+    const uint8_t a[6] = {0x80, 0x3e, 0x80, 0xc1, 0x00, 0x00};  // 16000 -> 1000 mg, -16000
+    convert_accel(a, v);
+    assert_true(near(v[0], 9.80665, 1e-9));
+    assert_true(near(v[1], -9.80665, 1e-9));
+    assert_true(v[2] == 0.0);
+    // LSM303DLHC mag, gain 1.3: XY 1100, Z 980 LSB/gauss, sent as X, Z, Y big endian.
+    const uint8_t m[6] = {0x04, 0x4c, 0x03, 0xd4, 0xfb, 0xb4};  // 1100, 980, -1100
+    convert_mag(m, v);
+    assert_true(near(v[0], 1.0, 1e-12));
+    assert_true(near(v[1], -1.0, 1e-12));
+    assert_true(near(v[2], 1.0, 1e-12));
+}
+
+static void test_gyro_init_sequence_and_samples(void**) {
+    hal::FakeClock clock(5 * hal::kNsPerSec);
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator emu;
+    bus.attach(0x6b, emu);
+    L3gd20h gyro(bus, clock);
+    Vec3Sample s;
+    auto feed = [](test::L3gd20hEmulator& e) { e.sample(10.5, -3.5, 90.02); };
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s));
+    // Reboot, then the table: LOW_ODR, CTRL1 = 0x0f (100 Hz, normal, all
+    // axes), CTRL4 = 0xa0 (block data update, 2000 dps: the thesis's 0x20).
+    const Writes expect = {{0x24, 0x80}, {0x39, 0x00}, {0x20, 0x0f}, {0x23, 0xa0}};
+    assert_true(emu.writes == expect);
+    assert_int_equal(gyro.who_am_i(), 0xd7);
+    assert_true(gyro.health().healthy());
+    assert_true(near(s.v[0], 10.5 * M_PI / 180, 0.035 * M_PI / 180));
+    assert_true(near(s.v[1], -3.5 * M_PI / 180, 0.035 * M_PI / 180));
+    assert_true(near(s.v[2], 90.02 * M_PI / 180, 0.035 * M_PI / 180));
+    assert_int_equal(s.t, clock.now());  // stamped when read
+    // No new data: no sample, no fault.
+    clock.advance(10 * kNsPerMs);
+    assert_int_equal(gyro.poll(s), 0);
+    assert_int_equal(gyro.health().bus_errors, 0);
+}
+
+static void test_accel_and_mag_init_sequences(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::Lsm303AccelEmulator acc_emu;
+    test::Lsm303MagEmulator mag_emu;
+    bus.attach(0x19, acc_emu);
+    bus.attach(0x1e, mag_emu);
+    Lsm303Accel acc(bus, clock);
+    Lsm303Mag mag(bus, clock);
+    Vec3Sample s;
+    assert_true(poll_until_sample(acc, acc_emu, clock,
+                                  [](test::Lsm303AccelEmulator& e) { e.sample(0.01, -0.02, 1.0); }, s));
+    const Writes acc_expect = {{0x24, 0x80}, {0x20, 0x57}, {0x23, 0x88}};
+    assert_true(acc_emu.writes == acc_expect);
+    assert_true(near(s.v[2], 9.80665, 0.002 * 9.81));
+    assert_true(near(s.v[1], -0.02 * 9.80665, 0.002 * 9.81));
+    assert_true(poll_until_sample(mag, mag_emu, clock,
+                                  [](test::Lsm303MagEmulator& e) { e.sample(0.27, 0.05, -0.29); }, s));
+    const Writes mag_expect = {{0x02, 0x03}, {0x00, 0x14}, {0x01, 0x20}, {0x02, 0x00}};
+    assert_true(mag_emu.writes == mag_expect);
+    assert_true(near(s.v[0], 0.27, 1e-3));
+    assert_true(near(s.v[1], 0.05, 1e-3));
+    assert_true(near(s.v[2], -0.29, 1.1e-3));
+}
+
+static void test_wrong_chip_is_refused_and_retried(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator emu;
+    emu.set_reg(0x0f, 0x33);  // something else answers at 0x6b
+    bus.attach(0x6b, emu);
+    L3gd20h gyro(bus, clock);
+    Vec3Sample s;
+    assert_int_equal(gyro.poll(s), 0);
+    assert_int_equal(static_cast<int>(gyro.state()), static_cast<int>(SensorState::kFailed));
+    assert_int_equal(gyro.health().identity_failures, 1);
+    assert_true(emu.writes.empty());  // nothing was written to a chip we do not know
+    // The old L3GD20 is accepted; the retry comes after the back-off.
+    emu.set_reg(0x0f, 0xd4);
+    clock.advance(500 * kNsPerMs);
+    gyro.poll(s);
+    assert_int_equal(gyro.health().identity_failures, 1);  // still waiting
+    auto feed = [](test::L3gd20hEmulator& e) { e.sample(1, 2, 3); };
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s, 100));
+    assert_int_equal(gyro.who_am_i(), 0xd4);
+}
+
+static void test_nacks_are_counted_and_reset_the_chip(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator emu;
+    bus.attach(0x6b, emu);
+    L3gd20h gyro(bus, clock);
+    Vec3Sample s;
+    auto feed = [](test::L3gd20hEmulator& e) { e.sample(0, 0, 5); };
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s));
+    const uint64_t resets = gyro.health().resets;
+    bus.detach(0x6b);  // the chip stops answering (loose cable)
+    for (int i = 0; i < 5; ++i) {
+        clock.advance(10 * kNsPerMs);
+        assert_int_equal(gyro.poll(s), 0);
+    }
+    assert_int_equal(gyro.health().bus_errors, 5);
+    assert_int_equal(static_cast<int>(gyro.state()), static_cast<int>(SensorState::kReset));
+    bus.attach(0x6b, emu);  // back: reset, configure, read again
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s));
+    assert_int_equal(gyro.health().resets, resets + 1);
+    assert_true(gyro.health().healthy());
+}
+
+static void test_stuck_data_resets_the_chip(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator emu;
+    bus.attach(0x6b, emu);
+    L3gd20h gyro(bus, clock);
+    Vec3Sample s;
+    auto feed = [](test::L3gd20hEmulator& e) { e.sample(0, 0, 1); };
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s));
+    emu.stuck = true;
+    for (int i = 0; i < 12; ++i) {
+        clock.advance(10 * kNsPerMs);
+        gyro.poll(s);
+    }
+    assert_int_equal(gyro.health().stuck, 1);
+    emu.stuck = false;
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s));
+}
+
+static void test_brown_out_is_noticed_and_reconfigured(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator emu;
+    bus.attach(0x6b, emu);
+    L3gd20h gyro(bus, clock);
+    Vec3Sample s;
+    auto feed = [](test::L3gd20hEmulator& e) { e.sample(0, 0, 45); };
+    assert_true(poll_until_sample(gyro, emu, clock, feed, s));
+    emu.brown_out();  // registers back to power-on defaults (CTRL4: 245 dps, no BDU)
+    emu.writes.clear();
+    int samples = 0;
+    for (int i = 0; i < 20; ++i) {
+        clock.advance(10 * kNsPerMs);
+        feed(emu);
+        samples += gyro.poll(s);
+    }
+    assert_int_equal(gyro.health().config_mismatches, 1);
+    assert_true(samples > 10);
+    assert_true(near(s.v[2], 45 * M_PI / 180, 0.035 * M_PI / 180));
+    // Configured again (no reboot needed): the table rewritten.
+    assert_int_equal(emu.reg(0x23), 0xa0);
+    assert_int_equal(emu.reg(0x20), 0x0f);
+}
+
+static void test_register_that_does_not_stick_fails_configuration(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator emu;
+    emu.set_read_only(0x23);  // CTRL4 ignores writes
+    bus.attach(0x6b, emu);
+    L3gd20h gyro(bus, clock);
+    Vec3Sample s;
+    for (int i = 0; i < 30; ++i) {
+        clock.advance(10 * kNsPerMs);
+        gyro.poll(s);
+    }
+    assert_int_equal(static_cast<int>(gyro.state()), static_cast<int>(SensorState::kFailed));
+    assert_int_equal(gyro.health().configure_failures, 3);
+    assert_int_equal(gyro.health().samples, 0);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_conversions_against_the_datasheets),
+        cmocka_unit_test(test_gyro_init_sequence_and_samples),
+        cmocka_unit_test(test_accel_and_mag_init_sequences),
+        cmocka_unit_test(test_wrong_chip_is_refused_and_retried),
+        cmocka_unit_test(test_nacks_are_counted_and_reset_the_chip),
+        cmocka_unit_test(test_stuck_data_resets_the_chip),
+        cmocka_unit_test(test_brown_out_is_noticed_and_reconfigured),
+        cmocka_unit_test(test_register_that_does_not_stick_fails_configuration),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
