@@ -9,11 +9,21 @@ namespace {
 constexpr double kG = 9.80665;
 constexpr double kDegToRad = M_PI / 180.0;
 
-int16_t le16(const uint8_t* p) { return static_cast<int16_t>(p[0] | (p[1] << 8)); }
-int16_t be16(const uint8_t* p) { return static_cast<int16_t>((p[0] << 8) | p[1]); }
-uint8_t r(l3gd20h::Register x) { return static_cast<uint8_t>(x); }
-uint8_t r(lsm303_accel::Register x) { return static_cast<uint8_t>(x); }
-uint8_t r(lsm303_mag::Register x) { return static_cast<uint8_t>(x); }
+int16_t le16(const uint8_t* p) {
+    return static_cast<int16_t>(p[0] | (p[1] << 8));
+}
+int16_t be16(const uint8_t* p) {
+    return static_cast<int16_t>((p[0] << 8) | p[1]);
+}
+uint8_t r(l3gd20h::Register x) {
+    return static_cast<uint8_t>(x);
+}
+uint8_t r(lsm303_accel::Register x) {
+    return static_cast<uint8_t>(x);
+}
+uint8_t r(lsm303_mag::Register x) {
+    return static_cast<uint8_t>(x);
+}
 
 // Configuration tables (thesis Sec. 5.3 values, plus block data update so a
 // burst read never mixes two samples).
@@ -41,12 +51,14 @@ constexpr hal::TimeNs kMagPeriod = 33 * hal::kNsPerMs;
 }  // namespace
 
 void convert_gyro(const uint8_t raw[6], double out[3]) {
-    for (int i = 0; i < 3; ++i) out[i] = le16(raw + 2 * i) * l3gd20h::kDpsPerLsb * kDegToRad;
+    for (int i = 0; i < 3; ++i)
+        out[i] = le16(raw + 2 * i) * l3gd20h::kDpsPerLsb * kDegToRad;
 }
 
 void convert_accel(const uint8_t raw[6], double out[3]) {
     // 12 bits, left-justified in 16: shift keeps the sign.
-    for (int i = 0; i < 3; ++i) out[i] = (le16(raw + 2 * i) >> 4) * lsm303_accel::kGPerLsb * kG;
+    for (int i = 0; i < 3; ++i)
+        out[i] = (le16(raw + 2 * i) >> 4) * lsm303_accel::kGPerLsb * kG;
 }
 
 void convert_mag(const uint8_t raw[6], double out[3]) {
@@ -64,17 +76,21 @@ L3gd20h::L3gd20h(hal::I2cBus& bus, hal::Clock& clock, uint8_t address)
 int L3gd20h::check_identity() {
     const int res = read_regs(r(l3gd20h::Register::kWhoAmI), &who_am_i_, 1);
     if (res < 0) return res;
-    return (who_am_i_ == l3gd20h::kWhoAmIValue || who_am_i_ == l3gd20h::kWhoAmIL3gd20) ? 0 : -ENODEV;
+    return (who_am_i_ == l3gd20h::kWhoAmIValue || who_am_i_ == l3gd20h::kWhoAmIL3gd20) ? 0
+                                                                                       : -ENODEV;
 }
 
-int L3gd20h::request_reset() { return write_reg(r(l3gd20h::Register::kCtrl5), l3gd20h::kCtrl5Boot); }
+int L3gd20h::request_reset() {
+    return write_reg(r(l3gd20h::Register::kCtrl5), l3gd20h::kCtrl5Boot);
+}
 
 int L3gd20h::read_raw(uint8_t* raw) {
     uint8_t buf[7];  // STATUS then OUT_X_L .. OUT_Z_H in one burst
     const int res = read_regs(r(l3gd20h::Register::kStatus), buf, sizeof buf);
     if (res < 0) return res;
     if ((buf[0] & l3gd20h::kStatusZyxda) == 0) return 0;
-    for (int i = 0; i < 6; ++i) raw[i] = buf[i + 1];
+    for (int i = 0; i < 6; ++i)
+        raw[i] = buf[i + 1];
     return 1;
 }
 
@@ -109,7 +125,8 @@ int Lsm303Accel::read_raw(uint8_t* raw) {
     const int res = read_regs(r(lsm303_accel::Register::kStatusReg), buf, sizeof buf);
     if (res < 0) return res;
     if ((buf[0] & lsm303_accel::kStatusZyxda) == 0) return 0;
-    for (int i = 0; i < 6; ++i) raw[i] = buf[i + 1];
+    for (int i = 0; i < 6; ++i)
+        raw[i] = buf[i + 1];
     return 1;
 }
 

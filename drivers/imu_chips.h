@@ -25,13 +25,13 @@ void convert_accel(const uint8_t raw[6], double out_m_s2[3]);
 void convert_mag(const uint8_t raw[6], double out_gauss[3]);
 
 class L3gd20h final : public StSensor {
-public:
+  public:
     L3gd20h(hal::I2cBus& bus, hal::Clock& clock, uint8_t address = l3gd20h::kAddress);
     // 1 with a new sample, 0 otherwise (see StSensor).
     int poll(Vec3Sample& out);
     uint8_t who_am_i() const { return who_am_i_; }
 
-private:
+  private:
     int check_identity() override;
     int request_reset() override;
     int read_raw(uint8_t* raw) override;
@@ -39,22 +39,22 @@ private:
 };
 
 class Lsm303Accel final : public StSensor {
-public:
+  public:
     Lsm303Accel(hal::I2cBus& bus, hal::Clock& clock, uint8_t address = lsm303_accel::kAddress);
     int poll(Vec3Sample& out);
 
-private:
+  private:
     int check_identity() override;
     int request_reset() override;
     int read_raw(uint8_t* raw) override;
 };
 
 class Lsm303Mag final : public StSensor {
-public:
+  public:
     Lsm303Mag(hal::I2cBus& bus, hal::Clock& clock, uint8_t address = lsm303_mag::kAddress);
     int poll(Vec3Sample& out);
 
-private:
+  private:
     int check_identity() override;
     int request_reset() override;
     int read_raw(uint8_t* raw) override;

@@ -9,11 +9,16 @@ namespace suelo::drivers {
 
 const char* sensor_state_name(SensorState s) {
     switch (s) {
-        case SensorState::kReset: return "reset";
-        case SensorState::kWaitForReset: return "wait-for-reset";
-        case SensorState::kConfigure: return "configure";
-        case SensorState::kRead: return "read";
-        case SensorState::kFailed: return "failed";
+        case SensorState::kReset:
+            return "reset";
+        case SensorState::kWaitForReset:
+            return "wait-for-reset";
+        case SensorState::kConfigure:
+            return "configure";
+        case SensorState::kRead:
+            return "read";
+        case SensorState::kFailed:
+            return "failed";
     }
     return "?";
 }
@@ -78,8 +83,10 @@ int StSensor::step(uint8_t* raw, hal::TimeNs& t) {
             ++health_.resets;
             const int id = check_identity();
             if (id < 0) {
-                if (id == -ENODEV) ++health_.identity_failures;
-                else ++health_.bus_errors;
+                if (id == -ENODEV)
+                    ++health_.identity_failures;
+                else
+                    ++health_.bus_errors;
                 health_.state = SensorState::kFailed;
                 deadline_ = now + kRetryAfterFailure;
                 return 0;
@@ -103,8 +110,8 @@ int StSensor::step(uint8_t* raw, hal::TimeNs& t) {
             if (r < 0) {
                 ++health_.configure_failures;
                 if (++configure_attempts_ >= kMaxConfigureAttempts) {
-                    LOG_ERROR_RL("imu", "0x%02x: cannot configure (%s); retrying in 1 s",
-                                 address_, std::strerror(-r));
+                    LOG_ERROR_RL("imu", "0x%02x: cannot configure (%s); retrying in 1 s", address_,
+                                 std::strerror(-r));
                     health_.state = SensorState::kFailed;
                     deadline_ = now + kRetryAfterFailure;
                 } else {
@@ -136,8 +143,10 @@ int StSensor::step(uint8_t* raw, hal::TimeNs& t) {
                 }
                 if ((v & s.set_bits) != s.set_bits || (v & s.clear_bits) != 0) {
                     ++health_.config_mismatches;
-                    LOG_WARN_RL("imu", "0x%02x: register 0x%02x is 0x%02x: chip was reset, "
-                                "configuring again", address_, s.reg, v);
+                    LOG_WARN_RL("imu",
+                                "0x%02x: register 0x%02x is 0x%02x: chip was reset, "
+                                "configuring again",
+                                address_, s.reg, v);
                     health_.state = SensorState::kConfigure;
                     return 0;
                 }

@@ -34,18 +34,18 @@ struct SensorHealth {
     uint64_t config_mismatches = 0;  // found while reading: the chip lost its setup
     uint64_t configure_failures = 0;
     uint64_t identity_failures = 0;
-    uint64_t stuck = 0;              // no new data for too long
+    uint64_t stuck = 0;  // no new data for too long
     bool healthy() const { return state == SensorState::kRead; }
 };
 
 class StSensor {
-public:
+  public:
     virtual ~StSensor() = default;
     const SensorHealth& health() const { return health_; }
     SensorState state() const { return health_.state; }
     uint8_t address() const { return address_; }
 
-protected:
+  protected:
     static constexpr hal::TimeNs kResetWait = 20 * hal::kNsPerMs;
     static constexpr hal::TimeNs kRetryAfterFailure = hal::kNsPerSec;
     static constexpr int kMaxConsecutiveErrors = 5;
@@ -71,7 +71,7 @@ protected:
     hal::I2cBus& bus_;
     hal::Clock& clock_;
 
-private:
+  private:
     int configure();
     void fault(int err);
 

@@ -92,7 +92,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     // Gyro samples up to now (the IMU loop runs ahead of the frames).
     hal::ImuSample s;
     while (imu_ring_.pop(s)) {
-        gyro_.add(s.t, s.gyro, s.accel);
+        gyro_.add(s.t, s.gyro, s.accel_valid ? s.accel : nullptr);
         imu_samples_.fetch_add(1, std::memory_order_relaxed);
     }
 

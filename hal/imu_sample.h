@@ -9,6 +9,7 @@ struct ImuSample {
     TimeNs t = 0;
     double gyro[3] = {0, 0, 0};   // rad/s, body frame
     double accel[3] = {0, 0, 0};  // m/s^2, body frame
+    bool accel_valid = true;      // false: the accelerometer is not delivering
 };
 
 struct MagSample {

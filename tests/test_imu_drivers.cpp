@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
 #include "hal/fake/fake_clock.h"
 #include "hal/fake/fake_i2c.h"
@@ -30,7 +31,9 @@ bool poll_until_sample(Driver& d, Emu& emu, hal::FakeClock& clock, Feed feed, Ve
     return false;
 }
 
-bool near(double a, double b, double tol) { return std::fabs(a - b) <= tol; }
+bool near(double a, double b, double tol) {
+    return std::fabs(a - b) <= tol;
+}
 
 }  // namespace
 
@@ -91,14 +94,14 @@ static void test_accel_and_mag_init_sequences(void**) {
     Lsm303Accel acc(bus, clock);
     Lsm303Mag mag(bus, clock);
     Vec3Sample s;
-    assert_true(poll_until_sample(acc, acc_emu, clock,
-                                  [](test::Lsm303AccelEmulator& e) { e.sample(0.01, -0.02, 1.0); }, s));
+    assert_true(poll_until_sample(
+        acc, acc_emu, clock, [](test::Lsm303AccelEmulator& e) { e.sample(0.01, -0.02, 1.0); }, s));
     const Writes acc_expect = {{0x24, 0x80}, {0x20, 0x57}, {0x23, 0x88}};
     assert_true(acc_emu.writes == acc_expect);
     assert_true(near(s.v[2], 9.80665, 0.002 * 9.81));
     assert_true(near(s.v[1], -0.02 * 9.80665, 0.002 * 9.81));
-    assert_true(poll_until_sample(mag, mag_emu, clock,
-                                  [](test::Lsm303MagEmulator& e) { e.sample(0.27, 0.05, -0.29); }, s));
+    assert_true(poll_until_sample(
+        mag, mag_emu, clock, [](test::Lsm303MagEmulator& e) { e.sample(0.27, 0.05, -0.29); }, s));
     const Writes mag_expect = {{0x02, 0x03}, {0x00, 0x14}, {0x01, 0x20}, {0x02, 0x00}};
     assert_true(mag_emu.writes == mag_expect);
     assert_true(near(s.v[0], 0.27, 1e-3));
@@ -212,6 +215,44 @@ static void test_register_that_does_not_stick_fails_configuration(void**) {
     assert_int_equal(gyro.health().samples, 0);
 }
 
+static void test_imu_source_degrades_without_accel(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator g_emu;
+    test::Lsm303AccelEmulator a_emu;
+    test::Lsm303MagEmulator m_emu;
+    bus.attach(0x6b, g_emu);
+    bus.attach(0x19, a_emu);
+    bus.attach(0x1e, m_emu);
+    L3gd20h gyro(bus, clock);
+    Lsm303Accel accel(bus, clock);
+    Lsm303Mag mag(bus, clock);
+    ChipImuSource imu(gyro, accel, mag, clock);
+    int samples = 0, with_accel = 0, mags = 0;
+    hal::ImuSample s;
+    hal::MagSample ms;
+    for (int i = 0; i < 60; ++i) {
+        clock.advance(10 * kNsPerMs);
+        g_emu.sample(0, 0, 30);
+        if (i < 30) a_emu.sample(0, 0, 1);
+        if (i % 3 == 0) m_emu.sample(0.2, 0, -0.3);
+        if (i == 30) bus.detach(0x19);  // the accelerometer dies
+        if (imu.poll(s) == 1) {
+            ++samples;
+            with_accel += s.accel_valid;
+            assert_true(near(s.gyro[2], 30 * M_PI / 180, 0.04 * M_PI / 180));
+            if (s.accel_valid) assert_true(near(s.accel[2], 9.80665, 0.02));
+        }
+        mags += imu.take_mag(ms);
+    }
+    // The gyro paces the samples the whole time; accel marks itself invalid.
+    assert_true(samples >= 55);
+    assert_true(with_accel >= 20 && with_accel <= 32);
+    assert_true(mags >= 15);
+    assert_false(accel.health().healthy());
+    assert_true(gyro.health().healthy());
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_conversions_against_the_datasheets),
@@ -222,6 +263,7 @@ int main() {
         cmocka_unit_test(test_stuck_data_resets_the_chip),
         cmocka_unit_test(test_brown_out_is_noticed_and_reconfigured),
         cmocka_unit_test(test_register_that_does_not_stick_fails_configuration),
+        cmocka_unit_test(test_imu_source_degrades_without_accel),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -17,7 +17,8 @@ void put_be(hal::RegisterFileDevice& d, uint8_t reg, int v) {
 }  // namespace
 
 void L3gd20hEmulator::defaults() {
-    for (int r = 0; r < 128; ++r) set_reg(static_cast<uint8_t>(r), 0);
+    for (int r = 0; r < 128; ++r)
+        set_reg(static_cast<uint8_t>(r), 0);
     set_reg(0x0f, 0xd7);
     set_read_only(0x0f);
     set_reg(0x20, 0x07);  // CTRL1 power-on default: axes on, powered down
@@ -41,7 +42,8 @@ void L3gd20hEmulator::on_read(uint8_t reg_read) {
 }
 
 void Lsm303AccelEmulator::defaults() {
-    for (int r = 0; r < 128; ++r) set_reg(static_cast<uint8_t>(r), 0);
+    for (int r = 0; r < 128; ++r)
+        set_reg(static_cast<uint8_t>(r), 0);
     set_reg(0x20, 0x07);
 }
 
@@ -64,14 +66,16 @@ void Lsm303AccelEmulator::on_read(uint8_t reg_read) {
 }
 
 void Lsm303MagEmulator::defaults() {
-    for (int r = 0; r < 128; ++r) set_reg(static_cast<uint8_t>(r), 0);
+    for (int r = 0; r < 128; ++r)
+        set_reg(static_cast<uint8_t>(r), 0);
     set_reg(0x00, 0x10);
     set_reg(0x01, 0x20);
     set_reg(0x02, 0x03);  // sleep
     set_reg(0x0a, 0x48);
     set_reg(0x0b, 0x34);
     set_reg(0x0c, 0x33);
-    for (uint8_t r : {0x0a, 0x0b, 0x0c}) set_read_only(r);
+    for (uint8_t r : {0x0a, 0x0b, 0x0c})
+        set_read_only(r);
 }
 
 void Lsm303MagEmulator::sample(double x, double y, double z) {

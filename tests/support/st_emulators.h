@@ -13,50 +13,50 @@
 namespace suelo::test {
 
 class StChipEmulator : public hal::RegisterFileDevice {
-public:
+  public:
     // Every write the bus master made, in order.
     std::vector<std::pair<uint8_t, uint8_t>> writes;
     // Freezes the data-ready flag (a hung sensor).
     bool stuck = false;
     void brown_out() { defaults(); }
 
-protected:
+  protected:
     virtual void defaults() = 0;
     void on_write(uint8_t reg, uint8_t value) override { writes.emplace_back(reg, value); }
 };
 
 class L3gd20hEmulator final : public StChipEmulator {
-public:
+  public:
     L3gd20hEmulator() { defaults(); }
     // Produces a new sample of the given rates (deg/s) at 2000 dps scale.
     void sample(double x_dps, double y_dps, double z_dps);
 
-private:
+  private:
     void defaults() override;
     void on_write(uint8_t reg, uint8_t value) override;
     void on_read(uint8_t reg) override;
 };
 
 class Lsm303AccelEmulator final : public StChipEmulator {
-public:
+  public:
     Lsm303AccelEmulator() { defaults(); }
     void sample(double x_g, double y_g, double z_g);
 
-private:
+  private:
     void defaults() override;
     void on_write(uint8_t reg, uint8_t value) override;
     void on_read(uint8_t reg) override;
 };
 
 class Lsm303MagEmulator final : public StChipEmulator {
-public:
+  public:
     Lsm303MagEmulator() {
         set_always_increment(true);
         defaults();
     }
     void sample(double x_gauss, double y_gauss, double z_gauss);
 
-private:
+  private:
     void defaults() override;
     void on_read(uint8_t reg) override;
 };
