@@ -10,7 +10,8 @@ int ChipImuSource::poll(hal::ImuSample& out) {
     }
     if (mag_.poll(m) == 1) {
         mag_sample_.t = m.t;
-        for (int i = 0; i < 3; ++i) mag_sample_.field[i] = m.v[i];
+        for (int i = 0; i < 3; ++i)
+            mag_sample_.field[i] = m.v[i];
         mag_new_ = true;
     }
     if (gyro_.poll(g) != 1) return 0;
@@ -19,8 +20,8 @@ int ChipImuSource::poll(hal::ImuSample& out) {
         out.gyro[i] = g.v[i];
         out.accel[i] = last_accel_.v[i];
     }
-    out.accel_valid = have_accel_ && accel_.health().healthy() &&
-                      clock_.now() - last_accel_.t <= kAccelStale;
+    out.accel_valid =
+        have_accel_ && accel_.health().healthy() && clock_.now() - last_accel_.t <= kAccelStale;
     return 1;
 }
 

@@ -11,14 +11,14 @@
 namespace suelo::drivers {
 
 class ChipImuSource final : public hal::ImuSource {
-public:
+  public:
     ChipImuSource(L3gd20h& gyro, Lsm303Accel& accel, Lsm303Mag& mag, hal::Clock& clock)
         : gyro_(gyro), accel_(accel), mag_(mag), clock_(clock) {}
     int poll(hal::ImuSample& out) override;
     // The newest magnetometer reading, if one arrived since the last call.
     bool take_mag(hal::MagSample& out);
 
-private:
+  private:
     static constexpr hal::TimeNs kAccelStale = 50 * hal::kNsPerMs;
     L3gd20h& gyro_;
     Lsm303Accel& accel_;

@@ -95,6 +95,11 @@ void Pipeline::process_frame(const hal::Frame& f) {
         gyro_.add(s.t, s.gyro, s.accel_valid ? s.accel : nullptr);
         imu_samples_.fetch_add(1, std::memory_order_relaxed);
     }
+    if (gyro_.calibration_refusals() != refusals_seen_) {
+        refusals_seen_ = gyro_.calibration_refusals();
+        LOG_WARN_RL("imu", "calibration refused, the robot is moving (%s): keep it still",
+                    gyro_.last_refusal());
+    }
 
     const hal::TimeNs t0 = wall_.now();
     int r = 0;

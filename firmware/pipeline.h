@@ -119,6 +119,7 @@ class Pipeline {
     OutputTask output_task_{*this};
     std::atomic<bool> finished_{false};
     bool have_prev_frame_ = false;
+    uint64_t refusals_seen_ = 0;
     bool have_prev_yaw_ = false;
     fusion::BodyAngles prev_angles_;
     // Frame-loop counters (read by others through stats()).

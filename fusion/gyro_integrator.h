@@ -7,6 +7,13 @@
 // constant): the gyro passes the chassis wobble, the accelerometer keeps the
 // angle from drifting, so tilt changes between frames can be removed from
 // the floor shifts the camera sees.
+//
+// Calibration is refused, and started again, while the samples show motion
+// (a rest window whose spread exceeds RestLimits); the refusals are counted
+// and logged. After it, whenever a half-second block looks still and its
+// mean rate agrees with the bias to within 1 deg/s, the bias is refined
+// from it and the heading is held (zero-rate update) until a sample shows
+// rotation again.
 // Keeps a short history so the angles can be read at any recent instant (a
 // frame's exposure time). Pure computation: no clock, no allocation.
 #pragma once
@@ -14,6 +21,7 @@
 #include <array>
 #include <cstdint>
 
+#include "fusion/rest_detector.h"
 #include "hal/clock.h"
 
 namespace suelo::fusion {
@@ -24,8 +32,13 @@ struct BodyAngles {
 
 class GyroIntegrator {
   public:
-    GyroIntegrator(int calibration_samples, double tilt_time_constant_s)
-        : calib_n_(calibration_samples), tilt_tau_(tilt_time_constant_s) {}
+    GyroIntegrator(int calibration_samples, double tilt_time_constant_s,
+                   const RestLimits& limits = RestLimits{})
+        : calib_n_(calibration_samples),
+          tilt_tau_(tilt_time_constant_s),
+          limits_(limits),
+          calib_(calibration_samples),
+          zupt_(50) {}
 
     // Samples must arrive in time order; others are ignored and counted.
     // accel (m/s^2) may be null: roll and pitch are then the plain integrals.
@@ -36,6 +49,10 @@ class GyroIntegrator {
     // the ends of the history. False before calibration.
     bool angles_at(hal::TimeNs t, BodyAngles& out) const;
     uint64_t out_of_order() const { return out_of_order_; }
+    uint64_t calibration_refusals() const { return refusals_; }
+    const char* last_refusal() const { return refusal_; }
+    bool still() const { return still_; }
+    uint64_t zero_rate_updates() const { return zupts_; }
 
   private:
     static constexpr int kHist = 256;
@@ -43,11 +60,18 @@ class GyroIntegrator {
         hal::TimeNs t;
         BodyAngles a;
     };
+    void finish_calibration(hal::TimeNs t, const double rate[3]);
+    void zero_rate_update(const double rate[3], const double* accel);
+
     int calib_n_;
     double tilt_tau_;
-    int calib_seen_ = 0;
-    double calib_sum_[3] = {0, 0, 0};
-    double calib_acc_[3] = {0, 0, 0};
+    RestLimits limits_;
+    RestWindow calib_;
+    RestWindow zupt_;
+    bool still_ = false;
+    uint64_t zupts_ = 0;
+    uint64_t refusals_ = 0;
+    char refusal_[120] = "";
     double rest_roll_ = 0, rest_pitch_ = 0;
     bool calibrated_ = false;
     double bias_[3] = {0, 0, 0};

@@ -1,0 +1,180 @@
+// Fusion on synthetic IMU streams with known truth: calibration at rest and
+// its refusal when moving, zero-rate updates, constant turns, tilt, and the
+// gyro/vision heading fusion.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+
+#include "fusion/gyro_integrator.h"
+#include "fusion/heading_fusion.h"
+#include "fusion/planar_pose.h"
+#include "tests/support/cmocka.h"
+
+using namespace suelo;
+using namespace suelo::fusion;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr hal::TimeNs kStep = 10 * hal::kNsPerMs;  // 100 Hz
+
+// A gyro like the L3GD20H at 2000 dps: bias, white noise, 70 mdps steps.
+struct GyroModel {
+    double bias[3] = {0.9 * kDeg, -1.4 * kDeg, 1.7 * kDeg};
+    std::mt19937 rng{7};
+    std::normal_distribution<double> noise{0.0, 0.08 * kDeg};
+    void read(const double truth[3], double out[3]) {
+        for (int i = 0; i < 3; ++i) {
+            const double v = truth[i] + bias[i] + noise(rng);
+            out[i] = std::round(v / (0.07 * kDeg)) * (0.07 * kDeg);
+        }
+    }
+};
+
+}  // namespace
+
+static void test_still_robot_bias_and_no_heading_drift(void**) {
+    GyroIntegrator gi(200, 1.0);
+    GyroModel g;
+    const double zero[3] = {0, 0, 0}, acc[3] = {0, 0, 9.80665};
+    double r[3];
+    hal::TimeNs t = 0;
+    for (int k = 0; k < 200; ++k, t += kStep) {
+        g.read(zero, r);
+        gi.add(t, r, acc);
+    }
+    assert_true(gi.calibrated());
+    for (int i = 0; i < 3; ++i) assert_true(std::fabs(gi.bias()[i] - g.bias[i]) < 0.02 * kDeg);
+    BodyAngles a0, a1;
+    assert_true(gi.angles_at(t - kStep, a0));
+    for (int k = 0; k < 6000; ++k, t += kStep) {  // one minute standing still
+        g.read(zero, r);
+        gi.add(t, r, acc);
+    }
+    assert_true(gi.angles_at(t - kStep, a1));
+    // Target: under 0.5 deg per minute at rest after calibration.
+    assert_true(std::fabs(a1.z - a0.z) < 0.5 * kDeg);
+    assert_true(gi.zero_rate_updates() > 100);
+    assert_true(gi.still());
+}
+
+static void test_calibration_refused_while_moving(void**) {
+    GyroIntegrator gi(100, 1.0);
+    GyroModel g;
+    double r[3];
+    const double acc[3] = {0, 0, 9.80665};
+    hal::TimeNs t = 0;
+    for (int k = 0; k < 100; ++k, t += kStep) {  // someone is turning the robot
+        const double truth[3] = {0, 0, 20 * kDeg * std::sin(k * 0.2)};
+        g.read(truth, r);
+        gi.add(t, r, acc);
+    }
+    assert_false(gi.calibrated());
+    assert_int_equal(gi.calibration_refusals(), 1);
+    assert_non_null(std::strstr(gi.last_refusal(), "gyro z varies"));
+    const double zero[3] = {0, 0, 0};
+    for (int k = 0; k < 100; ++k, t += kStep) {  // now put down
+        g.read(zero, r);
+        gi.add(t, r, acc);
+    }
+    assert_true(gi.calibrated());
+    assert_true(std::fabs(gi.bias()[2] - g.bias[2]) < 0.03 * kDeg);
+}
+
+static void test_constant_turn_integrates_to_the_angle(void**) {
+    GyroIntegrator gi(100, 1.0);
+    GyroModel g;
+    double r[3];
+    const double acc[3] = {0, 0, 9.80665}, zero[3] = {0, 0, 0};
+    hal::TimeNs t = 0;
+    for (int k = 0; k < 100; ++k, t += kStep) {
+        g.read(zero, r);
+        gi.add(t, r, acc);
+    }
+    BodyAngles a0, a1;
+    gi.angles_at(t - kStep, a0);
+    const double turn[3] = {0, 0, 30 * kDeg};
+    for (int k = 0; k < 300; ++k, t += kStep) {  // 3 s at 30 deg/s
+        g.read(turn, r);
+        gi.add(t, r, acc);
+    }
+    gi.angles_at(t - kStep, a1);
+    assert_true(std::fabs((a1.z - a0.z) - 90 * kDeg) < 0.3 * kDeg);
+    assert_false(gi.still());
+    // Reading between two samples interpolates.
+    BodyAngles mid;
+    gi.angles_at(t - kStep - kStep / 2, mid);
+    assert_true(std::fabs((a1.z - mid.z) - 0.15 * kDeg) < 0.02 * kDeg);
+}
+
+static void test_tilt_follows_accelerometer_without_drift(void**) {
+    GyroIntegrator gi(100, 0.5);
+    double r[3] = {0, 0, 0};
+    const double level[3] = {0, 0, 9.80665};
+    hal::TimeNs t = 0;
+    for (int k = 0; k < 100; ++k, t += kStep) gi.add(t, r, level);
+    // Pitched 5 degrees nose down, held: the accelerometer sees gravity tilt.
+    const double p = 5 * kDeg;
+    const double pitched[3] = {-9.80665 * std::sin(p), 0, 9.80665 * std::cos(p)};
+    r[1] = 0.01 * kDeg;  // and a small uncorrected gyro offset that must not drift it away
+    for (int k = 0; k < 500; ++k, t += kStep) gi.add(t, r, pitched);
+    BodyAngles a;
+    gi.angles_at(t - kStep, a);
+    assert_true(std::fabs(a.y - p) < 0.1 * kDeg);
+    assert_true(std::fabs(a.x) < 0.01 * kDeg);
+}
+
+static void test_heading_fusion_tracks_gyro_bias_against_vision(void**) {
+    HeadingFusion hf(HeadingFusionParams{0.6, 3.0});
+    std::mt19937 rng(3);
+    // Keyframe VO errors are small and correlated; 0.002 deg a frame is what
+    // the shared presets show (0.01-0.3 deg after a circuit, vision only).
+    std::normal_distribution<double> vis_noise(0.0, 0.002 * kDeg);
+    const double dt = 1.0 / 90, bias = 0.1 * kDeg;  // residual gyro bias after calibration
+    double truth = 0, fused = 0, gyro_only = 0;
+    for (int k = 0; k < 90 * 60; ++k) {  // a minute of driving in circles
+        const double rate = 20 * kDeg * std::sin(k * dt * 0.5);
+        const double d = rate * dt;
+        truth += d;
+        const double g = d + bias * dt;
+        gyro_only += g;
+        fused += hf.step(dt, true, g, true, d + vis_noise(rng));
+    }
+    assert_true(std::fabs(gyro_only - truth) > 5 * kDeg);  // the bias alone: 6 deg
+    std::printf("# fused heading error %.3f deg, bias %.4f deg/s (true %.4f)\n", (fused - truth) / kDeg, hf.bias() / kDeg, bias / kDeg);
+    assert_true(std::fabs(fused - truth) < 0.5 * kDeg);
+    assert_true(std::fabs(hf.bias() - bias) < 0.02 * kDeg);
+    // Without vision, the corrected gyro goes on alone.
+    const double before = fused;
+    fused += hf.step(dt, true, bias * dt, false, 0.0);
+    assert_true(std::fabs(fused - before) < 0.01 * kDeg * dt);
+}
+
+static void test_planar_pose_composition(void**) {
+    PlanarPose p;
+    p.start(0);
+    // A square of 10 cm sides, turning left 90 degrees at each corner.
+    for (int side = 0; side < 4; ++side) {
+        for (int k = 0; k < 10; ++k) p.apply((side * 10 + k + 1) * 1000, 0.01, 0.0, 0.0, 20, true);
+        p.apply((side * 10 + 10) * 1000 + 1, 0.0, 0.0, M_PI / 2, 20, true);
+    }
+    assert_true(std::fabs(p.pose().x) < 1e-12 && std::fabs(p.pose().y) < 1e-12);
+    assert_true(std::fabs(std::remainder(p.pose().yaw, 2 * M_PI)) < 1e-12);
+    const double qn = p.pose().qz * p.pose().qz + p.pose().qw * p.pose().qw;
+    assert_true(std::fabs(qn - 1.0) < 1e-12);
+    p.apply(99999, 0, 0, 0, 0, false);
+    assert_int_equal(p.invalid_increments(), 1);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_still_robot_bias_and_no_heading_drift),
+        cmocka_unit_test(test_calibration_refused_while_moving),
+        cmocka_unit_test(test_constant_turn_integrates_to_the_angle),
+        cmocka_unit_test(test_tilt_follows_accelerometer_without_drift),
+        cmocka_unit_test(test_heading_fusion_tracks_gyro_bias_against_vision),
+        cmocka_unit_test(test_planar_pose_composition),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
