@@ -179,6 +179,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
         have_prev_yaw_ = true;
     }
     vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);
+    if (have_gyro) pose_.set_tilt(angles.x, angles.y);
     pose_ring_.push(pose_.pose());
 }
 

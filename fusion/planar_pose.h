@@ -27,11 +27,18 @@ class PlanarPose {
     // Applies one frame's increment: translation (dx, dy) in the previous
     // body frame and the heading change dyaw (an exact SE(2) composition).
     void apply(hal::TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid);
+    // Roll and pitch of the chassis (rad, from the tilt filter) for the
+    // pose's rotation R = Rz(yaw) Ry(pitch) Rx(roll), thesis Eq. 5.45. The
+    // translation stays in the floor plane.
+    void set_tilt(double roll, double pitch);
     const PoseSample& pose() const { return pose_; }
     uint64_t invalid_increments() const { return invalid_; }
 
   private:
+    void update_quaternion();
+
     PoseSample pose_;
+    double roll_ = 0, pitch_ = 0;
     uint64_t invalid_ = 0;
 };
 

@@ -30,15 +30,21 @@ void RestWindow::add(const double g[3], const double* a) {
 }
 
 void RestWindow::gyro_mean(double out[3]) const {
-    for (int i = 0; i < 3; ++i) out[i] = count_ ? gs_[i] / count_ : 0.0;
+    for (int i = 0; i < 3; ++i)
+        out[i] = count_ ? gs_[i] / count_ : 0.0;
 }
 
 void RestWindow::accel_mean(double out[3]) const {
-    for (int i = 0; i < 3; ++i) out[i] = accel_count_ ? as_[i] / accel_count_ : 0.0;
+    for (int i = 0; i < 3; ++i)
+        out[i] = accel_count_ ? as_[i] / accel_count_ : 0.0;
 }
 
-double RestWindow::gyro_std(int i) const { return stddev(gs_[i], gss_[i], count_); }
-double RestWindow::accel_std(int i) const { return stddev(as_[i], ass_[i], accel_count_); }
+double RestWindow::gyro_std(int i) const {
+    return stddev(gs_[i], gss_[i], count_);
+}
+double RestWindow::accel_std(int i) const {
+    return stddev(as_[i], ass_[i], accel_count_);
+}
 
 bool RestWindow::at_rest(const RestLimits& lim, char* why, int why_len) const {
     static const char kAxis[3] = {'x', 'y', 'z'};
@@ -61,7 +67,8 @@ bool RestWindow::at_rest(const RestLimits& lim, char* why, int why_len) const {
 
 void RestWindow::clear() {
     count_ = accel_count_ = 0;
-    for (int i = 0; i < 3; ++i) gs_[i] = gss_[i] = as_[i] = ass_[i] = 0.0;
+    for (int i = 0; i < 3; ++i)
+        gs_[i] = gss_[i] = as_[i] = ass_[i] = 0.0;
 }
 
 }  // namespace suelo::fusion

@@ -14,7 +14,7 @@ struct RestLimits {
 };
 
 class RestWindow {
-public:
+  public:
     explicit RestWindow(int samples) : n_(samples) {}
     void add(const double gyro[3], const double* accel);
     bool full() const { return count_ >= n_; }
@@ -29,7 +29,7 @@ public:
     bool at_rest(const RestLimits& lim, char* why, int why_len) const;
     void clear();
 
-private:
+  private:
     int n_;
     int count_ = 0;
     int accel_count_ = 0;

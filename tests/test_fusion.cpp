@@ -45,7 +45,8 @@ static void test_still_robot_bias_and_no_heading_drift(void**) {
         gi.add(t, r, acc);
     }
     assert_true(gi.calibrated());
-    for (int i = 0; i < 3; ++i) assert_true(std::fabs(gi.bias()[i] - g.bias[i]) < 0.02 * kDeg);
+    for (int i = 0; i < 3; ++i)
+        assert_true(std::fabs(gi.bias()[i] - g.bias[i]) < 0.02 * kDeg);
     BodyAngles a0, a1;
     assert_true(gi.angles_at(t - kStep, a0));
     for (int k = 0; k < 6000; ++k, t += kStep) {  // one minute standing still
@@ -113,12 +114,14 @@ static void test_tilt_follows_accelerometer_without_drift(void**) {
     double r[3] = {0, 0, 0};
     const double level[3] = {0, 0, 9.80665};
     hal::TimeNs t = 0;
-    for (int k = 0; k < 100; ++k, t += kStep) gi.add(t, r, level);
+    for (int k = 0; k < 100; ++k, t += kStep)
+        gi.add(t, r, level);
     // Pitched 5 degrees nose down, held: the accelerometer sees gravity tilt.
     const double p = 5 * kDeg;
     const double pitched[3] = {-9.80665 * std::sin(p), 0, 9.80665 * std::cos(p)};
     r[1] = 0.01 * kDeg;  // and a small uncorrected gyro offset that must not drift it away
-    for (int k = 0; k < 500; ++k, t += kStep) gi.add(t, r, pitched);
+    for (int k = 0; k < 500; ++k, t += kStep)
+        gi.add(t, r, pitched);
     BodyAngles a;
     gi.angles_at(t - kStep, a);
     assert_true(std::fabs(a.y - p) < 0.1 * kDeg);
@@ -142,7 +145,8 @@ static void test_heading_fusion_tracks_gyro_bias_against_vision(void**) {
         fused += hf.step(dt, true, g, true, d + vis_noise(rng));
     }
     assert_true(std::fabs(gyro_only - truth) > 5 * kDeg);  // the bias alone: 6 deg
-    std::printf("# fused heading error %.3f deg, bias %.4f deg/s (true %.4f)\n", (fused - truth) / kDeg, hf.bias() / kDeg, bias / kDeg);
+    std::printf("# fused heading error %.3f deg, bias %.4f deg/s (true %.4f)\n",
+                (fused - truth) / kDeg, hf.bias() / kDeg, bias / kDeg);
     assert_true(std::fabs(fused - truth) < 0.5 * kDeg);
     assert_true(std::fabs(hf.bias() - bias) < 0.02 * kDeg);
     // Without vision, the corrected gyro goes on alone.
@@ -156,7 +160,8 @@ static void test_planar_pose_composition(void**) {
     p.start(0);
     // A square of 10 cm sides, turning left 90 degrees at each corner.
     for (int side = 0; side < 4; ++side) {
-        for (int k = 0; k < 10; ++k) p.apply((side * 10 + k + 1) * 1000, 0.01, 0.0, 0.0, 20, true);
+        for (int k = 0; k < 10; ++k)
+            p.apply((side * 10 + k + 1) * 1000, 0.01, 0.0, 0.0, 20, true);
         p.apply((side * 10 + 10) * 1000 + 1, 0.0, 0.0, M_PI / 2, 20, true);
     }
     assert_true(std::fabs(p.pose().x) < 1e-12 && std::fabs(p.pose().y) < 1e-12);
@@ -165,6 +170,19 @@ static void test_planar_pose_composition(void**) {
     assert_true(std::fabs(qn - 1.0) < 1e-12);
     p.apply(99999, 0, 0, 0, 0, false);
     assert_int_equal(p.invalid_increments(), 1);
+    // With tilt: the quaternion is Rz(yaw) Ry(pitch) Rx(roll); yaw read back
+    // from it is unchanged by small roll and pitch.
+    p.apply(100000, 0, 0, 0.3, 20, true);
+    p.set_tilt(0.02, -0.01);
+    const auto& q = p.pose();
+    const double yaw =
+        std::atan2(2 * (q.qw * q.qz + q.qx * q.qy), 1 - 2 * (q.qy * q.qy + q.qz * q.qz));
+    const double pitch = std::asin(2 * (q.qw * q.qy - q.qz * q.qx));
+    const double roll =
+        std::atan2(2 * (q.qw * q.qx + q.qy * q.qz), 1 - 2 * (q.qx * q.qx + q.qy * q.qy));
+    assert_true(std::fabs(std::remainder(yaw - 0.3, 2 * M_PI)) < 1e-12);
+    assert_true(std::fabs(pitch + 0.01) < 1e-12);
+    assert_true(std::fabs(roll - 0.02) < 1e-12);
 }
 
 int main() {
