@@ -15,6 +15,7 @@ class ChipImuSource final : public hal::ImuSource {
     ChipImuSource(L3gd20h& gyro, Lsm303Accel& accel, Lsm303Mag& mag, hal::Clock& clock)
         : gyro_(gyro), accel_(accel), mag_(mag), clock_(clock) {}
     int poll(hal::ImuSample& out) override;
+    int poll_mag(hal::MagSample& out) override { return take_mag(out) ? 1 : 0; }
     // The newest magnetometer reading, if one arrived since the last call.
     bool take_mag(hal::MagSample& out);
 

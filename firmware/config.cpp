@@ -123,9 +123,10 @@ const std::vector<ConfigKey> kKeys = {
      nullptr, "samples", "Samples at rest for gyro bias and accelerometer offset.",
      "thesis Eqs. 5.22, 5.31"},
 
-    {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|thesis|vision", "",
-     "Heading source. ahrs: gyro and vision rotation fused, gyro bias tracked; thesis: gyro "
-     "alone (Sec. 5.4); vision: the SE(2) fit's rotation alone.",
+    {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|thesis|gyro|vision", "",
+     "Heading source. ahrs: gyro and vision rotation fused, gyro bias tracked; thesis: the "
+     "thesis's low-pass + complementary chain with magnetometer on the 100 ms tick; gyro: "
+     "integrated gyro alone; vision: the SE(2) fit's rotation alone.",
      "thesis Sec. 5.4 (thesis mode)"},
     {"fusion", "vision_weight", KeyType::kDouble, FIELD(fusion.vision_weight), 0.0, 1.0, nullptr,
      "", "ahrs mode: weight of the vision rotation in each frame's heading increment.",

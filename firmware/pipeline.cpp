@@ -23,7 +23,8 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       flat_(params.vo.camera, params.width, params.height, params.vignetting_exponent),
       vo_(params.vo, params.width, params.height),
       gyro_(params.calibration_samples, params.tilt_time_constant_s),
-      heading_(params.heading_fusion) {}
+      heading_(params.heading_fusion),
+      thesis_(params.thesis, params.calibration_samples) {}
 
 void Pipeline::add_loops(Scheduler& sched) {
     LoopSpec imu;
@@ -37,6 +38,11 @@ void Pipeline::add_loops(Scheduler& sched) {
     frame.period = 11 * hal::kNsPerMs;
     frame.fifo_priority = 70;
     sched.add(frame, frame_task_);
+    LoopSpec tick;
+    tick.name = "integrator";
+    tick.period = 100 * hal::kNsPerMs;  // thesis Sec. 5.1
+    tick.fifo_priority = 75;
+    sched.add(tick, tick_task_);
     LoopSpec out;
     out.name = "output";
     out.period = 50 * hal::kNsPerMs;
@@ -46,8 +52,22 @@ void Pipeline::add_loops(Scheduler& sched) {
 bool Pipeline::ImuTask::run(hal::TimeNs) {
     if (!p_.imu_) return true;
     hal::ImuSample s;
-    while (p_.imu_->poll(s) > 0)
-        p_.imu_ring_.push(s);  // a full ring counts the drop
+    while (p_.imu_->poll(s) > 0) {  // a full ring counts the drop
+        p_.imu_ring_.push(s);
+        p_.tick_imu_ring_.push(s);
+    }
+    hal::MagSample m;
+    while (p_.imu_->poll_mag(m) > 0) p_.mag_ring_.push(m);
+    return true;
+}
+
+bool Pipeline::TickTask::run(hal::TimeNs deadline) {
+    hal::ImuSample s;
+    while (p_.tick_imu_ring_.pop(s)) p_.thesis_.add_imu(s);
+    hal::MagSample m;
+    while (p_.mag_ring_.pop(m)) p_.thesis_.add_mag(m);
+    p_.thesis_.tick(deadline);
+    if (p_.thesis_.started()) p_.attitude_ring_.push(p_.thesis_.attitude());
     return true;
 }
 
@@ -127,6 +147,11 @@ void Pipeline::process_frame(const hal::Frame& f) {
         return;
     }
 
+    fusion::Attitude att;
+    while (attitude_ring_.pop(att)) {
+        thesis_att_ = att;
+        have_thesis_ = true;
+    }
     fusion::BodyAngles angles;
     const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
     const bool have_delta = have_gyro && have_prev_yaw_;
@@ -149,6 +174,9 @@ void Pipeline::process_frame(const hal::Frame& f) {
                 break;
             case HeadingSource::kVision:
                 dyaw = m.valid ? m.dyaw : 0.0;
+                break;
+            case HeadingSource::kThesis:
+                dyaw = have_thesis_ ? thesis_att_.yaw - prev_thesis_yaw_ : 0.0;
                 break;
         }
         if (!m.valid) {
@@ -174,6 +202,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
         pose_.start(f.timestamp);
     }
     have_prev_frame_ = true;
+    prev_thesis_yaw_ = thesis_att_.yaw;
     if (have_gyro) {
         prev_angles_ = angles;
         have_prev_yaw_ = true;

@@ -17,6 +17,7 @@
 #include "firmware/scheduler.h"
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
+#include "fusion/thesis_attitude.h"
 #include "fusion/planar_pose.h"
 #include "hal/camera.h"
 #include "hal/imu_sample.h"
@@ -28,7 +29,8 @@ namespace suelo {
 enum class HeadingSource {
     kFused,   // gyro and vision rotation (fusion/heading_fusion.h)
     kVision,  // the SE(2) fit's rotation (no IMU needed)
-    kGyro,    // integrated gyro z (the thesis's choice, Sec. 5.4)
+    kGyro,    // integrated gyro z alone
+    kThesis,  // the thesis's filter chain on the 100 ms tick (fusion/thesis_attitude.h)
 };
 
 struct PipelineParams {
@@ -36,6 +38,7 @@ struct PipelineParams {
     int width = 640, height = 480;
     HeadingSource heading = HeadingSource::kFused;
     fusion::HeadingFusionParams heading_fusion;
+    fusion::ThesisParams thesis;
     bool use_imu = true;  // false: vision only, IMU samples ignored
     int calibration_samples = 200;
     double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
@@ -90,6 +93,11 @@ class Pipeline {
         bool run(hal::TimeNs wait) override;
         Pipeline& p_;
     };
+    struct TickTask : LoopTask {
+        explicit TickTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs deadline) override;
+        Pipeline& p_;
+    };
     struct OutputTask : LoopTask {
         explicit OutputTask(Pipeline& p) : p_(p) {}
         bool run(hal::TimeNs) override;
@@ -113,9 +121,17 @@ class Pipeline {
     fusion::HeadingFusion heading_;
     fusion::PlanarPose pose_;
     SpscRing<hal::ImuSample, 512> imu_ring_;
+    SpscRing<hal::ImuSample, 512> tick_imu_ring_;  // IMU loop -> integrator tick
+    SpscRing<hal::MagSample, 128> mag_ring_;
+    SpscRing<fusion::Attitude, 16> attitude_ring_;   // integrator tick -> frame loop
+    fusion::ThesisAttitude thesis_;
+    fusion::Attitude thesis_att_;
+    double prev_thesis_yaw_ = 0.0;
+    bool have_thesis_ = false;
     SpscRing<fusion::PoseSample, 1024> pose_ring_;
     ImuTask imu_task_{*this};
     FrameTask frame_task_{*this};
+    TickTask tick_task_{*this};
     OutputTask output_task_{*this};
     std::atomic<bool> finished_{false};
     bool have_prev_frame_ = false;

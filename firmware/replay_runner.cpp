@@ -51,10 +51,15 @@ PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool 
     p.calibration_samples = cfg.imu.calibration_samples;
     p.use_imu = !vision_only && !ds.imu.empty();
     p.heading = !p.use_imu                    ? HeadingSource::kVision
-                : cfg.fusion.mode == "thesis" ? HeadingSource::kGyro
+                : cfg.fusion.mode == "thesis" ? HeadingSource::kThesis
+                : cfg.fusion.mode == "gyro"   ? HeadingSource::kGyro
                 : cfg.fusion.mode == "vision" ? HeadingSource::kVision
                                               : HeadingSource::kFused;
     p.heading_fusion.vision_weight = cfg.fusion.vision_weight;
+    p.thesis.pb1 = cfg.fusion.lowpass_accel_alpha;
+    p.thesis.pb2 = cfg.fusion.lowpass_mag_alpha;
+    p.thesis.pb3 = cfg.fusion.lowpass_gyro_alpha;
+    p.thesis.fc = cfg.fusion.complementary_alpha;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
     return p;
 }

@@ -24,6 +24,8 @@ class ImuSource {
     virtual ~ImuSource() = default;
     // 1 with `out` filled, 0 when no new sample is due yet, or a negative errno.
     virtual int poll(ImuSample& out) = 0;
+    // The same for the magnetometer (0 when there is none).
+    virtual int poll_mag(MagSample&) { return 0; }
 };
 
 }  // namespace suelo::hal

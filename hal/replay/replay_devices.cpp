@@ -73,6 +73,12 @@ int ReplayCamera::requeue(const Frame& frame) {
     return 0;
 }
 
+int ReplayImu::poll_mag(MagSample& out) {
+    if (next_mag_ >= ds_.mag.size() || ds_.mag[next_mag_].t > clock_.now()) return 0;
+    out = ds_.mag[next_mag_++];
+    return 1;
+}
+
 int ReplayImu::poll(ImuSample& out) {
     if (next_ >= ds_.imu.size() || ds_.imu[next_].t > clock_.now()) return 0;
     out = ds_.imu[next_++];

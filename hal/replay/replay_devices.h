@@ -43,12 +43,14 @@ class ReplayImu final : public ImuSource {
   public:
     ReplayImu(const EurocDataset& ds, const Clock& clock) : ds_(ds), clock_(clock) {}
     int poll(ImuSample& out) override;
+    int poll_mag(MagSample& out) override;
     bool done() const { return next_ >= ds_.imu.size(); }
 
   private:
     const EurocDataset& ds_;
     const Clock& clock_;
     size_t next_ = 0;
+    size_t next_mag_ = 0;
 };
 
 // A clock for replays: time moves only when someone sleeps, straight to the
