@@ -12,6 +12,8 @@
 #include "firmware/error_surface.h"
 #include "firmware/log.h"
 #include "firmware/replay_runner.h"
+#include "fusion/mag_calibration.h"
+#include "hal/replay/euroc_dataset.h"
 
 namespace suelo {
 namespace {
@@ -220,6 +222,40 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
     return run_error_surface(eo, cfg) == 0 ? kExitOk : kExitFailure;
 }
 
+// Offline from a recording; on the robot the same solver will run on a live
+// turn (issue 5 wires `suelo run`).
+int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "c", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    hal::EurocDataset ds;
+    std::string error;
+    if (!hal::load_euroc(o.positional[0], ds, error)) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s\n", error.c_str());
+        return kExitFailure;
+    }
+    if (ds.mag.empty()) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s has no mav0/mag0/data.csv\n",
+                     o.positional[0]);
+        return kExitFailure;
+    }
+    fusion::MagCalibration cal;
+    for (const auto& m : ds.mag)
+        cal.add(m.field);
+    double off[3];
+    std::string why;
+    if (!cal.solve(off, why)) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s\n", why.c_str());
+        return kExitFailure;
+    }
+    std::printf(
+        "# hard-iron offset from %d magnetometer samples; add to the config:\n[imu]\n"
+        "mag_offset_x = %.5f\nmag_offset_y = %.5f\nmag_offset_z = %.5f\n",
+        cal.samples(), off[0], off[1], off[2]);
+    return kExitOk;
+}
+
 const Command kCommands[] = {
     {"run", "Runs the firmware on the robot with the Linux device backends.", "[--config FILE]",
      cmd_run},
@@ -232,6 +268,8 @@ const Command kCommands[] = {
      "Draws one patch's photometric error over its search area (SVG), with the aligner's "
      "optimum.",
      "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
+    {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
+     "DATASET [--config FILE]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",
      "[--config FILE] [--print]", cmd_config},
 };

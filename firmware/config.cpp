@@ -123,6 +123,13 @@ const std::vector<ConfigKey> kKeys = {
      nullptr, "samples", "Samples at rest for gyro bias and accelerometer offset.",
      "thesis Eqs. 5.22, 5.31"},
 
+    {"imu", "mag_offset_x", KeyType::kDouble, FIELD(imu.mag_offset_x), -4.0, 4.0, nullptr, "gauss",
+     "Magnetometer hard-iron offset, x (suelo calibrate-mag).", "calibration (0: none)"},
+    {"imu", "mag_offset_y", KeyType::kDouble, FIELD(imu.mag_offset_y), -4.0, 4.0, nullptr, "gauss",
+     "Magnetometer hard-iron offset, y.", "calibration (0: none)"},
+    {"imu", "mag_offset_z", KeyType::kDouble, FIELD(imu.mag_offset_z), -4.0, 4.0, nullptr, "gauss",
+     "Magnetometer hard-iron offset, z.", "calibration (0: none)"},
+
     {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|thesis|gyro|vision", "",
      "Heading source. ahrs: gyro and vision rotation fused, gyro bias tracked; thesis: the "
      "thesis's low-pass + complementary chain with magnetometer on the 100 ms tick; gyro: "

@@ -56,6 +56,7 @@ struct Config {
         int accel_address = 0x19;
         int mag_address = 0x1e;
         int calibration_samples = 200;
+        double mag_offset_x = 0.0, mag_offset_y = 0.0, mag_offset_z = 0.0;
     } imu;
     struct Fusion {
         std::string mode = "ahrs";

@@ -57,15 +57,18 @@ bool Pipeline::ImuTask::run(hal::TimeNs) {
         p_.tick_imu_ring_.push(s);
     }
     hal::MagSample m;
-    while (p_.imu_->poll_mag(m) > 0) p_.mag_ring_.push(m);
+    while (p_.imu_->poll_mag(m) > 0)
+        p_.mag_ring_.push(m);
     return true;
 }
 
 bool Pipeline::TickTask::run(hal::TimeNs deadline) {
     hal::ImuSample s;
-    while (p_.tick_imu_ring_.pop(s)) p_.thesis_.add_imu(s);
+    while (p_.tick_imu_ring_.pop(s))
+        p_.thesis_.add_imu(s);
     hal::MagSample m;
-    while (p_.mag_ring_.pop(m)) p_.thesis_.add_mag(m);
+    while (p_.mag_ring_.pop(m))
+        p_.thesis_.add_mag(m);
     p_.thesis_.tick(deadline);
     if (p_.thesis_.started()) p_.attitude_ring_.push(p_.thesis_.attitude());
     return true;

@@ -17,8 +17,8 @@
 #include "firmware/scheduler.h"
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
-#include "fusion/thesis_attitude.h"
 #include "fusion/planar_pose.h"
+#include "fusion/thesis_attitude.h"
 #include "hal/camera.h"
 #include "hal/imu_sample.h"
 #include "vo/flat_field.h"
@@ -123,7 +123,7 @@ class Pipeline {
     SpscRing<hal::ImuSample, 512> imu_ring_;
     SpscRing<hal::ImuSample, 512> tick_imu_ring_;  // IMU loop -> integrator tick
     SpscRing<hal::MagSample, 128> mag_ring_;
-    SpscRing<fusion::Attitude, 16> attitude_ring_;   // integrator tick -> frame loop
+    SpscRing<fusion::Attitude, 16> attitude_ring_;  // integrator tick -> frame loop
     fusion::ThesisAttitude thesis_;
     fusion::Attitude thesis_att_;
     double prev_thesis_yaw_ = 0.0;

@@ -60,6 +60,9 @@ PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool 
     p.thesis.pb2 = cfg.fusion.lowpass_mag_alpha;
     p.thesis.pb3 = cfg.fusion.lowpass_gyro_alpha;
     p.thesis.fc = cfg.fusion.complementary_alpha;
+    p.thesis.mag_offset[0] = cfg.imu.mag_offset_x;
+    p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
+    p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
     return p;
 }

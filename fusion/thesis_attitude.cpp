@@ -6,30 +6,37 @@ namespace suelo::fusion {
 namespace {
 
 void lowpass(double* y, const double* x, double alpha, bool& primed) {
-    for (int i = 0; i < 3; ++i) y[i] = primed ? alpha * y[i] + (1.0 - alpha) * x[i] : x[i];
+    for (int i = 0; i < 3; ++i)
+        y[i] = primed ? alpha * y[i] + (1.0 - alpha) * x[i] : x[i];
     primed = true;
 }
 
-double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+double wrap(double a) {
+    return std::atan2(std::sin(a), std::cos(a));
+}
 
 }  // namespace
 
 void ThesisAttitude::add_imu(const hal::ImuSample& s) {
     if (calib_seen_ < calib_n_) {  // Eq. 5.22: the mean of the first samples
-        for (int i = 0; i < 3; ++i) calib_sum_[i] += s.gyro[i];
+        for (int i = 0; i < 3; ++i)
+            calib_sum_[i] += s.gyro[i];
         if (++calib_seen_ == calib_n_)
-            for (int i = 0; i < 3; ++i) p_.gyro_bias[i] = calib_sum_[i] / calib_n_;
+            for (int i = 0; i < 3; ++i)
+                p_.gyro_bias[i] = calib_sum_[i] / calib_n_;
         return;
     }
     double r[3];
-    for (int i = 0; i < 3; ++i) r[i] = s.gyro[i] - p_.gyro_bias[i];
+    for (int i = 0; i < 3; ++i)
+        r[i] = s.gyro[i] - p_.gyro_bias[i];
     lowpass(rate_, r, p_.pb3, have_rate_);
     if (s.accel_valid) lowpass(acc_, s.accel, p_.pb1, have_acc_);
 }
 
 void ThesisAttitude::add_mag(const hal::MagSample& m) {
     double v[3];
-    for (int i = 0; i < 3; ++i) v[i] = m.field[i] - p_.mag_offset[i];
+    for (int i = 0; i < 3; ++i)
+        v[i] = m.field[i] - p_.mag_offset[i];
     lowpass(mag_, v, p_.pb2, have_mag_);
 }
 
@@ -38,7 +45,8 @@ void ThesisAttitude::measured(double& roll, double& pitch, double& yaw) const {
     pitch = std::atan2(-acc_[0], std::sqrt(acc_[1] * acc_[1] + acc_[2] * acc_[2]));
     // Level the field: m_level = Ry(pitch) Rx(roll) m_body; then, with the
     // earth field (N, 0, D) in a world frame, m_level = Rz(-yaw) (N, 0, D).
-    const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
+    const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch),
+                 sp = std::sin(pitch);
     const double y1 = cr * mag_[1] - sr * mag_[2];
     const double z1 = sr * mag_[1] + cr * mag_[2];
     const double x2 = cp * mag_[0] + sp * z1;
@@ -54,7 +62,8 @@ void ThesisAttitude::tick(hal::TimeNs t) {
         roll0_ = roll;
         pitch0_ = pitch;
         yaw0_ = yaw;
-        for (int i = 0; i < 3; ++i) last_rate_[i] = rate_[i];
+        for (int i = 0; i < 3; ++i)
+            last_rate_[i] = rate_[i];
         last_tick_ = t;
         started_ = true;
         att_ = Attitude{t, 0, 0, 0};

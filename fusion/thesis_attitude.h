@@ -20,10 +20,10 @@
 namespace suelo::fusion {
 
 struct ThesisParams {
-    double pb1 = 0.9;  // accelerometer low-pass (Table 5.1)
-    double pb2 = 0.9;  // magnetometer low-pass (Table 5.1)
-    double pb3 = 0.6;  // gyroscope low-pass (Table 5.1)
-    double fc = 0.8;   // complementary filter (Table 5.1)
+    double pb1 = 0.9;                  // accelerometer low-pass (Table 5.1)
+    double pb2 = 0.9;                  // magnetometer low-pass (Table 5.1)
+    double pb3 = 0.6;                  // gyroscope low-pass (Table 5.1)
+    double fc = 0.8;                   // complementary filter (Table 5.1)
     double mag_offset[3] = {0, 0, 0};  // hard iron, gauss
     double gyro_bias[3] = {0, 0, 0};   // rad/s, from calibration at rest
 };
@@ -34,7 +34,7 @@ struct Attitude {
 };
 
 class ThesisAttitude {
-public:
+  public:
     ThesisAttitude(const ThesisParams& p, int calibration_samples)
         : p_(p), calib_n_(calibration_samples) {}
     void add_imu(const hal::ImuSample& s);
@@ -44,7 +44,7 @@ public:
     const Attitude& attitude() const { return att_; }
     bool started() const { return started_; }
 
-private:
+  private:
     void measured(double& roll, double& pitch, double& yaw) const;
 
     ThesisParams p_;

@@ -8,7 +8,9 @@
 
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
+#include "fusion/mag_calibration.h"
 #include "fusion/planar_pose.h"
+#include "fusion/thesis_attitude.h"
 #include "tests/support/cmocka.h"
 
 using namespace suelo;
@@ -185,6 +187,82 @@ static void test_planar_pose_composition(void**) {
     assert_true(std::fabs(roll - 0.02) < 1e-12);
 }
 
+static void test_thesis_chain_heading_and_tilt_compensation(void**) {
+    ThesisParams tp;  // Table 5.1 values
+    ThesisAttitude th(tp, 10);
+    const double N = 0.27, D = -0.29;  // earth field in the world frame, gauss
+    hal::TimeNs t = 0;
+    double yaw = 0.0;
+    const double rate = 20 * kDeg;
+    // Body-frame field for yaw psi, pitch p (nose down): m_b = (Rz Ry)^T (N, 0, D).
+    auto field = [&](double psi, double p, double out[3]) {
+        const double x = std::cos(psi) * N, y = -std::sin(psi) * N, z = D;  // Rz^T
+        out[0] = std::cos(p) * x - std::sin(p) * z;                         // Ry^T
+        out[1] = y;
+        out[2] = std::sin(p) * x + std::cos(p) * z;
+    };
+    for (int k = 0; k < 600; ++k, t += kStep) {
+        const bool turning = k >= 100 && k < 550;  // 4.5 s at 20 deg/s = 90 deg
+        if (turning) yaw += rate * 0.01;
+        hal::ImuSample s;
+        s.t = t;
+        s.gyro[2] = turning ? rate : 0.0;
+        s.accel[2] = 9.80665;
+        th.add_imu(s);
+        hal::MagSample m;
+        m.t = t;
+        field(yaw, 0.0, m.field);
+        th.add_mag(m);
+        if (k % 10 == 9) th.tick(t);
+    }
+    assert_true(th.started());
+    assert_true(std::fabs(th.attitude().yaw - 90 * kDeg) < 1.0 * kDeg);
+    // Pitched 10 degrees at heading 30: tilt compensation keeps the heading.
+    ThesisAttitude tilted(tp, 10);
+    const double p = 10 * kDeg;
+    for (int k = 0; k < 300; ++k, t += kStep) {
+        hal::ImuSample s;
+        s.t = t;
+        s.accel[0] = -9.80665 * std::sin(p);
+        s.accel[2] = 9.80665 * std::cos(p);
+        hal::MagSample m;
+        m.t = t;
+        field(k < 20 ? 0.0 : 30 * kDeg, k < 20 ? 0.0 : p, m.field);
+        if (k < 20) {
+            s.accel[0] = 0;
+            s.accel[2] = 9.80665;
+        }
+        tilted.add_imu(s);
+        tilted.add_mag(m);
+        if (k % 10 == 9) tilted.tick(t);
+    }
+    assert_true(std::fabs(tilted.attitude().yaw - 30 * kDeg) < 0.5 * kDeg);
+    assert_true(std::fabs(tilted.attitude().pitch - p) < 0.5 * kDeg);
+}
+
+static void test_mag_hard_iron_from_a_turn(void**) {
+    MagCalibration cal;
+    const double off[3] = {0.05, -0.07, 0.02};
+    for (int k = 0; k < 360; ++k) {
+        const double a = k * kDeg;
+        const double f[3] = {0.27 * std::cos(a) + off[0], -0.27 * std::sin(a) + off[1],
+                             -0.29 + off[2]};
+        cal.add(f);
+    }
+    double o[3];
+    std::string why;
+    assert_true(cal.solve(o, why));
+    assert_true(std::fabs(o[0] - 0.05) < 1e-3 && std::fabs(o[1] + 0.07) < 1e-3);
+    assert_true(o[2] == 0.0);  // not observable from a turn in place
+    MagCalibration half;
+    for (int k = 0; k < 40; ++k) {
+        const double f[3] = {0.27, 0.001 * k, -0.29};
+        half.add(f);
+    }
+    assert_false(half.solve(o, why));
+    assert_non_null(std::strstr(why.c_str(), "turn the robot a full circle"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_still_robot_bias_and_no_heading_drift),
@@ -193,6 +271,8 @@ int main() {
         cmocka_unit_test(test_tilt_follows_accelerometer_without_drift),
         cmocka_unit_test(test_heading_fusion_tracks_gyro_bias_against_vision),
         cmocka_unit_test(test_planar_pose_composition),
+        cmocka_unit_test(test_thesis_chain_heading_and_tilt_compensation),
+        cmocka_unit_test(test_mag_hard_iron_from_a_turn),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -233,6 +233,10 @@ static void test_error_surface_tool(void**) {
     assert_true(contains(r.output, "must lie inside"));
     r = test::run_suelo("error-surface " + dir.path() + " --frame 3 --patch nope");
     assert_int_equal(r.exit_code, 2);
+    // The written datasets have no magnetometer: calibrate-mag says so.
+    r = test::run_suelo("calibrate-mag " + dir.path());
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "has no mav0/mag0/data.csv"));
 }
 
 static void test_png_frames(void**) {
