@@ -238,7 +238,6 @@ struct ParseState {
     const std::string* text;
     size_t pos = 0;
     int line = 0;  // line being parsed, 1-based
-    bool at_line_start = true;
     std::string name;
     Config* cfg;
     std::vector<ConfigError>* errors;
@@ -248,15 +247,31 @@ struct ParseState {
 char* string_reader(char* str, int num, void* stream) {
     auto* st = static_cast<ParseState*>(stream);
     if (st->pos >= st->text->size() || num <= 1) return nullptr;
-    if (st->at_line_start) ++st->line;
+    ++st->line;
     int n = 0;
-    while (n < num - 1 && st->pos < st->text->size()) {
+    bool ended = false;
+    while (st->pos < st->text->size()) {
         const char c = (*st->text)[st->pos++];
-        str[n++] = c;
-        if (c == '\n') break;
+        if (c == '\n') {
+            ended = true;
+            break;
+        }
+        if (n < num - 2) {
+            str[n++] = c;
+        } else {
+            n = num;  // too long: note it, drop the rest of the line
+        }
     }
+    if (n >= num) {
+        // A cut line would be parsed as something else: report it and hand
+        // the parser an empty line instead.
+        st->errors->push_back(ConfigError{
+            st->name, st->line, "", "line longer than " + std::to_string(num - 2) + " characters"});
+        n = 0;
+    }
+    (void)ended;
+    str[n++] = '\n';
     str[n] = '\0';
-    st->at_line_start = n > 0 && str[n - 1] == '\n';
     return str;
 }
 
@@ -304,6 +319,20 @@ void format_value(const ConfigKey& k, Config& cfg, std::ostream& os) {
             os << *static_cast<std::string*>(f);
             break;
     }
+}
+
+// Comment text wrapped at 78 columns (lines must stay short to load back).
+void print_wrapped(FILE* out, const char* text) {
+    std::istringstream words(text);
+    std::string word, line;
+    while (words >> word) {
+        if (!line.empty() && line.size() + 1 + word.size() > 76) {
+            std::fprintf(out, "# %s\n", line.c_str());
+            line.clear();
+        }
+        line += (line.empty() ? "" : " ") + word;
+    }
+    if (!line.empty()) std::fprintf(out, "# %s\n", line.c_str());
 }
 
 }  // namespace
@@ -398,7 +427,7 @@ void print_config(const Config& cfg_in, FILE* out) {
         std::ostringstream value, def;
         format_value(k, cfg, value);
         format_value(k, defaults, def);
-        std::fprintf(out, "# %s\n", k.doc);
+        print_wrapped(out, k.doc);
         std::fprintf(
             out, "# %s%s%sdefault %s (%s)", k.unit, *k.unit ? ", " : "",
             k.type == KeyType::kChoice ? (std::string("one of ") + k.choices + ", ").c_str() : "",

@@ -28,7 +28,8 @@ bool MagCalibration::solve(double offset[3], std::string& why, double min_span) 
             return false;
         }
     }
-    for (int i = 0; i < 2; ++i) offset[i] = 0.5 * (lo_[i] + hi_[i]);
+    for (int i = 0; i < 2; ++i)
+        offset[i] = 0.5 * (lo_[i] + hi_[i]);
     // A turn in place does not move z; its centre would also remove the
     // earth's vertical field, so z is only solved from a 3-D tumble.
     offset[2] = hi_[2] - lo_[2] >= min_span ? 0.5 * (lo_[2] + hi_[2]) : 0.0;

@@ -9,7 +9,7 @@
 namespace suelo::fusion {
 
 class MagCalibration {
-public:
+  public:
     void add(const double field[3]);
     // True with the offset when the samples span a full turn (x and y each
     // swept over at least `min_span` gauss); else `why` says what is missing.
@@ -17,7 +17,7 @@ public:
     bool solve(double offset[3], std::string& why, double min_span = 0.2) const;
     int samples() const { return n_; }
 
-private:
+  private:
     double lo_[3] = {1e9, 1e9, 1e9}, hi_[3] = {-1e9, -1e9, -1e9};
     int n_ = 0;
 };

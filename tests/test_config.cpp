@@ -126,6 +126,16 @@ static void test_syntax_error_and_key_outside_section(void**) {
                         "t.conf:1: .patch_size: key outside any [section]");
 }
 
+static void test_overlong_line_is_an_error_not_a_cut(void**) {
+    Config cfg;
+    const std::string longval(300, 'x');
+    auto errors = load("[camera]\ndevice = /dev/" + longval + "\n[vo]\npatch_size = 40\n", cfg);
+    assert_int_equal(errors.size(), 1);
+    assert_true(test::contains(errors[0].str(), "t.conf:2: line longer than"));
+    assert_string_equal(cfg.camera.device.c_str(), "/dev/video0");  // not a truncated path
+    assert_int_equal(cfg.vo.patch_size, 40);                        // later lines still read
+}
+
 static void test_integer_rejects_trailing_junk_and_empty(void**) {
     Config cfg;
     auto errors = load("[vo]\npatch_size = 32px\nsearch_area =\n", cfg);
@@ -200,6 +210,7 @@ int main() {
         cmocka_unit_test(test_every_error_is_reported_with_its_line),
         cmocka_unit_test(test_syntax_error_and_key_outside_section),
         cmocka_unit_test(test_integer_rejects_trailing_junk_and_empty),
+        cmocka_unit_test(test_overlong_line_is_an_error_not_a_cut),
         cmocka_unit_test(test_cross_key_validation),
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_print_round_trips),
