@@ -85,22 +85,7 @@ int L3gd20h::request_reset() {
 }
 
 int L3gd20h::read_raw(uint8_t* raw) {
-    uint8_t buf[7];  // STATUS then OUT_X_L .. OUT_Z_H in one burst
-    const int res = read_regs(r(l3gd20h::Register::kStatus), buf, sizeof buf);
-    if (res < 0) return res;
-    if ((buf[0] & l3gd20h::kStatusZyxda) == 0) return 0;
-    for (int i = 0; i < 6; ++i)
-        raw[i] = buf[i + 1];
-    return 1;
-}
-
-int L3gd20h::poll(Vec3Sample& out) {
-    uint8_t raw[6];
-    hal::TimeNs t = 0;
-    if (step(raw, t) != 1) return 0;
-    out.t = t;
-    convert_gyro(raw, out.v);
-    return 1;
+    return read_status_burst(r(l3gd20h::Register::kStatus), l3gd20h::kStatusZyxda, raw);
 }
 
 // --- LSM303DLHC accelerometer -----------------------------------------------
@@ -121,22 +106,8 @@ int Lsm303Accel::request_reset() {
 }
 
 int Lsm303Accel::read_raw(uint8_t* raw) {
-    uint8_t buf[7];
-    const int res = read_regs(r(lsm303_accel::Register::kStatusReg), buf, sizeof buf);
-    if (res < 0) return res;
-    if ((buf[0] & lsm303_accel::kStatusZyxda) == 0) return 0;
-    for (int i = 0; i < 6; ++i)
-        raw[i] = buf[i + 1];
-    return 1;
-}
-
-int Lsm303Accel::poll(Vec3Sample& out) {
-    uint8_t raw[6];
-    hal::TimeNs t = 0;
-    if (step(raw, t) != 1) return 0;
-    out.t = t;
-    convert_accel(raw, out.v);
-    return 1;
+    return read_status_burst(r(lsm303_accel::Register::kStatusReg), lsm303_accel::kStatusZyxda,
+                             raw);
 }
 
 // --- LSM303DLHC magnetometer -----------------------------------------------
@@ -166,15 +137,6 @@ int Lsm303Mag::read_raw(uint8_t* raw) {
     if ((sr & lsm303_mag::kSrDrdy) == 0) return 0;
     res = read_regs(r(lsm303_mag::Register::kOutXHM), raw, 6);
     return res < 0 ? res : 1;
-}
-
-int Lsm303Mag::poll(Vec3Sample& out) {
-    uint8_t raw[6];
-    hal::TimeNs t = 0;
-    if (step(raw, t) != 1) return 0;
-    out.t = t;
-    convert_mag(raw, out.v);
-    return 1;
 }
 
 }  // namespace suelo::drivers

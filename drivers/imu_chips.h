@@ -11,11 +11,6 @@
 
 namespace suelo::drivers {
 
-struct Vec3Sample {
-    hal::TimeNs t = 0;
-    double v[3] = {0, 0, 0};
-};
-
 // Pure conversions of the raw output bytes.
 // L3GD20H at 2000 dps: X, Y, Z little endian -> rad/s.
 void convert_gyro(const uint8_t raw[6], double out_rad_s[3]);
@@ -28,7 +23,7 @@ class L3gd20h final : public StSensor {
   public:
     L3gd20h(hal::I2cBus& bus, hal::Clock& clock, uint8_t address = l3gd20h::kAddress);
     // 1 with a new sample, 0 otherwise (see StSensor).
-    int poll(Vec3Sample& out);
+    int poll(Vec3Sample& out) { return poll_converted(out, convert_gyro); }
     uint8_t who_am_i() const { return who_am_i_; }
 
   private:
@@ -41,7 +36,7 @@ class L3gd20h final : public StSensor {
 class Lsm303Accel final : public StSensor {
   public:
     Lsm303Accel(hal::I2cBus& bus, hal::Clock& clock, uint8_t address = lsm303_accel::kAddress);
-    int poll(Vec3Sample& out);
+    int poll(Vec3Sample& out) { return poll_converted(out, convert_accel); }
 
   private:
     int check_identity() override;
@@ -52,7 +47,7 @@ class Lsm303Accel final : public StSensor {
 class Lsm303Mag final : public StSensor {
   public:
     Lsm303Mag(hal::I2cBus& bus, hal::Clock& clock, uint8_t address = lsm303_mag::kAddress);
-    int poll(Vec3Sample& out);
+    int poll(Vec3Sample& out) { return poll_converted(out, convert_mag); }
 
   private:
     int check_identity() override;

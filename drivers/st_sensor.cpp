@@ -43,6 +43,25 @@ int StSensor::write_reg(uint8_t reg, uint8_t value) {
     return hal::i2c_write_register(bus_, address_, reg, value);
 }
 
+int StSensor::read_status_burst(uint8_t status_reg, uint8_t ready, uint8_t* raw) {
+    uint8_t buf[7];
+    const int res = read_regs(status_reg, buf, sizeof buf);
+    if (res < 0) return res;
+    if ((buf[0] & ready) == 0) return 0;
+    for (int i = 0; i < 6; ++i)
+        raw[i] = buf[i + 1];
+    return 1;
+}
+
+int StSensor::poll_converted(Vec3Sample& out, void (*convert)(const uint8_t raw[6], double v[3])) {
+    uint8_t raw[6];
+    hal::TimeNs t = 0;
+    if (step(raw, t) != 1) return 0;
+    out.t = t;
+    convert(raw, out.v);
+    return 1;
+}
+
 void StSensor::fault(int err) {
     ++health_.bus_errors;
     if (++consecutive_errors_ >= kMaxConsecutiveErrors) {

@@ -17,6 +17,11 @@
 
 namespace suelo::drivers {
 
+struct Vec3Sample {
+    hal::TimeNs t = 0;
+    double v[3] = {0, 0, 0};
+};
+
 struct RegisterSetting {
     uint8_t reg;
     uint8_t set_bits;
@@ -67,6 +72,11 @@ class StSensor {
 
     int read_regs(uint8_t reg, uint8_t* out, size_t n);
     int write_reg(uint8_t reg, uint8_t value);
+    // The gyro's and accelerometer's read: a status register followed by the
+    // six output bytes, in one burst. 1 with raw filled when `ready` is set.
+    int read_status_burst(uint8_t status_reg, uint8_t ready, uint8_t* raw);
+    // One step, converted: 1 with `out` filled.
+    int poll_converted(Vec3Sample& out, void (*convert)(const uint8_t raw[6], double v[3]));
 
     hal::I2cBus& bus_;
     hal::Clock& clock_;
