@@ -9,6 +9,7 @@
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
 #include "fusion/mag_calibration.h"
+#include "fusion/mahony_ahrs.h"
 #include "fusion/planar_pose.h"
 #include "fusion/thesis_attitude.h"
 #include "tests/support/cmocka.h"
@@ -263,6 +264,116 @@ static void test_mag_hard_iron_from_a_turn(void**) {
     assert_non_null(std::strstr(why.c_str(), "turn the robot a full circle"));
 }
 
+namespace {
+
+// Body-frame vectors for a robot at yaw psi, pitch p, roll r (R = Rz Ry Rx):
+// v_b = R^T v_w.
+void to_body(double psi, double p, double r, const double w[3], double out[3]) {
+    const double cy = std::cos(psi), sy = std::sin(psi), cp = std::cos(p), sp = std::sin(p);
+    const double cr = std::cos(r), sr = std::sin(r);
+    const double a0 = cy * w[0] + sy * w[1], a1 = -sy * w[0] + cy * w[1], a2 = w[2];  // Rz^T
+    const double b0 = cp * a0 - sp * a2, b1 = a1, b2 = sp * a0 + cp * a2;             // Ry^T
+    out[0] = b0;
+    out[1] = cr * b1 + sr * b2;  // Rx^T
+    out[2] = -sr * b1 + cr * b2;
+}
+
+const double kUp[3] = {0, 0, 9.80665};
+const double kEarth[3] = {0.27, 0.0, -0.29};
+
+}  // namespace
+
+static void test_ahrs_tilt_turn_and_bias(void**) {
+    MahonyAhrs ahrs;
+    double acc[3], mag[3];
+    const double p = 4 * kDeg, r = -3 * kDeg;
+    to_body(0, p, r, kUp, acc);
+    to_body(0, p, r, kEarth, mag);
+    const double bias0[3] = {0, 0, 0};
+    ahrs.init(acc, mag, bias0);
+    assert_true(std::fabs(ahrs.pitch() - p) < 1e-9 && std::fabs(ahrs.roll() - r) < 1e-9);
+    // A gyro bias the calibration missed (0.5 deg/s on z), turning at 30 deg/s.
+    double yaw = 0;
+    const double dt = 0.01, rate = 30 * kDeg, bias_z = 0.5 * kDeg;
+    for (int k = 0; k < 3000; ++k) {
+        const bool turning = (k / 500) % 2 == 0;
+        if (turning) yaw += rate * dt;
+        // Body rate for a pure world-z rotation with this tilt: R^T (0, 0, w).
+        const double wz[3] = {0, 0, turning ? rate : 0.0};
+        double g[3];
+        to_body(yaw, p, r, wz, g);
+        g[2] += bias_z;
+        to_body(yaw, p, r, kUp, acc);
+        to_body(yaw, p, r, kEarth, mag);
+        ahrs.update(dt, g, acc, mag, false);
+    }
+    const double err = std::remainder(ahrs.yaw() - yaw, 2 * M_PI);
+    assert_true(std::fabs(err) < 1.0 * kDeg);
+    assert_true(std::fabs(ahrs.pitch() - p) < 0.3 * kDeg);
+    assert_true(std::fabs(ahrs.roll() - r) < 0.3 * kDeg);
+    assert_true(std::fabs(ahrs.bias()[2] - bias_z * std::cos(p) * std::cos(r)) < 0.2 * kDeg);
+    assert_true(ahrs.mag_used() > 2900);
+}
+
+static void test_ahrs_ignores_a_disturbed_magnetometer(void**) {
+    MahonyAhrs ahrs;
+    double acc[3], mag[3];
+    to_body(0, 0, 0, kUp, acc);
+    to_body(0, 0, 0, kEarth, mag);
+    const double bias0[3] = {0, 0, 0};
+    ahrs.init(acc, mag, bias0);
+    const double zero[3] = {0, 0, 0};
+    for (int k = 0; k < 1000; ++k) {
+        // The motors add 0.1 gauss sideways: norm and inclination move away.
+        double m[3] = {mag[0] + 0.05, mag[1] + 0.1, mag[2] + 0.08};
+        ahrs.update(0.01, zero, acc, m, false);
+    }
+    assert_true(ahrs.mag_rejected() == 1000);
+    assert_true(std::fabs(ahrs.yaw()) < 0.01 * kDeg);  // not pulled towards the fake north
+}
+
+static void test_ahrs_saturated_gyro_is_counted_and_recovered(void**) {
+    MahonyAhrs ahrs;
+    double acc[3], mag[3];
+    to_body(0, 0, 0, kUp, acc);
+    to_body(0, 0, 0, kEarth, mag);
+    const double bias0[3] = {0, 0, 0};
+    ahrs.init(acc, mag, bias0);
+    // A knock: 3000 deg/s about x for 20 ms, clipped at 2000 by the sensor.
+    double truth_roll = 0;
+    for (int k = 0; k < 2; ++k) {
+        truth_roll += 3000 * kDeg * 0.01;
+        const double g[3] = {2000 * kDeg, 0, 0};
+        ahrs.update(0.01, g, nullptr, nullptr, false);
+    }
+    for (int k = 0; k < 2; ++k) {  // and back
+        truth_roll -= 3000 * kDeg * 0.01;
+        const double g[3] = {-2000 * kDeg, 0, 0};
+        ahrs.update(0.01, g, nullptr, nullptr, false);
+    }
+    assert_int_equal(ahrs.saturated(), 4);
+    // Gravity and the magnetometer bring the attitude back.
+    const double zero[3] = {0, 0, 0};
+    for (int k = 0; k < 1500; ++k)
+        ahrs.update(0.01, zero, acc, mag, false);
+    assert_true(std::fabs(ahrs.roll() - truth_roll) < 0.2 * kDeg);
+    assert_true(std::fabs(ahrs.bias()[0]) <
+                0.2 * kDeg);  // the clipped samples did not teach a bias
+}
+
+static void test_ahrs_zero_rate_update_at_rest(void**) {
+    MahonyAhrs ahrs;
+    double acc[3];
+    to_body(0, 0, 0, kUp, acc);
+    const double bias0[3] = {0, 0, 0};
+    ahrs.init(acc, nullptr, bias0);
+    const double g[3] = {0, 0, 0.8 * kDeg};  // a bias the calibration did not see
+    for (int k = 0; k < 6000; ++k)
+        ahrs.update(0.01, g, acc, nullptr, true);
+    assert_true(std::fabs(ahrs.yaw()) < 0.5 * kDeg);  // held: under 0.5 deg in a minute
+    assert_true(std::fabs(ahrs.bias()[2] - 0.8 * kDeg) < 0.01 * kDeg);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_still_robot_bias_and_no_heading_drift),
@@ -273,6 +384,10 @@ int main() {
         cmocka_unit_test(test_planar_pose_composition),
         cmocka_unit_test(test_thesis_chain_heading_and_tilt_compensation),
         cmocka_unit_test(test_mag_hard_iron_from_a_turn),
+        cmocka_unit_test(test_ahrs_tilt_turn_and_bias),
+        cmocka_unit_test(test_ahrs_ignores_a_disturbed_magnetometer),
+        cmocka_unit_test(test_ahrs_saturated_gyro_is_counted_and_recovered),
+        cmocka_unit_test(test_ahrs_zero_rate_update_at_rest),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
