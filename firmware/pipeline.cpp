@@ -24,6 +24,7 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       vo_(params.vo, params.width, params.height),
       gyro_(params.calibration_samples, params.tilt_time_constant_s),
       heading_(params.heading_fusion),
+      ahrs_(params.ahrs),
       thesis_(params.thesis, params.calibration_samples) {}
 
 void Pipeline::add_loops(Scheduler& sched) {
@@ -113,11 +114,32 @@ void Pipeline::flush() {
 
 void Pipeline::process_frame(const hal::Frame& f) {
     // Gyro samples up to now (the IMU loop runs ahead of the frames).
+    // The attitude: the quaternion AHRS, started once the gyro is calibrated,
+    // with the magnetometer's newest reading when one came in.
     hal::ImuSample s;
+    hal::MagSample mag;
+    bool have_mag = false;
     while (imu_ring_.pop(s)) {
+        while (frame_mag_ring_.pop(mag))
+            have_mag = true;
         gyro_.add(s.t, s.gyro, s.accel_valid ? s.accel : nullptr);
         imu_samples_.fetch_add(1, std::memory_order_relaxed);
+        if (!gyro_.calibrated()) continue;
+        double corrected[3];
+        for (int i = 0; i < 3; ++i)
+            corrected[i] = s.accel[i] - gyro_.accel_offset()[i];
+        const double* acc = s.accel_valid ? corrected : nullptr;
+        if (!ahrs_.initialized()) {
+            if (acc) ahrs_.init(acc, have_mag ? mag.field : nullptr, gyro_.bias());
+        } else {
+            ahrs_.update(1e-9 * static_cast<double>(s.t - last_ahrs_t_), s.gyro, acc,
+                         have_mag ? mag.field : nullptr, gyro_.still());
+        }
+        last_ahrs_t_ = s.t;
+        have_mag = false;
     }
+    mag_used_.store(ahrs_.mag_used(), std::memory_order_relaxed);
+    mag_rejected_.store(ahrs_.mag_rejected(), std::memory_order_relaxed);
     if (gyro_.calibration_refusals() != refusals_seen_) {
         refusals_seen_ = gyro_.calibration_refusals();
         LOG_WARN_RL("imu", "calibration refused, the robot is moving (%s): keep it still",
@@ -211,7 +233,10 @@ void Pipeline::process_frame(const hal::Frame& f) {
         have_prev_yaw_ = true;
     }
     vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);
-    if (have_gyro) pose_.set_tilt(angles.x, angles.y);
+    // Roll and pitch of the output attitude from the AHRS (absolute, against
+    // gravity); the frame-to-frame tilt changes above come from the gyro
+    // integrator, which interpolates to the exposure time.
+    if (ahrs_.initialized()) pose_.set_tilt(ahrs_.roll(), ahrs_.pitch());
     pose_ring_.push(pose_.pose());
 }
 
@@ -222,6 +247,8 @@ PipelineStats Pipeline::stats() const {
     s.invalid_motion = invalid_.load();
     s.gated = gated_.load();
     s.imu_samples = imu_samples_.load();
+    s.mag_used = mag_used_.load();
+    s.mag_rejected = mag_rejected_.load();
     s.imu_dropped = imu_ring_.dropped();
     s.pose_dropped = pose_ring_.dropped();
     s.decode_ns = decode_ns_.load();

@@ -17,6 +17,7 @@
 #include "firmware/scheduler.h"
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
+#include "fusion/mahony_ahrs.h"
 #include "fusion/planar_pose.h"
 #include "fusion/thesis_attitude.h"
 #include "hal/camera.h"
@@ -39,6 +40,7 @@ struct PipelineParams {
     HeadingSource heading = HeadingSource::kFused;
     fusion::HeadingFusionParams heading_fusion;
     fusion::ThesisParams thesis;
+    fusion::AhrsParams ahrs;
     bool use_imu = true;  // false: vision only, IMU samples ignored
     int calibration_samples = 200;
     double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
@@ -61,6 +63,8 @@ struct PipelineStats {
     uint64_t invalid_motion = 0;  // frames whose motion could not be estimated
     uint64_t gated = 0;           // mean model: translation dropped while turning
     uint64_t imu_samples = 0;
+    uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
+    uint64_t mag_rejected = 0;  // ...and ignored as disturbed
     uint64_t imu_dropped = 0;
     uint64_t pose_dropped = 0;
     int64_t decode_ns = 0;  // wall time in the decoder
@@ -123,6 +127,10 @@ class Pipeline {
     SpscRing<hal::ImuSample, 512> imu_ring_;
     SpscRing<hal::ImuSample, 512> tick_imu_ring_;  // IMU loop -> integrator tick
     SpscRing<hal::MagSample, 128> mag_ring_;
+    SpscRing<hal::MagSample, 128> frame_mag_ring_;  // IMU loop -> frame loop (AHRS)
+    fusion::MahonyAhrs ahrs_;
+    hal::TimeNs last_ahrs_t_ = 0;
+    std::atomic<uint64_t> mag_used_{0}, mag_rejected_{0};
     SpscRing<fusion::Attitude, 16> attitude_ring_;  // integrator tick -> frame loop
     fusion::ThesisAttitude thesis_;
     fusion::Attitude thesis_att_;

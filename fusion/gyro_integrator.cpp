@@ -23,6 +23,9 @@ void GyroIntegrator::finish_calibration(hal::TimeNs t, const double rate[3]) {
     if (calib_.has_accel()) {
         calib_.accel_mean(acc);
         accel_tilt(acc, rest_roll_, rest_pitch_);
+        accel_offset_[0] = acc[0];
+        accel_offset_[1] = acc[1];
+        accel_offset_[2] = acc[2] - 9.80665;
     }
     for (int i = 0; i < 3; ++i)
         last_rate_[i] = rate[i] - bias_[i];

@@ -45,6 +45,9 @@ class GyroIntegrator {
     void add(hal::TimeNs t, const double rate[3], const double* accel);
     bool calibrated() const { return calibrated_; }
     const double* bias() const { return bias_; }
+    // Accelerometer offset from the rest window (thesis Eq. 5.31): the mean
+    // reading minus gravity, taking the floor the robot stood on as level.
+    const double* accel_offset() const { return accel_offset_; }
     // Integrated angles at time t: linear between stored samples, held at
     // the ends of the history. False before calibration.
     bool angles_at(hal::TimeNs t, BodyAngles& out) const;
@@ -75,6 +78,7 @@ class GyroIntegrator {
     double rest_roll_ = 0, rest_pitch_ = 0;
     bool calibrated_ = false;
     double bias_[3] = {0, 0, 0};
+    double accel_offset_[3] = {0, 0, 0};
     hal::TimeNs last_t_ = INT64_MIN;
     double last_rate_[3] = {0, 0, 0};
     BodyAngles angles_;

@@ -5,7 +5,9 @@
 namespace suelo::fusion {
 namespace {
 
-double norm3(const double v[3]) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+double norm3(const double v[3]) {
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
 
 void cross(const double a[3], const double b[3], double out[3]) {
     out[0] = a[1] * b[2] - a[2] * b[1];
@@ -17,16 +19,22 @@ void cross(const double a[3], const double b[3], double out[3]) {
 
 void MahonyAhrs::rotate_to_world(const double v[3], double out[3]) const {
     const double w = q_[0], x = q_[1], y = q_[2], z = q_[3];
-    out[0] = (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y - w * z) * v[1] + 2 * (x * z + w * y) * v[2];
-    out[1] = 2 * (x * y + w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z - w * x) * v[2];
-    out[2] = 2 * (x * z - w * y) * v[0] + 2 * (y * z + w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
+    out[0] =
+        (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y - w * z) * v[1] + 2 * (x * z + w * y) * v[2];
+    out[1] =
+        2 * (x * y + w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z - w * x) * v[2];
+    out[2] =
+        2 * (x * z - w * y) * v[0] + 2 * (y * z + w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
 }
 
 void MahonyAhrs::rotate_to_body(const double v[3], double out[3]) const {
     const double w = q_[0], x = q_[1], y = q_[2], z = q_[3];
-    out[0] = (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y + w * z) * v[1] + 2 * (x * z - w * y) * v[2];
-    out[1] = 2 * (x * y - w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z + w * x) * v[2];
-    out[2] = 2 * (x * z + w * y) * v[0] + 2 * (y * z - w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
+    out[0] =
+        (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y + w * z) * v[1] + 2 * (x * z - w * y) * v[2];
+    out[1] =
+        2 * (x * y - w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z + w * x) * v[2];
+    out[2] =
+        2 * (x * z + w * y) * v[0] + 2 * (y * z - w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2];
 }
 
 void MahonyAhrs::init(const double a[3], const double* m, const double gyro_bias[3]) {
@@ -38,7 +46,8 @@ void MahonyAhrs::init(const double a[3], const double* m, const double gyro_bias
     q_[1] = cp * sr;
     q_[2] = sp * cr;
     q_[3] = -sp * sr;
-    for (int i = 0; i < 3; ++i) bias_[i] = gyro_bias[i];
+    for (int i = 0; i < 3; ++i)
+        bias_[i] = gyro_bias[i];
     if (m && norm3(m) > 1e-6) {
         double w[3];
         rotate_to_world(m, w);
@@ -62,7 +71,8 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
             double v[3], am[3] = {a[0] / an, a[1] / an, a[2] / an}, ea[3];
             rotate_to_body(up_w, v);
             cross(am, v, ea);
-            for (int i = 0; i < 3; ++i) e[i] += p_.kp * ea[i];
+            for (int i = 0; i < 3; ++i)
+                e[i] += p_.kp * ea[i];
         }
     }
     // Magnetometer: yaw only, and only while the field looks undisturbed.
@@ -79,7 +89,8 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
             const double up_w[3] = {0, 0, 1};
             double up_b[3];
             rotate_to_body(up_w, up_b);
-            for (int i = 0; i < 3; ++i) e[i] += p_.kp_mag * (-err) * up_b[i];
+            for (int i = 0; i < 3; ++i)
+                e[i] += p_.kp_mag * (-err) * up_b[i];
             ++mag_used_;
         } else {
             ++mag_rejected_;
@@ -98,9 +109,11 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
             w[i] = 0.0;
         }
     } else if (!sat) {
-        for (int i = 0; i < 3; ++i) bias_[i] -= p_.ki * e[i] * dt;
+        for (int i = 0; i < 3; ++i)
+            bias_[i] -= p_.ki * e[i] * dt;
     }
-    for (int i = 0; i < 3; ++i) w[i] += e[i];
+    for (int i = 0; i < 3; ++i)
+        w[i] += e[i];
     // q += 0.5 q (x) (0, w) dt
     const double qw = q_[0], qx = q_[1], qy = q_[2], qz = q_[3];
     q_[0] += 0.5 * dt * (-qx * w[0] - qy * w[1] - qz * w[2]);
@@ -108,7 +121,8 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
     q_[2] += 0.5 * dt * (qw * w[1] - qx * w[2] + qz * w[0]);
     q_[3] += 0.5 * dt * (qw * w[2] + qx * w[1] - qy * w[0]);
     const double n = std::sqrt(q_[0] * q_[0] + q_[1] * q_[1] + q_[2] * q_[2] + q_[3] * q_[3]);
-    for (double& c : q_) c /= n;
+    for (double& c : q_)
+        c /= n;
 }
 
 double MahonyAhrs::roll() const {

@@ -17,17 +17,17 @@
 namespace suelo::fusion {
 
 struct AhrsParams {
-    double kp = 1.0;             // rad/s per unit of gravity error
-    double ki = 0.1;             // bias integral gain
-    double kp_mag = 0.3;         // yaw correction from the magnetometer
-    double mag_norm_tol = 0.1;   // relative band around the reference norm
-    double mag_incl_tol = 0.09;  // rad (5 deg) around the reference inclination
-    double accel_norm_tol = 0.1; // relative band around g for using the accelerometer
+    double kp = 1.0;              // rad/s per unit of gravity error
+    double ki = 0.1;              // bias integral gain
+    double kp_mag = 0.3;          // yaw correction from the magnetometer
+    double mag_norm_tol = 0.1;    // relative band around the reference norm
+    double mag_incl_tol = 0.09;   // rad (5 deg) around the reference inclination
+    double accel_norm_tol = 0.1;  // relative band around g for using the accelerometer
     double gyro_limit = 2000.0 * 3.14159265358979 / 180.0;  // sensor full scale, rad/s
 };
 
 class MahonyAhrs {
-public:
+  public:
     explicit MahonyAhrs(const AhrsParams& p = AhrsParams{}) : p_(p) {}
     // Aligns roll and pitch with gravity; yaw = 0 (the world is the start
     // pose). The field seen now becomes the magnetometer's reference.
@@ -45,7 +45,7 @@ public:
     uint64_t mag_used() const { return mag_used_; }
     uint64_t saturated() const { return saturated_; }
 
-private:
+  private:
     void rotate_to_world(const double v[3], double out[3]) const;
     void rotate_to_body(const double v[3], double out[3]) const;
 
