@@ -2,6 +2,8 @@
 
 #include <getopt.h>
 
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -71,12 +73,19 @@ struct CommonOptions {
 
 int parse_options(int argc, char** argv, const Command& c, const char* allowed, CommonOptions& o) {
     static const option kLong[] = {
-        {"help", no_argument, nullptr, 'h'},        {"config", required_argument, nullptr, 'c'},
-        {"print", no_argument, nullptr, 'p'},       {"realtime", no_argument, nullptr, 'r'},
-        {"vision-only", no_argument, nullptr, 'v'}, {"trajectory", required_argument, nullptr, 't'},
-        {"route", required_argument, nullptr, 'R'}, {"plot", required_argument, nullptr, 'P'},
-        {"frame", required_argument, nullptr, 'F'}, {"patch", required_argument, nullptr, 'X'},
-        {"out", required_argument, nullptr, 'o'},   {nullptr, 0, nullptr, 0},
+        {"help", no_argument, nullptr, 'h'},
+        {"config", required_argument, nullptr, 'c'},
+        {"print", no_argument, nullptr, 'p'},
+        {"save", no_argument, nullptr, 'p'},
+        {"realtime", no_argument, nullptr, 'r'},
+        {"vision-only", no_argument, nullptr, 'v'},
+        {"trajectory", required_argument, nullptr, 't'},
+        {"route", required_argument, nullptr, 'R'},
+        {"plot", required_argument, nullptr, 'P'},
+        {"frame", required_argument, nullptr, 'F'},
+        {"patch", required_argument, nullptr, 'X'},
+        {"out", required_argument, nullptr, 'o'},
+        {nullptr, 0, nullptr, 0},
     };
     optind = 1;
     opterr = 0;
@@ -226,9 +235,13 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
 // turn (issue 5 wires `suelo run`).
 int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "c", o);
+    const int r = parse_options(argc, argv, c, "cp", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    const bool save = o.print;  // --save shares the flag slot of --print
+    if (save && !o.config) return usage_error(c, "%s", "--save needs --config FILE to write to");
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
     hal::EurocDataset ds;
     std::string error;
     if (!hal::load_euroc(o.positional[0], ds, error)) {
@@ -250,9 +263,32 @@ int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
         return kExitFailure;
     }
     std::printf(
-        "# hard-iron offset from %d magnetometer samples; add to the config:\n[imu]\n"
+        "# hard-iron offset from %d magnetometer samples\n[imu]\n"
         "mag_offset_x = %.5f\nmag_offset_y = %.5f\nmag_offset_z = %.5f\n",
         cal.samples(), off[0], off[1], off[2]);
+    if (!save) return kExitOk;
+    // Saved to the precision printed above (10 microgauss).
+    cfg.imu.mag_offset_x = std::round(off[0] * 1e5) / 1e5;
+    cfg.imu.mag_offset_y = std::round(off[1] * 1e5) / 1e5;
+    cfg.imu.mag_offset_z = std::round(off[2] * 1e5) / 1e5;
+    // Written whole (every key, documented) to a temporary file, then renamed
+    // over the old one, so an interrupted save never leaves half a config.
+    const std::string tmp = std::string(o.config) + ".tmp";
+    FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s: %s\n", tmp.c_str(), std::strerror(errno));
+        return kExitFailure;
+    }
+    print_config(cfg, f);
+    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+    std::fclose(f);
+    if (!ok || std::rename(tmp.c_str(), o.config) != 0) {
+        std::fprintf(stderr, "suelo calibrate-mag: cannot write %s: %s\n", o.config,
+                     std::strerror(errno));
+        std::remove(tmp.c_str());
+        return kExitFailure;
+    }
+    std::printf("saved to %s\n", o.config);
     return kExitOk;
 }
 
@@ -269,7 +305,7 @@ const Command kCommands[] = {
      "optimum.",
      "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
-     "DATASET [--config FILE]", cmd_calibrate_mag},
+     "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",
      "[--config FILE] [--print]", cmd_config},
 };

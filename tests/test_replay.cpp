@@ -259,6 +259,36 @@ static void test_png_frames(void**) {
                 0.02 * dist);
 }
 
+static void test_calibrate_mag_saves_the_offset(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 1.0;
+    d.speed = 0.0;
+    d.yaw_rate = 2 * M_PI / 0.6;  // a full turn in place, and some
+    d.write_mag = true;
+    d.mag_offset[0] = 0.031;
+    d.mag_offset[1] = -0.052;
+    test::write_dataset(dir.path(), d);
+    dir.write("robot.conf", "[fusion]\nmode = vision\n");
+    auto r = test::run_suelo("calibrate-mag " + dir.path() + " --config " + dir.file("robot.conf") +
+                             " --save");
+    assert_int_equal(r.exit_code, 0);
+    Config cfg;
+    std::vector<ConfigError> errors;
+    assert_true(load_config_file(dir.file("robot.conf"), cfg, errors));
+    assert_true(std::fabs(cfg.imu.mag_offset_x - 0.031) < 2e-3);
+    assert_true(std::fabs(cfg.imu.mag_offset_y + 0.052) < 2e-3);
+    assert_true(cfg.imu.mag_offset_z == 0.0);
+    assert_string_equal(cfg.fusion.mode.c_str(), "vision");  // the rest of the file is kept
+    // Half a turn is not enough, and says so.
+    test::TempDir dir2;
+    d.yaw_rate = 0.3;
+    test::write_dataset(dir2.path(), d);
+    r = test::run_suelo("calibrate-mag " + dir2.path());
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "turn the robot a full circle"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_replay_follows_the_drive),
@@ -269,6 +299,7 @@ int main() {
         cmocka_unit_test(test_cli_replay),
         cmocka_unit_test(test_error_surface_tool),
         cmocka_unit_test(test_png_frames),
+        cmocka_unit_test(test_calibrate_mag_saves_the_offset),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -108,6 +108,21 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
         w.truth.push_back(p);
     }
     tjDestroy(tj);
+    if (d.write_mag) {
+        mkdirs(base + "/mag0");
+        std::ofstream mag(base + "/mag0/data.csv");
+        mag << "#timestamp [ns],m_x,m_y,m_z\n";
+        char row[160];
+        for (int k = 0; k * (1.0 / 30) <= d.duration_s; ++k) {
+            const double t = k / 30.0, yaw = drive_pose(d, t).yaw;
+            const double mx = 0.27 * std::cos(yaw) + d.mag_offset[0];
+            const double my = -0.27 * std::sin(yaw) + d.mag_offset[1];
+            const double mz = -0.29 + d.mag_offset[2];
+            std::snprintf(row, sizeof row, "%lld,%.6f,%.6f,%.6f\n", std::llround(t * 1e9), mx, my,
+                          mz);
+            mag << row;
+        }
+    }
     std::ofstream imu(base + "/imu0/data.csv");
     imu << "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
     char line[200];

@@ -21,7 +21,9 @@ struct DriveSpec {
     double yaw_rate = 0.3;    // rad/s after the rest
     double gyro_bias = 0.01;  // rad/s
     int jpeg_quality = 95;
-    bool png = false;  // lossless PNG frames instead of JPEG
+    bool png = false;        // lossless PNG frames instead of JPEG
+    bool write_mag = false;  // mav0/mag0 at 30 Hz: earth field seen from the pose + hard iron
+    double mag_offset[3] = {0, 0, 0};
     uint32_t seed = 31;
 };
 
