@@ -7,6 +7,8 @@
 
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
+#include "firmware/ring.h"
+#include "firmware/scheduler.h"
 #include "hal/fake/fake_clock.h"
 #include "hal/fake/fake_i2c.h"
 #include "tests/support/cmocka.h"
@@ -253,6 +255,67 @@ static void test_imu_source_degrades_without_accel(void**) {
     assert_true(gyro.health().healthy());
 }
 
+static void test_imu_loop_on_the_scheduler(void**) {
+    // The firmware's IMU loop: 100 Hz on the scheduler (fake clock, inline),
+    // the chips on the fake bus, samples into an SPSC ring for the consumers.
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator g_emu;
+    test::Lsm303AccelEmulator a_emu;
+    test::Lsm303MagEmulator m_emu;
+    bus.attach(0x6b, g_emu);
+    bus.attach(0x19, a_emu);
+    bus.attach(0x1e, m_emu);
+    L3gd20h gyro(bus, clock);
+    Lsm303Accel accel(bus, clock);
+    Lsm303Mag mag(bus, clock);
+    ChipImuSource imu(gyro, accel, mag, clock);
+    SpscRing<hal::ImuSample, 256> ring;
+    struct ImuLoop : LoopTask {
+        ImuLoop(test::L3gd20hEmulator& g, test::Lsm303AccelEmulator& a, ChipImuSource& s,
+                SpscRing<hal::ImuSample, 256>& r)
+            : g_(g), a_(a), src(s), ring(r) {}
+        bool run(hal::TimeNs) override {
+            g_.sample(0, 0, 12);  // the chips produce at their own 100 Hz
+            a_.sample(0, 0, 1);
+            hal::ImuSample s;
+            while (src.poll(s) > 0)
+                ring.push(s);
+            return true;
+        }
+        test::L3gd20hEmulator& g_;
+        test::Lsm303AccelEmulator& a_;
+        ChipImuSource& src;
+        SpscRing<hal::ImuSample, 256>& ring;
+    } task(g_emu, a_emu, imu, ring);
+    Scheduler sched(clock);
+    LoopSpec spec;
+    spec.name = "imu";
+    spec.period = 10 * kNsPerMs;
+    sched.add(spec, task);
+    sched.run_until(1000 * kNsPerMs);
+    bus.detach(0x19);  // the accelerometer fails half way
+    sched.run_until(2000 * kNsPerMs);
+    int n = 0, with_accel = 0;
+    hal::ImuSample s;
+    hal::TimeNs last = 0;
+    bool ordered = true;
+    while (ring.pop(s)) {
+        ++n;
+        with_accel += s.accel_valid;
+        ordered &= s.t > last;
+        last = s.t;
+    }
+    // 200 loop cycles; the first few go to reset and configuration.
+    assert_true(n >= 190 && n <= 200);
+    assert_true(ordered);
+    assert_true(with_accel >= 90 && with_accel <= 100);
+    assert_int_equal(ring.dropped(), 0);
+    assert_true(gyro.health().healthy());
+    assert_false(accel.health().healthy());
+    assert_int_equal(sched.loops()[0]->stats().summary().activations, 200);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_conversions_against_the_datasheets),
@@ -264,6 +327,7 @@ int main() {
         cmocka_unit_test(test_brown_out_is_noticed_and_reconfigured),
         cmocka_unit_test(test_register_that_does_not_stick_fails_configuration),
         cmocka_unit_test(test_imu_source_degrades_without_accel),
+        cmocka_unit_test(test_imu_loop_on_the_scheduler),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
