@@ -168,7 +168,12 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     sum.wall_s = 1e-9 * static_cast<double>(wall.now() - wall0);
     sum.recording_s = 1e-9 * static_cast<double>(end - ds.frames.front().t);
     sum.fps = sum.wall_s > 0 ? static_cast<double>(st.frames + st.skipped) / sum.wall_s : 0;
-    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * sum.wall_s / sum.recording_s : 0;
+    // Eq. 6.3's processing time: as fast as possible, the whole run is
+    // processing; in real time the loops wait for the data, so count the
+    // time spent decoding and in VO instead.
+    const double processing_s =
+        opt.realtime ? 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns) : sum.wall_s;
+    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * processing_s / sum.recording_s : 0;
     const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
     sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
     sum.vo_ms =
