@@ -21,8 +21,12 @@ void* operator new(size_t n) {
     if (void* p = std::malloc(n ? n : 1)) return p;
     throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+    std::free(p);
+}
+void operator delete(void* p, size_t) noexcept {
+    std::free(p);
+}
 
 using namespace suelo;
 
@@ -68,7 +72,8 @@ static void test_pipeline_allocates_nothing_per_frame(void**) {
     assert_int_equal(pipeline.stats().skipped, 0);
     // The counter does see allocations (so the zero above means something).
     const long c0 = g_allocations.load();
-    delete new int(7);
+    void* probe = ::operator new(16);  // a call, which the compiler may not elide
+    ::operator delete(probe);
     assert_int_equal(g_allocations.load() - c0, 1);
 }
 

@@ -113,6 +113,10 @@ static void test_no_allocation_per_frame(void**) {
         valid += odo.process(frames[k % 3].view(), NAN).valid;
     assert_int_equal(g_allocations.load() - before, 0);
     assert_true(valid >= 20);  // the frames were really processed
+    const long c0 = g_allocations.load();
+    void* probe = ::operator new(16);  // the counter does count
+    ::operator delete(probe);
+    assert_int_equal(g_allocations.load() - c0, 1);
 }
 
 int main() {
