@@ -7,6 +7,7 @@ set -u
 variant=$1; wrapper=$2; shift 2
 passed=0; failed=0; broken=()
 log_dir=build/$variant/test-logs
+export SUELO_NODE_DIR=${SUELO_NODE_DIR:-$(pwd)/tests/node}
 mkdir -p "$log_dir"
 for bin in "$@"; do
   name=$(basename "$bin")

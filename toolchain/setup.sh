@@ -10,12 +10,25 @@ host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
 arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
           libcmocka-dev:armhf nettle-dev:armhf libpng-dev:armhf zlib1g-dev:armhf)
 
+# node-mavlink, the independent decoder the MAVLink test checks against.
+install_node_mavlink() {
+  local dir; dir=$(cd "$(dirname "$0")/.." && pwd)/tests/node
+  [ -f "$dir/node_modules/node-mavlink/package.json" ] && return 0
+  echo "toolchain: installing node-mavlink into tests/node"
+  (cd "$dir" && npm install --no-audit --no-fund --loglevel=error >/dev/null)
+}
+
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  host_pkgs+=(nodejs npm)
+fi
+
 missing=()
 for p in "${host_pkgs[@]}" "${arm_pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' \
     || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
+  install_node_mavlink
   echo "toolchain: all packages present"
   exit 0
 fi
@@ -29,4 +42,5 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+install_node_mavlink
 echo "toolchain: done"

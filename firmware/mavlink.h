@@ -1,0 +1,128 @@
+// MAVLink 2 framing, written here (no Debian library has it): packing with
+// CRC-16/MCRF4XX and CRC_EXTRA, optional signing (SHA-256 from Nettle:
+// 6-byte signature over key, header, payload, CRC, link id and 48-bit
+// timestamp), the messages suelo sends (HEARTBEAT #0, ODOMETRY #331) and
+// reads (MANUAL_CONTROL #69), and a byte-stream parser that checks length,
+// CRC, signature and timestamp order and counts every kind of rejection.
+// No allocation; all buffers are fixed.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace suelo::mavlink {
+
+constexpr uint8_t kStx = 0xfd;
+constexpr size_t kHeaderLen = 10;
+constexpr size_t kSignatureLen = 13;
+constexpr size_t kMaxPayload = 255;
+constexpr size_t kMaxFrame = kHeaderLen + kMaxPayload + 2 + kSignatureLen;
+constexpr uint8_t kIncompatSigned = 0x01;
+
+uint16_t crc_accumulate(uint8_t byte, uint16_t crc);
+uint16_t crc_x25(const uint8_t* data, size_t len, uint16_t crc = 0xffff);
+
+struct MessageInfo {
+    uint32_t id;
+    uint8_t crc_extra;
+    uint8_t min_len;
+    uint8_t max_len;
+};
+const MessageInfo* find_message(uint32_t id);
+
+struct SigningKey {
+    uint8_t secret[32];
+};
+
+// 10 us units since 2015-01-01 00:00 UTC, from Unix time in microseconds.
+uint64_t signing_timestamp(uint64_t unix_us);
+
+// Packs one frame. Trailing zero bytes of the payload are dropped, as
+// MAVLink 2 requires. With `key`, the frame is signed. Returns the frame
+// length, or 0 when it does not fit or the message is unknown.
+size_t pack(uint8_t* out, size_t cap, uint8_t seq, uint8_t sysid, uint8_t compid, uint32_t msgid,
+            const uint8_t* payload, size_t len, const SigningKey* key = nullptr,
+            uint8_t link_id = 0, uint64_t timestamp = 0);
+
+struct Heartbeat {
+    uint32_t custom_mode = 0;
+    uint8_t type = 10;       // MAV_TYPE_GROUND_ROVER
+    uint8_t autopilot = 8;   // MAV_AUTOPILOT_INVALID: not a flight controller
+    uint8_t base_mode = 0;
+    uint8_t system_status = 4;  // MAV_STATE_ACTIVE
+    uint8_t mavlink_version = 3;
+};
+size_t encode_heartbeat(const Heartbeat& h, uint8_t* payload);  // returns 9
+
+struct Odometry {
+    uint64_t time_usec = 0;
+    float x = 0, y = 0, z = 0;
+    float q[4] = {1, 0, 0, 0};  // w, x, y, z
+    float vx = 0, vy = 0, vz = 0;
+    float rollspeed = 0, pitchspeed = 0, yawspeed = 0;
+    float pose_covariance[21] = {};
+    float velocity_covariance[21] = {};
+    uint8_t frame_id = 21;        // MAV_FRAME_LOCAL_FLU: the start pose, x forward, z up
+    uint8_t child_frame_id = 21;  // velocities given in the same frame
+    uint8_t reset_counter = 0;
+    uint8_t estimator_type = 3;   // MAV_ESTIMATOR_TYPE_VIO
+    int8_t quality = -1;          // 0..100, -1 unknown
+};
+size_t encode_odometry(const Odometry& o, uint8_t* payload);  // returns 233
+
+struct ManualControl {
+    int16_t x = 0, y = 0, z = 0, r = 0;
+    uint16_t buttons = 0;
+    uint8_t target = 0;
+};
+// Payload (zero-extended to its full length) -> message.
+bool decode_manual_control(const uint8_t* payload, size_t len, ManualControl& out);
+
+struct Frame {
+    uint8_t seq = 0, sysid = 0, compid = 0;
+    uint32_t msgid = 0;
+    uint8_t len = 0;
+    bool signed_frame = false;
+    uint8_t link_id = 0;
+    uint64_t timestamp = 0;
+    uint8_t payload[kMaxPayload] = {};  // zero-extended to the message's max length
+};
+
+struct ParserStats {
+    uint64_t frames = 0;
+    uint64_t bad_crc = 0;
+    uint64_t unknown_message = 0;
+    uint64_t bad_length = 0;
+    uint64_t bad_flags = 0;
+    uint64_t unsigned_rejected = 0;
+    uint64_t bad_signature = 0;
+    uint64_t replayed = 0;  // timestamp not newer than the last one on that link
+    uint64_t resyncs = 0;   // bytes skipped looking for a frame start
+};
+
+class Parser {
+public:
+    // With a key, only frames signed with it are accepted.
+    explicit Parser(const SigningKey* key = nullptr) : key_(key) {}
+    // Feeds one byte. Returns true when `out` holds a complete, accepted frame.
+    // A rejected frame gives back every byte after its start marker, so a
+    // good frame hidden behind garbage or a truncated frame is still found.
+    bool push(uint8_t byte, Frame& out);
+    // Another frame already complete in the buffer (call until false after
+    // a batch of bytes, e.g. the end of a datagram).
+    bool next(Frame& out) { return process(out); }
+    const ParserStats& stats() const { return stats_; }
+
+private:
+    bool process(Frame& out);
+    bool finish(Frame& out);
+    void consume(size_t n);
+
+    const SigningKey* key_;
+    uint8_t buf_[kMaxFrame];
+    size_t have_ = 0;
+    uint64_t last_timestamp_[256] = {};  // per link id
+    ParserStats stats_;
+};
+
+}  // namespace suelo::mavlink
