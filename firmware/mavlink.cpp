@@ -8,9 +8,9 @@ namespace suelo::mavlink {
 namespace {
 
 const MessageInfo kMessages[] = {
-    {0, 50, 9, 9},       // HEARTBEAT
-    {69, 243, 11, 30},   // MANUAL_CONTROL
-    {331, 91, 230, 233}, // ODOMETRY
+    {0, 50, 9, 9},        // HEARTBEAT
+    {69, 243, 11, 30},    // MANUAL_CONTROL
+    {331, 91, 230, 233},  // ODOMETRY
 };
 
 void put_u16(uint8_t* p, uint16_t v) {
@@ -18,17 +18,21 @@ void put_u16(uint8_t* p, uint16_t v) {
     p[1] = static_cast<uint8_t>(v >> 8);
 }
 void put_u32(uint8_t* p, uint32_t v) {
-    for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+        p[i] = static_cast<uint8_t>(v >> (8 * i));
 }
 void put_u64(uint8_t* p, uint64_t v) {
-    for (int i = 0; i < 8; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 8; ++i)
+        p[i] = static_cast<uint8_t>(v >> (8 * i));
 }
 void put_f32(uint8_t* p, float f) {
     uint32_t v;
     std::memcpy(&v, &f, 4);
     put_u32(p, v);
 }
-int16_t get_i16(const uint8_t* p) { return static_cast<int16_t>(p[0] | (p[1] << 8)); }
+int16_t get_i16(const uint8_t* p) {
+    return static_cast<int16_t>(p[0] | (p[1] << 8));
+}
 
 // SHA-256(secret, header, payload, crc, link id, timestamp), first 6 bytes.
 void signature(const SigningKey& key, const uint8_t* frame, size_t signed_len, uint8_t out[6]) {
@@ -50,7 +54,8 @@ uint16_t crc_accumulate(uint8_t byte, uint16_t crc) {
 }
 
 uint16_t crc_x25(const uint8_t* data, size_t len, uint16_t crc) {
-    for (size_t i = 0; i < len; ++i) crc = crc_accumulate(data[i], crc);
+    for (size_t i = 0; i < len; ++i)
+        crc = crc_accumulate(data[i], crc);
     return crc;
 }
 
@@ -70,7 +75,8 @@ size_t pack(uint8_t* out, size_t cap, uint8_t seq, uint8_t sysid, uint8_t compid
             uint64_t timestamp) {
     const MessageInfo* info = find_message(msgid);
     if (!info || len > kMaxPayload) return 0;
-    while (len > 1 && payload[len - 1] == 0) --len;  // MAVLink 2 payload truncation
+    while (len > 1 && payload[len - 1] == 0)
+        --len;  // MAVLink 2 payload truncation
     const size_t total = kHeaderLen + len + 2 + (key ? kSignatureLen : 0);
     if (total > cap) return 0;
     out[0] = kStx;
@@ -90,7 +96,8 @@ size_t pack(uint8_t* out, size_t cap, uint8_t seq, uint8_t sysid, uint8_t compid
     if (key) {
         uint8_t* sig = out + kHeaderLen + len + 2;
         sig[0] = link_id;
-        for (int i = 0; i < 6; ++i) sig[1 + i] = static_cast<uint8_t>(timestamp >> (8 * i));
+        for (int i = 0; i < 6; ++i)
+            sig[1 + i] = static_cast<uint8_t>(timestamp >> (8 * i));
         signature(*key, out, kHeaderLen + len + 2 + 7, sig + 7);
     }
     return total;
@@ -112,16 +119,21 @@ size_t encode_odometry(const Odometry& o, uint8_t* p) {
     put_u64(p, o.time_usec);
     size_t k = 8;
     const float head[3] = {o.x, o.y, o.z};
-    for (float f : head) put_f32(p + (k += 4) - 4, f);
-    for (float f : o.q) put_f32(p + (k += 4) - 4, f);
+    for (float f : head)
+        put_f32(p + (k += 4) - 4, f);
+    for (float f : o.q)
+        put_f32(p + (k += 4) - 4, f);
     const float tail[6] = {o.vx, o.vy, o.vz, o.rollspeed, o.pitchspeed, o.yawspeed};
-    for (float f : tail) put_f32(p + (k += 4) - 4, f);
-    for (float f : o.pose_covariance) put_f32(p + (k += 4) - 4, f);
-    for (float f : o.velocity_covariance) put_f32(p + (k += 4) - 4, f);
+    for (float f : tail)
+        put_f32(p + (k += 4) - 4, f);
+    for (float f : o.pose_covariance)
+        put_f32(p + (k += 4) - 4, f);
+    for (float f : o.velocity_covariance)
+        put_f32(p + (k += 4) - 4, f);
     p[k++] = o.frame_id;
     p[k++] = o.child_frame_id;
-    p[k++] = o.reset_counter;   // extension
-    p[k++] = o.estimator_type;  // extension
+    p[k++] = o.reset_counter;                  // extension
+    p[k++] = o.estimator_type;                 // extension
     p[k++] = static_cast<uint8_t>(o.quality);  // extension
     return k;
 }
@@ -151,7 +163,8 @@ void Parser::consume(size_t n) {
     have_ -= n;
     // Skip to the next start marker.
     size_t k = 0;
-    while (k < have_ && buf_[k] != kStx) ++k;
+    while (k < have_ && buf_[k] != kStx)
+        ++k;
     stats_.resyncs += k;
     std::memmove(buf_, buf_ + k, have_ - k);
     have_ -= k;
@@ -188,7 +201,8 @@ bool Parser::finish(Frame& out) {
     }
     uint16_t crc = crc_x25(buf_ + 1, kHeaderLen - 1 + len);
     crc = crc_accumulate(info->crc_extra, crc);
-    const uint16_t got = static_cast<uint16_t>(buf_[kHeaderLen + len] | (buf_[kHeaderLen + len + 1] << 8));
+    const uint16_t got =
+        static_cast<uint16_t>(buf_[kHeaderLen + len] | (buf_[kHeaderLen + len + 1] << 8));
     if (crc != got) {
         ++stats_.bad_crc;
         return false;
@@ -206,13 +220,15 @@ bool Parser::finish(Frame& out) {
         signature(*key_, buf_, kHeaderLen + len + 2 + 7, expect);
         // Compare every byte: the time taken must not tell how many matched.
         uint8_t diff = 0;
-        for (int i = 0; i < 6; ++i) diff = static_cast<uint8_t>(diff | (expect[i] ^ sig[7 + i]));
+        for (int i = 0; i < 6; ++i)
+            diff = static_cast<uint8_t>(diff | (expect[i] ^ sig[7 + i]));
         if (diff != 0) {
             ++stats_.bad_signature;
             return false;
         }
         link = sig[0];
-        for (int i = 0; i < 6; ++i) ts |= static_cast<uint64_t>(sig[1 + i]) << (8 * i);
+        for (int i = 0; i < 6; ++i)
+            ts |= static_cast<uint64_t>(sig[1 + i]) << (8 * i);
         if (ts <= last_timestamp_[link]) {
             ++stats_.replayed;
             return false;

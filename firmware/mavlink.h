@@ -46,8 +46,8 @@ size_t pack(uint8_t* out, size_t cap, uint8_t seq, uint8_t sysid, uint8_t compid
 
 struct Heartbeat {
     uint32_t custom_mode = 0;
-    uint8_t type = 10;       // MAV_TYPE_GROUND_ROVER
-    uint8_t autopilot = 8;   // MAV_AUTOPILOT_INVALID: not a flight controller
+    uint8_t type = 10;      // MAV_TYPE_GROUND_ROVER
+    uint8_t autopilot = 8;  // MAV_AUTOPILOT_INVALID: not a flight controller
     uint8_t base_mode = 0;
     uint8_t system_status = 4;  // MAV_STATE_ACTIVE
     uint8_t mavlink_version = 3;
@@ -65,8 +65,8 @@ struct Odometry {
     uint8_t frame_id = 21;        // MAV_FRAME_LOCAL_FLU: the start pose, x forward, z up
     uint8_t child_frame_id = 21;  // velocities given in the same frame
     uint8_t reset_counter = 0;
-    uint8_t estimator_type = 3;   // MAV_ESTIMATOR_TYPE_VIO
-    int8_t quality = -1;          // 0..100, -1 unknown
+    uint8_t estimator_type = 3;  // MAV_ESTIMATOR_TYPE_VIO
+    int8_t quality = -1;         // 0..100, -1 unknown
 };
 size_t encode_odometry(const Odometry& o, uint8_t* payload);  // returns 233
 
@@ -101,7 +101,7 @@ struct ParserStats {
 };
 
 class Parser {
-public:
+  public:
     // With a key, only frames signed with it are accepted.
     explicit Parser(const SigningKey* key = nullptr) : key_(key) {}
     // Feeds one byte. Returns true when `out` holds a complete, accepted frame.
@@ -113,7 +113,7 @@ public:
     bool next(Frame& out) { return process(out); }
     const ParserStats& stats() const { return stats_; }
 
-private:
+  private:
     bool process(Frame& out);
     bool finish(Frame& out);
     void consume(size_t n);

@@ -19,7 +19,8 @@ namespace {
 
 SigningKey test_key() {
     SigningKey k;
-    for (int i = 0; i < 32; ++i) k.secret[i] = static_cast<uint8_t>(i * 7 + 3);
+    for (int i = 0; i < 32; ++i)
+        k.secret[i] = static_cast<uint8_t>(i * 7 + 3);
     return k;
 }
 
@@ -43,7 +44,8 @@ std::vector<Frame> parse_all(Parser& p, const uint8_t* data, size_t n) {
     Frame f;
     for (size_t i = 0; i < n; ++i) {
         if (p.push(data[i], f)) out.push_back(f);
-        while (p.next(f)) out.push_back(f);
+        while (p.next(f))
+            out.push_back(f);
     }
     return out;
 }
@@ -59,7 +61,8 @@ static void test_crc_check_value(void**) {
 static void test_pack_and_parse_round_trip(void**) {
     uint8_t payload[kMaxPayload] = {}, frame[kMaxFrame];
     Heartbeat hb;
-    const size_t n = pack(frame, sizeof frame, 7, 1, 191, 0, payload, encode_heartbeat(hb, payload));
+    const size_t n =
+        pack(frame, sizeof frame, 7, 1, 191, 0, payload, encode_heartbeat(hb, payload));
     assert_int_equal(n, 10 + 9 + 2);
     assert_int_equal(frame[0], 0xfd);
     Parser p;
@@ -79,7 +82,7 @@ static void test_pack_and_parse_round_trip(void**) {
     got = parse_all(p, frame, m);
     assert_int_equal(got.size(), 1);
     assert_int_equal(got[0].len, 231);
-    assert_memory_equal(got[0].payload, payload, 233);  // zero-extended back
+    assert_memory_equal(got[0].payload, payload, 233);                 // zero-extended back
     assert_int_equal(pack(frame, 20, 0, 1, 1, 331, payload, len), 0);  // does not fit
     assert_int_equal(pack(frame, sizeof frame, 0, 1, 1, 12345, payload, 4), 0);  // unknown id
 }
@@ -136,7 +139,8 @@ static void test_randomized_streams_never_confuse_the_parser(void**) {
     uint64_t ts = 1;
     for (int round = 0; round < 3000; ++round) {
         const int kind = static_cast<int>(rng() % 4);
-        for (int i = 0; i < 11; ++i) payload[i] = static_cast<uint8_t>(rng());
+        for (int i = 0; i < 11; ++i)
+            payload[i] = static_cast<uint8_t>(rng());
         const size_t n = pack(frame, sizeof frame, static_cast<uint8_t>(round), 255, 190, 69,
                               payload, 11, &key, 0, ts++);
         if (kind == 0) {  // a good frame
@@ -144,7 +148,8 @@ static void test_randomized_streams_never_confuse_the_parser(void**) {
             ++good;
         } else if (kind == 1) {  // random bytes, sometimes with a fake start marker
             const int len = static_cast<int>(rng() % 40);
-            for (int i = 0; i < len; ++i) stream.push_back(static_cast<uint8_t>(rng()));
+            for (int i = 0; i < len; ++i)
+                stream.push_back(static_cast<uint8_t>(rng()));
             if (rng() % 2) stream.push_back(kStx);
         } else if (kind == 2) {  // a frame with one flipped bit (not in STX)
             frame[1 + rng() % (n - 1)] ^= static_cast<uint8_t>(1u << (rng() % 8));
@@ -160,17 +165,20 @@ static void test_randomized_streams_never_confuse_the_parser(void**) {
     const auto got = parse_all(robot, stream.data(), stream.size());
     // Every good frame is found again behind the garbage; nothing else is
     // accepted.
-    for (const auto& f : got) assert_int_equal(f.msgid, 69);
+    for (const auto& f : got)
+        assert_int_equal(f.msgid, 69);
     assert_int_equal(static_cast<int>(got.size()), good);
     const ParserStats& s = robot.stats();
     assert_true(s.bad_crc + s.bad_length + s.unknown_message + s.bad_flags + s.bad_signature +
-                    s.replayed > 0);
-    std::printf("# %zu of %d good frames accepted among %zu bytes; crc %llu, length %llu, "
-                "unknown %llu, flags %llu, signature %llu, replayed %llu\n",
-                got.size(), good, stream.size(), (unsigned long long)s.bad_crc,
-                (unsigned long long)s.bad_length, (unsigned long long)s.unknown_message,
-                (unsigned long long)s.bad_flags, (unsigned long long)s.bad_signature,
-                (unsigned long long)s.replayed);
+                    s.replayed >
+                0);
+    std::printf(
+        "# %zu of %d good frames accepted among %zu bytes; crc %llu, length %llu, "
+        "unknown %llu, flags %llu, signature %llu, replayed %llu\n",
+        got.size(), good, stream.size(), (unsigned long long)s.bad_crc,
+        (unsigned long long)s.bad_length, (unsigned long long)s.unknown_message,
+        (unsigned long long)s.bad_flags, (unsigned long long)s.bad_signature,
+        (unsigned long long)s.replayed);
 }
 
 static void test_node_mavlink_decodes_every_field(void**) {
@@ -192,7 +200,8 @@ static void test_node_mavlink_decodes_every_field(void**) {
     std::fwrite(bytes.data(), 1, bytes.size(), f);
     std::fclose(f);
     char hex[65];
-    for (int i = 0; i < 32; ++i) std::snprintf(hex + 2 * i, 3, "%02x", key.secret[i]);
+    for (int i = 0; i < 32; ++i)
+        std::snprintf(hex + 2 * i, 3, "%02x", key.secret[i]);
     const std::string cmd = std::string("node ") + dir + "/mavlink_check.js " +
                             tmp.file("frames.bin") + " " + hex + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
@@ -200,7 +209,8 @@ static void test_node_mavlink_decodes_every_field(void**) {
     std::string out;
     char buf[4096];
     size_t got;
-    while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, got);
+    while ((got = std::fread(buf, 1, sizeof buf, p)) > 0)
+        out.append(buf, got);
     assert_int_equal(pclose(p), 0);
     std::printf("# node-mavlink:\n%s", out.c_str());
     using test::contains;
@@ -212,8 +222,9 @@ static void test_node_mavlink_decodes_every_field(void**) {
     assert_true(contains(out, "\"systemStatus\":4"));
     assert_true(contains(out, "\"mavlinkVersion\":3"));
     // ODOMETRY, signed: node-mavlink checks the signature with the key.
-    assert_true(contains(out, "\"msgid\":331,\"seq\":6,\"sysid\":1,\"compid\":191,\"signed\":true,"
-                              "\"signatureOk\":true,\"linkId\":9,\"timestamp\":424242"));
+    assert_true(contains(out,
+                         "\"msgid\":331,\"seq\":6,\"sysid\":1,\"compid\":191,\"signed\":true,"
+                         "\"signatureOk\":true,\"linkId\":9,\"timestamp\":424242"));
     assert_true(contains(out, "\"timeUsec\":123456789012"));
     assert_true(contains(out, "\"x\":0.125"));
     assert_true(contains(out, "\"y\":-0.5"));
