@@ -11,7 +11,7 @@
 # Debian bookworm machine lacks (and does nothing when all is there).
 SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
-SOURCES = $(shell git ls-files '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
+SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
 .PHONY: all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
 .DEFAULT_GOAL := host
