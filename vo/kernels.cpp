@@ -31,16 +31,18 @@ uint32_t sad_scalar(const uint8_t* a, int a_stride, const uint8_t* b, int b_stri
     return sum;
 }
 
+// 2x2 box filter over one output row, from column x on (scalar).
+static void downsample_row(const uint8_t* r0, const uint8_t* r1, uint8_t* d, int x, int w) {
+    for (; x < w; ++x)
+        d[x] =
+            static_cast<uint8_t>((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+}
+
 void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride) {
     const int w = src.width / 2, h = src.height / 2;
-    for (int y = 0; y < h; ++y) {
-        const uint8_t* r0 = src.row(2 * y);
-        const uint8_t* r1 = src.row(2 * y + 1);
-        uint8_t* d = dst + static_cast<long>(y) * dst_stride;
-        for (int x = 0; x < w; ++x)
-            d[x] = static_cast<uint8_t>(
-                (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
-    }
+    for (int y = 0; y < h; ++y)
+        downsample_row(src.row(2 * y), src.row(2 * y + 1), dst + static_cast<long>(y) * dst_stride,
+                       0, w);
 }
 
 void apply_gain_scalar(uint8_t* p, const uint16_t* g, int n) {
@@ -168,9 +170,7 @@ void downsample2(const ImageView& src, uint8_t* dst, int dst_stride) {
             const uint16x8_t s = vaddq_u16(vpaddlq_u8(a), vpaddlq_u8(b));
             vst1_u8(d + x, vrshrn_n_u16(s, 2));  // (s + 2) >> 2
         }
-        for (; x < w; ++x)
-            d[x] = static_cast<uint8_t>(
-                (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+        downsample_row(r0, r1, d, x, w);
     }
 }
 
