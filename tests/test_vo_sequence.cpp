@@ -1,35 +1,17 @@
 // VisualOdometry over a rendered drive: frame-to-frame motions integrated
 // along the way must land on the true end pose.
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/render.h"
 #include "vo/visual_odometry.h"
 
 using namespace suelo;
 using test::Pose2;
-
-// Counts every allocation made through operator new, to check that the VO
-// pipeline allocates nothing per frame after start-up. (GCC cannot see that
-// these replacements pair malloc with free on purpose.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-static std::atomic<long> g_allocations{0};
-void* operator new(size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-    std::free(p);
-}
-void operator delete(void* p, size_t) noexcept {
-    std::free(p);
-}
 
 namespace {
 
@@ -107,16 +89,13 @@ static void test_no_allocation_per_frame(void**) {
     std::vector<vo::Image> frames(3, vo::Image(320, 240));
     for (int i = 0; i < 3; ++i)
         test::render_view(tex, Pose2{i * 3e-4, 0, 0}, params().camera, frames[i]);
-    const long before = g_allocations.load();
+    const long before = test::allocations();
     int valid = 0;
     for (int k = 0; k < 30; ++k)
         valid += odo.process(frames[k % 3].view(), NAN).valid;
-    assert_int_equal(g_allocations.load() - before, 0);
-    assert_true(valid >= 20);  // the frames were really processed
-    const long c0 = g_allocations.load();
-    void* probe = ::operator new(16);  // the counter does count
-    ::operator delete(probe);
-    assert_int_equal(g_allocations.load() - c0, 1);
+    assert_int_equal(test::allocations() - before, 0);
+    assert_true(valid >= 20);                       // the frames were really processed
+    assert_true(test::allocation_counter_works());  // so a zero means something
 }
 
 int main() {
