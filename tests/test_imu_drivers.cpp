@@ -2,6 +2,7 @@
 // conversions against datasheet figures, the init sequence byte for byte,
 // NACKs, stuck data, a wrong chip, a chip that resets mid-run.
 #include <cmath>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -36,6 +37,26 @@ bool poll_until_sample(Driver& d, Emu& emu, hal::FakeClock& clock, Feed feed, Ve
 bool near(double a, double b, double tol) {
     return std::fabs(a - b) <= tol;
 }
+
+// The robot's three chips, emulated on one fake bus, and the IMU source.
+struct ImuRig {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    test::L3gd20hEmulator g_emu;
+    test::Lsm303AccelEmulator a_emu;
+    test::Lsm303MagEmulator m_emu;
+    L3gd20h gyro{bus, clock};
+    Lsm303Accel accel{bus, clock};
+    Lsm303Mag mag{bus, clock};
+    ChipImuSource imu{gyro, accel, mag, clock};
+    ImuRig() {
+        bus.attach(0x6b, g_emu);
+        bus.attach(0x19, a_emu);
+        bus.attach(0x1e, m_emu);
+    }
+    // References to every part, for structured bindings.
+    auto parts() { return std::tie(clock, bus, g_emu, a_emu, m_emu, gyro, accel, mag, imu); }
+};
 
 }  // namespace
 
@@ -218,18 +239,8 @@ static void test_register_that_does_not_stick_fails_configuration(void**) {
 }
 
 static void test_imu_source_degrades_without_accel(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
-    test::L3gd20hEmulator g_emu;
-    test::Lsm303AccelEmulator a_emu;
-    test::Lsm303MagEmulator m_emu;
-    bus.attach(0x6b, g_emu);
-    bus.attach(0x19, a_emu);
-    bus.attach(0x1e, m_emu);
-    L3gd20h gyro(bus, clock);
-    Lsm303Accel accel(bus, clock);
-    Lsm303Mag mag(bus, clock);
-    ChipImuSource imu(gyro, accel, mag, clock);
+    ImuRig rig;
+    auto [clock, bus, g_emu, a_emu, m_emu, gyro, accel, mag, imu] = rig.parts();
     int samples = 0, with_accel = 0, mags = 0;
     hal::ImuSample s;
     hal::MagSample ms;
@@ -258,18 +269,8 @@ static void test_imu_source_degrades_without_accel(void**) {
 static void test_imu_loop_on_the_scheduler(void**) {
     // The firmware's IMU loop: 100 Hz on the scheduler (fake clock, inline),
     // the chips on the fake bus, samples into an SPSC ring for the consumers.
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
-    test::L3gd20hEmulator g_emu;
-    test::Lsm303AccelEmulator a_emu;
-    test::Lsm303MagEmulator m_emu;
-    bus.attach(0x6b, g_emu);
-    bus.attach(0x19, a_emu);
-    bus.attach(0x1e, m_emu);
-    L3gd20h gyro(bus, clock);
-    Lsm303Accel accel(bus, clock);
-    Lsm303Mag mag(bus, clock);
-    ChipImuSource imu(gyro, accel, mag, clock);
+    ImuRig rig;
+    auto [clock, bus, g_emu, a_emu, m_emu, gyro, accel, mag, imu] = rig.parts();
     SpscRing<hal::ImuSample, 256> ring;
     struct ImuLoop : LoopTask {
         ImuLoop(test::L3gd20hEmulator& g, test::Lsm303AccelEmulator& a, ChipImuSource& s,
