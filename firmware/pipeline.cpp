@@ -112,6 +112,13 @@ void Pipeline::flush() {
         sink_.write(s);
 }
 
+bool Pipeline::raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const {
+    return f.width == params_.width && f.height == params_.height &&
+           f.stride >= static_cast<uint32_t>(params_.width * bytes_per_pixel) &&
+           f.bytes >= static_cast<size_t>(f.stride) * (f.height - 1) +
+                          static_cast<size_t>(params_.width * bytes_per_pixel);
+}
+
 void Pipeline::process_frame(const hal::Frame& f) {
     // Gyro samples up to now (the IMU loop runs ahead of the frames).
     // The attitude: the quaternion AHRS, started once the gyro is calibrated,
@@ -155,12 +162,19 @@ void Pipeline::process_frame(const hal::Frame& f) {
     } else if (f.format == hal::PixelFormat::kPng) {
         r = png_.decode(f.data, f.bytes, grey_.data());
         why = png_.last_error();
-    } else if (f.format == hal::PixelFormat::kGrey8 && f.width == params_.width &&
-               f.height == params_.height) {
+    } else if (f.format == hal::PixelFormat::kGrey8 && raw_frame_ok(f, 1)) {
         for (int y = 0; y < params_.height; ++y)
             std::memcpy(grey_.row(y), f.data + static_cast<size_t>(y) * f.stride, params_.width);
+    } else if (f.format == hal::PixelFormat::kYuyv && raw_frame_ok(f, 2)) {
+        for (int y = 0; y < params_.height; ++y) {  // Y0 U Y1 V: the luma is every other byte
+            const uint8_t* src = f.data + static_cast<size_t>(y) * f.stride;
+            uint8_t* dst = grey_.row(y);
+            for (int x = 0; x < params_.width; ++x)
+                dst[x] = src[2 * x];
+        }
     } else {
         r = -EINVAL;
+        why = "wrong size, short payload or unsupported pixel format";
     }
     if (r == 0) flat_.apply(grey_.data());
     const hal::TimeNs t1 = wall_.now();

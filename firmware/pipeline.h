@@ -109,6 +109,7 @@ class Pipeline {
     };
 
     void process_frame(const hal::Frame& f);
+    bool raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const;
 
     PipelineParams params_;
     hal::Clock& clock_;

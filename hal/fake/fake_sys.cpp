@@ -87,7 +87,14 @@ int FakeSys::open(const char* path, int) {
 }
 
 int FakeSys::close(int fd) {
-    return fds_.erase(fd) ? 0 : -EBADF;
+    auto it = fds_.find(fd);
+    if (it == fds_.end()) return -EBADF;
+    std::shared_ptr<FakeNode> n = it->second;
+    fds_.erase(it);
+    for (const auto& f : fds_)
+        if (f.second == n) return 0;
+    n->closed();
+    return 0;
 }
 
 int FakeSys::ioctl(int fd, unsigned long request, void* arg) {
@@ -108,17 +115,26 @@ ssize_t FakeSys::write(int fd, const void* buf, size_t len) {
 int FakeSys::poll(struct pollfd* fds, nfds_t n, int) {
     int ready = 0;
     for (nfds_t i = 0; i < n; ++i) {
-        fds[i].revents = node(fds[i].fd) ? (fds[i].events & (POLLIN | POLLOUT)) : POLLNVAL;
+        FakeNode* nd = node(fds[i].fd);
+        fds[i].revents = nd ? nd->poll_events(fds[i].events) : POLLNVAL;
         if (fds[i].revents) ++ready;
     }
     return ready;
 }
 
-void* FakeSys::mmap(size_t, int, int, int, off_t) {
-    return MAP_FAILED;
+void* FakeSys::mmap(size_t len, int, int, int fd, off_t offset) {
+    auto it = fds_.find(fd);
+    if (it == fds_.end()) return MAP_FAILED;
+    void* p = it->second->mmap(len, offset);
+    if (p != MAP_FAILED) maps_[p] = {len, it->second};
+    return p;
 }
-int FakeSys::munmap(void*, size_t) {
-    return -EINVAL;
+
+int FakeSys::munmap(void* addr, size_t len) {
+    auto it = maps_.find(addr);
+    if (it == maps_.end() || it->second.first != len) return -EINVAL;
+    maps_.erase(it);
+    return 0;
 }
 
 int FakeSys::tcgetattr(int fd, struct termios* t) {

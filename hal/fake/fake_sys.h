@@ -3,6 +3,9 @@
 // with per-path open failures. The Linux backends run unmodified on it.
 #pragma once
 
+#include <poll.h>
+#include <sys/mman.h>
+
 #include <map>
 #include <memory>
 #include <string>
@@ -21,6 +24,12 @@ class FakeNode {
     virtual int ioctl(unsigned long, void*) { return -ENOTTY; }
     virtual int tcgetattr(struct termios*) { return -ENOTTY; }
     virtual int tcsetattr(int, const struct termios*) { return -ENOTTY; }
+    // mmap of this node (V4L2 buffers); MAP_FAILED when it has none there.
+    virtual void* mmap(size_t, off_t) { return MAP_FAILED; }
+    // poll(): which of `events` (and POLLERR/POLLHUP) are ready now.
+    virtual short poll_events(short events) { return events & (POLLIN | POLLOUT); }
+    // The last file descriptor on the node was closed.
+    virtual void closed() {}
 };
 
 // A sysfs attribute: keeps what was written, optionally refuses writes.
@@ -88,6 +97,7 @@ class FakeSys final : public Sys {
     // open() of path fails with err (e.g. -EACCES) until cleared with 0.
     void fail_open(const std::string& path, int err) { open_fail_[path] = err; }
     size_t open_fds() const { return fds_.size(); }
+    size_t mappings() const { return maps_.size(); }
 
     int open(const char* path, int flags) override;
     int close(int fd) override;
@@ -114,6 +124,7 @@ class FakeSys final : public Sys {
     std::map<std::string, std::shared_ptr<FakeNode>> nodes_;
     std::map<std::string, int> open_fail_;
     std::map<int, std::shared_ptr<FakeNode>> fds_;
+    std::map<void*, std::pair<size_t, std::shared_ptr<FakeNode>>> maps_;
     int next_fd_ = 3;
 };
 
