@@ -5,6 +5,8 @@
 // retrying it on their own.
 #pragma once
 
+#include <atomic>
+
 #include "drivers/imu_chips.h"
 #include "hal/imu_sample.h"
 
@@ -19,7 +21,23 @@ class ChipImuSource final : public hal::ImuSource {
     // The newest magnetometer reading, if one arrived since the last call.
     bool take_mag(hal::MagSample& out);
 
+    // The three chips' health as of the last poll(), for the status message:
+    // safe to call from any thread.
+    struct Health {
+        SensorHealth gyro, accel, mag;
+    };
+    Health health() const;
+
   private:
+    // A SensorHealth other threads may read (each field relaxed-atomic).
+    struct Published {
+        std::atomic<SensorState> state{SensorState::kReset};
+        std::atomic<uint64_t> samples{0}, bus_errors{0}, resets{0}, config_mismatches{0},
+            configure_failures{0}, identity_failures{0}, stuck{0};
+        void store(const SensorHealth& h);
+        SensorHealth load() const;
+    };
+    Published pub_gyro_, pub_accel_, pub_mag_;
     static constexpr hal::TimeNs kAccelStale = 50 * hal::kNsPerMs;
     L3gd20h& gyro_;
     Lsm303Accel& accel_;

@@ -10,6 +10,7 @@ namespace {
 const MessageInfo kMessages[] = {
     {0, 50, 9, 9},        // HEARTBEAT
     {69, 243, 11, 30},    // MANUAL_CONTROL
+    {253, 83, 51, 54},    // STATUSTEXT
     {331, 91, 230, 233},  // ODOMETRY
 };
 
@@ -113,6 +114,16 @@ size_t encode_heartbeat(const Heartbeat& h, uint8_t* p) {
     return 9;
 }
 
+size_t encode_statustext(uint8_t severity, const char* text, size_t len, uint16_t id,
+                         uint8_t chunk_seq, uint8_t* p) {
+    p[0] = severity;
+    std::memset(p + 1, 0, kStatusTextLen);
+    std::memcpy(p + 1, text, len < kStatusTextLen ? len : kStatusTextLen);
+    put_u16(p + 51, id);
+    p[53] = chunk_seq;
+    return 54;
+}
+
 size_t encode_odometry(const Odometry& o, uint8_t* p) {
     // Wire order: fields sorted by size (64-bit, then 32-bit, then 8-bit),
     // then the extension fields in declaration order.
@@ -168,6 +179,15 @@ void Parser::consume(size_t n) {
     stats_.resyncs += k;
     std::memmove(buf_, buf_ + k, have_ - k);
     have_ -= k;
+}
+
+bool Parser::end_of_packet(Frame& out) {
+    while (have_ > 0) {
+        ++stats_.truncated;
+        consume(1);
+        if (process(out)) return true;
+    }
+    return false;
 }
 
 bool Parser::process(Frame& out) {

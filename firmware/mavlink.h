@@ -1,8 +1,8 @@
 // MAVLink 2 framing, written here (no Debian library has it): packing with
 // CRC-16/MCRF4XX and CRC_EXTRA, optional signing (SHA-256 from Nettle:
 // 6-byte signature over key, header, payload, CRC, link id and 48-bit
-// timestamp), the messages suelo sends (HEARTBEAT #0, ODOMETRY #331) and
-// reads (MANUAL_CONTROL #69), and a byte-stream parser that checks length,
+// timestamp), the messages suelo sends (HEARTBEAT #0, ODOMETRY #331,
+// STATUSTEXT #253), reads (MANUAL_CONTROL #69), and a byte-stream parser that checks length,
 // CRC, signature and timestamp order and counts every kind of rejection.
 // No allocation; all buffers are fixed.
 #pragma once
@@ -70,6 +70,13 @@ struct Odometry {
 };
 size_t encode_odometry(const Odometry& o, uint8_t* payload);  // returns 233
 
+// STATUSTEXT: up to 50 characters per message; longer texts go out in
+// chunks that share `id` and count up in chunk_seq (MAVLink 2 extension).
+constexpr size_t kStatusTextLen = 50;
+constexpr uint8_t kSeverityInfo = 6, kSeverityWarning = 4, kSeverityError = 3;
+size_t encode_statustext(uint8_t severity, const char* text, size_t len, uint16_t id,
+                         uint8_t chunk_seq, uint8_t* payload);  // returns 54
+
 struct ManualControl {
     int16_t x = 0, y = 0, z = 0, r = 0;
     uint16_t buttons = 0;
@@ -96,8 +103,9 @@ struct ParserStats {
     uint64_t bad_flags = 0;
     uint64_t unsigned_rejected = 0;
     uint64_t bad_signature = 0;
-    uint64_t replayed = 0;  // timestamp not newer than the last one on that link
-    uint64_t resyncs = 0;   // bytes skipped looking for a frame start
+    uint64_t replayed = 0;   // timestamp not newer than the last one on that link
+    uint64_t resyncs = 0;    // bytes skipped looking for a frame start
+    uint64_t truncated = 0;  // frames cut off by end_of_packet()
 };
 
 class Parser {
@@ -111,7 +119,19 @@ class Parser {
     // Another frame already complete in the buffer (call until false after
     // a batch of bytes, e.g. the end of a datagram).
     bool next(Frame& out) { return process(out); }
+    // The end of a datagram: a MAVLink frame never spans two, so an
+    // incomplete frame left in the buffer is truncated (counted) and dropped,
+    // and the bytes after its start marker are searched for frames again.
+    // Call after next() returned false, and again while it returns true.
+    bool end_of_packet(Frame& out);
     const ParserStats& stats() const { return stats_; }
+    // Signed frames must be newer than this on every link (MAVLink's rule for
+    // a new stream: not more than a minute older than the local clock), so a
+    // recording of old commands cannot be replayed after a restart.
+    void set_min_timestamp(uint64_t ts) {
+        for (auto& t : last_timestamp_)
+            if (t < ts) t = ts;
+    }
 
   private:
     bool process(Frame& out);

@@ -9,6 +9,20 @@
 
 namespace suelo {
 
+const char* calibration_state_name(CalibrationState s) {
+    switch (s) {
+        case CalibrationState::kNoImu:
+            return "no-imu";
+        case CalibrationState::kCollecting:
+            return "collecting";
+        case CalibrationState::kRefused:
+            return "refused-moving";
+        case CalibrationState::kDone:
+            break;
+    }
+    return "done";
+}
+
 Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall,
                    hal::Camera& camera, hal::ImuSource* imu, PoseSink& sink)
     : params_(params),
@@ -44,6 +58,7 @@ void Pipeline::add_loops(Scheduler& sched) {
     tick.period = 100 * hal::kNsPerMs;  // thesis Sec. 5.1
     tick.fifo_priority = 75;
     sched.add(tick, tick_task_);
+    if (!params_.output_loop) return;
     LoopSpec out;
     out.name = "output";
     out.period = 50 * hal::kNsPerMs;
@@ -147,6 +162,10 @@ void Pipeline::process_frame(const hal::Frame& f) {
     }
     mag_used_.store(ahrs_.mag_used(), std::memory_order_relaxed);
     mag_rejected_.store(ahrs_.mag_rejected(), std::memory_order_relaxed);
+    calibration_.store(gyro_.calibrated()                 ? CalibrationState::kDone
+                       : gyro_.calibration_refusals() > 0 ? CalibrationState::kRefused
+                                                          : CalibrationState::kCollecting,
+                       std::memory_order_relaxed);
     if (gyro_.calibration_refusals() != refusals_seen_) {
         refusals_seen_ = gyro_.calibration_refusals();
         LOG_WARN_RL("imu", "calibration refused, the robot is moving (%s): keep it still",
@@ -267,6 +286,7 @@ PipelineStats Pipeline::stats() const {
     s.pose_dropped = pose_ring_.dropped();
     s.decode_ns = decode_ns_.load();
     s.vo_ns = vo_ns_.load();
+    s.calibration = imu_ ? calibration_.load() : CalibrationState::kNoImu;
     return s;
 }
 

@@ -49,6 +49,9 @@ struct PipelineParams {
     bool tilt_compensation = true;
     double vignetting_exponent = 2.0;  // vo/flat_field.h; 0 = off
     double tilt_time_constant_s = 1.0;
+    // The pipeline's own output loop (20 Hz) feeds the PoseSink; false when
+    // the caller drains the poses itself with flush() (firmware/robot.h).
+    bool output_loop = true;
 };
 
 class PoseSink {
@@ -56,6 +59,14 @@ class PoseSink {
     virtual ~PoseSink() = default;
     virtual void write(const fusion::PoseSample& pose) = 0;
 };
+
+enum class CalibrationState : uint8_t {
+    kNoImu,       // vision only
+    kCollecting,  // gyro bias / accel offset: keep the robot still
+    kRefused,     // it moved during calibration: still trying
+    kDone,
+};
+const char* calibration_state_name(CalibrationState s);
 
 struct PipelineStats {
     uint64_t frames = 0;          // frames that went through VO
@@ -69,6 +80,7 @@ struct PipelineStats {
     uint64_t pose_dropped = 0;
     int64_t decode_ns = 0;  // wall time in the decoder
     int64_t vo_ns = 0;      // wall time in VO + fusion
+    CalibrationState calibration = CalibrationState::kCollecting;
 };
 
 class Pipeline {
@@ -80,7 +92,8 @@ class Pipeline {
     void add_loops(Scheduler& sched);
     // True once the camera reported the end of its stream.
     bool finished() const { return finished_.load(); }
-    // Writes out whatever poses are still in the ring (after the loops stop).
+    // Writes out whatever poses are in the ring: after the loops stop, or
+    // from the caller's loop when output_loop is false (one consumer only).
     void flush();
     PipelineStats stats() const;
     const drivers::MjpegDecoder& decoder() const { return decoder_; }
@@ -150,6 +163,7 @@ class Pipeline {
     // Frame-loop counters (read by others through stats()).
     std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
+    std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};
     char skip_reason_[256] = "";
 };
 

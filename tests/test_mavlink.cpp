@@ -196,6 +196,10 @@ static void test_node_mavlink_decodes_every_field(void**) {
     n = pack(frame, sizeof frame, 6, 1, 191, 331, payload, encode_odometry(o, payload), &key, 9,
              424242);
     bytes.append(reinterpret_cast<char*>(frame), n);
+    const char* text = "status imu=100.0Hz frame=90.1Hz drops=3";
+    n = pack(frame, sizeof frame, 7, 1, 191, 253, payload,
+             encode_statustext(kSeverityWarning, text, std::strlen(text), 77, 2, payload));
+    bytes.append(reinterpret_cast<char*>(frame), n);
     FILE* f = std::fopen(tmp.file("frames.bin").c_str(), "wb");
     std::fwrite(bytes.data(), 1, bytes.size(), f);
     std::fclose(f);
@@ -214,7 +218,7 @@ static void test_node_mavlink_decodes_every_field(void**) {
     assert_int_equal(pclose(p), 0);
     std::printf("# node-mavlink:\n%s", out.c_str());
     using test::contains;
-    assert_true(contains(out, "\"done\":true,\"count\":2,\"crcErrors\":0"));
+    assert_true(contains(out, "\"done\":true,\"count\":3,\"crcErrors\":0"));
     // HEARTBEAT, unsigned.
     assert_true(contains(out, "\"msgid\":0,\"seq\":5,\"sysid\":1,\"compid\":191,\"signed\":false"));
     assert_true(contains(out, "\"type\":10"));
@@ -232,6 +236,11 @@ static void test_node_mavlink_decodes_every_field(void**) {
     assert_true(contains(out, "\"estimatorType\":3"));
     assert_true(contains(out, "\"quality\":87"));
     assert_true(contains(out, "\"frameId\":21"));
+    // STATUSTEXT, one chunk of a longer status.
+    assert_true(contains(out, "\"msgid\":253,\"seq\":7"));
+    assert_true(contains(out,
+                         "\"severity\":4,\"text\":\"status imu=100.0Hz frame=90.1Hz "
+                         "drops=3\",\"id\":77,\"chunkSeq\":2"));
 }
 
 int main() {

@@ -1,0 +1,204 @@
+#include "firmware/robot.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+#include "firmware/log.h"
+
+namespace suelo {
+namespace {
+
+PipelineParams without_output_loop(PipelineParams p) {
+    p.output_loop = false;  // the link loop drains the poses
+    return p;
+}
+
+// snprintf that appends and never overruns.
+struct Appender {
+    char* out;
+    size_t cap;
+    size_t len = 0;
+    template <typename... A>
+    void operator()(const char* fmt, A... a) {
+        if (len + 1 >= cap) return;
+        const int n = std::snprintf(out + len, cap - len, fmt, a...);
+        if (n > 0) len = std::min(cap - 1, len + static_cast<size_t>(n));
+    }
+};
+
+const char* chip_state(const drivers::SensorHealth& h) {
+    return h.healthy() ? "ok" : drivers::sensor_state_name(h.state);
+}
+
+uint64_t chip_faults(const drivers::SensorHealth& h) {
+    return h.bus_errors + h.resets + h.config_mismatches + h.configure_failures +
+           h.identity_failures + h.stuck;
+}
+
+}  // namespace
+
+Robot::Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall,
+             const RobotDevices& dev, PoseSink* extra_sink)
+    : params_(params),
+      clock_(clock),
+      dev_(dev),
+      extra_sink_(extra_sink),
+      pipeline_(without_output_loop(params.pipeline), clock, wall, *dev.camera, dev.imu, sink_),
+      telemetry_(params.telemetry, dev.udp, dev.serial) {
+    if (dev_.udp)
+        commands_.emplace(*dev_.udp, dev_.key, params.telemetry.sysid, params.max_speed_mps,
+                          params.max_turn_rate_rps);
+    for (drivers::SoftPwm* p : dev_.soft_pwms)
+        pwm_tasks_.push_back(std::make_unique<SoftPwmTask>(*p, clock));
+}
+
+void Robot::add_loops(Scheduler& sched) {
+    sched_ = &sched;
+    pipeline_.add_loops(sched);
+    LoopSpec link;
+    link.name = "link";
+    link.period = 20 * hal::kNsPerMs;  // 50 Hz: commands, drive ramps, telemetry
+    link.fifo_priority = params_.link_priority;
+    sched.add(link, link_task_);
+    for (auto& t : pwm_tasks_) {
+        LoopSpec s;
+        s.name = "softpwm";
+        s.kind = LoopKind::kEvent;
+        s.period = 10 * hal::kNsPerMs;
+        s.fifo_priority = std::min(99, params_.imu_priority + 5);
+        sched.add(s, *t);
+    }
+}
+
+void Robot::Sink::write(const fusion::PoseSample& p) {
+    r_.newest_ = p;
+    r_.have_newest_ = true;
+    if (r_.extra_sink_) r_.extra_sink_->write(p);
+}
+
+bool Robot::LinkTask::run(hal::TimeNs now) {
+    Robot& r = r_;
+    if (r.started_ < 0) {
+        r.started_ = now;
+        r.next_status_ = now + hal::kNsPerSec;
+        r.last_status_t_ = now;
+    }
+    drivers::DriveCommand cmd;
+    if (r.commands_ && r.commands_->poll(cmd) && r.dev_.drive) r.dev_.drive->command(cmd, now);
+    if (r.dev_.drive) {
+        const int e = r.dev_.drive->update(now);
+        if (e < 0) LOG_WARN_RL("motors", "motor write failed: %s", std::strerror(-e));
+    }
+    r.pipeline_.flush();  // -> Sink::write
+    if (r.have_newest_ && now >= r.next_pose_) {
+        r.telemetry_.pose(r.newest_);
+        r.have_newest_ = false;
+        r.next_pose_ = now + hal::kNsPerSec / std::max(1, r.params_.telemetry_rate_hz) -
+                       hal::kNsPerMs;  // a little slack so 20 Hz does not beat with 50 Hz
+    }
+    if (now >= r.next_status_) {
+        r.next_status_ += hal::kNsPerSec;
+        if (r.next_status_ <= now) r.next_status_ = now + hal::kNsPerSec;
+        const bool camera_ok = !r.dev_.watchdog || r.dev_.watchdog->health().healthy;
+        r.telemetry_.heartbeat(camera_ok);
+        char line[900];
+        r.format_status(line, sizeof line);
+        r.telemetry_.status(line, camera_ok ? mavlink::kSeverityInfo : mavlink::kSeverityWarning);
+    }
+    r.telemetry_.flush();
+    return true;
+}
+
+bool Robot::SoftPwmTask::run(hal::TimeNs wait) {
+    const hal::TimeNs now = clock.now();
+    const hal::TimeNs next = pwm.step(now);
+    clock.sleep_until(std::min(next, now + wait));
+    return true;
+}
+
+void Robot::stop_motors() {
+    if (dev_.drive) dev_.drive->stop();
+}
+
+void Robot::flush() {
+    pipeline_.flush();
+}
+
+std::string Robot::status_line() const {
+    char line[900];
+    format_status(line, sizeof line);
+    return line;
+}
+
+size_t Robot::format_status(char* out, size_t cap) const {
+    Appender a{out, cap};
+    const hal::TimeNs now = clock_.now();
+    a("t=%.3f", 1e-9 * static_cast<double>(now));
+    // Loop rates over the last status period; jitter p99, overruns, misses
+    // since the start.
+    if (sched_) {
+        const double dt =
+            1e-9 * static_cast<double>(std::max<hal::TimeNs>(1, now - last_status_t_));
+        const auto& loops = sched_->loops();
+        for (size_t i = 0; i < loops.size() && i < 16; ++i) {
+            const LoopSpec& spec = loops[i]->spec();
+            if (std::strcmp(spec.name, "softpwm") == 0) continue;
+            const LoopSummary s = loops[i]->stats().summary();
+            a(" %s=%.1fHz/p99=%lldus/ovr=%llu/miss=%llu", spec.name,
+              static_cast<double>(s.activations - last_activations_[i]) / dt,
+              static_cast<long long>(s.jitter_p99 / 1000),
+              static_cast<unsigned long long>(s.overruns),
+              static_cast<unsigned long long>(s.missed_deadlines));
+            last_activations_[i] = s.activations;
+        }
+        last_status_t_ = now;
+    }
+    const PipelineStats p = pipeline_.stats();
+    a(" frames=%llu skipped=%llu invalid=%llu calib=%s", static_cast<unsigned long long>(p.frames),
+      static_cast<unsigned long long>(p.skipped), static_cast<unsigned long long>(p.invalid_motion),
+      calibration_state_name(p.calibration));
+    if (dev_.watchdog) {
+        const drivers::CameraHealth h = dev_.watchdog->health();
+        a(" cam=%s cam_timeouts=%llu cam_lost=%llu cam_reopens=%llu", h.healthy ? "ok" : "down",
+          static_cast<unsigned long long>(h.timeouts),
+          static_cast<unsigned long long>(h.device_errors),
+          static_cast<unsigned long long>(h.reopens));
+    }
+    if (dev_.v4l2) {
+        const hal::V4l2Stats v = dev_.v4l2->stats();
+        a(" cam_drops=%llu cam_bad=%llu cam_io=%llu", static_cast<unsigned long long>(v.dropped),
+          static_cast<unsigned long long>(v.error_buffers),
+          static_cast<unsigned long long>(v.io_errors));
+    }
+    a(" imu_samples=%llu imu_dropped=%llu", static_cast<unsigned long long>(p.imu_samples),
+      static_cast<unsigned long long>(p.imu_dropped));
+    if (dev_.chips) {
+        const drivers::ChipImuSource::Health h = dev_.chips->health();
+        a(" gyro=%s/%llu accel=%s/%llu mag=%s/%llu", chip_state(h.gyro),
+          static_cast<unsigned long long>(chip_faults(h.gyro)), chip_state(h.accel),
+          static_cast<unsigned long long>(chip_faults(h.accel)), chip_state(h.mag),
+          static_cast<unsigned long long>(chip_faults(h.mag)));
+    }
+    if (commands_) {
+        const CommandStats c = commands_->stats();
+        a(" cmd=%s cmd_ok=%llu cmd_unsigned=%llu cmd_badsig=%llu cmd_replayed=%llu "
+          "cmd_malformed=%llu",
+          commands_->enabled() ? "signed" : "disabled", static_cast<unsigned long long>(c.accepted),
+          static_cast<unsigned long long>(c.unsigned_rejected),
+          static_cast<unsigned long long>(c.bad_signature),
+          static_cast<unsigned long long>(c.replayed),
+          static_cast<unsigned long long>(c.malformed + c.wrong_target));
+    }
+    if (dev_.drive) {
+        const drivers::DriveStatus s = dev_.drive->status();
+        a(" v=%.3f w=%.3f deadman=%llu motor_faults=%llu", s.current.v, s.current.omega,
+          static_cast<unsigned long long>(s.deadman_stops),
+          static_cast<unsigned long long>(s.motor_faults));
+    }
+    const TelemetryStats t = telemetry_.stats();
+    a(" tx_dropped=%llu", static_cast<unsigned long long>(t.udp_dropped + t.serial_dropped));
+    return a.len;
+}
+
+}  // namespace suelo

@@ -1,0 +1,111 @@
+// The whole robot firmware on whatever devices it is given: the odometry
+// pipeline (IMU, frame and integrator loops) plus the link loop (50 Hz):
+//   drive commands in (signed MANUAL_CONTROL) -> differential drive (+deadman)
+//   poses -> telemetry at telemetry_rate_hz, HEARTBEAT and status at 1 Hz
+// and one event loop per software-PWM line. `suelo run` builds the devices
+// with the Linux backends (firmware/run_robot.cpp), `suelo sim` with the
+// simulator's, tests with fakes. Every device but the camera is optional.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drivers/camera_watchdog.h"
+#include "drivers/chip_imu_source.h"
+#include "drivers/differential_drive.h"
+#include "drivers/soft_pwm.h"
+#include "firmware/command_link.h"
+#include "firmware/pipeline.h"
+#include "firmware/ring.h"
+#include "firmware/scheduler.h"
+#include "firmware/telemetry.h"
+#include "hal/linux/v4l2_camera.h"
+
+namespace suelo {
+
+struct RobotDevices {
+    hal::Camera* camera = nullptr;  // required (wrapped in the watchdog when there is one)
+    hal::ImuSource* imu = nullptr;
+    hal::Datagram* udp = nullptr;  // telemetry out, commands in
+    hal::ByteStream* serial = nullptr;
+    drivers::DifferentialDrive* drive = nullptr;
+    const mavlink::SigningKey* key = nullptr;  // null: drive commands disabled
+    std::vector<drivers::SoftPwm*> soft_pwms;
+    // For the status message only.
+    const drivers::CameraWatchdog* watchdog = nullptr;
+    const hal::V4l2Camera* v4l2 = nullptr;
+    const drivers::ChipImuSource* chips = nullptr;
+};
+
+struct RobotParams {
+    PipelineParams pipeline;
+    TelemetryParams telemetry;
+    int telemetry_rate_hz = 20;
+    double max_speed_mps = 0.15;  // full MANUAL_CONTROL deflection
+    double max_turn_rate_rps = 1.57;
+    int imu_priority = 80, frame_priority = 70, integrator_priority = 75, link_priority = 60;
+    int imu_cpu = -1, frame_cpu = -1;
+};
+
+class Robot {
+  public:
+    Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall, const RobotDevices& dev,
+          PoseSink* extra_sink = nullptr);
+
+    // Adds every loop to the scheduler (before it starts).
+    void add_loops(Scheduler& sched);
+    // Motors off now (exit, signal, fatal error). Safe to call repeatedly.
+    void stop_motors();
+    // The status line as sent at 1 Hz ("t=... key=value ...").
+    std::string status_line() const;
+    bool finished() const { return pipeline_.finished(); }
+    Pipeline& pipeline() { return pipeline_; }
+    const Telemetry& telemetry() const { return telemetry_; }
+    const CommandLink* commands() const { return commands_ ? &*commands_ : nullptr; }
+    // Drains the poses left in the pipeline (after the loops stop).
+    void flush();
+
+  private:
+    // Collects poses from the pipeline (same thread as the link loop).
+    struct Sink final : PoseSink {
+        explicit Sink(Robot& r) : r_(r) {}
+        void write(const fusion::PoseSample& p) override;
+        Robot& r_;
+    };
+    struct LinkTask final : LoopTask {
+        explicit LinkTask(Robot& r) : r_(r) {}
+        bool run(hal::TimeNs deadline) override;
+        Robot& r_;
+    };
+    struct SoftPwmTask final : LoopTask {
+        SoftPwmTask(drivers::SoftPwm& p, hal::Clock& c) : pwm(p), clock(c) {}
+        bool run(hal::TimeNs wait) override;
+        drivers::SoftPwm& pwm;
+        hal::Clock& clock;
+    };
+    size_t format_status(char* out, size_t cap) const;
+
+    RobotParams params_;
+    hal::Clock& clock_;
+    RobotDevices dev_;
+    PoseSink* extra_sink_;
+    Sink sink_{*this};
+    Pipeline pipeline_;
+    Telemetry telemetry_;
+    std::optional<CommandLink> commands_;
+    LinkTask link_task_{*this};
+    std::vector<std::unique_ptr<SoftPwmTask>> pwm_tasks_;
+    const Scheduler* sched_ = nullptr;
+    fusion::PoseSample newest_;
+    bool have_newest_ = false;
+    hal::TimeNs next_pose_ = 0, next_status_ = 0;
+    hal::TimeNs started_ = -1;
+    // For rates over the last status period.
+    mutable uint64_t last_activations_[16] = {};
+    mutable hal::TimeNs last_status_t_ = 0;
+};
+
+}  // namespace suelo

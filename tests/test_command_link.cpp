@@ -1,0 +1,258 @@
+// Drive commands from the station: signed MANUAL_CONTROL accepted and
+// mapped to (v, omega); unsigned, wrongly signed, replayed, malformed and
+// misaddressed frames dropped and counted; a long randomized stream (the
+// parser's fuzz test); the signing key file and its permission checks.
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "firmware/command_link.h"
+#include "firmware/signing_key.h"
+#include "hal/fake/loopback_datagram.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using namespace suelo::mavlink;
+
+namespace {
+
+SigningKey key_of(uint8_t seed) {
+    SigningKey k;
+    for (int i = 0; i < 32; ++i)
+        k.secret[i] = static_cast<uint8_t>(seed + 13 * i);
+    return k;
+}
+
+std::vector<uint8_t> manual_control(int16_t x, int16_t r, uint8_t target, const SigningKey* key,
+                                    uint64_t ts, uint32_t msgid = 69) {
+    uint8_t payload[kMaxPayload] = {};
+    // MANUAL_CONTROL wire order: x, y, z, r (int16), buttons (uint16), target.
+    auto put16 = [&](int off, int v) {
+        payload[off] = static_cast<uint8_t>(v);
+        payload[off + 1] = static_cast<uint8_t>(v >> 8);
+    };
+    put16(0, x);
+    put16(6, r);
+    payload[10] = target;
+    size_t len = 11;
+    if (msgid == 0) len = encode_heartbeat(Heartbeat{}, payload);
+    uint8_t frame[kMaxFrame];
+    const size_t n = pack(frame, sizeof frame, 0, 255, 190, msgid, payload, len, key, 1, ts);
+    return std::vector<uint8_t>(frame, frame + n);
+}
+
+struct LinkRig {
+    explicit LinkRig(const SigningKey* k) : link(256), cmd(link.a(), k, 1, 0.2, 2.0) {}
+    void send(const std::vector<uint8_t>& d) { link.b().send(d.data(), d.size()); }
+    hal::LoopbackLink link;
+    CommandLink cmd;
+};
+
+}  // namespace
+
+static void test_signed_manual_control_is_accepted(void**) {
+    const SigningKey key = key_of(1);
+    LinkRig rig(&key);
+    drivers::DriveCommand c;
+    assert_false(rig.cmd.poll(c));  // nothing waiting
+    rig.send(manual_control(500, 250, 1, &key, 1000));
+    assert_true(rig.cmd.poll(c));
+    assert_float_equal(c.v, 0.1, 1e-12);       // half of 0.2 m/s
+    assert_float_equal(c.omega, -0.5, 1e-12);  // r > 0 turns clockwise
+    // Two in one poll: the newest wins.
+    rig.send(manual_control(-1000, 0, 1, &key, 1001));
+    rig.send(manual_control(0, -1000, 1, &key, 1002));
+    assert_true(rig.cmd.poll(c));
+    assert_float_equal(c.v, 0.0, 1e-12);
+    assert_float_equal(c.omega, 2.0, 1e-12);
+    const CommandStats s = rig.cmd.stats();
+    assert_int_equal(s.accepted, 3);
+    assert_int_equal(s.datagrams, 3);
+    assert_int_equal(s.rejected(), 0);
+}
+
+static void test_bad_commands_are_dropped_and_counted(void**) {
+    const SigningKey key = key_of(1), other = key_of(2);
+    LinkRig rig(&key);
+    drivers::DriveCommand c;
+    rig.send(manual_control(500, 0, 1, nullptr, 0));    // unsigned
+    rig.send(manual_control(500, 0, 1, &other, 2000));  // another key
+    const auto good = manual_control(500, 0, 1, &key, 3000);
+    rig.send(good);
+    assert_true(rig.cmd.poll(c));
+    rig.send(good);                                    // replayed as is
+    rig.send(manual_control(500, 0, 1, &key, 2999));   // older timestamp
+    rig.send(manual_control(500, 0, 7, &key, 3001));   // for system 7
+    rig.send(manual_control(0, 0, 1, &key, 3002, 0));  // a signed HEARTBEAT
+    auto flipped = manual_control(500, 0, 1, &key, 3003);
+    flipped[12] ^= 0x10;  // a payload bit: the CRC fails
+    rig.send(flipped);
+    auto cut = manual_control(500, 0, 1, &key, 3004);
+    cut.resize(cut.size() - 5);  // truncated
+    rig.send(cut);
+    const std::vector<uint8_t> junk = {0xfd, 0xff, 0x01, 0, 0, 0, 0, 0, 0, 0, 1, 2, 3};
+    rig.send(junk);
+    c = drivers::DriveCommand{9, 9};
+    assert_false(rig.cmd.poll(c));
+    assert_true(c.v == 9);  // untouched
+    const CommandStats s = rig.cmd.stats();
+    assert_int_equal(s.accepted, 1);
+    assert_int_equal(s.unsigned_rejected, 1);
+    assert_int_equal(s.bad_signature, 1);
+    assert_int_equal(s.replayed, 2);
+    assert_int_equal(s.wrong_target, 1);
+    assert_int_equal(s.ignored, 1);
+    assert_true(s.malformed >= 2);  // flipped and junk; the cut one too once resynced
+    // After a restart, recordings from before the start time are refused.
+    LinkRig fresh(&key);
+    fresh.cmd.set_min_timestamp(3000);
+    fresh.send(good);
+    assert_false(fresh.cmd.poll(c));
+    assert_int_equal(fresh.cmd.stats().replayed, 1);
+}
+
+static void test_without_a_key_nothing_is_accepted(void**) {
+    LinkRig rig(nullptr);
+    const SigningKey zero{};
+    drivers::DriveCommand c;
+    rig.send(manual_control(500, 0, 1, nullptr, 0));
+    rig.send(manual_control(500, 0, 1, &zero, 5));
+    assert_false(rig.cmd.poll(c));
+    assert_false(rig.cmd.enabled());
+    assert_int_equal(rig.cmd.stats().accepted, 0);
+    assert_int_equal(rig.cmd.stats().unsigned_rejected, 2);
+}
+
+// The fuzz test: 30000 datagrams of every kind, mixed at random. Exactly the
+// valid, fresh, signed commands are accepted, each with its own values;
+// nothing crashes (also under ASan/UBSan in make test-san).
+static void test_randomized_stream(void**) {
+    const SigningKey key = key_of(9), other = key_of(10);
+    LinkRig rig(&key);
+    std::mt19937 rng(1234);
+    uint64_t ts = 10000;
+    int expected = 0, accepted = 0;
+    std::vector<std::vector<uint8_t>> sent_ok;
+    for (int i = 0; i < 30000; ++i) {
+        const int kind = static_cast<int>(rng() % 8);
+        const int16_t x = static_cast<int16_t>(static_cast<int>(rng() % 2001) - 1000);
+        std::vector<uint8_t> d;
+        bool valid = false;
+        switch (kind) {
+            case 0:
+            case 1:
+                d = manual_control(x, 0, 1, &key, ++ts);
+                valid = true;
+                sent_ok.push_back(d);
+                break;
+            case 2: {  // flipped bits (at least one really changed)
+                d = manual_control(x, 0, 1, &key, ++ts);
+                const auto original = d;
+                while (d == original)
+                    for (int k = 1 + static_cast<int>(rng() % 3); k > 0; --k)
+                        d[rng() % d.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+                break;
+            }
+            case 3:  // truncated
+                d = manual_control(x, 0, 1, &key, ++ts);
+                d.resize(rng() % d.size());
+                break;
+            case 4:  // random bytes, often starting like a frame
+                d.resize(1 + rng() % 300);
+                for (auto& b : d)
+                    b = static_cast<uint8_t>(rng());
+                if (rng() % 2) d[0] = kStx;
+                break;
+            case 5:  // a replay of an earlier good one
+                if (!sent_ok.empty()) d = sent_ok[rng() % sent_ok.size()];
+                break;
+            case 6:
+                d = manual_control(x, 0, 1, &other, ++ts);
+                break;
+            default:
+                d = manual_control(x, 0, 1, nullptr, 0);
+                break;
+        }
+        if (d.empty()) continue;
+        rig.send(d);
+        drivers::DriveCommand c;
+        const bool got = rig.cmd.poll(c);
+        if (valid) {
+            ++expected;
+            // Garbage before it in the parser's buffer never hides it... the
+            // datagram itself is whole, so it must come out, with its value.
+            assert_true(got);
+            assert_float_equal(c.v, 0.2 * x / 1000.0, 1e-12);
+        }
+        if (got) ++accepted;
+        if (!valid) {
+            if (got) std::printf("# kind %d accepted\n", kind);
+            assert_false(got);  // the signature covers every byte but the marker
+        }
+    }
+    assert_int_equal(accepted, expected);
+    const CommandStats s = rig.cmd.stats();
+    assert_int_equal(s.accepted, static_cast<uint64_t>(expected));
+    assert_true(s.replayed > 1000);
+    assert_true(s.bad_signature > 1000);
+    assert_true(s.unsigned_rejected > 1000);
+    assert_true(s.malformed > 1000);
+    std::printf(
+        "# %d accepted of %llu datagrams; rejected: %llu unsigned, %llu bad signature, "
+        "%llu replayed, %llu malformed\n",
+        expected, static_cast<unsigned long long>(s.datagrams),
+        static_cast<unsigned long long>(s.unsigned_rejected),
+        static_cast<unsigned long long>(s.bad_signature),
+        static_cast<unsigned long long>(s.replayed), static_cast<unsigned long long>(s.malformed));
+}
+
+static void test_signing_key_file(void**) {
+    test::TempDir dir;
+    const std::string path = dir.file("key");
+    std::string error;
+    SigningKey k;
+    assert_int_equal(load_signing_key(path, k, error), -ENOENT);
+    assert_true(test::contains(error, "cannot open the signing key"));
+    assert_int_equal(create_signing_key(path, error), 0);
+    struct stat st {};
+    assert_int_equal(stat(path.c_str(), &st), 0);
+    assert_int_equal(st.st_mode & 07777, 0600);
+    assert_int_equal(create_signing_key(path, error), -EEXIST);  // never overwritten
+    assert_int_equal(load_signing_key(path, k, error), 0);
+    const std::string text = test::read_file(path);
+    char hex[3];
+    std::snprintf(hex, sizeof hex, "%02x", k.secret[31]);
+    assert_true(text.compare(62, 2, hex) == 0);
+    // Readable by others: refused, with the fix in the message.
+    assert_int_equal(chmod(path.c_str(), 0644), 0);
+    assert_int_equal(load_signing_key(path, k, error), -EPERM);
+    assert_true(test::contains(error, "mode 0644"));
+    assert_true(test::contains(error, "chmod 600"));
+    // Malformed contents.
+    const std::string bad = dir.file("bad");
+    test::write_file(bad, "abcd\n");
+    chmod(bad.c_str(), 0600);
+    assert_int_equal(load_signing_key(bad, k, error), -EINVAL);
+    assert_true(test::contains(error, "64 hex digits"));
+    test::write_file(bad, std::string(63, 'a') + "g");
+    assert_int_equal(load_signing_key(bad, k, error), -EINVAL);
+    assert_true(test::contains(error, "not a hex digit at character 64"));
+    assert_int_equal(load_signing_key(dir.path(), k, error), -EINVAL);  // a directory
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_signed_manual_control_is_accepted),
+        cmocka_unit_test(test_bad_commands_are_dropped_and_counted),
+        cmocka_unit_test(test_without_a_key_nothing_is_accepted),
+        cmocka_unit_test(test_randomized_stream),
+        cmocka_unit_test(test_signing_key_file),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

@@ -1,0 +1,193 @@
+// The robot firmware end to end on fakes: a recorded drive as the camera
+// and IMU, an in-memory network to a "station", emulated motor lines.
+// Checks what the station sees (ODOMETRY, HEARTBEAT, STATUSTEXT and the text
+// lines), that a signed command moves the motors and the deadman stops them.
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "firmware/robot.h"
+#include "firmware/telemetry.h"
+#include "hal/fake/fake_outputs.h"
+#include "hal/fake/loopback_datagram.h"
+#include "hal/linux/clock_linux.h"
+#include "hal/replay/euroc_dataset.h"
+#include "hal/replay/replay_devices.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+
+namespace {
+
+struct Station {
+    explicit Station(hal::Datagram& d) : link(d) {}
+    // Reads everything waiting; sorts it by kind.
+    void drain() {
+        uint8_t buf[2048];
+        for (;;) {
+            const ssize_t n = link.receive(buf, sizeof buf, nullptr);
+            if (n <= 0) break;
+            if (buf[0] == mavlink::kStx) {
+                mavlink::Frame f;
+                for (ssize_t i = 0; i < n; ++i) {
+                    if (!parser.push(buf[i], f)) continue;
+                    do {
+                        if (f.msgid == 331) ++odometry;
+                        if (f.msgid == 0) ++heartbeats;
+                        if (f.msgid == 253) {
+                            ++statustexts;
+                            status_text.append(
+                                reinterpret_cast<const char*>(f.payload + 1),
+                                strnlen(reinterpret_cast<const char*>(f.payload + 1), 50));
+                        }
+                        if (f.msgid == 331) {
+                            float x;
+                            std::memcpy(&x, f.payload + 8, 4);
+                            last_x = x;
+                            last_quality = static_cast<int8_t>(f.payload[232]);
+                        }
+                    } while (parser.next(f));
+                }
+            } else {
+                const std::string line(reinterpret_cast<char*>(buf), static_cast<size_t>(n));
+                if (line.rfind("P ", 0) == 0) ++pose_lines;
+                if (line.rfind("S ", 0) == 0) last_status_line = line;
+            }
+        }
+    }
+    void command(int16_t x, uint64_t ts, const mavlink::SigningKey* key) {
+        uint8_t payload[mavlink::kMaxPayload] = {};
+        payload[0] = static_cast<uint8_t>(x);
+        payload[1] = static_cast<uint8_t>(x >> 8);
+        payload[10] = 1;  // target system
+        uint8_t frame[mavlink::kMaxFrame];
+        const size_t n =
+            mavlink::pack(frame, sizeof frame, 0, 255, 190, 69, payload, 11, key, 0, ts);
+        link.send(frame, n);
+    }
+    hal::Datagram& link;
+    mavlink::Parser parser;
+    int odometry = 0, heartbeats = 0, statustexts = 0, pose_lines = 0;
+    float last_x = 0;
+    int last_quality = -1;
+    std::string status_text, last_status_line;
+};
+
+}  // namespace
+
+static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 3.0;
+    d.rest_s = 0.5;
+    d.speed = 0.03;
+    d.yaw_rate = 0.0;
+    test::write_dataset(dir.path(), d);
+    hal::EurocDataset ds;
+    std::string error;
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+
+    RobotParams params;
+    params.pipeline.width = ds.width;
+    params.pipeline.height = ds.height;
+    params.pipeline.vo.camera = ds.camera;
+    params.pipeline.vo.selector.min_eigen = 50.0;
+    params.pipeline.calibration_samples = 20;
+    params.telemetry.udp_format = StreamFormat::kBoth;
+    params.telemetry_rate_hz = 20;
+
+    hal::LinuxClock wall;
+    hal::ReplayClock clock(0);
+    hal::ReplayCamera camera(ds, clock);
+    hal::ReplayImu imu(ds, clock);
+    hal::LoopbackLink net(512);
+    hal::FakeGpioOutput in1, in2, in3, in4;
+    hal::FakePwm ena, enb;
+    drivers::L298nMotor left(in1, in2, ena, false), right(in3, in4, enb, false);
+    assert_int_equal(left.init(1000000), 0);
+    assert_int_equal(right.init(1000000), 0);
+    drivers::DriveParams dp;
+    dp.accel_mps2 = 10.0;
+    drivers::DifferentialDrive drive(left, right, dp);
+    mavlink::SigningKey key;
+    for (int i = 0; i < 32; ++i)
+        key.secret[i] = static_cast<uint8_t>(i * 5);
+
+    RobotDevices dev;
+    dev.camera = &camera;
+    dev.imu = &imu;
+    dev.udp = &net.a();
+    dev.drive = &drive;
+    dev.key = &key;
+    Robot robot(params, clock, wall, dev);
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    camera.start();
+    Station station(net.b());
+
+    sched.run_until(2 * hal::kNsPerSec + 50 * hal::kNsPerMs);
+    station.drain();
+    // 20 Hz for about 1.5 s of frames (the first frame is at ~0.0 s), 1 Hz heartbeats.
+    assert_in_range(station.odometry, 30, 41);
+    assert_int_equal(station.pose_lines, station.odometry);
+    assert_int_equal(station.heartbeats, 2);
+    assert_true(station.statustexts >= 2 * 5);  // each status is several 50-char chunks
+    assert_true(test::contains(station.last_status_line, "calib=done"));
+    assert_true(test::contains(station.last_status_line, "imu=100.0Hz"));
+    assert_true(test::contains(station.last_status_line, "link=50.0Hz"));
+    assert_true(test::contains(station.last_status_line, "cmd=signed"));
+    assert_true(test::contains(station.status_text, "frames="));
+    // Truth at 2 s: 1.5 s at 3 cm/s = 4.5 cm.
+    assert_float_equal(station.last_x, 0.045, 0.003);
+    std::printf("# status: %s", station.last_status_line.c_str());
+    assert_in_range(station.last_quality, 5, 100);  // share of max_patches that agreed
+
+    // Motors: still stopped. An unsigned command is dropped.
+    assert_true(left.duty() == 0.0);
+    station.command(1000, 0, nullptr);
+    sched.run_until(clock.now() + 40 * hal::kNsPerMs);
+    assert_true(left.duty() == 0.0);
+    // A signed one drives both wheels forward at full command (0.15 m/s of
+    // 0.30 m/s wheels: 50 % duty).
+    station.command(1000, 1000, &key);
+    sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+    assert_float_equal(left.duty(), 0.5, 1e-9);
+    assert_float_equal(right.duty(), 0.5, 1e-9);
+    assert_true(in1.high() && in3.high());
+    // Then the station goes quiet: the deadman stops them within 300 ms + one cycle.
+    sched.run_until(clock.now() + 150 * hal::kNsPerMs);
+    assert_true(left.duty() > 0.0);
+    sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+    assert_true(left.duty() == 0.0);
+    assert_true(right.duty() == 0.0);
+    assert_int_equal(ena.duty_ns(), 0);
+    const std::string status = robot.status_line();
+    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1"));
+    assert_true(test::contains(status, "deadman=1"));
+    robot.stop_motors();
+}
+
+static void test_pose_line_format(void**) {
+    fusion::PoseSample p;
+    p.t = 12345678901;
+    p.x = 0.1234567;
+    p.y = -0.5;
+    p.yaw = M_PI / 2;
+    p.qw = std::cos(M_PI / 4);
+    p.qz = std::sin(M_PI / 4);
+    char line[160];
+    const size_t n = format_pose_line(p, 87, line, sizeof line);
+    assert_string_equal(line, "P 12.345679 0.123457 -0.500000 0.000000 0.000 0.000 90.000 87\n");
+    assert_int_equal(n, std::strlen(line));
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_robot_streams_poses_and_obeys_signed_commands),
+        cmocka_unit_test(test_pose_line_format),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
