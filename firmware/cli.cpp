@@ -14,6 +14,8 @@
 #include "firmware/error_surface.h"
 #include "firmware/log.h"
 #include "firmware/replay_runner.h"
+#include "firmware/run_robot.h"
+#include "firmware/signing_key.h"
 #include "fusion/mag_calibration.h"
 #include "hal/replay/euroc_dataset.h"
 
@@ -68,6 +70,7 @@ struct CommonOptions {
     const char* frame = nullptr;
     const char* patch = nullptr;
     const char* out = nullptr;
+    const char* duration = nullptr;
     std::vector<const char*> positional;
 };
 
@@ -85,6 +88,7 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
         {"frame", required_argument, nullptr, 'F'},
         {"patch", required_argument, nullptr, 'X'},
         {"out", required_argument, nullptr, 'o'},
+        {"duration", required_argument, nullptr, 'D'},
         {nullptr, 0, nullptr, 0},
     };
     optind = 1;
@@ -117,6 +121,9 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
                 break;
             case 't':
                 o.trajectory = optarg;
+                break;
+            case 'D':
+                o.duration = optarg;
                 break;
             case 'R':
                 o.route = optarg;
@@ -164,12 +171,38 @@ int not_in_this_build(const Command& c, const char* what) {
 
 int cmd_run(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "c", o);
+    const int r = parse_options(argc, argv, c, "ctD", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    RunOptions ro;
+    ro.trajectory = o.trajectory;
+    if (o.duration) {
+        char* end = nullptr;
+        ro.duration_s = std::strtod(o.duration, &end);
+        if (*o.duration == '\0' || *end != '\0' || !(ro.duration_s > 0))
+            return usage_error(c, "--duration '%s' is not a positive number of seconds",
+                               o.duration);
+    }
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
-    return not_in_this_build(c, "the robot pipeline (camera, IMU, motors, telemetry)");
+    return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
+}
+
+int cmd_keygen(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one KEY_FILE to create");
+    std::string error;
+    if (create_signing_key(o.positional[0], error) < 0) {
+        std::fprintf(stderr, "suelo keygen: %s\n", error.c_str());
+        return kExitFailure;
+    }
+    std::printf(
+        "wrote a new MAVLink signing key to %s (mode 0600)\n"
+        "copy it to the robot and the station; set telemetry.signing_key_file to it\n",
+        o.positional[0]);
+    return kExitOk;
 }
 
 int cmd_replay(int argc, char** argv, const Command& c) {
@@ -293,8 +326,12 @@ int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
 }
 
 const Command kCommands[] = {
-    {"run", "Runs the firmware on the robot with the Linux device backends.", "[--config FILE]",
-     cmd_run},
+    {"run",
+     "Runs the firmware on the robot with the Linux device backends (camera, IMU, motors, "
+     "telemetry, drive commands) until SIGINT/SIGTERM.",
+     "[--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_run},
+    {"keygen", "Creates a MAVLink 2 signing key file (mode 0600) for drive commands.", "KEY_FILE",
+     cmd_keygen},
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
      "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg]",
      cmd_replay},

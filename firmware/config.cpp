@@ -1,5 +1,7 @@
 #include "firmware/config.h"
 
+#include "hal/datagram.h"
+
 #include <ini.h>
 
 #include <cerrno>
@@ -85,6 +87,18 @@ const std::vector<ConfigKey> kKeys = {
      nullptr, "", "Vignetting correction: gain (1 + r^2)^k, r the normalized radius (0: off).",
      "natural cos^4 falloff: k = 2"},
 
+    {"camera", "auto_exposure", KeyType::kBool, FIELD(camera.auto_exposure), 0, 0, nullptr, "",
+     "Let the camera choose its exposure (off: the robot's LED lights the floor evenly).", "suelo"},
+    {"camera", "exposure_us", KeyType::kInt, FIELD(camera.exposure_us), 10, 1000000, nullptr, "us",
+     "Manual exposure time (V4L2 exposure_absolute, 100 us steps).",
+     "suelo: short enough for no blur at 0.15 m/s"},
+    {"camera", "gain", KeyType::kInt, FIELD(camera.gain), -1, 1000, nullptr, "",
+     "Sensor gain (V4L2 gain control; -1: leave as the device has it).", "suelo"},
+    {"camera", "buffers", KeyType::kInt, FIELD(camera.buffers), 4, 16, nullptr, "",
+     "mmap capture buffers requested (the driver must grant at least 4).", "suelo"},
+    {"camera", "watchdog_ms", KeyType::kInt, FIELD(camera.watchdog_ms), 50, 10000, nullptr, "ms",
+     "No frame for this long: the camera is closed and reopened with back-off.", "suelo"},
+
     {"vo", "motion_model", KeyType::kChoice, FIELD(vo.motion_model), 0, 0, "se2|mean", "",
      "se2: robust rotation+translation fit; mean: the thesis's mean of patch shifts.",
      "thesis Eq. 5.20 (mean)"},
@@ -161,8 +175,64 @@ const std::vector<ConfigKey> kKeys = {
      100.0, nullptr, "s", "Roll/pitch complementary filter: gyro below, accelerometer beyond.",
      "thesis Eq. 5.44 as a time constant"},
 
+    {"motors", "enabled", KeyType::kBool, FIELD(motors.enabled), 0, 0, nullptr, "",
+     "Drive the L298N (off: the firmware never touches the motor lines).", "suelo"},
+    {"motors", "gpio_chip", KeyType::kString, FIELD(motors.gpio_chip), 0, 0, nullptr, "name|path",
+     "GPIO chip of the direction lines (libgpiod).", "suelo"},
+    {"motors", "in1_line", KeyType::kInt, FIELD(motors.in1_line), -1, 1023, nullptr, "",
+     "Line offset wired to L298N IN1 (left motor, forward when high).", "suelo"},
+    {"motors", "in2_line", KeyType::kInt, FIELD(motors.in2_line), -1, 1023, nullptr, "",
+     "Line offset wired to IN2 (left motor, backward when high).", "suelo"},
+    {"motors", "in3_line", KeyType::kInt, FIELD(motors.in3_line), -1, 1023, nullptr, "",
+     "Line offset wired to IN3 (right motor, forward when high).", "suelo"},
+    {"motors", "in4_line", KeyType::kInt, FIELD(motors.in4_line), -1, 1023, nullptr, "",
+     "Line offset wired to IN4 (right motor, backward when high).", "suelo"},
+    {"motors", "pwm", KeyType::kChoice, FIELD(motors.pwm), 0, 0, "sysfs|software", "",
+     "ENA/ENB speed: Linux PWM channels, or software PWM on two GPIO lines.", "suelo"},
+    {"motors", "pwm_chip", KeyType::kInt, FIELD(motors.pwm_chip), 0, 63, nullptr, "",
+     "sysfs: /sys/class/pwm/pwmchipN.", "suelo"},
+    {"motors", "ena_channel", KeyType::kInt, FIELD(motors.ena_channel), 0, 63, nullptr, "",
+     "sysfs: PWM channel on ENA (left motor).", "suelo"},
+    {"motors", "enb_channel", KeyType::kInt, FIELD(motors.enb_channel), 0, 63, nullptr, "",
+     "sysfs: PWM channel on ENB (right motor).", "suelo"},
+    {"motors", "ena_line", KeyType::kInt, FIELD(motors.ena_line), -1, 1023, nullptr, "",
+     "software: GPIO line offset on ENA.", "suelo"},
+    {"motors", "enb_line", KeyType::kInt, FIELD(motors.enb_line), -1, 1023, nullptr, "",
+     "software: GPIO line offset on ENB.", "suelo"},
+    {"motors", "pwm_frequency_hz", KeyType::kInt, FIELD(motors.pwm_frequency_hz), 10, 100000,
+     nullptr, "Hz", "PWM frequency (software PWM: keep it at a few hundred Hz).",
+     "L298N: up to 40 kHz"},
+    {"motors", "invert_left", KeyType::kBool, FIELD(motors.invert_left), 0, 0, nullptr, "",
+     "The left motor is wired the other way round.", "suelo"},
+    {"motors", "invert_right", KeyType::kBool, FIELD(motors.invert_right), 0, 0, nullptr, "",
+     "The right motor is wired the other way round.", "suelo"},
+    {"motors", "wheel_base_m", KeyType::kDouble, FIELD(motors.wheel_base_m), 0.01, 2.0, nullptr,
+     "m", "Distance between the wheels.", "suelo"},
+    {"motors", "max_wheel_speed_mps", KeyType::kDouble, FIELD(motors.max_wheel_speed_mps), 0.01,
+     10.0, nullptr, "m/s", "Wheel speed at 100 % duty.", "suelo"},
+    {"motors", "max_speed_mps", KeyType::kDouble, FIELD(motors.max_speed_mps), 0.0, 10.0, nullptr,
+     "m/s", "Forward speed limit (full MANUAL_CONTROL x).", "suelo"},
+    {"motors", "max_turn_rate_dps", KeyType::kDouble, FIELD(motors.max_turn_rate_dps), 0.0, 1000.0,
+     nullptr, "deg/s", "Turn rate limit (full MANUAL_CONTROL r).", "suelo"},
+    {"motors", "accel_mps2", KeyType::kDouble, FIELD(motors.accel_mps2), 0.01, 100.0, nullptr,
+     "m/s^2", "Ramp of the forward speed.", "suelo"},
+    {"motors", "angular_accel_dps2", KeyType::kDouble, FIELD(motors.angular_accel_dps2), 1.0,
+     100000.0, nullptr, "deg/s^2", "Ramp of the turn rate.", "suelo"},
+    {"motors", "motion_fraction", KeyType::kDouble, FIELD(motors.motion_fraction), 0.0, 1.0,
+     nullptr, "", "The four fixed motions run at this fraction of the limits.",
+     "thesis Sec. 4: forward, back, turn cw/ccw"},
+    {"motors", "min_duty", KeyType::kDouble, FIELD(motors.min_duty), 0.0, 0.9, nullptr, "",
+     "Duty below which the motors stall (commands jump over it).", "suelo"},
+    {"motors", "deadman_ms", KeyType::kInt, FIELD(motors.deadman_ms), 50, 5000, nullptr, "ms",
+     "No valid drive command for this long: the motors stop.", "suelo"},
+
     {"telemetry", "udp_peer", KeyType::kString, FIELD(telemetry.udp_peer), 0, 0, nullptr,
      "ipv4:port", "Where the pose stream is sent (empty: no UDP).", "MAVLink GCS port 14550"},
+    {"telemetry", "udp_format", KeyType::kChoice, FIELD(telemetry.udp_format), 0, 0,
+     "both|mavlink|text", "", "UDP stream: MAVLink 2, text lines, or both (separate datagrams).",
+     "suelo"},
+    {"telemetry", "udp_bind", KeyType::kString, FIELD(telemetry.udp_bind), 0, 0, nullptr,
+     "ipv4:port", "Local address of the UDP socket: drive commands arrive here.", "suelo"},
     {"telemetry", "serial_port", KeyType::kString, FIELD(telemetry.serial_port), 0, 0, nullptr,
      "path", "Serial port for the pose stream (empty: no serial).", "suelo"},
     {"telemetry", "serial_baud", KeyType::kInt, FIELD(telemetry.serial_baud), 9600, 921600, nullptr,
@@ -170,6 +240,15 @@ const std::vector<ConfigKey> kKeys = {
      "Serial speed, 8N1 (9600, 19200, 38400, 57600, 115200, 230400, 460800, "
      "921600).",
      "suelo"},
+    {"telemetry", "serial_format", KeyType::kChoice, FIELD(telemetry.serial_format), 0, 0,
+     "text|mavlink|both", "", "Serial stream: text lines, MAVLink 2, or both.", "suelo"},
+    {"telemetry", "signing_key_file", KeyType::kString, FIELD(telemetry.signing_key_file), 0, 0,
+     nullptr, "path",
+     "MAVLink 2 signing key (64 hex digits, mode 0600; `suelo keygen`). Empty: drive commands "
+     "are refused.",
+     "MAVLink 2 message signing"},
+    {"telemetry", "system_id", KeyType::kInt, FIELD(telemetry.system_id), 1, 255, nullptr, "",
+     "MAVLink system id of the robot (MANUAL_CONTROL must target it).", "MAVLink: 1"},
 };
 
 #undef FIELD
@@ -402,6 +481,31 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
         if (colon == std::string::npos || colon == 0 || colon + 1 == p.size())
             errors.push_back(ConfigError{"config", 0, "telemetry.udp_peer",
                                          "expected ipv4:port, got '" + p + "'"});
+    }
+    if (!cfg.telemetry.udp_bind.empty()) {
+        hal::Endpoint e;
+        const std::string& b = cfg.telemetry.udp_bind;
+        if (b.rfind("0.0.0.0", 0) != 0 && hal::parse_endpoint(b.c_str(), 0, e) != 0)
+            errors.push_back(ConfigError{"config", 0, "telemetry.udp_bind",
+                                         "expected ipv4:port, got '" + b + "'"});
+    }
+    if (cfg.motors.enabled) {
+        const int lines[] = {cfg.motors.in1_line, cfg.motors.in2_line, cfg.motors.in3_line,
+                             cfg.motors.in4_line};
+        const char* names[] = {"motors.in1_line", "motors.in2_line", "motors.in3_line",
+                               "motors.in4_line"};
+        for (int i = 0; i < 4; ++i)
+            if (lines[i] < 0)
+                errors.push_back(
+                    ConfigError{"config", 0, names[i], "must be set when motors.enabled is true"});
+        if (cfg.motors.pwm == "software") {
+            if (cfg.motors.ena_line < 0 || cfg.motors.enb_line < 0)
+                errors.push_back(ConfigError{"config", 0, "motors.ena_line",
+                                             "motors.pwm = software needs ena_line and enb_line"});
+        } else if (cfg.motors.ena_channel == cfg.motors.enb_channel) {
+            errors.push_back(ConfigError{"config", 0, "motors.enb_channel",
+                                         "ENA and ENB cannot share one PWM channel"});
+        }
     }
     static const int kBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
     bool baud_ok = false;

@@ -38,6 +38,11 @@ struct Config {
         double mount_yaw_deg = 0.0;
         double offset_x_m = 0.0, offset_y_m = 0.0;
         double vignetting_exponent = 2.0;
+        bool auto_exposure = false;
+        int exposure_us = 2000;
+        int gain = -1;
+        int buffers = 6;
+        int watchdog_ms = 500;
     } camera;
     struct Vo {
         std::string motion_model = "se2";
@@ -69,10 +74,34 @@ struct Config {
         bool tilt_compensation = true;
         double tilt_time_constant_s = 1.0;
     } fusion;
+    struct Motors {
+        bool enabled = false;
+        std::string gpio_chip = "gpiochip0";
+        int in1_line = -1, in2_line = -1, in3_line = -1, in4_line = -1;
+        std::string pwm = "sysfs";
+        int pwm_chip = 0, ena_channel = 0, enb_channel = 1;
+        int ena_line = -1, enb_line = -1;
+        int pwm_frequency_hz = 1000;
+        bool invert_left = false, invert_right = false;
+        double wheel_base_m = 0.12;
+        double max_wheel_speed_mps = 0.30;
+        double max_speed_mps = 0.15;
+        double max_turn_rate_dps = 90.0;
+        double accel_mps2 = 0.5;
+        double angular_accel_dps2 = 360.0;
+        double motion_fraction = 0.5;
+        double min_duty = 0.0;
+        int deadman_ms = 300;
+    } motors;
     struct Telemetry {
         std::string udp_peer = "127.0.0.1:14550";
+        std::string udp_format = "both";
+        std::string udp_bind = "0.0.0.0:14555";
         std::string serial_port = "";
         int serial_baud = 115200;
+        std::string serial_format = "text";
+        std::string signing_key_file = "";
+        int system_id = 1;
     } telemetry;
 };
 

@@ -1,5 +1,7 @@
 #include "firmware/replay_runner.h"
 
+#include "firmware/pipeline_config.h"
+
 #include <cerrno>
 #include <cstring>
 
@@ -28,45 +30,6 @@ class TumWriter final : public PoseSink {
     std::vector<XY>* keep_;
 };
 
-PipelineParams params_from(const Config& cfg, const hal::EurocDataset& ds, bool vision_only) {
-    PipelineParams p;
-    p.width = ds.width;
-    p.height = ds.height;
-    p.vo.camera = ds.camera;
-    p.vo.selector.patch = cfg.vo.patch_size;
-    p.vo.selector.area = cfg.vo.search_area;
-    p.vo.selector.sobel_threshold = cfg.vo.sobel_threshold;
-    p.vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
-    p.vo.selector.min_eigen = cfg.vo.min_eigen;
-    p.vo.selector.max_patches = cfg.vo.max_patches;
-    p.vo.forward_backward = cfg.vo.forward_backward;
-    p.vo.tracker.patch = cfg.vo.patch_size;
-    // The search area's slack, (n - m) / 2 at full resolution, searched at half.
-    p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
-    p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
-    p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
-    p.vignetting_exponent = cfg.camera.vignetting_exponent;
-    p.tilt_compensation = cfg.fusion.tilt_compensation;
-    p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
-    p.calibration_samples = cfg.imu.calibration_samples;
-    p.use_imu = !vision_only && !ds.imu.empty();
-    p.heading = !p.use_imu                    ? HeadingSource::kVision
-                : cfg.fusion.mode == "thesis" ? HeadingSource::kThesis
-                : cfg.fusion.mode == "gyro"   ? HeadingSource::kGyro
-                : cfg.fusion.mode == "vision" ? HeadingSource::kVision
-                                              : HeadingSource::kFused;
-    p.heading_fusion.vision_weight = cfg.fusion.vision_weight;
-    p.thesis.pb1 = cfg.fusion.lowpass_accel_alpha;
-    p.thesis.pb2 = cfg.fusion.lowpass_mag_alpha;
-    p.thesis.pb3 = cfg.fusion.lowpass_gyro_alpha;
-    p.thesis.fc = cfg.fusion.complementary_alpha;
-    p.thesis.mag_offset[0] = cfg.imu.mag_offset_x;
-    p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
-    p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
-    p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
-    return p;
-}
-
 }  // namespace
 
 int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
@@ -90,7 +53,8 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     }
     std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
 
-    const PipelineParams params = params_from(cfg, ds, opt.vision_only);
+    const PipelineParams params =
+        pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
     hal::LinuxClock wall;
     hal::TimeNs start = ds.frames.front().t;
     if (!ds.imu.empty() && ds.imu.front().t < start) start = ds.imu.front().t;

@@ -103,7 +103,7 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         const bool camera_ok = !r.dev_.watchdog || r.dev_.watchdog->health().healthy;
         r.telemetry_.heartbeat(camera_ok);
         char line[900];
-        r.format_status(line, sizeof line);
+        r.format_status(line, sizeof line, true);
         r.telemetry_.status(line, camera_ok ? mavlink::kSeverityInfo : mavlink::kSeverityWarning);
     }
     r.telemetry_.flush();
@@ -127,11 +127,11 @@ void Robot::flush() {
 
 std::string Robot::status_line() const {
     char line[900];
-    format_status(line, sizeof line);
+    format_status(line, sizeof line, false);
     return line;
 }
 
-size_t Robot::format_status(char* out, size_t cap) const {
+size_t Robot::format_status(char* out, size_t cap, bool live) const {
     Appender a{out, cap};
     const hal::TimeNs now = clock_.now();
     a("t=%.3f", 1e-9 * static_cast<double>(now));
@@ -146,13 +146,13 @@ size_t Robot::format_status(char* out, size_t cap) const {
             if (std::strcmp(spec.name, "softpwm") == 0) continue;
             const LoopSummary s = loops[i]->stats().summary();
             a(" %s=%.1fHz/p99=%lldus/ovr=%llu/miss=%llu", spec.name,
-              static_cast<double>(s.activations - last_activations_[i]) / dt,
+              static_cast<double>(s.activations - (live ? last_activations_[i] : 0)) / dt,
               static_cast<long long>(s.jitter_p99 / 1000),
               static_cast<unsigned long long>(s.overruns),
               static_cast<unsigned long long>(s.missed_deadlines));
-            last_activations_[i] = s.activations;
+            if (live) last_activations_[i] = s.activations;
         }
-        last_status_t_ = now;
+        if (live) last_status_t_ = now;
     }
     const PipelineStats p = pipeline_.stats();
     a(" frames=%llu skipped=%llu invalid=%llu calib=%s", static_cast<unsigned long long>(p.frames),

@@ -7,6 +7,7 @@
 // simulator's, tests with fakes. Every device but the camera is optional.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -59,12 +60,13 @@ class Robot {
     void add_loops(Scheduler& sched);
     // Motors off now (exit, signal, fatal error). Safe to call repeatedly.
     void stop_motors();
-    // The status line as sent at 1 Hz ("t=... key=value ...").
+    // The status line as sent at 1 Hz ("t=... key=value ..."), from any
+    // thread; loop rates here are averages since the start.
     std::string status_line() const;
     bool finished() const { return pipeline_.finished(); }
     Pipeline& pipeline() { return pipeline_; }
     const Telemetry& telemetry() const { return telemetry_; }
-    const CommandLink* commands() const { return commands_ ? &*commands_ : nullptr; }
+    CommandLink* commands() { return commands_ ? &*commands_ : nullptr; }
     // Drains the poses left in the pipeline (after the loops stop).
     void flush();
 
@@ -86,7 +88,8 @@ class Robot {
         drivers::SoftPwm& pwm;
         hal::Clock& clock;
     };
-    size_t format_status(char* out, size_t cap) const;
+    // live: called by the link loop, loop rates over the last period.
+    size_t format_status(char* out, size_t cap, bool live) const;
 
     RobotParams params_;
     hal::Clock& clock_;
@@ -102,8 +105,8 @@ class Robot {
     fusion::PoseSample newest_;
     bool have_newest_ = false;
     hal::TimeNs next_pose_ = 0, next_status_ = 0;
-    hal::TimeNs started_ = -1;
-    // For rates over the last status period.
+    std::atomic<hal::TimeNs> started_{-1};
+    // For rates over the last status period (link loop only).
     mutable uint64_t last_activations_[16] = {};
     mutable hal::TimeNs last_status_t_ = 0;
 };

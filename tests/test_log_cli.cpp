@@ -1,4 +1,5 @@
 // Logging (levels, rate limiting) and the command line of the suelo binary.
+#include <sys/stat.h>
 #include <string>
 #include <vector>
 
@@ -121,12 +122,49 @@ static void test_cli_config_print_and_errors(void**) {
     assert_true(contains(r.output, "/nonexistent.conf: cannot open"));
 }
 
+static void test_cli_run_names_the_config_key_of_each_failure(void**) {
+    // No I2C bus on this machine: the message names the key and the path.
+    auto r = run_suelo("run --duration 1");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "imu.i2c_bus: /dev/i2c-1: No such file or directory"));
+    test::TempDir dir;
+    dir.write("bus.conf", "[imu]\ni2c_bus = /dev/i2c-9\n");
+    r = run_suelo("run --config " + dir.file("bus.conf"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "/dev/i2c-9"));
+    // A key file others can read is refused before any device is touched.
+    r = run_suelo("keygen " + dir.file("key"));
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "mode 0600"));
+    r = run_suelo("keygen " + dir.file("key"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "not overwriting"));
+    assert_int_equal(chmod(dir.file("key").c_str(), 0640), 0);
+    dir.write("key.conf", "[telemetry]\nsigning_key_file = " + dir.file("key") + "\n");
+    r = run_suelo("run --config " + dir.file("key.conf"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "telemetry.signing_key_file"));
+    assert_true(contains(r.output, "chmod 600"));
+    // Motors on but not wired in the config: every missing line is named.
+    dir.write("motors.conf", "[motors]\nenabled = true\nin1_line = 3\npwm = software\n");
+    r = run_suelo("run --config " + dir.file("motors.conf"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "motors.in2_line: must be set when motors.enabled is true"));
+    assert_true(contains(r.output, "motors.in4_line"));
+    assert_false(contains(r.output, "motors.in1_line"));
+    assert_true(contains(r.output, "needs ena_line and enb_line"));
+    r = run_suelo("run --duration -3");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "not a positive number"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_levels_filter, setup, teardown),
         cmocka_unit_test_setup_teardown(test_repeated_errors_are_rate_limited, setup, teardown),
         cmocka_unit_test(test_cli_help_and_usage_errors),
         cmocka_unit_test(test_cli_config_print_and_errors),
+        cmocka_unit_test(test_cli_run_names_the_config_key_of_each_failure),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -1,0 +1,45 @@
+#include "firmware/pipeline_config.h"
+
+namespace suelo {
+
+PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& camera, int width,
+                               int height, bool use_imu) {
+    PipelineParams p;
+    p.width = width;
+    p.height = height;
+    p.vo.camera = camera;
+    p.vo.selector.patch = cfg.vo.patch_size;
+    p.vo.selector.area = cfg.vo.search_area;
+    p.vo.selector.sobel_threshold = cfg.vo.sobel_threshold;
+    p.vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
+    p.vo.selector.min_eigen = cfg.vo.min_eigen;
+    p.vo.selector.max_patches = cfg.vo.max_patches;
+    p.vo.forward_backward = cfg.vo.forward_backward;
+    p.vo.tracker.patch = cfg.vo.patch_size;
+    // The search area's slack, (n - m) / 2 at full resolution, searched at half.
+    p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
+    p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
+    p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
+    p.vignetting_exponent = cfg.camera.vignetting_exponent;
+    p.tilt_compensation = cfg.fusion.tilt_compensation;
+    p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
+    p.calibration_samples = cfg.imu.calibration_samples;
+    p.use_imu = use_imu;
+    p.heading = !p.use_imu                    ? HeadingSource::kVision
+                : cfg.fusion.mode == "thesis" ? HeadingSource::kThesis
+                : cfg.fusion.mode == "gyro"   ? HeadingSource::kGyro
+                : cfg.fusion.mode == "vision" ? HeadingSource::kVision
+                                              : HeadingSource::kFused;
+    p.heading_fusion.vision_weight = cfg.fusion.vision_weight;
+    p.thesis.pb1 = cfg.fusion.lowpass_accel_alpha;
+    p.thesis.pb2 = cfg.fusion.lowpass_mag_alpha;
+    p.thesis.pb3 = cfg.fusion.lowpass_gyro_alpha;
+    p.thesis.fc = cfg.fusion.complementary_alpha;
+    p.thesis.mag_offset[0] = cfg.imu.mag_offset_x;
+    p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
+    p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
+    p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
+    return p;
+}
+
+}  // namespace suelo

@@ -1,0 +1,305 @@
+#include "firmware/run_robot.h"
+
+#include <signal.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "drivers/camera_watchdog.h"
+#include "drivers/chip_imu_source.h"
+#include "drivers/differential_drive.h"
+#include "drivers/imu_chips.h"
+#include "drivers/l298n.h"
+#include "drivers/soft_pwm.h"
+#include "firmware/camera_config.h"
+#include "firmware/log.h"
+#include "firmware/pipeline_config.h"
+#include "firmware/robot.h"
+#include "firmware/signing_key.h"
+#include "hal/linux/clock_linux.h"
+#include "hal/linux/gpio_gpiod.h"
+#include "hal/linux/i2c_linux.h"
+#include "hal/linux/pwm_sysfs.h"
+#include "hal/linux/serial_termios.h"
+#include "hal/linux/udp_socket.h"
+#include "hal/linux/v4l2_camera.h"
+
+namespace suelo {
+namespace {
+
+constexpr int kFailure = 1;
+
+// Writes every pose as a TUM line.
+class TumFile final : public PoseSink {
+  public:
+    explicit TumFile(FILE* f) : f_(f) {}
+    void write(const fusion::PoseSample& p) override {
+        std::fprintf(f_, "%.9f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t), p.x, p.y,
+                     p.z, p.qx, p.qy, p.qz, p.qw);
+    }
+
+  private:
+    FILE* f_;
+};
+
+// The motor hardware: four direction lines and two enables.
+struct MotorHardware {
+    hal::GpiodOutput in[4];
+    hal::GpiodOutput en_line[2];  // software PWM
+    std::unique_ptr<hal::SysfsPwm> sysfs[2];
+    std::unique_ptr<drivers::SoftPwm> soft[2];
+    std::unique_ptr<drivers::L298nMotor> left, right;
+    std::unique_ptr<drivers::DifferentialDrive> drive;
+};
+
+int open_motors(const Config& cfg, hal::Sys& sys, hal::Clock& clock, MotorHardware& m) {
+    const auto& c = cfg.motors;
+    const int lines[4] = {c.in1_line, c.in2_line, c.in3_line, c.in4_line};
+    for (int i = 0; i < 4; ++i) {
+        const int r = m.in[i].open(c.gpio_chip, static_cast<unsigned>(lines[i]), false, "suelo");
+        if (r < 0) {
+            std::fprintf(stderr, "suelo run: motors.in%d_line: %s line %d: %s\n", i + 1,
+                         c.gpio_chip.c_str(), lines[i], std::strerror(-r));
+            return r;
+        }
+    }
+    hal::Pwm* en[2];
+    if (c.pwm == "software") {
+        const int en_lines[2] = {c.ena_line, c.enb_line};
+        for (int i = 0; i < 2; ++i) {
+            const int r =
+                m.en_line[i].open(c.gpio_chip, static_cast<unsigned>(en_lines[i]), false, "suelo");
+            if (r < 0) {
+                std::fprintf(stderr, "suelo run: motors.en%c_line: %s line %d: %s\n", "ab"[i],
+                             c.gpio_chip.c_str(), en_lines[i], std::strerror(-r));
+                return r;
+            }
+            m.soft[i] = std::make_unique<drivers::SoftPwm>(m.en_line[i]);
+            en[i] = m.soft[i].get();
+        }
+    } else {
+        const int ch[2] = {c.ena_channel, c.enb_channel};
+        for (int i = 0; i < 2; ++i) {
+            m.sysfs[i] =
+                std::make_unique<hal::SysfsPwm>(sys, clock, "/sys/class/pwm", c.pwm_chip, ch[i]);
+            const int r = m.sysfs[i]->open();
+            if (r < 0) {
+                std::fprintf(stderr, "suelo run: motors.en%c_channel: pwmchip%d/pwm%d: %s\n",
+                             "ab"[i], c.pwm_chip, ch[i], std::strerror(-r));
+                return r;
+            }
+            en[i] = m.sysfs[i].get();
+        }
+    }
+    m.left = std::make_unique<drivers::L298nMotor>(m.in[0], m.in[1], *en[0], c.invert_left);
+    m.right = std::make_unique<drivers::L298nMotor>(m.in[2], m.in[3], *en[1], c.invert_right);
+    const uint32_t period = static_cast<uint32_t>(1000000000LL / c.pwm_frequency_hz);
+    int r = m.left->init(period);
+    if (r == 0) r = m.right->init(period);
+    if (r < 0) {
+        std::fprintf(stderr, "suelo run: motors: setting up the PWM failed: %s\n",
+                     std::strerror(-r));
+        return r;
+    }
+    drivers::DriveParams p;
+    p.wheel_base_m = c.wheel_base_m;
+    p.max_wheel_speed_mps = c.max_wheel_speed_mps;
+    p.max_speed_mps = c.max_speed_mps;
+    p.max_turn_rate_rps = c.max_turn_rate_dps * M_PI / 180.0;
+    p.accel_mps2 = c.accel_mps2;
+    p.angular_accel_rps2 = c.angular_accel_dps2 * M_PI / 180.0;
+    p.motion_fraction = c.motion_fraction;
+    p.min_duty = c.min_duty;
+    p.deadman = static_cast<hal::TimeNs>(c.deadman_ms) * hal::kNsPerMs;
+    m.drive = std::make_unique<drivers::DifferentialDrive>(*m.left, *m.right, p);
+    return 0;
+}
+
+uint64_t unix_us_now() {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
+}
+
+}  // namespace
+
+int run_robot(const Config& cfg, const RunOptions& opt) {
+    // Signals are taken synchronously by this thread (sigtimedwait below);
+    // blocked before any thread starts, so every loop thread inherits it.
+    sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+    hal::Sys& sys = hal::linux_sys();
+    hal::LinuxClock clock;
+
+    // Drive-command key first: a bad key file is a configuration error.
+    mavlink::SigningKey key;
+    const mavlink::SigningKey* key_ptr = nullptr;
+    if (!cfg.telemetry.signing_key_file.empty()) {
+        std::string error;
+        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
+            std::fprintf(stderr, "suelo run: telemetry.signing_key_file: %s\n", error.c_str());
+            return kFailure;
+        }
+        key_ptr = &key;
+    } else if (cfg.motors.enabled) {
+        LOG_WARN("run", "no telemetry.signing_key_file: drive commands will be refused");
+    }
+
+    // IMU.
+    hal::LinuxI2cBus bus(sys, cfg.imu.i2c_bus);
+    if (const int r = bus.open(); r < 0) {
+        std::fprintf(stderr, "suelo run: imu.i2c_bus: %s: %s\n", cfg.imu.i2c_bus.c_str(),
+                     std::strerror(-r));
+        return kFailure;
+    }
+    drivers::L3gd20h gyro(bus, clock, static_cast<uint8_t>(cfg.imu.gyro_address));
+    drivers::Lsm303Accel accel(bus, clock, static_cast<uint8_t>(cfg.imu.accel_address));
+    drivers::Lsm303Mag mag(bus, clock, static_cast<uint8_t>(cfg.imu.mag_address));
+    drivers::ChipImuSource imu(gyro, accel, mag, clock);
+
+    // Camera.
+    hal::V4l2Settings vs;
+    vs.device = cfg.camera.device;
+    vs.width = cfg.camera.width;
+    vs.height = cfg.camera.height;
+    vs.fps = cfg.camera.fps;
+    vs.auto_exposure = cfg.camera.auto_exposure;
+    vs.exposure_us = cfg.camera.exposure_us;
+    vs.gain = cfg.camera.gain;
+    vs.buffers = cfg.camera.buffers;
+    hal::V4l2Camera v4l2(sys, vs);
+    drivers::WatchdogParams wp;
+    wp.timeout = static_cast<hal::TimeNs>(cfg.camera.watchdog_ms) * hal::kNsPerMs;
+    drivers::CameraWatchdog camera(v4l2, clock, wp);
+
+    // Telemetry.
+    std::unique_ptr<hal::UdpSocket> udp;
+    if (!cfg.telemetry.udp_peer.empty()) {
+        hal::Endpoint local{}, peer{};
+        if (hal::parse_endpoint(cfg.telemetry.udp_peer.c_str(), 14550, peer) != 0) {
+            std::fprintf(stderr, "suelo run: telemetry.udp_peer: '%s' is not ipv4:port\n",
+                         cfg.telemetry.udp_peer.c_str());
+            return kFailure;
+        }
+        const std::string& b = cfg.telemetry.udp_bind;
+        if (b.rfind("0.0.0.0:", 0) == 0) {
+            local.port = static_cast<uint16_t>(std::atoi(b.c_str() + 8));
+        } else if (!b.empty() && hal::parse_endpoint(b.c_str(), 0, local) != 0) {
+            std::fprintf(stderr, "suelo run: telemetry.udp_bind: '%s' is not ipv4:port\n",
+                         b.c_str());
+            return kFailure;
+        }
+        udp = std::make_unique<hal::UdpSocket>(sys);
+        if (const int r = udp->open(local, peer); r < 0) {
+            std::fprintf(stderr, "suelo run: telemetry.udp_bind %s: %s\n", b.c_str(),
+                         std::strerror(-r));
+            return kFailure;
+        }
+    }
+    std::unique_ptr<hal::TermiosSerial> serial;
+    if (!cfg.telemetry.serial_port.empty()) {
+        serial = std::make_unique<hal::TermiosSerial>(
+            sys, cfg.telemetry.serial_port, static_cast<unsigned>(cfg.telemetry.serial_baud));
+        if (const int r = serial->open(); r < 0) {
+            std::fprintf(stderr, "suelo run: telemetry.serial_port: %s: %s\n",
+                         cfg.telemetry.serial_port.c_str(), std::strerror(-r));
+            return kFailure;
+        }
+    }
+
+    // Motors.
+    MotorHardware motors;
+    if (cfg.motors.enabled && open_motors(cfg, sys, clock, motors) < 0) return kFailure;
+
+    FILE* tum = nullptr;
+    if (opt.trajectory) {
+        tum = std::fopen(opt.trajectory, "w");
+        if (!tum) {
+            std::fprintf(stderr, "suelo run: %s: %s\n", opt.trajectory, std::strerror(errno));
+            return kFailure;
+        }
+        std::fprintf(tum, "# suelo run\n# t x y z qx qy qz qw\n");
+    }
+    TumFile tum_sink(tum);
+
+    RobotParams rp;
+    rp.pipeline =
+        pipeline_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height, true);
+    parse_stream_format(cfg.telemetry.udp_format, rp.telemetry.udp_format);
+    parse_stream_format(cfg.telemetry.serial_format, rp.telemetry.serial_format);
+    rp.telemetry.sysid = static_cast<uint8_t>(cfg.telemetry.system_id);
+    rp.telemetry.max_patches = cfg.vo.max_patches;
+    rp.telemetry_rate_hz = cfg.scheduler.telemetry_rate_hz;
+    rp.max_speed_mps = cfg.motors.max_speed_mps;
+    rp.max_turn_rate_rps = cfg.motors.max_turn_rate_dps * M_PI / 180.0;
+    RobotDevices dev;
+    dev.camera = &camera;
+    dev.imu = &imu;
+    dev.udp = udp.get();
+    dev.serial = serial.get();
+    dev.drive = motors.drive.get();
+    dev.key = key_ptr;
+    for (auto& s : motors.soft)
+        if (s) dev.soft_pwms.push_back(s.get());
+    dev.watchdog = &camera;
+    dev.v4l2 = &v4l2;
+    dev.chips = &imu;
+    Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
+    if (robot.commands())
+        robot.commands()->set_min_timestamp(mavlink::signing_timestamp(unix_us_now()) -
+                                            60 * 100000);  // MAVLink: 1 minute
+
+    if (const int r = camera.start(); r < 0) {
+        std::fprintf(stderr, "suelo run: camera.device: %s\n", camera.last_error());
+        robot.stop_motors();
+        if (tum) std::fclose(tum);
+        return kFailure;
+    }
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
+        std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
+        robot.stop_motors();
+        camera.stop();
+        if (tum) std::fclose(tum);
+        return kFailure;
+    }
+    LOG_INFO("run", "running; SIGINT or SIGTERM stops (status every 10 s on stderr)");
+    const hal::TimeNs t0 = clock.now();
+    hal::TimeNs next_print = t0 + 10 * hal::kNsPerSec;
+    int sig = 0;
+    for (;;) {
+        const timespec wait{0, 200 * 1000 * 1000};
+        sig = sigtimedwait(&stop_signals, nullptr, &wait);
+        if (sig > 0) break;
+        const hal::TimeNs now = clock.now();
+        if (opt.duration_s > 0 && now - t0 >= static_cast<hal::TimeNs>(opt.duration_s * 1e9)) break;
+        if (now >= next_print) {
+            next_print += 10 * hal::kNsPerSec;
+            std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
+        }
+    }
+    if (sig > 0) LOG_INFO("run", "%s: stopping", strsignal(sig));
+    sched.stop();
+    robot.stop_motors();  // before the lines are released
+    robot.flush();
+    camera.stop();
+    std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
+    sched.print_summary(stderr);
+    if (tum && (std::fclose(tum) != 0)) {
+        std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
+        return kFailure;
+    }
+    return 0;
+}
+
+}  // namespace suelo

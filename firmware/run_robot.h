@@ -1,0 +1,20 @@
+// `suelo run`: the firmware on the robot. Builds every device from the
+// configuration with the Linux backends (V4L2 camera behind the watchdog,
+// the ST chips on i2c-dev, L298N on libgpiod + sysfs or software PWM, UDP
+// and serial telemetry), runs the Robot's loops on real-time threads until
+// SIGINT/SIGTERM, and stops the motors on the way out, whatever the reason.
+#pragma once
+
+#include "firmware/config.h"
+
+namespace suelo {
+
+struct RunOptions {
+    const char* trajectory = nullptr;  // also write every pose to this TUM file
+    double duration_s = 0.0;           // stop after this long (0: until a signal)
+};
+
+// Returns the process exit code; every failure is explained on stderr.
+int run_robot(const Config& cfg, const RunOptions& opt);
+
+}  // namespace suelo
