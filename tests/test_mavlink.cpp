@@ -9,7 +9,9 @@
 #include <vector>
 
 #include "firmware/mavlink.h"
+#include "firmware/telemetry.h"
 #include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
 #include "tests/support/util.h"
 
 using namespace suelo;
@@ -181,6 +183,24 @@ static void test_randomized_streams_never_confuse_the_parser(void**) {
         (unsigned long long)s.replayed);
 }
 
+namespace {
+
+// Runs `node ARGS` and returns its output; the test fails if node does.
+std::string run_node(const std::string& args) {
+    const std::string cmd = "node " + args + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    assert_non_null(p);
+    std::string out;
+    char buf[4096];
+    size_t got;
+    while ((got = std::fread(buf, 1, sizeof buf, p)) > 0)
+        out.append(buf, got);
+    assert_int_equal(pclose(p), 0);
+    return out;
+}
+
+}  // namespace
+
 static void test_node_mavlink_decodes_every_field(void**) {
     const char* dir = std::getenv("SUELO_NODE_DIR");
     assert_non_null(dir);  // tests/run.sh sets it; make test installs node-mavlink there
@@ -206,16 +226,8 @@ static void test_node_mavlink_decodes_every_field(void**) {
     char hex[65];
     for (int i = 0; i < 32; ++i)
         std::snprintf(hex + 2 * i, 3, "%02x", key.secret[i]);
-    const std::string cmd = std::string("node ") + dir + "/mavlink_check.js " +
-                            tmp.file("frames.bin") + " " + hex + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    assert_non_null(p);
-    std::string out;
-    char buf[4096];
-    size_t got;
-    while ((got = std::fread(buf, 1, sizeof buf, p)) > 0)
-        out.append(buf, got);
-    assert_int_equal(pclose(p), 0);
+    const std::string out =
+        run_node(std::string(dir) + "/mavlink_check.js " + tmp.file("frames.bin") + " " + hex);
     std::printf("# node-mavlink:\n%s", out.c_str());
     using test::contains;
     assert_true(contains(out, "\"done\":true,\"count\":3,\"crcErrors\":0"));
@@ -243,6 +255,60 @@ static void test_node_mavlink_decodes_every_field(void**) {
                          "drops=3\",\"id\":77,\"chunkSeq\":2"));
 }
 
+// The same, on what the firmware's Telemetry actually sends for a pose, a
+// heartbeat and a status (captured from its serial output).
+static void test_node_mavlink_decodes_the_telemetry_stream(void**) {
+    const char* dir = std::getenv("SUELO_NODE_DIR");
+    assert_non_null(dir);
+    test::TempDir tmp;
+    struct Capture final : hal::ByteStream {
+        ssize_t read(uint8_t*, size_t) override { return 0; }
+        ssize_t write(const uint8_t* b, size_t n) override {
+            bytes.append(reinterpret_cast<const char*>(b), n);
+            return static_cast<ssize_t>(n);
+        }
+        std::string bytes;
+    } port;
+    TelemetryParams tp;
+    tp.serial_format = StreamFormat::kMavlink;
+    tp.sysid = 7;
+    Telemetry tel(tp, nullptr, &port);
+    fusion::PoseSample p;
+    p.t = 2 * hal::kNsPerSec;
+    tel.pose(p);
+    p.t = 2 * hal::kNsPerSec + 50 * hal::kNsPerMs;
+    p.x = 0.25;
+    p.y = -0.125;
+    p.z = 0.0;
+    p.yaw = 0.5;
+    p.qw = std::cos(0.25);
+    p.qz = std::sin(0.25);
+    p.inliers = 48;
+    p.valid_increment = true;
+    tel.reset();
+    tel.pose(p);
+    tel.heartbeat(false);
+    tel.status("frames=1234 cam=ok calib=done and a long tail to need two chunks", 6);
+    tel.flush();
+    test::write_file(tmp.file("tel.bin"), port.bytes);
+    const std::string out = run_node(std::string(dir) + "/mavlink_check.js " + tmp.file("tel.bin"));
+    std::printf("# node-mavlink:\n%s", out.c_str());
+    using test::contains;
+    assert_true(contains(out, "\"done\":true,\"count\":5,\"crcErrors\":0"));
+    assert_true(contains(out, "\"msgid\":331,\"seq\":1,\"sysid\":7,\"compid\":197"));
+    assert_true(contains(out, "\"timeUsec\":2050000,\"x\":0.25,\"y\":-0.125,\"z\":0"));
+    assert_true(contains(out, "\"vx\":5,\"vy\":-2.5,\"vz\":0"));  // 50 ms since the first
+    assert_true(contains(out, "\"yawspeed\":10"));
+    assert_true(contains(out, "\"frameId\":21,\"childFrameId\":21"));
+    assert_true(contains(out, "\"poseCovariance\":[null,0"));  // NaN: unknown
+    assert_true(contains(out, "\"resetCounter\":1,\"estimatorType\":3,\"quality\":75"));
+    assert_true(contains(out, "\"systemStatus\":5"));  // not healthy: CRITICAL
+    assert_true(contains(out,
+                         "\"text\":\"frames=1234 cam=ok calib=done and a long tail to n\""
+                         ",\"id\":1,\"chunkSeq\":0"));
+    assert_true(contains(out, "\"text\":\"eed two chunks\",\"id\":1,\"chunkSeq\":1"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc_check_value),
@@ -250,6 +316,7 @@ int main() {
         cmocka_unit_test(test_signed_frames_and_rejections),
         cmocka_unit_test(test_randomized_streams_never_confuse_the_parser),
         cmocka_unit_test(test_node_mavlink_decodes_every_field),
+        cmocka_unit_test(test_node_mavlink_decodes_the_telemetry_stream),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -2,7 +2,9 @@
 // and IMU, an in-memory network to a "station", emulated motor lines.
 // Checks what the station sees (ODOMETRY, HEARTBEAT, STATUSTEXT and the text
 // lines), that a signed command moves the motors and the deadman stops them.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -184,10 +186,72 @@ static void test_pose_line_format(void**) {
     assert_int_equal(n, std::strlen(line));
 }
 
+namespace {
+
+// A serial port that takes at most `room` bytes per write.
+class SlowPort final : public hal::ByteStream {
+  public:
+    ssize_t read(uint8_t*, size_t) override { return 0; }
+    ssize_t write(const uint8_t* buf, size_t len) override {
+        const size_t n = std::min(len, room);
+        out.append(reinterpret_cast<const char*>(buf), n);
+        return static_cast<ssize_t>(n);
+    }
+    size_t room = 0;
+    std::string out;
+};
+
+}  // namespace
+
+static void test_serial_telemetry_never_splits_a_message(void**) {
+    SlowPort port;
+    TelemetryParams tp;
+    tp.serial_format = StreamFormat::kText;
+    Telemetry tel(tp, nullptr, &port);
+    fusion::PoseSample p;
+    p.valid_increment = true;
+    p.inliers = 32;
+    // The port is stuck: 8 KiB of lines are buffered, later ones dropped whole.
+    for (int i = 0; i < 400; ++i) {
+        p.t = i * 11 * hal::kNsPerMs;
+        p.x = 0.001 * i;
+        tel.pose(p);
+        tel.flush();
+    }
+    assert_int_equal(port.out.size(), 0);
+    const TelemetryStats s = tel.stats();
+    assert_true(s.serial_dropped > 0);
+    assert_int_equal(s.poses, 400);
+    // Then it drains, 100 bytes per write, and every line arrives whole.
+    port.room = 100;
+    for (int i = 0; i < 200; ++i)
+        tel.flush();
+    assert_true(port.out.size() > 7000);
+    assert_int_equal(port.out.back(), '\n');
+    size_t lines = 0, pos = 0;
+    while (pos < port.out.size()) {
+        const size_t nl = port.out.find('\n', pos);
+        assert_true(nl != std::string::npos);
+        const std::string line = port.out.substr(pos, nl - pos);
+        assert_true(line.rfind("P ", 0) == 0);
+        double f[7];
+        int q;
+        assert_int_equal(std::sscanf(line.c_str(), "P %lf %lf %lf %lf %lf %lf %lf %d", &f[0], &f[1],
+                                     &f[2], &f[3], &f[4], &f[5], &f[6], &q),
+                         8);
+        assert_int_equal(q, 50);
+        ++lines;
+        pos = nl + 1;
+    }
+    assert_int_equal(lines + tel.stats().serial_dropped, 400);
+    assert_int_equal(tel.stats().serial_bytes, port.out.size());
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_robot_streams_poses_and_obeys_signed_commands),
         cmocka_unit_test(test_pose_line_format),
+        cmocka_unit_test(test_serial_telemetry_never_splits_a_message),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
