@@ -188,6 +188,16 @@ int cmd_run(int argc, char** argv, const Command& c) {
     return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
 }
 
+int cmd_motors_off(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "c", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return motors_off(cfg) == 0 ? kExitOk : kExitFailure;
+}
+
 int cmd_keygen(int argc, char** argv, const Command& c) {
     CommonOptions o;
     const int r = parse_options(argc, argv, c, "", o);
@@ -330,6 +340,10 @@ const Command kCommands[] = {
      "Runs the firmware on the robot with the Linux device backends (camera, IMU, motors, "
      "telemetry, drive commands) until SIGINT/SIGTERM.",
      "[--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_run},
+    {"motors-off",
+     "Drives the motor lines low and the PWM to 0 (the service runs it after the firmware "
+     "exits).",
+     "[--config FILE]", cmd_motors_off},
     {"keygen", "Creates a MAVLink 2 signing key file (mode 0600) for drive commands.", "KEY_FILE",
      cmd_keygen},
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",

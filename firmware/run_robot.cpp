@@ -119,6 +119,12 @@ int open_motors(const Config& cfg, hal::Sys& sys, hal::Clock& clock, MotorHardwa
     return 0;
 }
 
+int motors_off_now(MotorHardware& m) {
+    int r = m.left->stop();
+    const int r2 = m.right->stop();
+    return r < 0 ? r : r2;
+}
+
 uint64_t unix_us_now() {
     timespec ts{};
     clock_gettime(CLOCK_REALTIME, &ts);
@@ -299,6 +305,22 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
         return kFailure;
     }
+    return 0;
+}
+
+int motors_off(const Config& cfg) {
+    if (!cfg.motors.enabled) {
+        std::fprintf(stderr, "suelo motors-off: motors.enabled is false: nothing to do\n");
+        return 0;
+    }
+    hal::LinuxClock clock;
+    MotorHardware motors;
+    if (open_motors(cfg, hal::linux_sys(), clock, motors) < 0) return kFailure;
+    if (const int r = motors_off_now(motors); r < 0) {
+        std::fprintf(stderr, "suelo motors-off: %s\n", std::strerror(-r));
+        return kFailure;
+    }
+    std::printf("motors off\n");
     return 0;
 }
 

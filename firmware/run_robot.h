@@ -17,4 +17,9 @@ struct RunOptions {
 // Returns the process exit code; every failure is explained on stderr.
 int run_robot(const Config& cfg, const RunOptions& opt);
 
+// `suelo motors-off`: drives the L298N inputs low and the PWM duty to 0.
+// GPIO lines and sysfs PWM keep their state when a process dies, so the
+// systemd unit runs this after the firmware exits, whatever killed it.
+int motors_off(const Config& cfg);
+
 }  // namespace suelo
