@@ -157,8 +157,13 @@ static void test_io_errors_are_reported(void**) {
     assert_int_equal(cam.start(), 0);
     const auto p = payload(5);
     rig.dev->deliver(p.data(), p.size(), kNsPerMs);
-    rig.dev->fail_next(VIDIOC_DQBUF, 1, -EIO);
+    // poll says ready but DQBUF finds nothing (EAGAIN on a non-blocking fd):
+    // one more look, then "no frame", not an error.
+    rig.dev->fail_next(VIDIOC_DQBUF, 2, -EAGAIN);
     Frame f;
+    assert_int_equal(cam.dequeue(f, 10 * kNsPerMs), -EAGAIN);
+    assert_int_equal(cam.stats().io_errors, 0);
+    rig.dev->fail_next(VIDIOC_DQBUF, 1, -EIO);
     assert_int_equal(cam.dequeue(f, 0), -EIO);
     assert_non_null(std::strstr(cam.last_error(), "VIDIOC_DQBUF"));
     assert_int_equal(cam.stats().io_errors, 1);
