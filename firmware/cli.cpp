@@ -15,6 +15,7 @@
 #include "firmware/log.h"
 #include "firmware/replay_runner.h"
 #include "firmware/run_robot.h"
+#include "firmware/sim_runner.h"
 #include "firmware/signing_key.h"
 #include "fusion/mag_calibration.h"
 #include "hal/replay/euroc_dataset.h"
@@ -71,6 +72,9 @@ struct CommonOptions {
     const char* patch = nullptr;
     const char* out = nullptr;
     const char* duration = nullptr;
+    const char* truth = nullptr;
+    const char* record = nullptr;
+    bool to_stdout = false;
     std::vector<const char*> positional;
 };
 
@@ -89,6 +93,9 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
         {"patch", required_argument, nullptr, 'X'},
         {"out", required_argument, nullptr, 'o'},
         {"duration", required_argument, nullptr, 'D'},
+        {"truth", required_argument, nullptr, 'T'},
+        {"record", required_argument, nullptr, 'W'},
+        {"stdout", no_argument, nullptr, 'S'},
         {nullptr, 0, nullptr, 0},
     };
     optind = 1;
@@ -124,6 +131,15 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
                 break;
             case 'D':
                 o.duration = optarg;
+                break;
+            case 'T':
+                o.truth = optarg;
+                break;
+            case 'W':
+                o.record = optarg;
+                break;
+            case 'S':
+                o.to_stdout = true;
                 break;
             case 'R':
                 o.route = optarg;
@@ -162,12 +178,6 @@ int cmd_config(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
-// Commands whose pipelines later issues wire in. They check their arguments
-// and configuration now, then say plainly that this build cannot run them.
-int not_in_this_build(const Command& c, const char* what) {
-    std::fprintf(stderr, "suelo %s: %s is not part of this build yet\n", c.name, what);
-    return kExitFailure;
-}
 
 int cmd_run(int argc, char** argv, const Command& c) {
     CommonOptions o;
@@ -239,12 +249,33 @@ int cmd_replay(int argc, char** argv, const Command& c) {
 
 int cmd_sim(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "cRr", o);
+    const int r = parse_options(argc, argv, c, "cRrtTPWSD", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    SimOptions so;
+    if (o.route) so.route = o.route;
+    so.realtime = o.realtime;
+    if (o.trajectory) so.trajectory = o.trajectory;
+    if (o.truth) so.truth = o.truth;
+    if (o.plot) so.plot = o.plot;
+    if (o.record) so.record = o.record;
+    so.stream_stdout = o.to_stdout;
+    if (o.duration) {
+        char* end = nullptr;
+        so.duration_s = std::strtod(o.duration, &end);
+        if (*o.duration == '\0' || *end != '\0' || !(so.duration_s > 0))
+            return usage_error(c, "--duration '%s' is not a positive number of seconds",
+                               o.duration);
+    }
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
-    return not_in_this_build(c, "the simulated robot");
+    SimSummary sum;
+    const int rc = run_sim(so, cfg, sum);
+    if (sum.frames > 0 || rc == 0) print_sim_summary(sum, stdout);
+    if (!so.trajectory.empty()) std::printf("trajectory    %s\n", so.trajectory.c_str());
+    if (!so.truth.empty()) std::printf("truth         %s\n", so.truth.c_str());
+    if (!so.plot.empty()) std::printf("plot          %s\n", so.plot.c_str());
+    return rc == 0 ? kExitOk : kExitFailure;
 }
 
 int cmd_error_surface(int argc, char** argv, const Command& c) {
@@ -349,8 +380,13 @@ const Command kCommands[] = {
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
      "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg]",
      cmd_replay},
-    {"sim", "Runs the unmodified firmware against the simulated robot.",
-     "[--route NAME] [--config FILE] [--realtime]", cmd_sim},
+    {"sim",
+     "Runs the unmodified firmware against the simulated robot driving a route (rect, "
+     "trapezoid, square, triangle, triangle-30, a waypoint file, or none) and prints the "
+     "thesis's metrics against the simulator's truth.",
+     "[--route NAME|FILE] [--config FILE] [--realtime] [--trajectory EST.tum] [--truth "
+     "TRUE.tum] [--plot OUT.svg] [--record DIR] [--stdout] [--duration SECONDS]",
+     cmd_sim},
     {"error-surface",
      "Draws one patch's photometric error over its search area (SVG), with the aligner's "
      "optimum.",

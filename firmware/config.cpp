@@ -226,6 +226,42 @@ const std::vector<ConfigKey> kKeys = {
     {"motors", "deadman_ms", KeyType::kInt, FIELD(motors.deadman_ms), 50, 5000, nullptr, "ms",
      "No valid drive command for this long: the motors stop.", "suelo"},
 
+    {"sim", "texture", KeyType::kString, FIELD(sim.texture), 0, 0, nullptr, "path",
+     "Floor texture for the simulator: a square PNG (power-of-two side); empty: procedural.",
+     "suelo"},
+    {"sim", "texel_mm", KeyType::kDouble, FIELD(sim.texel_mm), 0.01, 10.0, nullptr, "mm",
+     "Floor size of one texture pixel (the texture's scale).", "suelo: ~ the camera's 0.12 mm/px"},
+    {"sim", "feature_mm", KeyType::kDouble, FIELD(sim.feature_mm), 0.05, 50.0, nullptr, "mm",
+     "Procedural texture: size of its finest grain.", "suelo"},
+    {"sim", "texture_size", KeyType::kInt, FIELD(sim.texture_size), 256, 16384, nullptr, "texels",
+     "Procedural texture side (a power of two; it repeats beyond).", "suelo: 4096 = 41 cm"},
+    {"sim", "seed", KeyType::kInt, FIELD(sim.seed), 0, 1000000, nullptr, "",
+     "Seed of the texture and of every noise source.", "suelo"},
+    {"sim", "mjpeg", KeyType::kBool, FIELD(sim.mjpeg), 0, 0, nullptr, "",
+     "Frames as MJPEG, as the UVC camera sends them (false: raw GREY).", "OV7251 module"},
+    {"sim", "jpeg_quality", KeyType::kInt, FIELD(sim.jpeg_quality), 10, 100, nullptr, "",
+     "MJPEG quality of the simulated camera.", "suelo"},
+    {"sim", "noise", KeyType::kDouble, FIELD(sim.noise), 0.0, 50.0, nullptr, "grey levels",
+     "Sensor noise, RMS.", "suelo"},
+    {"sim", "exposure_us", KeyType::kDouble, FIELD(sim.exposure_us), 10.0, 20000.0, nullptr, "us",
+     "Exposure time (motion blur).", "suelo"},
+    {"sim", "motion_blur", KeyType::kBool, FIELD(sim.motion_blur), 0, 0, nullptr, "",
+     "Average sub-frames over the exposure.", "suelo"},
+    {"sim", "exposure_drift", KeyType::kDouble, FIELD(sim.exposure_drift), 0.0, 0.5, nullptr, "",
+     "Relative brightness drift (a 7 s sine).", "suelo"},
+    {"sim", "wheel_slip", KeyType::kDouble, FIELD(sim.wheel_slip), 0.0, 0.5, nullptr, "",
+     "Relative wheel-speed noise (1 s correlation).", "suelo"},
+    {"sim", "left_wheel_scale", KeyType::kDouble, FIELD(sim.left_wheel_scale), 0.5, 1.5, nullptr,
+     "", "Left wheel speed per commanded speed.", "suelo"},
+    {"sim", "right_wheel_scale", KeyType::kDouble, FIELD(sim.right_wheel_scale), 0.5, 1.5,
+     nullptr, "", "Right wheel speed per commanded speed.", "suelo"},
+    {"sim", "motor_time_constant_s", KeyType::kDouble, FIELD(sim.motor_time_constant_s), 0.0, 2.0,
+     nullptr, "s", "Motor lag (first order).", "suelo"},
+    {"sim", "route_speed_mps", KeyType::kDouble, FIELD(sim.route_speed_mps), 0.005, 1.0, nullptr,
+     "m/s", "Route follower: forward speed.", "thesis circuits: 2.5-3 cm/s"},
+    {"sim", "route_turn_rate_dps", KeyType::kDouble, FIELD(sim.route_turn_rate_dps), 1.0, 360.0,
+     nullptr, "deg/s", "Route follower: turn rate in place.", "thesis circuits: 30 deg/s"},
+
     {"telemetry", "udp_peer", KeyType::kString, FIELD(telemetry.udp_peer), 0, 0, nullptr,
      "ipv4:port", "Where the pose stream is sent (empty: no UDP).", "MAVLink GCS port 14550"},
     {"telemetry", "udp_format", KeyType::kChoice, FIELD(telemetry.udp_format), 0, 0,
@@ -485,7 +521,7 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
     if (!cfg.telemetry.udp_bind.empty()) {
         hal::Endpoint e;
         const std::string& b = cfg.telemetry.udp_bind;
-        if (b.rfind("0.0.0.0", 0) != 0 && hal::parse_endpoint(b.c_str(), 0, e) != 0)
+        if (hal::parse_bind_endpoint(b.c_str(), e) != 0)
             errors.push_back(ConfigError{"config", 0, "telemetry.udp_bind",
                                          "expected ipv4:port, got '" + b + "'"});
     }

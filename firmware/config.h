@@ -93,6 +93,25 @@ struct Config {
         double min_duty = 0.0;
         int deadman_ms = 300;
     } motors;
+    struct Sim {
+        std::string texture = "";  // PNG; empty: procedural
+        double texel_mm = 0.1;
+        double feature_mm = 0.4;
+        int texture_size = 4096;
+        int seed = 1;
+        bool mjpeg = true;
+        int jpeg_quality = 90;
+        double noise = 1.5;
+        double exposure_us = 2000;
+        bool motion_blur = true;
+        double exposure_drift = 0.04;
+        double wheel_slip = 0.02;
+        double left_wheel_scale = 1.015;
+        double right_wheel_scale = 0.990;
+        double motor_time_constant_s = 0.06;
+        double route_speed_mps = 0.05;
+        double route_turn_rate_dps = 45.0;
+    } sim;
     struct Telemetry {
         std::string udp_peer = "127.0.0.1:14550";
         std::string udp_format = "both";

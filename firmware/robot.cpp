@@ -32,7 +32,8 @@ const char* chip_state(const drivers::SensorHealth& h) {
 }
 
 uint64_t chip_faults(const drivers::SensorHealth& h) {
-    return h.bus_errors + h.resets + h.config_mismatches + h.configure_failures +
+    // The first reset is the power-on one, not a fault.
+    return h.bus_errors + (h.resets > 0 ? h.resets - 1 : 0) + h.config_mismatches + h.configure_failures +
            h.identity_failures + h.stuck;
 }
 
@@ -74,6 +75,8 @@ void Robot::add_loops(Scheduler& sched) {
 void Robot::Sink::write(const fusion::PoseSample& p) {
     r_.newest_ = p;
     r_.have_newest_ = true;
+    r_.latest_ = p;
+    r_.have_latest_ = true;
     if (r_.extra_sink_) r_.extra_sink_->write(p);
 }
 
@@ -85,12 +88,23 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         r.last_status_t_ = now;
     }
     drivers::DriveCommand cmd;
-    if (r.commands_ && r.commands_->poll(cmd) && r.dev_.drive) r.dev_.drive->command(cmd, now);
+    if (r.commands_ && r.commands_->poll(cmd) && r.dev_.drive) {
+        r.dev_.drive->command(cmd, now);
+        r.last_station_command_ = now;
+    }
+    r.pipeline_.flush();  // -> Sink::write: the newest estimate
+    if (r.dev_.follower && r.dev_.drive && r.have_latest_ &&
+        now - r.last_station_command_ > hal::kNsPerSec) {
+        const CalibrationState c = r.pipeline_.stats().calibration;
+        if (c == CalibrationState::kDone || c == CalibrationState::kNoImu) {
+            r.dev_.drive->command(r.dev_.follower->update(r.latest_), now);
+            if (r.dev_.follower->done()) r.route_done_.store(true);
+        }
+    }
     if (r.dev_.drive) {
         const int e = r.dev_.drive->update(now);
         if (e < 0) LOG_WARN_RL("motors", "motor write failed: %s", std::strerror(-e));
     }
-    r.pipeline_.flush();  // -> Sink::write
     if (r.have_newest_ && now >= r.next_pose_) {
         r.telemetry_.pose(r.newest_);
         r.have_newest_ = false;
@@ -135,11 +149,11 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
     Appender a{out, cap};
     const hal::TimeNs now = clock_.now();
     a("t=%.3f", 1e-9 * static_cast<double>(now));
-    // Loop rates over the last status period; jitter p99, overruns, misses
-    // since the start.
+    // Loop rates over the last status period (live) or since the start;
+    // jitter p99, overruns, misses since the start.
     if (sched_) {
-        const double dt =
-            1e-9 * static_cast<double>(std::max<hal::TimeNs>(1, now - last_status_t_));
+        const hal::TimeNs since = live ? last_status_t_ : std::max<hal::TimeNs>(0, started_.load());
+        const double dt = 1e-9 * static_cast<double>(std::max<hal::TimeNs>(1, now - since));
         const auto& loops = sched_->loops();
         for (size_t i = 0; i < loops.size() && i < 16; ++i) {
             const LoopSpec& spec = loops[i]->spec();

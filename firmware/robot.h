@@ -21,6 +21,7 @@
 #include "firmware/command_link.h"
 #include "firmware/pipeline.h"
 #include "firmware/ring.h"
+#include "firmware/route_follower.h"
 #include "firmware/scheduler.h"
 #include "firmware/telemetry.h"
 #include "hal/linux/v4l2_camera.h"
@@ -35,6 +36,9 @@ struct RobotDevices {
     drivers::DifferentialDrive* drive = nullptr;
     const mavlink::SigningKey* key = nullptr;  // null: drive commands disabled
     std::vector<drivers::SoftPwm*> soft_pwms;
+    // Drives a route on the pose estimate once the IMU is calibrated; a
+    // station command takes over for the deadman time.
+    RouteFollower* follower = nullptr;
     // For the status message only.
     const drivers::CameraWatchdog* watchdog = nullptr;
     const hal::V4l2Camera* v4l2 = nullptr;
@@ -64,6 +68,8 @@ class Robot {
     // thread; loop rates here are averages since the start.
     std::string status_line() const;
     bool finished() const { return pipeline_.finished(); }
+    // The route is driven (false without a follower).
+    bool route_done() const { return route_done_.load(); }
     Pipeline& pipeline() { return pipeline_; }
     const Telemetry& telemetry() const { return telemetry_; }
     CommandLink* commands() { return commands_ ? &*commands_ : nullptr; }
@@ -102,8 +108,12 @@ class Robot {
     LinkTask link_task_{*this};
     std::vector<std::unique_ptr<SoftPwmTask>> pwm_tasks_;
     const Scheduler* sched_ = nullptr;
-    fusion::PoseSample newest_;
+    fusion::PoseSample newest_;  // not yet sent
     bool have_newest_ = false;
+    fusion::PoseSample latest_;  // the current estimate
+    bool have_latest_ = false;
+    hal::TimeNs last_station_command_ = INT64_MIN / 2;
+    std::atomic<bool> route_done_{false};
     hal::TimeNs next_pose_ = 0, next_status_ = 0;
     std::atomic<hal::TimeNs> started_{-1};
     // For rates over the last status period (link loop only).

@@ -197,9 +197,7 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
             return kFailure;
         }
         const std::string& b = cfg.telemetry.udp_bind;
-        if (b.rfind("0.0.0.0:", 0) == 0) {
-            local.port = static_cast<uint16_t>(std::atoi(b.c_str() + 8));
-        } else if (!b.empty() && hal::parse_endpoint(b.c_str(), 0, local) != 0) {
+        if (!b.empty() && hal::parse_bind_endpoint(b.c_str(), local) != 0) {
             std::fprintf(stderr, "suelo run: telemetry.udp_bind: '%s' is not ipv4:port\n",
                          b.c_str());
             return kFailure;

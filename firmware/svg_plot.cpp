@@ -57,7 +57,8 @@ bool write_trajectory_svg(const std::string& path, const std::string& title,
                  "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
                  "font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" "
                  "height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"22\">%s</text>\n",
-                 size + 2 * pad, size + 2 * pad + 40, pad, escape(title).c_str());
+                 size + 2 * pad, size + 2 * pad + 20 + 15.0 * series.size(), pad,
+                 escape(title).c_str());
     int row = 0;
     for (const auto& s : series) {
         std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"",

@@ -8,7 +8,9 @@
 
 namespace suelo::hal {
 
-int parse_endpoint(const char* text, uint16_t default_port, Endpoint& out) {
+namespace {
+
+int parse(const char* text, uint16_t default_port, long min_port, Endpoint& out) {
     if (text == nullptr) return -EINVAL;
     char host[64];
     const char* colon = std::strrchr(text, ':');
@@ -23,12 +25,22 @@ int parse_endpoint(const char* text, uint16_t default_port, Endpoint& out) {
         char* end = nullptr;
         errno = 0;
         port = std::strtol(colon + 1, &end, 10);
-        if (errno != 0 || end == colon + 1 || *end != '\0' || port < 1 || port > 65535)
+        if (errno != 0 || end == colon + 1 || *end != '\0' || port < min_port || port > 65535)
             return -EINVAL;
     }
     out.ipv4 = ntohl(addr.s_addr);
     out.port = static_cast<uint16_t>(port);
     return 0;
+}
+
+}  // namespace
+
+int parse_endpoint(const char* text, uint16_t default_port, Endpoint& out) {
+    return parse(text, default_port, 1, out);
+}
+
+int parse_bind_endpoint(const char* text, Endpoint& out) {
+    return parse(text, 0, 0, out);
 }
 
 }  // namespace suelo::hal

@@ -16,6 +16,8 @@ struct Endpoint {
 
 // Parses "a.b.c.d:port" or "a.b.c.d" (with default_port). Returns 0 or -EINVAL.
 int parse_endpoint(const char* text, uint16_t default_port, Endpoint& out);
+// The same for a local address to bind: port 0 (or none) = any free port.
+int parse_bind_endpoint(const char* text, Endpoint& out);
 
 class Datagram {
   public:

@@ -27,7 +27,7 @@ LDFLAGS  := -pthread $(SAN_LDFLAGS)
 LIBS     := -lgpiod -lturbojpeg -lpng16 -lz -linih -lnettle -lm
 
 # Library: everything but main and the tests.
-LIB_DIRS := firmware hal hal/linux hal/fake hal/replay drivers vo fusion
+LIB_DIRS := firmware hal hal/linux hal/fake hal/replay hal/sim drivers vo fusion
 LIB_SRCS := $(filter-out firmware/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
 LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
 LIB      := $(BUILD)/libsuelo.a

@@ -13,7 +13,7 @@
 #include "hal/fake/fake_clock.h"
 #include "hal/fake/fake_i2c.h"
 #include "tests/support/cmocka.h"
-#include "tests/support/st_emulators.h"
+#include "hal/sim/st_emulators.h"
 
 using namespace suelo;
 using namespace suelo::drivers;
@@ -42,9 +42,9 @@ bool near(double a, double b, double tol) {
 struct ImuRig {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator g_emu;
-    test::Lsm303AccelEmulator a_emu;
-    test::Lsm303MagEmulator m_emu;
+    sim::L3gd20hEmulator g_emu;
+    sim::Lsm303AccelEmulator a_emu;
+    sim::Lsm303MagEmulator m_emu;
     L3gd20h gyro{bus, clock};
     Lsm303Accel accel{bus, clock};
     Lsm303Mag mag{bus, clock};
@@ -85,11 +85,11 @@ static void test_conversions_against_the_datasheets(void**) {
 static void test_gyro_init_sequence_and_samples(void**) {
     hal::FakeClock clock(5 * hal::kNsPerSec);
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator emu;
+    sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
     Vec3Sample s;
-    auto feed = [](test::L3gd20hEmulator& e) { e.sample(10.5, -3.5, 90.02); };
+    auto feed = [](sim::L3gd20hEmulator& e) { e.sample(10.5, -3.5, 90.02); };
     assert_true(poll_until_sample(gyro, emu, clock, feed, s));
     // Reboot, then the table: LOW_ODR, CTRL1 = 0x0f (100 Hz, normal, all
     // axes), CTRL4 = 0xa0 (block data update, 2000 dps: the thesis's 0x20).
@@ -110,21 +110,21 @@ static void test_gyro_init_sequence_and_samples(void**) {
 static void test_accel_and_mag_init_sequences(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::Lsm303AccelEmulator acc_emu;
-    test::Lsm303MagEmulator mag_emu;
+    sim::Lsm303AccelEmulator acc_emu;
+    sim::Lsm303MagEmulator mag_emu;
     bus.attach(0x19, acc_emu);
     bus.attach(0x1e, mag_emu);
     Lsm303Accel acc(bus, clock);
     Lsm303Mag mag(bus, clock);
     Vec3Sample s;
     assert_true(poll_until_sample(
-        acc, acc_emu, clock, [](test::Lsm303AccelEmulator& e) { e.sample(0.01, -0.02, 1.0); }, s));
+        acc, acc_emu, clock, [](sim::Lsm303AccelEmulator& e) { e.sample(0.01, -0.02, 1.0); }, s));
     const Writes acc_expect = {{0x24, 0x80}, {0x20, 0x57}, {0x23, 0x88}};
     assert_true(acc_emu.writes == acc_expect);
     assert_true(near(s.v[2], 9.80665, 0.002 * 9.81));
     assert_true(near(s.v[1], -0.02 * 9.80665, 0.002 * 9.81));
     assert_true(poll_until_sample(
-        mag, mag_emu, clock, [](test::Lsm303MagEmulator& e) { e.sample(0.27, 0.05, -0.29); }, s));
+        mag, mag_emu, clock, [](sim::Lsm303MagEmulator& e) { e.sample(0.27, 0.05, -0.29); }, s));
     const Writes mag_expect = {{0x02, 0x03}, {0x00, 0x14}, {0x01, 0x20}, {0x02, 0x00}};
     assert_true(mag_emu.writes == mag_expect);
     assert_true(near(s.v[0], 0.27, 1e-3));
@@ -135,7 +135,7 @@ static void test_accel_and_mag_init_sequences(void**) {
 static void test_wrong_chip_is_refused_and_retried(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator emu;
+    sim::L3gd20hEmulator emu;
     emu.set_reg(0x0f, 0x33);  // something else answers at 0x6b
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
@@ -149,7 +149,7 @@ static void test_wrong_chip_is_refused_and_retried(void**) {
     clock.advance(500 * kNsPerMs);
     gyro.poll(s);
     assert_int_equal(gyro.health().identity_failures, 1);  // still waiting
-    auto feed = [](test::L3gd20hEmulator& e) { e.sample(1, 2, 3); };
+    auto feed = [](sim::L3gd20hEmulator& e) { e.sample(1, 2, 3); };
     assert_true(poll_until_sample(gyro, emu, clock, feed, s, 100));
     assert_int_equal(gyro.who_am_i(), 0xd4);
 }
@@ -157,11 +157,11 @@ static void test_wrong_chip_is_refused_and_retried(void**) {
 static void test_nacks_are_counted_and_reset_the_chip(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator emu;
+    sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
     Vec3Sample s;
-    auto feed = [](test::L3gd20hEmulator& e) { e.sample(0, 0, 5); };
+    auto feed = [](sim::L3gd20hEmulator& e) { e.sample(0, 0, 5); };
     assert_true(poll_until_sample(gyro, emu, clock, feed, s));
     const uint64_t resets = gyro.health().resets;
     bus.detach(0x6b);  // the chip stops answering (loose cable)
@@ -180,11 +180,11 @@ static void test_nacks_are_counted_and_reset_the_chip(void**) {
 static void test_stuck_data_resets_the_chip(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator emu;
+    sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
     Vec3Sample s;
-    auto feed = [](test::L3gd20hEmulator& e) { e.sample(0, 0, 1); };
+    auto feed = [](sim::L3gd20hEmulator& e) { e.sample(0, 0, 1); };
     assert_true(poll_until_sample(gyro, emu, clock, feed, s));
     emu.stuck = true;
     for (int i = 0; i < 12; ++i) {
@@ -199,11 +199,11 @@ static void test_stuck_data_resets_the_chip(void**) {
 static void test_brown_out_is_noticed_and_reconfigured(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator emu;
+    sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
     Vec3Sample s;
-    auto feed = [](test::L3gd20hEmulator& e) { e.sample(0, 0, 45); };
+    auto feed = [](sim::L3gd20hEmulator& e) { e.sample(0, 0, 45); };
     assert_true(poll_until_sample(gyro, emu, clock, feed, s));
     emu.brown_out();  // registers back to power-on defaults (CTRL4: 245 dps, no BDU)
     emu.writes.clear();
@@ -224,7 +224,7 @@ static void test_brown_out_is_noticed_and_reconfigured(void**) {
 static void test_register_that_does_not_stick_fails_configuration(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
-    test::L3gd20hEmulator emu;
+    sim::L3gd20hEmulator emu;
     emu.set_read_only(0x23);  // CTRL4 ignores writes
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
@@ -273,7 +273,7 @@ static void test_imu_loop_on_the_scheduler(void**) {
     auto [clock, bus, g_emu, a_emu, m_emu, gyro, accel, mag, imu] = rig.parts();
     SpscRing<hal::ImuSample, 256> ring;
     struct ImuLoop : LoopTask {
-        ImuLoop(test::L3gd20hEmulator& g, test::Lsm303AccelEmulator& a, ChipImuSource& s,
+        ImuLoop(sim::L3gd20hEmulator& g, sim::Lsm303AccelEmulator& a, ChipImuSource& s,
                 SpscRing<hal::ImuSample, 256>& r)
             : g_(g), a_(a), src(s), ring(r) {}
         bool run(hal::TimeNs) override {
@@ -284,8 +284,8 @@ static void test_imu_loop_on_the_scheduler(void**) {
                 ring.push(s);
             return true;
         }
-        test::L3gd20hEmulator& g_;
-        test::Lsm303AccelEmulator& a_;
+        sim::L3gd20hEmulator& g_;
+        sim::Lsm303AccelEmulator& a_;
         ChipImuSource& src;
         SpscRing<hal::ImuSample, 256>& ring;
     } task(g_emu, a_emu, imu, ring);

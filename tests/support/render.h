@@ -4,24 +4,13 @@
 
 #include <cstdint>
 
+#include "hal/sim/floor_texture.h"
 #include "vo/image.h"
 #include "vo/motion_estimator.h"
 
 namespace suelo::test {
 
-// Smooth value noise in three octaves on a hashed lattice: deterministic,
-// textured at every scale the tracker looks at, never periodic.
-class FloorTexture {
-  public:
-    explicit FloorTexture(uint32_t seed = 1, double cell_m = 0.0004) : seed_(seed), cell_(cell_m) {}
-    // Grey level 0..255 at floor point (X, Y), metres.
-    double at(double X, double Y) const;
-
-  private:
-    double octave(double x, double y, uint32_t salt) const;
-    uint32_t seed_;
-    double cell_;
-};
+using sim::FloorTexture;
 
 // Robot pose on the floor: position (m) and heading (rad).
 struct Pose2 {

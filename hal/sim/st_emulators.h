@@ -1,6 +1,6 @@
-// Register-file emulators of the IMU chips for the driver tests (after
-// Zephyr's sensor emulators): power-on defaults, read-only identity
-// registers, the reboot bit, data-ready flags that a new sample sets and a
+// Register-file emulators of the IMU chips, for the driver tests and the
+// simulator (hal/sim/sim_imu.h), after Zephyr's sensor emulators: power-on
+// defaults, read-only identity registers, the reboot bit, data-ready flags that a new sample sets and a
 // read of the outputs clears, and a brown-out that forgets the setup.
 #pragma once
 
@@ -10,7 +10,7 @@
 
 #include "hal/fake/fake_i2c.h"
 
-namespace suelo::test {
+namespace suelo::sim {
 
 class StChipEmulator : public hal::RegisterFileDevice {
   public:
@@ -61,4 +61,4 @@ class Lsm303MagEmulator final : public StChipEmulator {
     void on_read(uint8_t reg) override;
 };
 
-}  // namespace suelo::test
+}  // namespace suelo::sim

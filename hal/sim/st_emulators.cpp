@@ -1,8 +1,8 @@
-#include "tests/support/st_emulators.h"
+#include "hal/sim/st_emulators.h"
 
 #include <cmath>
 
-namespace suelo::test {
+namespace suelo::sim {
 namespace {
 
 void put_le(hal::RegisterFileDevice& d, uint8_t reg, int v) {
@@ -90,4 +90,4 @@ void Lsm303MagEmulator::on_read(uint8_t reg_read) {
     if (reg_read == 0x08) set_reg(0x09, 0x00);
 }
 
-}  // namespace suelo::test
+}  // namespace suelo::sim

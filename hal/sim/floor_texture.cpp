@@ -1,0 +1,100 @@
+#include "hal/sim/floor_texture.h"
+
+#include <png.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace suelo::sim {
+namespace {
+
+uint32_t hash(int32_t x, int32_t y, uint32_t s) {
+    uint32_t h = static_cast<uint32_t>(x) * 0x8da6b343u ^ static_cast<uint32_t>(y) * 0xd8163841u ^
+                 s * 0xcb1ab31fu;
+    h ^= h >> 13;
+    h *= 0x5bd1e995u;
+    h ^= h >> 15;
+    return h;
+}
+
+double smooth(double t) {
+    return t * t * (3.0 - 2.0 * t);
+}
+
+}  // namespace
+
+double FloorTexture::octave(double x, double y, uint32_t salt) const {
+    const double fx = std::floor(x), fy = std::floor(y);
+    const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy);
+    const double tx = smooth(x - fx), ty = smooth(y - fy);
+    auto v = [&](int32_t a, int32_t b) { return (hash(a, b, seed_ + salt) & 0xffff) / 65535.0; };
+    const double a = v(ix, iy) + (v(ix + 1, iy) - v(ix, iy)) * tx;
+    const double b = v(ix, iy + 1) + (v(ix + 1, iy + 1) - v(ix, iy + 1)) * tx;
+    return a + (b - a) * ty;
+}
+
+double FloorTexture::at(double X, double Y) const {
+    const double x = X / cell_, y = Y / cell_;
+    const double n = 0.5 * octave(x, y, 0) + 0.3 * octave(x / 2.3, y / 2.3, 7) +
+                     0.2 * octave(x / 5.9, y / 5.9, 13);
+    return 255.0 * n;
+}
+
+FloorRaster FloorRaster::procedural(const FloorTexture& tex, int size, double texel_m) {
+    FloorRaster r;
+    if (size <= 0 || (size & (size - 1)) != 0) return r;  // power of two only
+    r.size_ = size;
+    r.mask_ = size - 1;
+    r.texel_ = texel_m;
+    r.inv_texel_ = static_cast<float>(1.0 / texel_m);
+    r.texels_.resize(static_cast<size_t>(size) * size);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x)
+            r.texels_[static_cast<size_t>(y) * size + x] = static_cast<uint8_t>(
+                std::lround(std::fmin(255.0, std::fmax(0.0, tex.at(x * texel_m, y * texel_m)))));
+    return r;
+}
+
+FloorRaster FloorRaster::from_png(const std::string& path, double texel_m, std::string& error) {
+    FloorRaster r;
+    png_image img{};
+    img.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&img, path.c_str())) {
+        error = path + ": " + img.message;
+        return r;
+    }
+    if (img.width != img.height || img.width < 256 || (img.width & (img.width - 1)) != 0) {
+        error = path + ": the floor texture must be square with a power-of-two side >= 256 (it is " +
+                std::to_string(img.width) + "x" + std::to_string(img.height) + ")";
+        png_image_free(&img);
+        return r;
+    }
+    img.format = PNG_FORMAT_GRAY;
+    std::vector<uint8_t> px(PNG_IMAGE_SIZE(img));
+    if (!png_image_finish_read(&img, nullptr, px.data(), 0, nullptr)) {
+        error = path + ": " + img.message;
+        png_image_free(&img);
+        return r;
+    }
+    r.size_ = static_cast<int>(img.width);
+    r.mask_ = r.size_ - 1;
+    r.texel_ = texel_m;
+    r.inv_texel_ = static_cast<float>(1.0 / texel_m);
+    r.texels_ = std::move(px);
+    return r;
+}
+
+float FloorRaster::at(float X, float Y) const {
+    const float fx = X * inv_texel_, fy = Y * inv_texel_;
+    const float x0 = std::floor(fx), y0 = std::floor(fy);
+    const float tx = fx - x0, ty = fy - y0;
+    const int ix = static_cast<int>(x0) & mask_, iy = static_cast<int>(y0) & mask_;
+    const int ix1 = (ix + 1) & mask_, iy1 = (iy + 1) & mask_;
+    const uint8_t* r0 = texels_.data() + static_cast<size_t>(iy) * size_;
+    const uint8_t* r1 = texels_.data() + static_cast<size_t>(iy1) * size_;
+    const float a = r0[ix] + (r0[ix1] - r0[ix]) * tx;
+    const float b = r1[ix] + (r1[ix1] - r1[ix]) * tx;
+    return a + (b - a) * ty;
+}
+
+}  // namespace suelo::sim

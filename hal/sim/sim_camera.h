@@ -1,0 +1,83 @@
+// The simulated downward camera: renders the floor under the robot's pose
+// at each frame's exposure time through the configured camera model
+// (intrinsics, lens distortion, mounting), with bilinear sampling of the
+// floor raster, vignetting, motion blur over the exposure, a slowly
+// drifting exposure, sensor noise, and MJPEG encoding (libjpeg-turbo) as
+// the UVC camera sends it, or raw GREY. Frames come at `fps` on the clock
+// it is given, so it runs as fast as the simulated clock moves.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "hal/camera.h"
+#include "hal/sim/floor_texture.h"
+#include "hal/sim/sim_world.h"
+#include "vo/camera_model.h"
+
+namespace suelo::sim {
+
+struct CameraParams {
+    int width = 640, height = 480;
+    double fps = 90.0;
+    vo::CameraGeometry geometry;
+    double exposure_s = 0.002;
+    int max_blur_samples = 4;      // sub-frames over the exposure (1: no blur)
+    double vignetting_exponent = 2.0;  // brightness (1 + |x_n|^2)^-k: cos^4 for k = 2
+    double exposure_drift = 0.04;  // relative brightness change, slow sine...
+    double exposure_period_s = 7.0;  // ...of this period
+    double noise = 1.5;            // grey levels, RMS
+    bool mjpeg = true;             // else GREY
+    int jpeg_quality = 90;
+    uint32_t seed = 11;
+};
+
+// The true pose of one rendered frame.
+struct FrameTruth {
+    hal::TimeNs t;
+    double x, y, yaw;
+};
+
+class SimCamera final : public hal::Camera {
+  public:
+    SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& floor, hal::Clock& clock,
+              hal::TimeNs first_frame);
+    ~SimCamera() override;
+    SimCamera(const SimCamera&) = delete;
+    SimCamera& operator=(const SimCamera&) = delete;
+
+    int start() override;
+    int stop() override;
+    int dequeue(hal::Frame& out, hal::TimeNs timeout) override;
+    int requeue(const hal::Frame&) override { return 0; }
+    const char* last_error() const override { return error_; }
+
+    // Frames rendered so far and their true poses (read after the loops stop).
+    const std::vector<FrameTruth>& truth() const { return truth_; }
+    uint64_t frames() const { return sequence_; }
+    // Suspends frames, as an unplugged camera would (tests of the watchdog).
+    void set_unplugged(bool u) { unplugged_ = u; }
+
+  private:
+    void render(hal::TimeNs t);
+
+    CameraParams p_;
+    SimWorld& world_;
+    const FloorRaster& floor_;
+    hal::Clock& clock_;
+    hal::TimeNs next_;
+    hal::TimeNs period_;
+    bool started_ = false;
+    bool unplugged_ = false;
+    uint32_t sequence_ = 0;
+    std::vector<float> floor_x_, floor_y_, gain_;  // per pixel: body-frame floor point, vignetting
+    std::vector<float> accum_;
+    std::vector<uint8_t> grey_;
+    std::vector<uint8_t> jpeg_;
+    void* tj_ = nullptr;
+    uint32_t rng_;
+    std::vector<FrameTruth> truth_;
+    char error_[160] = "";
+};
+
+}  // namespace suelo::sim
