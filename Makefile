@@ -4,6 +4,8 @@
 #   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON)
 #   make test       every test: host, ASan+UBSan, and ARM under qemu-arm-static
 #   make test-host | test-san | test-arm    one part alone
+#   make demo       the simulated robot drives the thesis's rectangle circuit:
+#                   metrics against the truth, trajectories and a plot in build/demo/
 #   make bench      benchmarks (numbers, never pass/fail)
 #   make format     clang-format the tree;  make clean
 #
@@ -13,7 +15,7 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
+.PHONY: demo all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
@@ -26,6 +28,15 @@ host: setup
 
 arm: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf all
+
+# The README's first command: set up, build, and run `suelo sim` on the
+# rectangle circuit (20 x 12 cm). DEMO_ROUTE=square etc. for another.
+DEMO_ROUTE ?= rect
+demo: host
+	@mkdir -p build/demo
+	@./build/host/suelo sim --route $(DEMO_ROUTE) \
+	    --trajectory build/demo/$(DEMO_ROUTE).tum --truth build/demo/$(DEMO_ROUTE)-truth.tum \
+	    --plot build/demo/$(DEMO_ROUTE).svg
 
 test: test-host test-san test-arm
 	@echo "make test: host, sanitizer and ARM test runs all passed"

@@ -15,8 +15,8 @@
 #include "firmware/log.h"
 #include "firmware/replay_runner.h"
 #include "firmware/run_robot.h"
-#include "firmware/sim_runner.h"
 #include "firmware/signing_key.h"
+#include "firmware/sim_runner.h"
 #include "fusion/mag_calibration.h"
 #include "hal/replay/euroc_dataset.h"
 
@@ -177,7 +177,6 @@ int cmd_config(int argc, char** argv, const Command& c) {
     }
     return kExitOk;
 }
-
 
 int cmd_run(int argc, char** argv, const Command& c) {
     CommonOptions o;

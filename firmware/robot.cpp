@@ -33,8 +33,8 @@ const char* chip_state(const drivers::SensorHealth& h) {
 
 uint64_t chip_faults(const drivers::SensorHealth& h) {
     // The first reset is the power-on one, not a fault.
-    return h.bus_errors + (h.resets > 0 ? h.resets - 1 : 0) + h.config_mismatches + h.configure_failures +
-           h.identity_failures + h.stuck;
+    return h.bus_errors + (h.resets > 0 ? h.resets - 1 : 0) + h.config_mismatches +
+           h.configure_failures + h.identity_failures + h.stuck;
 }
 
 }  // namespace

@@ -103,51 +103,51 @@ RouteFollower::RouteFollower(const Route& route, const FollowerParams& p) : rout
 drivers::DriveCommand RouteFollower::update(const fusion::PoseSample& pose) {
     drivers::DriveCommand cmd;
     if (done_) return cmd;
+    auto turn_towards = [&](double heading) {
+        const double err = wrap(heading - pose.yaw);
+        if (std::fabs(err) < p_.turn_tolerance_rad) return true;
+        // Slower near the aim so the ramp does not overshoot.
+        cmd.omega = std::copysign(std::min(p_.turn_rate_rps, 3.0 * std::fabs(err) + 0.05), err);
+        return false;
+    };
     if (phase_ == Phase::kAlign) {
-        const double err = wrap(0.0 - pose.yaw);
-        if (std::fabs(err) < p_.turn_tolerance_rad) {
+        if (turn_towards(0.0)) {
             phase_ = Phase::kDone;
             done_ = true;
-            return cmd;
         }
-        cmd.omega = std::copysign(std::min(p_.turn_rate_rps, 3.0 * std::fabs(err) + 0.05), err);
         return cmd;
     }
-    const Waypoint& w = route_.points[next_];
-    const double dx = w.x - pose.x, dy = w.y - pose.y;
-    const double dist = std::hypot(dx, dy);
-    const double bearing = std::atan2(dy, dx);
-    const double err = wrap(bearing - pose.yaw);
-    // Reached: close enough, or just passed it (it is behind, and near).
-    if (dist < p_.reach_tolerance_m ||
-        (phase_ == Phase::kDrive && std::fabs(err) > M_PI / 2 && dist < p_.slow_down_m)) {
+    // The current side: from the previous waypoint (the start for the
+    // first) to the next one.
+    const Waypoint a = next_ == 0 ? Waypoint{0, 0} : route_.points[next_ - 1];
+    const Waypoint& b = route_.points[next_];
+    const double len = std::hypot(b.x - a.x, b.y - a.y);
+    const double ux = len > 1e-9 ? (b.x - a.x) / len : std::cos(pose.yaw);
+    const double uy = len > 1e-9 ? (b.y - a.y) / len : std::sin(pose.yaw);
+    const double along = (pose.x - a.x) * ux + (pose.y - a.y) * uy;
+    const double cross = -(pose.x - a.x) * uy + (pose.y - a.y) * ux;  // left of the side: > 0
+    const double remaining = len - along;
+    if (remaining < p_.reach_tolerance_m) {
         ++next_;
         phase_ = Phase::kTurn;
-        if (next_ == route_.points.size()) {
-            if (p_.align_at_end) {
-                phase_ = Phase::kAlign;
-            } else {
-                phase_ = Phase::kDone;
-                done_ = true;
-            }
-        }
+        if (next_ == route_.points.size()) phase_ = p_.align_at_end ? Phase::kAlign : Phase::kDone;
+        done_ = phase_ == Phase::kDone;
         return cmd;  // stop for one cycle between the motions
     }
+    const double side = std::atan2(uy, ux);
     if (phase_ == Phase::kTurn) {
-        if (std::fabs(err) < p_.turn_tolerance_rad) {
-            phase_ = Phase::kDrive;
-        } else {
-            // Slow down near the aim so the ramp does not overshoot.
-            cmd.omega = std::copysign(std::min(p_.turn_rate_rps, 3.0 * std::fabs(err) + 0.05), err);
-            return cmd;
-        }
+        if (!turn_towards(side)) return cmd;
+        phase_ = Phase::kDrive;
     }
-    // Driving: forward, steering onto the bearing, slower near the end.
-    if (std::fabs(err) > 0.3) {  // far off the line: turn again
+    // Driving along the side: steer back onto it (look-ahead 1 cm), slower
+    // over the last slow_down_m.
+    const double target = side - std::atan2(cross, 0.01);
+    const double err = wrap(target - pose.yaw);
+    if (std::fabs(err) > 0.5) {  // far off: turn in place again
         phase_ = Phase::kTurn;
         return cmd;
     }
-    cmd.v = std::max(p_.min_speed_mps, p_.speed_mps * std::min(1.0, dist / p_.slow_down_m));
+    cmd.v = std::max(p_.min_speed_mps, p_.speed_mps * std::min(1.0, remaining / p_.slow_down_m));
     cmd.omega = std::clamp(p_.heading_gain * err, -p_.turn_rate_rps, p_.turn_rate_rps);
     return cmd;
 }

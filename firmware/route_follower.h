@@ -37,9 +37,9 @@ struct FollowerParams {
     double turn_rate_rps = 0.785;      // 45 deg/s
     double heading_gain = 2.0;         // omega per rad of heading error while driving
     double turn_tolerance_rad = 0.02;  // start driving once aimed this well
-    double reach_tolerance_m = 0.002;
+    double reach_tolerance_m = 0.0005;
     double slow_down_m = 0.02;  // linear slow-down over the last 2 cm
-    double min_speed_mps = 0.008;
+    double min_speed_mps = 0.004;
     bool align_at_end = true;  // turn back to the start heading after the last waypoint
 };
 

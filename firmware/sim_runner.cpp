@@ -233,8 +233,8 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     camera.start();
 
     // Long enough for the route at the follower's speeds, three times over.
-    const double expected_s = 3.0 + sum.route_m / fp.speed_mps +
-                              (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
+    const double expected_s =
+        3.0 + sum.route_m / fp.speed_mps + (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
     const double limit_s = opt.duration_s > 0 ? opt.duration_s : 3.0 * expected_s + 10.0;
     const hal::TimeNs end = t0 + static_cast<hal::TimeNs>(limit_s * 1e9);
     if (!opt.quiet)
@@ -249,8 +249,9 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         if (opt.quiet || now < next_progress) return;
         next_progress += 5 * hal::kNsPerSec;
         std::fprintf(stderr, "suelo sim: %5.1f s simulated, waypoint %zu/%zu, %.3f m driven\n",
-                     1e-9 * double(now - t0), std::min(follower.next_index() + 1, route.points.size()),
-                     route.points.size(), world.distance());
+                     1e-9 * double(now - t0),
+                     std::min(follower.next_index() + 1, route.points.size()), route.points.size(),
+                     world.distance());
     };
     auto finished = [&] {
         const hal::TimeNs now = clock.now();

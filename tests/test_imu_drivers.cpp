@@ -12,8 +12,8 @@
 #include "firmware/scheduler.h"
 #include "hal/fake/fake_clock.h"
 #include "hal/fake/fake_i2c.h"
-#include "tests/support/cmocka.h"
 #include "hal/sim/st_emulators.h"
+#include "tests/support/cmocka.h"
 
 using namespace suelo;
 using namespace suelo::drivers;

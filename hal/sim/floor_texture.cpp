@@ -64,7 +64,8 @@ FloorRaster FloorRaster::from_png(const std::string& path, double texel_m, std::
         return r;
     }
     if (img.width != img.height || img.width < 256 || (img.width & (img.width - 1)) != 0) {
-        error = path + ": the floor texture must be square with a power-of-two side >= 256 (it is " +
+        error = path +
+                ": the floor texture must be square with a power-of-two side >= 256 (it is " +
                 std::to_string(img.width) + "x" + std::to_string(img.height) + ")";
         png_image_free(&img);
         return r;

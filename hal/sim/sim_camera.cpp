@@ -37,7 +37,8 @@ SimCamera::SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& 
             if (p.geometry.distorted()) vo::undistort_pixel(p.geometry, u, v, uu, vv);
             const double xn = (uu - p.geometry.cx) / p.geometry.fx;
             const double yn = (vv - p.geometry.cy) / p.geometry.fy;
-            gain_[i] = static_cast<float>(std::pow(1.0 + xn * xn + yn * yn, -p.vignetting_exponent));
+            gain_[i] =
+                static_cast<float>(std::pow(1.0 + xn * xn + yn * yn, -p.vignetting_exponent));
         }
     }
     if (p.mjpeg) {
@@ -71,16 +72,16 @@ void SimCamera::render(hal::TimeNs t) {
     const hal::TimeNs exp_ns = static_cast<hal::TimeNs>(p_.exposure_s * 1e9);
     const BodyState mid = world_.at(t);
     const double px_per_m = p_.geometry.fx / p_.geometry.height_m;
-    const double travel_px =
-        (std::fabs(mid.v) + std::fabs(mid.omega) * 0.5 * p_.width / px_per_m) * p_.exposure_s *
-        px_per_m;
+    const double travel_px = (std::fabs(mid.v) + std::fabs(mid.omega) * 0.5 * p_.width / px_per_m) *
+                             p_.exposure_s * px_per_m;
     const int subs = std::clamp(static_cast<int>(std::ceil(travel_px)), 1, p_.max_blur_samples);
     const size_t n = grey_.size();
     std::fill(accum_.begin(), accum_.end(), 0.0f);
     for (int k = 0; k < subs; ++k) {
         const hal::TimeNs tk = subs == 1 ? t : t - exp_ns / 2 + exp_ns * (2 * k + 1) / (2 * subs);
         const BodyState s = subs == 1 ? mid : world_.at(tk);
-        const float c = static_cast<float>(std::cos(s.yaw)), sn = static_cast<float>(std::sin(s.yaw));
+        const float c = static_cast<float>(std::cos(s.yaw)),
+                    sn = static_cast<float>(std::sin(s.yaw));
         const float x0 = static_cast<float>(s.x), y0 = static_cast<float>(s.y);
         for (size_t i = 0; i < n; ++i) {
             const float bx = floor_x_[i], by = floor_y_[i];
@@ -101,8 +102,8 @@ void SimCamera::render(hal::TimeNs t) {
         r ^= r << 13;
         r ^= r >> 17;
         r ^= r << 5;
-        const float noise = (static_cast<float>(a) + static_cast<float>(r) - 4294967296.0f) *
-                            noise_scale * 0.5f;
+        const float noise =
+            (static_cast<float>(a) + static_cast<float>(r) - 4294967296.0f) * noise_scale * 0.5f;
         const float g = accum_[i] * exposure * gain_[i] + noise;
         grey_[i] = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
     }

@@ -22,12 +22,12 @@ struct CameraParams {
     double fps = 90.0;
     vo::CameraGeometry geometry;
     double exposure_s = 0.002;
-    int max_blur_samples = 4;      // sub-frames over the exposure (1: no blur)
+    int max_blur_samples = 4;          // sub-frames over the exposure (1: no blur)
     double vignetting_exponent = 2.0;  // brightness (1 + |x_n|^2)^-k: cos^4 for k = 2
-    double exposure_drift = 0.04;  // relative brightness change, slow sine...
-    double exposure_period_s = 7.0;  // ...of this period
-    double noise = 1.5;            // grey levels, RMS
-    bool mjpeg = true;             // else GREY
+    double exposure_drift = 0.04;      // relative brightness change, slow sine...
+    double exposure_period_s = 7.0;    // ...of this period
+    double noise = 1.5;                // grey levels, RMS
+    bool mjpeg = true;                 // else GREY
     int jpeg_quality = 90;
     uint32_t seed = 11;
 };

@@ -1,7 +1,7 @@
 #include "hal/sim/sim_world.h"
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 
 namespace suelo::sim {

@@ -24,7 +24,7 @@ struct WorldParams {
     double wheel_base_m = 0.12;
     double max_wheel_speed_mps = 0.30;  // wheel speed at 100 % duty
     double motor_time_constant_s = 0.06;
-    double left_scale = 1.015;   // the two wheels are not quite the same
+    double left_scale = 1.015;  // the two wheels are not quite the same
     double right_scale = 0.990;
     double slip = 0.02;  // relative wheel-speed noise (slowly varying)
     uint32_t seed = 7;

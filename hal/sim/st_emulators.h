@@ -1,7 +1,7 @@
 // Register-file emulators of the IMU chips, for the driver tests and the
 // simulator (hal/sim/sim_imu.h), after Zephyr's sensor emulators: power-on
-// defaults, read-only identity registers, the reboot bit, data-ready flags that a new sample sets and a
-// read of the outputs clears, and a brown-out that forgets the setup.
+// defaults, read-only identity registers, the reboot bit, data-ready flags that a new sample sets
+// and a read of the outputs clears, and a brown-out that forgets the setup.
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,251 @@
+// The simulator (hal/sim): the world's kinematics from the L298N lines, the
+// IMU emulators read by the real drivers, the camera's frames, and the whole
+// firmware driving a small circuit on its own estimate (suelo sim).
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "drivers/chip_imu_source.h"
+#include "drivers/imu_chips.h"
+#include "firmware/config.h"
+#include "firmware/route_follower.h"
+#include "firmware/sim_runner.h"
+#include "hal/fake/fake_clock.h"
+#include "hal/sim/floor_texture.h"
+#include "hal/sim/sim_camera.h"
+#include "hal/sim/sim_imu.h"
+#include "hal/sim/sim_world.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using namespace suelo::sim;
+
+namespace {
+
+struct Bridge {
+    Bridge(SimWorld& w, hal::Clock& c)
+        : in{{w, c, 0}, {w, c, 1}, {w, c, 2}, {w, c, 3}}, en{{w, c, 0}, {w, c, 1}} {
+        en[0].set_period_ns(1000000);
+        en[1].set_period_ns(1000000);
+        en[0].enable(true);
+        en[1].enable(true);
+    }
+    // Signed duties, as the L298N inputs would carry them.
+    void drive(double left, double right) {
+        in[0].set(left > 0);
+        in[1].set(left < 0);
+        in[2].set(right > 0);
+        in[3].set(right < 0);
+        en[0].set_duty_ns(static_cast<uint32_t>(std::fabs(left) * 1000000));
+        en[1].set_duty_ns(static_cast<uint32_t>(std::fabs(right) * 1000000));
+    }
+    SimLine in[4];
+    SimPwm en[2];
+};
+
+WorldParams ideal() {
+    WorldParams p;
+    p.left_scale = p.right_scale = 1.0;
+    p.slip = 0.0;
+    return p;
+}
+
+}  // namespace
+
+static void test_world_follows_the_bridge_inputs(void**) {
+    hal::FakeClock clock(hal::kNsPerSec);
+    SimWorld world(ideal(), clock.now());
+    Bridge b(world, clock);
+    b.drive(0.5, 0.5);  // 50 % forward: 0.15 m/s after the motor lag
+    clock.advance(2 * hal::kNsPerSec);
+    BodyState s = world.at(clock.now());
+    assert_float_equal(s.v, 0.15, 1e-6);
+    assert_float_equal(s.omega, 0.0, 1e-12);
+    // x = v (t - tau (1 - e^-t/tau)) for a first-order lag, tau = 60 ms.
+    assert_float_equal(s.x, 0.15 * (2.0 - 0.06), 0.15 * 0.002);
+    assert_float_equal(s.y, 0.0, 1e-12);
+    // In place: left back, right forward: omega = 2 * 0.15 / 0.12 m.
+    b.drive(-0.5, 0.5);
+    clock.advance(hal::kNsPerSec);
+    s = world.at(clock.now());
+    assert_float_equal(s.v, 0.0, 1e-6);
+    assert_float_equal(s.omega, 2.5, 1e-5);
+    // Equal inputs stop the motor (L298N), and so does a zero enable.
+    b.in[0].set(true);
+    b.in[1].set(true);
+    b.en[1].set_duty_ns(0);
+    clock.advance(hal::kNsPerSec);
+    s = world.at(clock.now());
+    assert_float_equal(s.v, 0.0, 1e-6);
+    assert_float_equal(s.omega, 0.0, 1e-5);
+    // The history interpolates between its 1 ms steps.
+    const BodyState a = world.at(clock.now() - 500 * hal::kNsPerMs);
+    const BodyState m = world.at(clock.now() - 500 * hal::kNsPerMs + 500 * hal::kNsPerUs);
+    const BodyState c = world.at(clock.now() - 499 * hal::kNsPerMs);
+    assert_float_equal(m.yaw, 0.5 * (a.yaw + c.yaw), 1e-12);
+    assert_true(world.distance() > 0.28);
+}
+
+static void test_imu_emulators_through_the_real_drivers(void**) {
+    hal::FakeClock clock(hal::kNsPerSec);
+    SimWorld world(ideal(), clock.now());
+    Bridge b(world, clock);
+    ImuParams ip;
+    ip.gyro_noise_dps = 0;
+    ip.accel_noise_g = 0;
+    SimImuBus bus(ip, world, clock);
+    drivers::L3gd20h gyro(bus, clock);
+    drivers::Lsm303Accel accel(bus, clock);
+    drivers::Lsm303Mag mag(bus, clock);
+    drivers::ChipImuSource imu(gyro, accel, mag, clock);
+    b.drive(-0.2, 0.2);  // turning in place: 1 rad/s
+    hal::ImuSample s{};
+    int got = 0;
+    hal::MagSample m{};
+    int mags = 0;
+    for (int i = 0; i < 300; ++i) {  // 3 s of the 100 Hz IMU loop
+        clock.advance(10 * hal::kNsPerMs);
+        hal::ImuSample x;
+        if (imu.poll(x) == 1) {
+            s = x;
+            ++got;
+        }
+        if (imu.poll_mag(m) == 1) ++mags;
+    }
+    assert_in_range(got, 250, 290);  // 95 Hz, after the chips' start-up
+    assert_in_range(mags, 70, 90);   // 30 Hz
+    const double bias_z = ip.gyro_bias_dps[2] * M_PI / 180.0;
+    const double lsb = 0.070 * M_PI / 180.0;
+    assert_float_equal(s.gyro[2], 1.0 + bias_z, lsb);
+    assert_float_equal(s.gyro[0], ip.gyro_bias_dps[0] * M_PI / 180.0, lsb);
+    assert_true(s.accel_valid);
+    assert_float_equal(s.accel[2], 9.80665 * (1.0 + ip.accel_bias_g[2]), 0.02);
+    // The field turns with the robot: its horizontal magnitude stays.
+    const double h = std::hypot(m.field[0] - ip.mag_hard_iron[0] - 0.6 * 0.03 * 0.4,
+                                m.field[1] - ip.mag_hard_iron[1] - 0.3 * 0.03 * 0.4);
+    assert_float_equal(h, ip.mag_horizontal_gauss, 0.01);
+    const auto health = imu.health();
+    assert_true(health.gyro.healthy());
+    assert_true(health.accel.healthy());
+    assert_true(health.mag.healthy());
+}
+
+static void test_camera_frames(void**) {
+    hal::FakeClock clock(hal::kNsPerSec);
+    SimWorld world(ideal(), clock.now());
+    const FloorRaster floor = FloorRaster::procedural(FloorTexture(3, 0.0004), 1024, 0.0001);
+    CameraParams p;
+    p.width = 160;
+    p.height = 120;
+    p.geometry.fx = p.geometry.fy = 105;
+    p.geometry.cx = 79.5;
+    p.geometry.cy = 59.5;
+    p.mjpeg = false;
+    SimCamera cam(p, world, floor, clock, clock.now() + 5 * hal::kNsPerMs);
+    hal::Frame f;
+    assert_int_equal(cam.dequeue(f, 0), -ENODEV);  // not started
+    assert_int_equal(cam.start(), 0);
+    assert_int_equal(cam.dequeue(f, 0), -EAGAIN);             // not due yet
+    assert_int_equal(cam.dequeue(f, 20 * hal::kNsPerMs), 0);  // waits on the clock
+    assert_int_equal(f.timestamp, hal::kNsPerSec + 5 * hal::kNsPerMs);
+    assert_int_equal(clock.now(), f.timestamp);
+    assert_true(f.format == hal::PixelFormat::kGrey8);
+    assert_int_equal(f.bytes, 160 * 120);
+    // Textured: a good spread of grey levels; darker corners (vignetting).
+    double sum = 0, sq = 0;
+    for (size_t i = 0; i < f.bytes; ++i) {
+        sum += f.data[i];
+        sq += double(f.data[i]) * f.data[i];
+    }
+    const double mean = sum / f.bytes, sd = std::sqrt(sq / f.bytes - mean * mean);
+    assert_true(mean > 60 && mean < 200);
+    assert_true(sd > 10);
+    // Frames come every 1/90 s; a clock that jumped drops the frames it skipped.
+    const uint32_t seq0 = f.sequence;
+    clock.advance(50 * hal::kNsPerMs);
+    assert_int_equal(cam.dequeue(f, 0), 0);
+    assert_int_equal(f.sequence, seq0 + 4);  // the newest due frame; 3 dropped
+    assert_int_equal(cam.truth().size(), 2);
+    // MJPEG, as the UVC camera sends it.
+    CameraParams pj = p;
+    pj.mjpeg = true;
+    SimCamera camj(pj, world, floor, clock, clock.now() + hal::kNsPerMs);
+    assert_int_equal(camj.start(), 0);
+    assert_int_equal(camj.dequeue(f, 10 * hal::kNsPerMs), 0);
+    assert_true(f.format == hal::PixelFormat::kMjpeg);
+    assert_true(f.bytes > 500 && f.bytes < 160 * 120);
+    assert_int_equal(f.data[0], 0xff);
+    assert_int_equal(f.data[1], 0xd8);
+}
+
+static void test_routes(void**) {
+    Route r;
+    std::string error;
+    assert_true(load_route("rect", r, error));
+    assert_int_equal(r.points.size(), 4);
+    assert_float_equal(r.length(), 0.64, 1e-12);
+    assert_float_equal(r.points[0].x, 0.20, 1e-12);
+    assert_float_equal(r.points[1].y, 0.12, 1e-12);
+    assert_true(load_route("triangle-30", r, error));
+    assert_float_equal(r.length(), 0.60 + std::hypot(0.3, 0.3), 1e-9);
+    assert_true(load_route("trapezoid", r, error));
+    assert_float_equal(r.points[1].x, 0.17, 1e-9);  // top base 14 cm, centred, 11 cm up
+    assert_float_equal(r.points[1].y, 0.11, 1e-9);
+    assert_float_equal(r.points[2].x, 0.03, 1e-9);
+    assert_false(load_route("hexagon", r, error));
+    assert_true(test::contains(error, "neither a built-in route"));
+    test::TempDir dir;
+    test::write_file(dir.file("bad.txt"), "# waypoints\n0.1 0\n0.1 zero\n");
+    assert_false(load_route(dir.file("bad.txt"), r, error));
+    assert_true(test::contains(error, "bad.txt:3: expected 'x y' in metres"));
+}
+
+static void test_sim_drives_a_circuit_on_its_estimate(void**) {
+    test::TempDir dir;
+    // A small right triangle, 3 cm legs, at a quarter of the camera's
+    // resolution to keep the test short (also under qemu).
+    test::write_file(dir.file("tri.txt"), "0.03 0\n0.03 0.03\n0 0\n");
+    Config cfg;
+    std::vector<ConfigError> errors;
+    assert_true(
+        load_config_string("[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\n"
+                           "cx = 159.5\ncy = 119.5\n[vo]\nmax_patches = 32\n"
+                           "[telemetry]\nudp_peer =\n[sim]\ntexture_size = 2048\n"
+                           "texel_mm = 0.2\nfeature_mm = 0.8\nroute_turn_rate_dps = 90\n",
+                           "test", cfg, errors));
+    SimOptions so;
+    so.route = dir.file("tri.txt");
+    so.trajectory = dir.file("est.tum");
+    so.truth = dir.file("truth.tum");
+    so.plot = dir.file("plot.svg");
+    so.quiet = true;
+    SimSummary s;
+    assert_int_equal(run_sim(so, cfg, s), 0);
+    print_sim_summary(s, stdout);
+    assert_true(s.completed);
+    assert_float_equal(s.route_m, 0.06 + std::hypot(0.03, 0.03), 1e-9);
+    assert_float_equal(s.distance_m, s.route_m, 0.01);  // it went round once
+    assert_true(s.frames > 500);
+    assert_int_equal(s.skipped, 0);
+    assert_true(s.ate_mm < 1.0);
+    assert_true(s.end_gap_mm < 1.5);
+    assert_true(s.yaw_error_deg < 1.0);
+    assert_true(s.true_gap_mm < 6.0);  // turning in place on unequal wheels moves it a little
+    assert_true(s.loop_error_pct < 1.5);
+    assert_true(test::contains(test::read_file(so.plot), "estimate"));
+    const std::string tum = test::read_file(so.truth);
+    assert_true(test::contains(tum, "# t x y z qx qy qz qw"));
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_world_follows_the_bridge_inputs),
+        cmocka_unit_test(test_imu_emulators_through_the_real_drivers),
+        cmocka_unit_test(test_camera_frames),
+        cmocka_unit_test(test_routes),
+        cmocka_unit_test(test_sim_drives_a_circuit_on_its_estimate),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
