@@ -197,6 +197,27 @@ int cmd_run(int argc, char** argv, const Command& c) {
     return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
 }
 
+int cmd_record(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cotD", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    if (!o.out) return usage_error(c, "%s", "--out DIR is required");
+    RunOptions ro;
+    ro.record = o.out;
+    ro.trajectory = o.trajectory;
+    if (o.duration) {
+        char* end = nullptr;
+        ro.duration_s = std::strtod(o.duration, &end);
+        if (*o.duration == '\0' || *end != '\0' || !(ro.duration_s > 0))
+            return usage_error(c, "--duration '%s' is not a positive number of seconds",
+                               o.duration);
+    }
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
+}
+
 int cmd_motors_off(int argc, char** argv, const Command& c) {
     CommonOptions o;
     const int r = parse_options(argc, argv, c, "c", o);
@@ -370,6 +391,10 @@ const Command kCommands[] = {
      "Runs the firmware on the robot with the Linux device backends (camera, IMU, motors, "
      "telemetry, drive commands) until SIGINT/SIGTERM.",
      "[--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_run},
+    {"record",
+     "suelo run, also recording the camera (MJPEG as received), IMU and magnetometer in the "
+     "EuRoC/ASL layout suelo replay reads.",
+     "--out DIR [--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_record},
     {"motors-off",
      "Drives the motor lines low and the PWM to 0 (the service runs it after the firmware "
      "exits).",

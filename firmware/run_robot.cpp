@@ -18,6 +18,7 @@
 #include "firmware/camera_config.h"
 #include "firmware/log.h"
 #include "firmware/pipeline_config.h"
+#include "firmware/recorder.h"
 #include "firmware/robot.h"
 #include "firmware/signing_key.h"
 #include "hal/linux/clock_linux.h"
@@ -235,6 +236,27 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     }
     TumFile tum_sink(tum);
 
+    std::unique_ptr<Recorder> recorder;
+    hal::Camera* robot_camera = &camera;
+    hal::ImuSource* robot_imu = &imu;
+    if (opt.record) {
+        RecorderParams rec;
+        rec.dir = opt.record;
+        rec.width = cfg.camera.width;
+        rec.height = cfg.camera.height;
+        rec.fps = cfg.camera.fps;
+        rec.camera = camera_from_config(cfg);
+        recorder = std::make_unique<Recorder>(rec);
+        std::string error;
+        if (recorder->open(error) < 0) {
+            std::fprintf(stderr, "suelo record: --out %s\n", error.c_str());
+            if (tum) std::fclose(tum);
+            return kFailure;
+        }
+        robot_camera = &recorder->camera(camera);
+        robot_imu = &recorder->imu(imu);
+    }
+
     RobotParams rp;
     rp.pipeline =
         pipeline_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height, true);
@@ -246,8 +268,8 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     rp.max_speed_mps = cfg.motors.max_speed_mps;
     rp.max_turn_rate_rps = cfg.motors.max_turn_rate_dps * M_PI / 180.0;
     RobotDevices dev;
-    dev.camera = &camera;
-    dev.imu = &imu;
+    dev.camera = robot_camera;
+    dev.imu = robot_imu;
     dev.udp = udp.get();
     dev.serial = serial.get();
     dev.drive = motors.drive.get();
@@ -299,11 +321,27 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     camera.stop();
     std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
     sched.print_summary(stderr);
+    int rc = 0;
+    if (recorder) {
+        const int r = recorder->close();
+        const RecorderStats rs = recorder->stats();
+        std::fprintf(stderr,
+                     "suelo record: %s: %llu frames (%llu dropped), %llu IMU samples (%llu "
+                     "dropped), %llu magnetometer samples (%llu dropped), %llu write errors\n",
+                     opt.record, static_cast<unsigned long long>(rs.frames),
+                     static_cast<unsigned long long>(rs.frames_dropped),
+                     static_cast<unsigned long long>(rs.imu),
+                     static_cast<unsigned long long>(rs.imu_dropped),
+                     static_cast<unsigned long long>(rs.mag),
+                     static_cast<unsigned long long>(rs.mag_dropped),
+                     static_cast<unsigned long long>(rs.write_errors));
+        if (r < 0) rc = kFailure;
+    }
     if (tum && (std::fclose(tum) != 0)) {
         std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
         return kFailure;
     }
-    return 0;
+    return rc;
 }
 
 int motors_off(const Config& cfg) {

@@ -12,6 +12,7 @@ namespace suelo {
 struct RunOptions {
     const char* trajectory = nullptr;  // also write every pose to this TUM file
     double duration_s = 0.0;           // stop after this long (0: until a signal)
+    const char* record = nullptr;      // suelo record: also record the sensors here
 };
 
 // Returns the process exit code; every failure is explained on stderr.

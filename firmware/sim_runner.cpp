@@ -16,6 +16,7 @@
 #include "firmware/camera_config.h"
 #include "firmware/log.h"
 #include "firmware/pipeline_config.h"
+#include "firmware/recorder.h"
 #include "firmware/robot.h"
 #include "firmware/route_follower.h"
 #include "firmware/signing_key.h"
@@ -226,6 +227,23 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         }
         dev.key = &key;
     }
+    std::unique_ptr<Recorder> recorder;
+    if (!opt.record.empty()) {
+        RecorderParams rec;
+        rec.dir = opt.record;
+        rec.width = cp.width;
+        rec.height = cp.height;
+        rec.fps = cp.fps;
+        rec.camera = cp.geometry;
+        rec.lossless = !opt.realtime;  // simulated time: nothing is late, nothing dropped
+        recorder = std::make_unique<Recorder>(rec);
+        if (recorder->open(error) < 0) {
+            std::fprintf(stderr, "suelo sim: --record %s\n", error.c_str());
+            return 1;
+        }
+        dev.camera = &recorder->camera(camera);
+        dev.imu = &recorder->imu(imu);
+    }
     Collect collect;
     Robot robot(rp, clock, wall, dev, &collect);
     Scheduler sched(clock);
@@ -278,6 +296,17 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     }
     robot.stop_motors();
     robot.flush();
+    if (recorder) {
+        const int rc = recorder->close();
+        const RecorderStats rs = recorder->stats();
+        sum.recorded_frames = rs.frames;
+        sum.record_drops = rs.frames_dropped + rs.imu_dropped + rs.mag_dropped;
+        if (rc < 0) {
+            std::fprintf(stderr, "suelo sim: --record %s: %llu write errors\n", opt.record.c_str(),
+                         static_cast<unsigned long long>(rs.write_errors));
+            return 1;
+        }
+    }
     sum.wall_s = 1e-9 * double(wall.now() - wall0);
     sum.sim_s = 1e-9 * double(clock.now() - t0);
     sum.completed = !drive_route || opt.duration_s > 0 || robot.route_done();
@@ -355,12 +384,18 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         "final yaw     %.2f deg error\n"
         "frames/s      %.0f (thesis Eq. 6.2, decode + VO time)\n"
         "realtime      %.2f %% (thesis Eq. 6.3: firmware time / simulated time)\n"
-        "ms/frame      decode %.3f, vo %.3f\n",
+        "ms/frame      decode %.3f, vo %.3f\n"
+        "%s",
         s.route.c_str(), s.route_m, s.distance_m, s.sim_s, s.wall_s,
         s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0, s.completed ? "" : " - NOT COMPLETED",
         static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.skipped),
         static_cast<unsigned long long>(s.invalid_motion), s.loop_error_pct, s.end_gap_mm,
-        s.true_gap_mm, s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms);
+        s.true_gap_mm, s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
+        s.recorded_frames ? "" : "");
+    if (s.recorded_frames)
+        std::fprintf(out, "recorded      %llu frames (dropped: %llu samples)\n",
+                     static_cast<unsigned long long>(s.recorded_frames),
+                     static_cast<unsigned long long>(s.record_drops));
 }
 
 }  // namespace suelo

@@ -3,11 +3,15 @@
 // firmware driving a small circuit on its own estimate (suelo sim).
 #include <cmath>
 #include <cstring>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
 #include "firmware/config.h"
+#include "firmware/recorder.h"
+#include "firmware/replay_runner.h"
 #include "firmware/route_follower.h"
 #include "firmware/sim_runner.h"
 #include "hal/fake/fake_clock.h"
@@ -239,6 +243,109 @@ static void test_sim_drives_a_circuit_on_its_estimate(void**) {
     assert_true(test::contains(tum, "# t x y z qx qy qz qw"));
 }
 
+namespace {
+
+std::vector<std::vector<double>> read_tum(const std::string& path) {
+    std::vector<std::vector<double>> rows;
+    std::istringstream in(test::read_file(path));
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        std::istringstream ls(line);
+        std::vector<double> r(8);
+        for (auto& v : r)
+            ls >> v;
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+// A camera that always has a frame (for the recorder's queue).
+class EndlessCamera final : public hal::Camera {
+  public:
+    int start() override { return 0; }
+    int stop() override { return 0; }
+    int dequeue(hal::Frame& f, hal::TimeNs) override {
+        f.data = bytes;
+        f.bytes = sizeof bytes;
+        f.format = hal::PixelFormat::kMjpeg;
+        f.timestamp = ++t;
+        return 0;
+    }
+    int requeue(const hal::Frame&) override { return 0; }
+    uint8_t bytes[100] = {0xff, 0xd8};
+    hal::TimeNs t = 0;
+};
+
+}  // namespace
+
+static void test_recorder_never_blocks_and_refuses_to_overwrite(void**) {
+    test::TempDir dir;
+    RecorderParams rp;
+    rp.dir = dir.file("rec");
+    rp.width = 64;
+    rp.height = 64;
+    Recorder rec(rp);
+    EndlessCamera cam;
+    hal::Camera& tap = rec.camera(cam);
+    // No writer running: the 32 slots fill, then frames are dropped and
+    // counted, and the camera's frames still go through at once.
+    hal::Frame f;
+    for (int i = 0; i < 40; ++i)
+        assert_int_equal(tap.dequeue(f, 0), 0);
+    assert_int_equal(rec.stats().frames_dropped, 40 - Recorder::kSlots);
+    std::string error;
+    assert_int_equal(rec.open(error), 0);
+    assert_int_equal(rec.close(), 0);
+    assert_int_equal(rec.stats().frames, Recorder::kSlots);  // the queued ones were written
+    const std::string csv = test::read_file(rp.dir + "/mav0/cam0/data.csv");
+    assert_true(test::contains(csv, "1,1.jpg\n"));
+    assert_true(test::contains(test::read_file(rp.dir + "/mav0/cam0/data/32.jpg"), "\xff\xd8"));
+    Recorder again(rp);
+    assert_int_equal(again.open(error), -EEXIST);
+    assert_true(test::contains(error, "never overwritten"));
+}
+
+static void test_sim_recording_replays_to_the_same_trajectory(void**) {
+    test::TempDir dir;
+    test::write_file(dir.file("line.txt"), "0.03 0\n0.03 0.02\n");
+    Config cfg;
+    std::vector<ConfigError> errors;
+    assert_true(
+        load_config_string("[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\n"
+                           "cx = 159.5\ncy = 119.5\nk1 = -0.05\n[vo]\nmax_patches = 32\n"
+                           "[telemetry]\nudp_peer =\n[sim]\ntexture_size = 2048\n"
+                           "texel_mm = 0.2\nfeature_mm = 0.8\nroute_turn_rate_dps = 90\n",
+                           "test", cfg, errors));
+    SimOptions so;
+    so.route = dir.file("line.txt");
+    so.trajectory = dir.file("live.tum");
+    so.record = dir.file("rec");
+    so.quiet = true;
+    SimSummary s;
+    assert_int_equal(run_sim(so, cfg, s), 0);
+    assert_true(s.recorded_frames > 400);
+    assert_int_equal(s.recorded_frames, s.frames);
+    assert_int_equal(s.record_drops, 0);
+    ReplayOptions ro;
+    ro.dataset = so.record;
+    ro.trajectory = dir.file("replay.tum");
+    ro.quiet = true;
+    ReplaySummary rs;
+    assert_int_equal(run_replay(ro, cfg, rs), 0);
+    assert_int_equal(rs.frames, s.frames);
+    const auto live = read_tum(so.trajectory), replay = read_tum(ro.trajectory);
+    assert_int_equal(live.size(), replay.size());
+    double worst = 0;
+    for (size_t i = 0; i < live.size(); ++i) {
+        assert_float_equal(live[i][0], replay[i][0], 1e-9);  // the same frames, same times
+        worst = std::max(worst, std::hypot(live[i][1] - replay[i][1], live[i][2] - replay[i][2]));
+    }
+    std::printf("# live vs replay: %zu poses, largest difference %.4f mm\n", live.size(),
+                1e3 * worst);
+    assert_true(worst < 50e-6);  // 0.05 mm
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_world_follows_the_bridge_inputs),
@@ -246,6 +353,8 @@ int main() {
         cmocka_unit_test(test_camera_frames),
         cmocka_unit_test(test_routes),
         cmocka_unit_test(test_sim_drives_a_circuit_on_its_estimate),
+        cmocka_unit_test(test_recorder_never_blocks_and_refuses_to_overwrite),
+        cmocka_unit_test(test_sim_recording_replays_to_the_same_trajectory),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
