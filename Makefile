@@ -15,7 +15,7 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: demo all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
+.PHONY: demo deploy all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
@@ -38,13 +38,23 @@ demo: host
 	    --trajectory build/demo/$(DEMO_ROUTE).tum --truth build/demo/$(DEMO_ROUTE)-truth.tum \
 	    --plot build/demo/$(DEMO_ROUTE).svg
 
+# Installs onto a mounted SD card's root file system (see README).
+deploy: setup
+	@[ -n "$(SDROOT)" ] || { echo "make deploy: set SDROOT=/path/to/the/mounted/rootfs" >&2; exit 2; }
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf main
+	@$(MAKE) $(BUILD_MK) VARIANT=host main
+	@bash toolchain/deploy.sh "$(SDROOT)" build/armhf/suelo build/host/suelo
+
 test: test-host test-san test-arm
 	@echo "make test: host, sanitizer and ARM test runs all passed"
 
+# The deploy test installs the robot's binary: it is built first.
 test-host: setup
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf main
 	@$(MAKE) $(BUILD_MK) VARIANT=host test
 
 test-san: setup
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf main
 	@$(MAKE) $(BUILD_MK) VARIANT=san test
 
 test-arm: setup

@@ -96,7 +96,8 @@ $(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(BUILD)/obj/tests/support/render.o $(L
 
 # The test runner needs the main binary too (CLI tests run it).
 test: $(TEST_BINS) $(MAIN)
-	@SUELO_CMD="$(RUN_WRAPPER) $(abspath $(MAIN))" tests/run.sh "$(VARIANT)" "$(RUN_WRAPPER)" $(TEST_BINS)
+	@SUELO_CMD="$(RUN_WRAPPER) $(abspath $(MAIN))" SUELO_ARM_BIN="$(abspath build/armhf/suelo)" \
+	    tests/run.sh "$(VARIANT)" "$(RUN_WRAPPER)" $(TEST_BINS)
 
 bench: $(BENCH_BINS)
 	@for b in $(BENCH_BINS); do $(RUN_WRAPPER) $$b || exit 1; done
