@@ -17,6 +17,9 @@
 #include "firmware/run_robot.h"
 #include "firmware/signing_key.h"
 #include "firmware/sim_runner.h"
+#ifdef SUELO_HAVE_STATION
+#include "station/station.h"
+#endif
 #include "fusion/mag_calibration.h"
 #include "hal/replay/euroc_dataset.h"
 
@@ -196,6 +199,85 @@ int cmd_run(int argc, char** argv, const Command& c) {
     if (!load_config(o.config, cfg)) return kExitFailure;
     return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
 }
+
+#ifdef SUELO_HAVE_STATION
+int cmd_station(int argc, char** argv, const Command& c) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},
+        {"listen", required_argument, nullptr, 'l'},
+        {"http", required_argument, nullptr, 'H'},
+        {"robot", required_argument, nullptr, 'r'},
+        {"serial", required_argument, nullptr, 's'},
+        {"baud", required_argument, nullptr, 'b'},
+        {"key", required_argument, nullptr, 'k'},
+        {"target-system", required_argument, nullptr, 'T'},
+        {"record-tum", required_argument, nullptr, 't'},
+        {"record-status", required_argument, nullptr, 'S'},
+        {"duration", required_argument, nullptr, 'D'},
+        {nullptr, 0, nullptr, 0},
+    };
+    station::StationOptions so;
+    optind = 1;
+    opterr = 0;
+    for (;;) {
+        int idx = 0;
+        const int ch = getopt_long(argc, argv, ":h", kLong, &idx);
+        if (ch == -1) break;
+        auto number = [&](double lo, double hi, double& out) {
+            char* end = nullptr;
+            out = std::strtod(optarg, &end);
+            return *optarg != '\0' && *end == '\0' && out >= lo && out <= hi;
+        };
+        double v = 0;
+        switch (ch) {
+            case 'h':
+                print_help(c);
+                return kExitOk;
+            case 'l':
+                so.listen = optarg;
+                break;
+            case 'H':
+                so.http = optarg;
+                break;
+            case 'r':
+                so.robot = optarg;
+                break;
+            case 's':
+                so.serial = optarg;
+                break;
+            case 'b':
+                if (!number(9600, 921600, v)) return usage_error(c, "--baud '%s'", optarg);
+                so.baud = static_cast<int>(v);
+                break;
+            case 'k':
+                so.key_file = optarg;
+                break;
+            case 'T':
+                if (!number(1, 255, v)) return usage_error(c, "--target-system '%s'", optarg);
+                so.target_system = static_cast<int>(v);
+                break;
+            case 't':
+                so.record_tum = optarg;
+                break;
+            case 'S':
+                so.record_status = optarg;
+                break;
+            case 'D':
+                if (!number(0.001, 1e7, v))
+                    return usage_error(c, "--duration '%s' is not a positive number", optarg);
+                so.duration_s = v;
+                break;
+            default: {
+                const char* bad = argv[optind - 1];
+                return usage_error(
+                    c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'", bad);
+            }
+        }
+    }
+    if (optind < argc) return usage_error(c, "unexpected argument '%s'", argv[optind]);
+    return station::run_station(so) == 0 ? kExitOk : kExitFailure;
+}
+#endif
 
 int cmd_record(int argc, char** argv, const Command& c) {
     CommonOptions o;
@@ -401,6 +483,15 @@ const Command kCommands[] = {
      "[--config FILE]", cmd_motors_off},
     {"keygen", "Creates a MAVLink 2 signing key file (mode 0600) for drive commands.", "KEY_FILE",
      cmd_keygen},
+#ifdef SUELO_HAVE_STATION
+    {"station",
+     "Watch the robot live and drive it from a web page: receives the pose stream, serves the "
+     "page on --http, sends the page's drive controls as signed MANUAL_CONTROL.",
+     "[--listen IP:PORT (0.0.0.0:14550)] [--http IP:PORT (127.0.0.1:8080)] [--key KEY_FILE] "
+     "[--robot IP:PORT] [--serial DEV [--baud N]] [--target-system N] [--record-tum OUT.tum] "
+     "[--record-status OUT.csv] [--duration S]",
+     cmd_station},
+#endif
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
      "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg]",
      cmd_replay},

@@ -96,6 +96,7 @@ bool Pipeline::FrameTask::run(hal::TimeNs wait) {
         hal::Frame f;
         const int r = p_.camera_.dequeue(f, any ? 0 : wait);
         if (r == -EAGAIN) break;
+        if (!any) got_frame_at_ = p_.clock_.now();
         if (r == -ENODATA) {
             p_.finished_.store(true);
             break;

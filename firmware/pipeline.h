@@ -108,7 +108,9 @@ class Pipeline {
     struct FrameTask : LoopTask {
         explicit FrameTask(Pipeline& p) : p_(p) {}
         bool run(hal::TimeNs wait) override;
+        hal::TimeNs event_time() const override { return got_frame_at_; }
         Pipeline& p_;
+        hal::TimeNs got_frame_at_ = 0;
     };
     struct TickTask : LoopTask {
         explicit TickTask(Pipeline& p) : p_(p) {}

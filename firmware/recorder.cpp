@@ -22,12 +22,24 @@ int make_dir(const std::string& path, std::string& error) {
     return -e;
 }
 
-bool dir_is_empty(const std::string& path) {
+// 1 when path does not exist or is an empty directory, 0 when it has
+// entries, -errno when it cannot be read.
+int dir_is_empty(const std::string& path) {
     DIR* d = opendir(path.c_str());
-    if (!d) return true;
-    bool empty = true;
-    while (dirent* e = readdir(d))
-        if (std::strcmp(e->d_name, ".") != 0 && std::strcmp(e->d_name, "..") != 0) empty = false;
+    if (!d) return errno == ENOENT ? 1 : -errno;
+    int empty = 1;
+    for (;;) {
+        errno = 0;
+        dirent* e = readdir(d);
+        if (!e) {
+            if (errno != 0) empty = -errno;
+            break;
+        }
+        if (std::strcmp(e->d_name, ".") != 0 && std::strcmp(e->d_name, "..") != 0) {
+            empty = 0;
+            break;
+        }
+    }
     closedir(d);
     return empty;
 }
@@ -106,7 +118,12 @@ hal::ImuSource& Recorder::imu(hal::ImuSource& inner) {
 }
 
 int Recorder::open(std::string& error) {
-    if (!dir_is_empty(p_.dir)) {
+    const int empty = dir_is_empty(p_.dir);
+    if (empty < 0) {
+        error = p_.dir + ": cannot read: " + std::strerror(-empty);
+        return empty;
+    }
+    if (empty == 0) {
         error = p_.dir + ": exists and is not empty; recordings are never overwritten";
         return -EEXIST;
     }

@@ -46,9 +46,11 @@ void Loop::step_periodic() {
 }
 
 void Loop::poll_event(hal::TimeNs wait) {
-    const hal::TimeNs started = clock_.now();
+    hal::TimeNs started = clock_.now();
     if (!task_.run(wait)) return;
     const hal::TimeNs done = clock_.now();
+    const hal::TimeNs event = task_.event_time();
+    if (event >= started && event <= done) started = event;  // the wait is not work
     stats_.record_activation(started);
     stats_.record_run(done - started);
 }

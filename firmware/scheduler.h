@@ -29,6 +29,9 @@ class LoopTask {
     // most `wait` (bounded, so stop() is honoured) and return true when one
     // was handled.
     virtual bool run(hal::TimeNs deadline_or_wait) = 0;
+    // Event loops: when the event handled by the last run() arrived (0:
+    // unknown), so that the wait for it does not count as run time.
+    virtual hal::TimeNs event_time() const { return 0; }
 };
 
 enum class LoopKind { kPeriodic, kEvent };

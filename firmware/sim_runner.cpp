@@ -1,5 +1,7 @@
 #include "firmware/sim_runner.h"
 
+#include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -259,6 +261,19 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         std::fprintf(stderr, "suelo sim: route %s (%.3f m, %zu waypoints), %s clock\n",
                      sum.route.c_str(), sum.route_m, route.points.size(),
                      opt.realtime ? "real" : "simulated");
+    // SIGINT/SIGTERM end the run early, with the metrics and files of what
+    // was driven so far (taken synchronously; blocked before threads start).
+    sigset_t stop_signals, old_mask;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
+    bool interrupted = false;
+    auto signalled = [&] {
+        const timespec zero{0, 0};
+        if (sigtimedwait(&stop_signals, nullptr, &zero) > 0) interrupted = true;
+        return interrupted;
+    };
     const hal::TimeNs wall0 = wall.now();
     hal::TimeNs next_progress = t0 + 5 * hal::kNsPerSec;
     hal::TimeNs done_at = 0;
@@ -273,7 +288,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     };
     auto finished = [&] {
         const hal::TimeNs now = clock.now();
-        if (now >= end) return true;
+        if (now >= end || signalled()) return true;
         if (opt.duration_s > 0 || !drive_route) return false;
         if (robot.route_done() && done_at == 0) done_at = now;
         return done_at != 0 && now - done_at > 300 * hal::kNsPerMs;  // let it settle
@@ -294,6 +309,8 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
             progress();
         }
     }
+    pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+    if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
     robot.stop_motors();
     robot.flush();
     if (recorder) {
@@ -309,7 +326,8 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     }
     sum.wall_s = 1e-9 * double(wall.now() - wall0);
     sum.sim_s = 1e-9 * double(clock.now() - t0);
-    sum.completed = !drive_route || opt.duration_s > 0 || robot.route_done();
+    sum.completed = !interrupted && (!drive_route || opt.duration_s > 0 || robot.route_done());
+    sum.interrupted = interrupted;
     sum.distance_m = world.distance();
 
     // Truth at the estimate's times (every pose is a rendered frame's).
@@ -368,9 +386,9 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
             return 1;
         }
     }
-    if (!sum.completed)
+    if (!sum.completed && !interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
-    return sum.completed ? 0 : 1;
+    return sum.completed || interrupted ? 0 : 1;
 }
 
 void print_sim_summary(const SimSummary& s, FILE* out) {
@@ -387,7 +405,10 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         "ms/frame      decode %.3f, vo %.3f\n"
         "%s",
         s.route.c_str(), s.route_m, s.distance_m, s.sim_s, s.wall_s,
-        s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0, s.completed ? "" : " - NOT COMPLETED",
+        s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0,
+        s.interrupted ? " - interrupted"
+        : s.completed ? ""
+                      : " - NOT COMPLETED",
         static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.skipped),
         static_cast<unsigned long long>(s.invalid_motion), s.loop_error_pct, s.end_gap_mm,
         s.true_gap_mm, s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,

@@ -29,9 +29,10 @@ struct SimOptions {
 struct SimSummary {
     std::string route;
     bool completed = false;
-    double route_m = 0;     // the route's length
-    double distance_m = 0;  // driven (truth)
-    double sim_s = 0;       // simulated time
+    bool interrupted = false;  // SIGINT/SIGTERM before the end
+    double route_m = 0;        // the route's length
+    double distance_m = 0;     // driven (truth)
+    double sim_s = 0;          // simulated time
     double wall_s = 0;
     uint64_t frames = 0, skipped = 0, invalid_motion = 0;
     double loop_error_pct = 0;  // thesis Eq. 6.1 (see print_sim_summary)

@@ -32,9 +32,20 @@ LIB_SRCS := $(filter-out firmware/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(
 LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
 LIB      := $(BUILD)/libsuelo.a
 
+# The station (suelo station) is a laptop tool: host builds only, with
+# libwebsockets and the page embedded from station/page.html.
+ifneq ($(VARIANT),armhf)
+LIB_OBJS += $(patsubst %.cpp,$(BUILD)/obj/%.o,$(wildcard station/*.cpp)) $(BUILD)/obj/gen/station_page.o
+CPPFLAGS += -DSUELO_HAVE_STATION
+LIBS     += -lwebsockets
+endif
+
 TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp)
 TEST_SUPPORT_OBJS := $(TEST_SUPPORT_SRCS:%.cpp=$(BUILD)/obj/%.o)
 TEST_SRCS := $(wildcard tests/test_*.cpp)
+ifeq ($(VARIANT),armhf)
+TEST_SRCS := $(filter-out tests/test_station.cpp,$(TEST_SRCS))
+endif
 TEST_BINS := $(TEST_SRCS:tests/%.cpp=$(BUILD)/tests/%)
 
 BENCH_SRCS := $(wildcard bench/bench_*.cpp)
@@ -74,6 +85,17 @@ $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(call msg,CXX,$(VARIANT)/$<)
 	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(OPT_VO) -c $< -o $@
+
+$(BUILD)/gen/station_page.cpp: station/page.html
+	@mkdir -p $(@D)
+	$(call msg,GEN,$@)
+	$(Q){ printf 'extern const char kStationPage[];\nconst char kStationPage[] = R"SUELO_PAGE('; \
+	      cat $<; printf ')SUELO_PAGE";\n'; } > $@
+
+$(BUILD)/obj/gen/station_page.o: $(BUILD)/gen/station_page.cpp
+	@mkdir -p $(@D)
+	$(call msg,CXX,$(VARIANT)/gen/station_page.cpp)
+	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
 
 $(LIB): $(LIB_OBJS)
 	@mkdir -p $(@D)

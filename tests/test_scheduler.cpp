@@ -166,6 +166,36 @@ static void test_event_loop_counts_only_events(void**) {
     assert_int_equal(s.run_max, 11 * kNsPerMs);
 }
 
+static void test_event_loop_wait_is_not_run_time(void**) {
+    hal::FakeClock clock;
+    // Waits 10 ms for its frame (as a camera's poll does), then works 2 ms.
+    struct Camera : LoopTask {
+        explicit Camera(hal::FakeClock& c) : clock(c) {}
+        bool run(TimeNs) override {
+            clock.advance(10 * kNsPerMs);
+            arrived = clock.now();
+            clock.advance(2 * kNsPerMs);
+            return true;
+        }
+        TimeNs event_time() const override { return arrived; }
+        hal::FakeClock& clock;
+        TimeNs arrived = 0;
+    } cam(clock);
+    LoopSpec spec;
+    spec.name = "frame";
+    spec.kind = LoopKind::kEvent;
+    spec.period = 11 * kNsPerMs;
+    Loop loop(spec, clock, cam);
+    loop.start_at(0);
+    for (int i = 0; i < 20; ++i)
+        loop.poll_event(11 * kNsPerMs);
+    const LoopSummary s = loop.stats().summary();
+    assert_int_equal(s.activations, 20);
+    assert_int_equal(s.run_max, 2 * kNsPerMs);  // not 12: the 10 ms wait was idle
+    assert_int_equal(s.overruns, 0);
+    assert_int_equal(s.period_mean, 12 * kNsPerMs);  // measured between the arrivals
+}
+
 static void test_threads_start_and_stop_on_real_clock(void**) {
     hal::LinuxClock clock;
     struct Counter : LoopTask {
@@ -220,6 +250,7 @@ int main() {
         cmocka_unit_test(test_overrun_and_missed_deadline_accounting),
         cmocka_unit_test(test_inline_scheduler_runs_in_deadline_order),
         cmocka_unit_test(test_event_loop_counts_only_events),
+        cmocka_unit_test(test_event_loop_wait_is_not_run_time),
         cmocka_unit_test(test_threads_start_and_stop_on_real_clock),
         cmocka_unit_test(test_histogram_bins_and_quantiles),
     };

@@ -6,15 +6,18 @@ set -euo pipefail
 host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
            g++-arm-linux-gnueabihf libc6-dev-armhf-cross
            libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
-           libeigen3-dev nettle-dev libpng-dev zlib1g-dev)
+           libeigen3-dev nettle-dev libpng-dev zlib1g-dev
+           libwebsockets-dev nlohmann-json3-dev chromium)
 arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
           libcmocka-dev:armhf nettle-dev:armhf libpng-dev:armhf zlib1g-dev:armhf)
 
-# node-mavlink, the independent decoder the MAVLink test checks against.
+# node-mavlink, the independent decoder the MAVLink test checks against, and
+# puppeteer-core, which drives Debian's chromium in the station's test.
 install_node_mavlink() {
   local dir; dir=$(cd "$(dirname "$0")/.." && pwd)/tests/node
-  [ -f "$dir/node_modules/node-mavlink/package.json" ] && return 0
-  echo "toolchain: installing node-mavlink into tests/node"
+  [ -f "$dir/node_modules/node-mavlink/package.json" ] &&
+    [ -f "$dir/node_modules/puppeteer-core/package.json" ] && return 0
+  echo "toolchain: installing node-mavlink and puppeteer-core into tests/node"
   (cd "$dir" && npm install --no-audit --no-fund --loglevel=error >/dev/null)
 }
 

@@ -19,6 +19,8 @@ class UdpSocket final : public Datagram {
     int open(const Endpoint& local, const Endpoint& peer);
     ssize_t send(const uint8_t* buf, size_t len) override;
     ssize_t receive(uint8_t* buf, size_t len, Endpoint* from) override;
+    // Where send() goes from now on (e.g. a peer learnt from what arrives).
+    void set_peer(const Endpoint& peer) { peer_ = peer; }
     // The bound local endpoint (after open).
     Endpoint local() const { return local_; }
     uint64_t truncated() const { return truncated_.load(); }

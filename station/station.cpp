@@ -1,0 +1,638 @@
+#include "station/station.h"
+
+#include <libwebsockets.h>
+#include <signal.h>
+#include <sys/time.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "firmware/mavlink.h"
+#include "firmware/signing_key.h"
+#include "hal/linux/clock_linux.h"
+#include "hal/linux/serial_termios.h"
+#include "hal/linux/sys.h"
+#include "hal/linux/udp_socket.h"
+
+extern const char kStationPage[];  // station/page.html, embedded by the build
+
+namespace suelo::station {
+namespace {
+
+using json = nlohmann::json;
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+struct Pose {
+    double t, x, y, z, roll, pitch, yaw;  // s, m, deg
+    double qx, qy, qz, qw;
+    int quality;
+};
+
+uint64_t unix_us() {
+    timeval tv{};
+    gettimeofday(&tv, nullptr);
+    return static_cast<uint64_t>(tv.tv_sec) * 1000000u + static_cast<uint64_t>(tv.tv_usec);
+}
+
+std::string endpoint_str(const hal::Endpoint& e) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%u.%u.%u.%u:%u", e.ipv4 >> 24, (e.ipv4 >> 16) & 255,
+                  (e.ipv4 >> 8) & 255, e.ipv4 & 255, e.port);
+    return b;
+}
+
+std::string csv_field(const std::string& s) {
+    if (s.find_first_of(",\"\n") == std::string::npos) return s;
+    std::string q = "\"";
+    for (char c : s)
+        q += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return q + "\"";
+}
+
+class Station {
+  public:
+    explicit Station(const StationOptions& o) : opt_(o), udp_(hal::linux_sys()) {}
+    ~Station();
+    int start();
+    void run();
+    void stop() { stopping_ = true; }
+
+    // libwebsockets callbacks.
+    static int http_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len);
+    static int ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len);
+
+  private:
+    struct HttpSession {
+        size_t sent;
+        bool page;
+    };
+    struct WsSession {
+        uint64_t next;  // next outbox message to send
+        bool history_sent;
+    };
+
+    static void tick_cb(lws_sorted_usec_list_t* sul);
+    static const lws_protocols kProtocols[];
+    void tick();
+    void read_udp();
+    void read_serial();
+    void handle_frame(const mavlink::Frame& f);
+    void handle_line(const std::string& line, bool from_mavlink);
+    void on_pose(const Pose& p, bool from_mavlink);
+    void on_status(const std::string& text);
+    void send_command();
+    void publish(const json& j);
+    void on_page_message(const char* data, size_t len);
+    std::string history_json() const;
+    hal::TimeNs now() const { return clock_.now(); }
+
+    StationOptions opt_;
+    hal::LinuxClock clock_;
+    hal::UdpSocket udp_;
+    std::unique_ptr<hal::TermiosSerial> serial_;
+    mavlink::Parser telemetry_parser_;  // the robot's stream is not signed
+    mavlink::Parser serial_parser_;
+    std::string serial_line_;
+    mavlink::SigningKey key_{};
+    bool have_key_ = false;
+    hal::Endpoint robot_{};
+    bool robot_known_ = false;
+    bool robot_fixed_ = false;
+    lws_context* ctx_ = nullptr;
+    // The 10 ms tick; the struct gets back from the list node to the station.
+    struct Timer {
+        lws_sorted_usec_list_t sul;
+        Station* self;
+    } timer_{{}, this};
+    std::vector<Pose> poses_;
+    std::deque<std::string> outbox_;
+    uint64_t outbox_first_ = 0;
+    std::map<uint16_t, std::string> status_chunks_;  // STATUSTEXT id -> text so far
+    uint16_t status_id_ = 0;
+    std::string last_status_;
+    hal::TimeNs last_rx_ = 0, last_mavlink_pose_ = -1'000'000'000'000;
+    hal::TimeNs last_link_msg_ = 0;
+    uint64_t rx_datagrams_ = 0, rx_poses_ = 0, rx_statuses_ = 0, heartbeats_ = 0;
+    // Drive command from the page.
+    int16_t cmd_x_ = 0, cmd_r_ = 0;
+    hal::TimeNs cmd_updated_ = 0, last_cmd_sent_ = 0, zero_until_ = 0;
+    uint64_t commands_sent_ = 0, command_errors_ = 0;
+    uint64_t last_ts_ = 0;
+    uint8_t cmd_seq_ = 0;
+    std::string command_problem_;
+    FILE* tum_ = nullptr;
+    FILE* csv_ = nullptr;
+    std::vector<std::string> csv_keys_;
+    bool stopping_ = false;
+    hal::TimeNs started_ = 0;
+};
+
+const lws_protocols Station::kProtocols[] = {
+    {"http", Station::http_cb, sizeof(HttpSession), 0, 0, nullptr, 0},
+    {"suelo", Station::ws_cb, sizeof(WsSession), 4096, 0, nullptr, 0},
+    {nullptr, nullptr, 0, 0, 0, nullptr, 0},
+};
+
+Station::~Station() {
+    if (ctx_) lws_context_destroy(ctx_);
+    if (tum_) std::fclose(tum_);
+    if (csv_) std::fclose(csv_);
+}
+
+int Station::start() {
+    hal::Endpoint local{};
+    if (hal::parse_bind_endpoint(opt_.listen.c_str(), local) != 0) {
+        std::fprintf(stderr, "suelo station: --listen '%s' is not ipv4:port\n",
+                     opt_.listen.c_str());
+        return 1;
+    }
+    if (!opt_.robot.empty()) {
+        if (hal::parse_endpoint(opt_.robot.c_str(), 14555, robot_) != 0) {
+            std::fprintf(stderr, "suelo station: --robot '%s' is not ipv4:port\n",
+                         opt_.robot.c_str());
+            return 1;
+        }
+        robot_known_ = robot_fixed_ = true;
+    }
+    if (const int r = udp_.open(local, robot_); r < 0) {
+        std::fprintf(stderr, "suelo station: --listen %s: %s\n", opt_.listen.c_str(),
+                     std::strerror(-r));
+        return 1;
+    }
+    if (!opt_.serial.empty()) {
+        serial_ = std::make_unique<hal::TermiosSerial>(hal::linux_sys(), opt_.serial,
+                                                       static_cast<unsigned>(opt_.baud));
+        if (const int r = serial_->open(); r < 0) {
+            std::fprintf(stderr, "suelo station: --serial %s: %s\n", opt_.serial.c_str(),
+                         std::strerror(-r));
+            return 1;
+        }
+    }
+    if (!opt_.key_file.empty()) {
+        std::string error;
+        if (load_signing_key(opt_.key_file, key_, error) < 0) {
+            std::fprintf(stderr, "suelo station: --key %s\n", error.c_str());
+            return 1;
+        }
+        have_key_ = true;
+    }
+    if (!opt_.record_tum.empty()) {
+        tum_ = std::fopen(opt_.record_tum.c_str(), "w");
+        if (!tum_) {
+            std::fprintf(stderr, "suelo station: %s: %s\n", opt_.record_tum.c_str(),
+                         std::strerror(errno));
+            return 1;
+        }
+        std::fprintf(tum_, "# suelo station: poses as received\n# t x y z qx qy qz qw\n");
+    }
+    if (!opt_.record_status.empty()) {
+        csv_ = std::fopen(opt_.record_status.c_str(), "w");
+        if (!csv_) {
+            std::fprintf(stderr, "suelo station: %s: %s\n", opt_.record_status.c_str(),
+                         std::strerror(errno));
+            return 1;
+        }
+    }
+
+    hal::Endpoint http{};
+    if (hal::parse_bind_endpoint(opt_.http.c_str(), http) != 0) {
+        std::fprintf(stderr, "suelo station: --http '%s' is not ipv4:port\n", opt_.http.c_str());
+        return 1;
+    }
+    lws_set_log_level(LLL_ERR, nullptr);
+    lws_context_creation_info info;
+    std::memset(&info, 0, sizeof info);
+    const std::string iface = opt_.http.substr(0, opt_.http.rfind(':'));
+    info.iface = iface == "0.0.0.0" ? nullptr : iface.c_str();
+    info.protocols = kProtocols;
+    info.options = LWS_SERVER_OPTION_DISABLE_IPV6 | LWS_SERVER_OPTION_VALIDATE_UTF8;
+    info.user = this;
+    info.port = http.port;  // 0 = any free port (read back below)
+    ctx_ = lws_create_context(&info);
+    if (!ctx_) {
+        std::fprintf(stderr, "suelo station: --http %s: cannot listen (port in use?)\n",
+                     opt_.http.c_str());
+        return 1;
+    }
+    lws_vhost* vh = lws_get_vhost_by_name(ctx_, "default");
+    const int port = vh ? lws_get_vhost_listen_port(vh) : http.port;
+    std::printf("suelo station: http://%s:%d/  (telemetry on udp %s)\n",
+                iface == "0.0.0.0" ? "127.0.0.1" : iface.c_str(), port,
+                endpoint_str(udp_.local()).c_str());
+    std::fflush(stdout);
+    if (!have_key_)
+        command_problem_ = "no signing key (--key): the robot refuses unsigned commands";
+    started_ = now();
+    lws_sul_schedule(ctx_, 0, &timer_.sul, tick_cb, 10 * LWS_US_PER_MS);
+    return 0;
+}
+
+void Station::run() {
+    while (!stopping_) {
+        if (lws_service(ctx_, 0) < 0) break;
+        if (opt_.duration_s > 0 &&
+            now() - started_ > static_cast<hal::TimeNs>(opt_.duration_s * 1e9))
+            break;
+    }
+}
+
+void Station::tick_cb(lws_sorted_usec_list_t* sul) {
+    reinterpret_cast<Timer*>(sul)->self->tick();  // sul is the Timer's first member
+}
+
+void Station::tick() {
+    read_udp();
+    read_serial();
+    send_command();
+    const hal::TimeNs t = now();
+    if (t - last_link_msg_ >= 500 * hal::kNsPerMs) {
+        last_link_msg_ = t;
+        const double age = last_rx_ ? 1e-9 * double(t - last_rx_) : -1;
+        publish(json{{"type", "link"},
+                     {"alive", last_rx_ != 0 && age < opt_.silence_s},
+                     {"age", age},
+                     {"robot", robot_known_ ? endpoint_str(robot_) : ""},
+                     {"datagrams", rx_datagrams_},
+                     {"poses", rx_poses_},
+                     {"heartbeats", heartbeats_},
+                     {"commands", commands_sent_},
+                     {"command_errors", command_errors_},
+                     {"problem", command_problem_}});
+    }
+    if (!outbox_.empty()) lws_callback_on_writable_all_protocol(ctx_, &kProtocols[1]);
+    if (!stopping_) lws_sul_schedule(ctx_, 0, &timer_.sul, tick_cb, 10 * LWS_US_PER_MS);
+}
+
+void Station::read_udp() {
+    uint8_t buf[2048];
+    hal::Endpoint from{};
+    for (int i = 0; i < 256; ++i) {
+        const ssize_t n = udp_.receive(buf, sizeof buf, &from);
+        if (n <= 0) break;
+        ++rx_datagrams_;
+        last_rx_ = now();
+        if (!robot_fixed_ && (!robot_known_ || !(from == robot_))) {
+            // Commands go back where the telemetry comes from (the robot's
+            // udp_bind port).
+            robot_ = from;
+            robot_known_ = true;
+            udp_.set_peer(from);
+        }
+        if (buf[0] == mavlink::kStx) {
+            mavlink::Frame f;
+            for (ssize_t k = 0; k <= n; ++k) {
+                if (k < n ? !telemetry_parser_.push(buf[k], f)
+                          : !telemetry_parser_.end_of_packet(f))
+                    continue;
+                do
+                    handle_frame(f);
+                while (k < n ? telemetry_parser_.next(f) : telemetry_parser_.end_of_packet(f));
+            }
+        } else {
+            std::string text(reinterpret_cast<char*>(buf), static_cast<size_t>(n));
+            std::istringstream lines(text);
+            std::string line;
+            while (std::getline(lines, line))
+                handle_line(line, false);
+        }
+    }
+}
+
+void Station::read_serial() {
+    if (!serial_) return;
+    uint8_t buf[1024];
+    for (int i = 0; i < 16; ++i) {
+        const ssize_t n = serial_->read(buf, sizeof buf);
+        if (n <= 0) break;
+        last_rx_ = now();
+        for (ssize_t k = 0; k < n; ++k) {
+            mavlink::Frame f;
+            if (serial_parser_.push(buf[k], f)) do
+                    handle_frame(f);
+                while (serial_parser_.next(f));
+            const char c = static_cast<char>(buf[k]);
+            if (c == '\n') {
+                handle_line(serial_line_, false);
+                serial_line_.clear();
+            } else if (serial_line_.size() < 2048) {
+                serial_line_ += c;
+            }
+        }
+    }
+}
+
+void Station::handle_frame(const mavlink::Frame& f) {
+    auto f32 = [&](int off) {
+        float v;
+        std::memcpy(&v, f.payload + off, 4);
+        return static_cast<double>(v);
+    };
+    if (f.msgid == 0) {
+        ++heartbeats_;
+    } else if (f.msgid == 331) {  // ODOMETRY
+        uint64_t us = 0;
+        for (int i = 0; i < 8; ++i)
+            us |= static_cast<uint64_t>(f.payload[i]) << (8 * i);
+        Pose p{};
+        p.t = 1e-6 * static_cast<double>(us);
+        p.x = f32(8);
+        p.y = f32(12);
+        p.z = f32(16);
+        p.qw = f32(20);
+        p.qx = f32(24);
+        p.qy = f32(28);
+        p.qz = f32(32);
+        p.roll = kRadToDeg *
+                 std::atan2(2 * (p.qw * p.qx + p.qy * p.qz), 1 - 2 * (p.qx * p.qx + p.qy * p.qy));
+        p.pitch = kRadToDeg * std::asin(std::clamp(2 * (p.qw * p.qy - p.qz * p.qx), -1.0, 1.0));
+        p.yaw = kRadToDeg *
+                std::atan2(2 * (p.qw * p.qz + p.qx * p.qy), 1 - 2 * (p.qy * p.qy + p.qz * p.qz));
+        p.quality = static_cast<int8_t>(f.payload[232]);
+        on_pose(p, true);
+    } else if (f.msgid == 253) {  // STATUSTEXT: chunks of one line share an id
+        const char* text = reinterpret_cast<const char*>(f.payload + 1);
+        const size_t n = strnlen(text, mavlink::kStatusTextLen);
+        const uint16_t id = static_cast<uint16_t>(f.payload[51] | (f.payload[52] << 8));
+        const uint8_t chunk = f.payload[53];
+        if (id == 0) {
+            on_status(std::string(text, n));
+            return;
+        }
+        if (chunk == 0) status_chunks_[id].clear();
+        status_chunks_[id].append(text, n);
+        if (n < mavlink::kStatusTextLen) {  // a short chunk ends the line
+            on_status(status_chunks_[id]);
+            status_chunks_.erase(id);
+        }
+        while (status_chunks_.size() > 8)
+            status_chunks_.erase(status_chunks_.begin());
+    }
+}
+
+void Station::handle_line(const std::string& line, bool from_mavlink) {
+    if (line.rfind("P ", 0) == 0) {
+        Pose p{};
+        if (std::sscanf(line.c_str(), "P %lf %lf %lf %lf %lf %lf %lf %d", &p.t, &p.x, &p.y, &p.z,
+                        &p.roll, &p.pitch, &p.yaw, &p.quality) != 8)
+            return;
+        const double r = p.roll / kRadToDeg / 2, pi = p.pitch / kRadToDeg / 2,
+                     y = p.yaw / kRadToDeg / 2;
+        p.qw = std::cos(r) * std::cos(pi) * std::cos(y) + std::sin(r) * std::sin(pi) * std::sin(y);
+        p.qx = std::sin(r) * std::cos(pi) * std::cos(y) - std::cos(r) * std::sin(pi) * std::sin(y);
+        p.qy = std::cos(r) * std::sin(pi) * std::cos(y) + std::sin(r) * std::cos(pi) * std::sin(y);
+        p.qz = std::cos(r) * std::cos(pi) * std::sin(y) - std::sin(r) * std::sin(pi) * std::cos(y);
+        on_pose(p, from_mavlink);
+    } else if (line.rfind("S ", 0) == 0) {
+        // With both formats on, the status comes as text and STATUSTEXT: take one.
+        if (now() - last_mavlink_pose_ < 2 * hal::kNsPerSec) return;
+        on_status(line.substr(2));
+    }
+}
+
+void Station::on_pose(const Pose& p, bool from_mavlink) {
+    const hal::TimeNs t = now();
+    if (from_mavlink) {
+        last_mavlink_pose_ = t;
+    } else if (t - last_mavlink_pose_ < 2 * hal::kNsPerSec) {
+        return;  // the same pose came as ODOMETRY already
+    }
+    if (!poses_.empty() && p.t <= poses_.back().t) return;  // duplicate or out of order
+    poses_.push_back(p);
+    ++rx_poses_;
+    if (tum_)
+        std::fprintf(tum_, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", p.t, p.x, p.y, p.z, p.qx,
+                     p.qy, p.qz, p.qw);
+    publish(json{{"type", "pose"},
+                 {"t", p.t},
+                 {"x", p.x},
+                 {"y", p.y},
+                 {"z", p.z},
+                 {"roll", p.roll},
+                 {"pitch", p.pitch},
+                 {"yaw", p.yaw},
+                 {"q", p.quality}});
+}
+
+void Station::on_status(const std::string& text) {
+    if (text == last_status_) return;  // text and STATUSTEXT of the same one
+    last_status_ = text;
+    ++rx_statuses_;
+    publish(json{{"type", "status"}, {"text", text}});
+    if (!csv_) return;
+    std::map<std::string, std::string> kv;
+    std::istringstream ss(text);
+    std::string item;
+    while (ss >> item) {
+        const size_t eq = item.find('=');
+        if (eq != std::string::npos) kv[item.substr(0, eq)] = item.substr(eq + 1);
+    }
+    if (csv_keys_.empty()) {
+        std::fprintf(csv_, "station_s");
+        for (const auto& e : kv) {
+            csv_keys_.push_back(e.first);
+            std::fprintf(csv_, ",%s", csv_field(e.first).c_str());
+        }
+        std::fprintf(csv_, ",line\n");
+    }
+    std::fprintf(csv_, "%.3f", 1e-9 * double(now() - started_));
+    for (const auto& k : csv_keys_) {
+        auto it = kv.find(k);
+        std::fprintf(csv_, ",%s", it == kv.end() ? "" : csv_field(it->second).c_str());
+    }
+    std::fprintf(csv_, ",%s\n", csv_field(text).c_str());  // nothing lost: the whole line too
+    std::fflush(csv_);
+}
+
+void Station::send_command() {
+    const hal::TimeNs t = now();
+    // The page refreshes a held control every 100 ms; silence means release.
+    if ((cmd_x_ || cmd_r_) && t - cmd_updated_ > 400 * hal::kNsPerMs) {
+        cmd_x_ = cmd_r_ = 0;
+        zero_until_ = t + hal::kNsPerSec;
+    }
+    const bool active = cmd_x_ || cmd_r_ || t < zero_until_;
+    if (!active || t - last_cmd_sent_ < 100 * hal::kNsPerMs) return;
+    last_cmd_sent_ = t;
+    if (!have_key_ || !robot_known_) {
+        ++command_errors_;
+        command_problem_ = !have_key_
+                               ? "no signing key (--key): the robot refuses unsigned commands"
+                               : "robot address unknown: no telemetry yet (or --robot)";
+        return;
+    }
+    uint8_t payload[mavlink::kMaxPayload] = {};
+    auto put16 = [&](int off, int v) {
+        payload[off] = static_cast<uint8_t>(v);
+        payload[off + 1] = static_cast<uint8_t>(v >> 8);
+    };
+    put16(0, cmd_x_);
+    put16(6, cmd_r_);
+    payload[10] = static_cast<uint8_t>(opt_.target_system);
+    // Signing timestamps must grow on every frame (the robot rejects replays).
+    last_ts_ = std::max(last_ts_ + 1, mavlink::signing_timestamp(unix_us()));
+    uint8_t frame[mavlink::kMaxFrame];
+    const size_t n = mavlink::pack(frame, sizeof frame, cmd_seq_++, 255, 190, 69, payload, 11,
+                                   &key_, 1, last_ts_);
+    if (udp_.send(frame, n) == static_cast<ssize_t>(n)) {
+        ++commands_sent_;
+        command_problem_.clear();
+    } else {
+        ++command_errors_;
+    }
+}
+
+void Station::publish(const json& j) {
+    outbox_.push_back(j.dump());
+    while (outbox_.size() > 4096) {  // a stalled page skips ahead
+        outbox_.pop_front();
+        ++outbox_first_;
+    }
+}
+
+void Station::on_page_message(const char* data, size_t len) {
+    const json j = json::parse(data, data + len, nullptr, false);
+    if (j.is_discarded() || !j.is_object() || !j.contains("type")) return;
+    const std::string type = j.value("type", "");
+    if (type == "drive") {
+        cmd_x_ = static_cast<int16_t>(std::clamp(j.value("x", 0), -1000, 1000));
+        cmd_r_ = static_cast<int16_t>(std::clamp(j.value("r", 0), -1000, 1000));
+        cmd_updated_ = now();
+        if (!cmd_x_ && !cmd_r_) zero_until_ = now() + hal::kNsPerSec;
+    } else if (type == "stop") {
+        cmd_x_ = cmd_r_ = 0;
+        cmd_updated_ = now();
+        zero_until_ = now() + hal::kNsPerSec;
+        last_cmd_sent_ = 0;  // at once
+    }
+}
+
+std::string Station::history_json() const {
+    // The last 20000 poses (3.7 min at 90 Hz) as [t, x, y, z, yaw, quality].
+    json h = json::array();
+    const size_t from = poses_.size() > 20000 ? poses_.size() - 20000 : 0;
+    for (size_t i = from; i < poses_.size(); ++i) {
+        const Pose& p = poses_[i];
+        h.push_back(json::array({p.t, p.x, p.y, p.z, p.yaw, p.quality}));
+    }
+    json j{{"type", "history"}, {"poses", h}};
+    if (!last_status_.empty()) j["status"] = last_status_;
+    return j.dump();
+}
+
+int write_text(lws* wsi, const std::string& s, lws_write_protocol kind) {
+    std::vector<unsigned char> buf(LWS_PRE + s.size());
+    std::memcpy(buf.data() + LWS_PRE, s.data(), s.size());
+    const int n = lws_write(wsi, buf.data() + LWS_PRE, s.size(), kind);
+    return n < static_cast<int>(s.size()) ? -1 : 0;
+}
+
+int Station::http_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
+    auto* hs = static_cast<HttpSession*>(user);
+    switch (reason) {
+        case LWS_CALLBACK_HTTP: {
+            const char* uri = static_cast<const char*>(in);
+            hs->sent = 0;
+            hs->page = std::strcmp(uri, "/") == 0 || std::strcmp(uri, "/index.html") == 0;
+            if (!hs->page) {
+                lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
+                return lws_http_transaction_completed(wsi) ? -1 : 0;
+            }
+            unsigned char buf[LWS_PRE + 512];
+            unsigned char *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
+            if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, "text/html; charset=utf-8",
+                                            std::strlen(kStationPage), &p, end) ||
+                lws_add_http_header_by_token(wsi, WSI_TOKEN_HTTP_CACHE_CONTROL,
+                                             reinterpret_cast<const unsigned char*>("no-store"), 8,
+                                             &p, end) ||
+                lws_finalize_write_http_header(wsi, start, &p, end))
+                return 1;
+            lws_callback_on_writable(wsi);
+            return 0;
+        }
+        case LWS_CALLBACK_HTTP_WRITEABLE: {
+            if (!hs || !hs->page) break;
+            const size_t total = std::strlen(kStationPage);
+            const size_t n = std::min<size_t>(8192, total - hs->sent);
+            std::vector<unsigned char> buf(LWS_PRE + n);
+            std::memcpy(buf.data() + LWS_PRE, kStationPage + hs->sent, n);
+            const bool last = hs->sent + n >= total;
+            if (lws_write(wsi, buf.data() + LWS_PRE, n,
+                          last ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) != static_cast<int>(n))
+                return 1;
+            hs->sent += n;
+            if (last) return lws_http_transaction_completed(wsi) ? -1 : 0;
+            lws_callback_on_writable(wsi);
+            return 0;
+        }
+        default:
+            break;
+    }
+    return lws_callback_http_dummy(wsi, reason, user, in, len);
+}
+
+int Station::ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
+    Station* st = static_cast<Station*>(lws_context_user(lws_get_context(wsi)));
+    auto* ws = static_cast<WsSession*>(user);
+    switch (reason) {
+        case LWS_CALLBACK_ESTABLISHED:
+            ws->history_sent = false;
+            ws->next = st->outbox_first_ + st->outbox_.size();  // history covers the rest
+            lws_callback_on_writable(wsi);
+            break;
+        case LWS_CALLBACK_SERVER_WRITEABLE: {
+            if (!ws->history_sent) {
+                ws->history_sent = true;
+                if (write_text(wsi, st->history_json(), LWS_WRITE_TEXT) < 0) return -1;
+                lws_callback_on_writable(wsi);
+                break;
+            }
+            if (ws->next < st->outbox_first_) ws->next = st->outbox_first_;  // fell behind
+            const uint64_t end = st->outbox_first_ + st->outbox_.size();
+            if (ws->next >= end) break;
+            if (write_text(wsi, st->outbox_[ws->next - st->outbox_first_], LWS_WRITE_TEXT) < 0)
+                return -1;
+            ++ws->next;
+            if (ws->next < end) lws_callback_on_writable(wsi);
+            break;
+        }
+        case LWS_CALLBACK_RECEIVE:
+            st->on_page_message(static_cast<const char*>(in), len);
+            break;
+        default:
+            break;
+    }
+    return 0;
+}
+
+Station* g_station = nullptr;  // for the signal handler only
+void on_signal(int) {
+    if (g_station) g_station->stop();
+}
+
+}  // namespace
+
+int run_station(const StationOptions& opt) {
+    Station st(opt);
+    if (const int r = st.start(); r != 0) return r;
+    g_station = &st;
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    st.run();
+    g_station = nullptr;
+    return 0;
+}
+
+}  // namespace suelo::station

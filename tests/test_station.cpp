@@ -1,0 +1,171 @@
+// The station end to end on loopback: `suelo sim` (real clock, no route)
+// streams to `suelo station`; Debian's chromium, driven by
+// tests/node/station_check.js, loads the page, sees the trajectory grow,
+// holds "forward", and the simulated robot moves; a screenshot is saved
+// under build/. Then the station's recordings are checked.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using test::contains;
+
+namespace {
+
+// Starts `cmd` (through sh) with output to `log`; returns its pid.
+pid_t spawn(const std::string& cmd, const std::string& log) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+        setpgid(0, 0);
+        execl("/bin/sh", "sh", "-c", ("exec " + cmd + " > " + log + " 2>&1").c_str(),
+              static_cast<char*>(nullptr));
+        _exit(127);
+    }
+    return pid;
+}
+
+// Waits up to `seconds` for the process to exit; returns its exit code
+// (or -1 on timeout, -2 when killed by a signal).
+int wait_exit(pid_t pid, double seconds) {
+    const auto until = std::chrono::steady_clock::now() +
+                       std::chrono::milliseconds(static_cast<int>(seconds * 1000));
+    for (;;) {
+        int st = 0;
+        if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : -2;
+        if (std::chrono::steady_clock::now() > until) return -1;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+}
+
+std::string wait_for_line(const std::string& log, const std::string& needle, double seconds) {
+    for (int i = 0; i < static_cast<int>(seconds * 20); ++i) {
+        std::istringstream in(test::read_file(log));
+        std::string line;
+        while (std::getline(in, line))
+            if (line.find(needle) != std::string::npos) return line;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return "";
+}
+
+}  // namespace
+
+static void test_station_against_the_simulator_in_chromium(void**) {
+    const char* suelo = getenv("SUELO_CMD");
+    const char* node_dir = getenv("SUELO_NODE_DIR");
+    assert_non_null(suelo);
+    assert_non_null(node_dir);
+    test::TempDir dir;
+    const std::string key = dir.file("key");
+    assert_int_equal(system((std::string(suelo) + " keygen " + key + " > /dev/null").c_str()), 0);
+
+    // The station: page and telemetry on free loopback ports.
+    const std::string st_log = dir.file("station.log");
+    const pid_t station =
+        spawn(std::string(suelo) + " station --listen 127.0.0.1:0 --http 127.0.0.1:0 --key " + key +
+                  " --record-tum " + dir.file("station.tum") + " --record-status " +
+                  dir.file("status.csv"),
+              st_log);
+    const std::string banner = wait_for_line(st_log, "suelo station: http://", 10);
+    assert_true(!banner.empty());
+    const size_t u = banner.find("http://"), sp = banner.find(' ', u);
+    const std::string url = banner.substr(u, sp - u);
+    const size_t at = banner.find("udp ");
+    const std::string udp = banner.substr(at + 4, banner.find(')', at) - at - 4);
+    std::printf("# station %s, telemetry %s\n", url.c_str(), udp.c_str());
+
+    // The simulated robot, standing still until the page drives it.
+    test::write_file(dir.file("sim.conf"),
+                     "[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\ncx = 159.5\n"
+                     "cy = 119.5\n[vo]\nmax_patches = 32\n[sim]\ntexture_size = 2048\n"
+                     "texel_mm = 0.2\nfeature_mm = 0.8\n[telemetry]\nudp_peer = " +
+                         udp + "\nudp_bind = 127.0.0.1:0\nudp_format = both\n" +
+                         "signing_key_file = " + key + "\n[scheduler]\nlock_memory = false\n");
+    const std::string sim_log = dir.file("sim.log");
+    const pid_t sim = spawn(std::string(suelo) + " sim --route none --realtime --duration 120 " +
+                                "--config " + dir.file("sim.conf") + " --truth " +
+                                dir.file("truth.tum") + " --trajectory " + dir.file("est.tum"),
+                            sim_log);
+
+    // The browser.
+    std::string shot = std::string(suelo);
+    shot = shot.substr(shot.rfind(' ') + 1);  // the binary, without a wrapper
+    shot = shot.substr(0, shot.rfind('/')) + "/station.png";
+    const std::string cmd =
+        "node " + std::string(node_dir) + "/station_check.js " + url + " " + shot + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    assert_non_null(p);
+    std::string out;
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0)
+        out.append(buf, n);
+    const int node_rc = pclose(p);
+    std::printf("# browser: %s", out.c_str());
+
+    // Stop the robot (it writes its trajectories), then the station.
+    kill(sim, SIGTERM);
+    const int sim_rc = wait_exit(sim, 20);
+    kill(station, SIGTERM);
+    const int st_rc = wait_exit(station, 10);
+    std::printf("# sim exit %d, station exit %d\n", sim_rc, st_rc);
+    if (sim_rc != 0) std::printf("# sim log:\n%s\n", test::read_file(sim_log).c_str());
+    if (st_rc != 0) std::printf("# station log:\n%s\n", test::read_file(st_log).c_str());
+    assert_int_equal(WEXITSTATUS(node_rc), 0);
+    assert_true(contains(out, "\"ok\":true"));
+    assert_true(contains(out, "\"title\":\"suelo station\""));
+    assert_true(contains(out, "\"link_text\":\"robot alive\""));
+    assert_true(contains(out, "\"status_has_cmd\":true"));
+    assert_int_equal(sim_rc, 0);
+    assert_int_equal(st_rc, 0);
+
+    // What the browser saw: the trajectory grew, the robot moved forward.
+    auto number = [&](const char* key_name) {
+        const std::string k = std::string("\"") + key_name + "\":";
+        const size_t i = out.find(k);
+        return i == std::string::npos ? -1.0 : std::atof(out.c_str() + i + k.size());
+    };
+    assert_true(number("poses_after") > number("poses_before") + 10);
+    assert_true(number("moved_m") > 0.03);  // 2 s at up to 7.5 cm/s
+    assert_true(number("x_end") > number("x_start") + 0.03);
+    assert_true(number("commands") >= 10);
+    // The simulator's truth agrees: it went forward.
+    std::istringstream truth(test::read_file(dir.file("truth.tum")));
+    std::string line;
+    double max_x = 0;
+    while (std::getline(truth, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        double t, x;
+        if (std::sscanf(line.c_str(), "%lf %lf", &t, &x) == 2 && x > max_x) max_x = x;
+    }
+    assert_true(max_x > 0.03);
+    // The station recorded the poses and the status messages.
+    const std::string tum = test::read_file(dir.file("station.tum"));
+    assert_true(std::count(tum.begin(), tum.end(), '\n') > 50);
+    const std::string csv = test::read_file(dir.file("status.csv"));
+    assert_true(csv.rfind("station_s,", 0) == 0);
+    assert_true(contains(csv, ",frames,"));
+    assert_true(contains(csv, ",line\n"));
+    assert_true(std::count(csv.begin(), csv.end(), '\n') >= 3);
+    assert_true(test::read_file(shot).size() > 10000);  // a real PNG
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_station_against_the_simulator_in_chromium),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
