@@ -3,6 +3,7 @@
 // tests/node/station_check.js, loads the page, sees the trajectory grow,
 // holds "forward", and the simulated robot moves; a screenshot is saved
 // under build/. Then the station's recordings are checked.
+#include <pty.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -163,9 +164,48 @@ static void test_station_against_the_simulator_in_chromium(void**) {
     assert_true(test::read_file(shot).size() > 10000);  // a real PNG
 }
 
+// The serial path: text lines on a pseudo-terminal, as a robot's serial
+// telemetry arrives on a USB-serial adapter.
+static void test_station_reads_a_serial_port(void**) {
+    const char* suelo = getenv("SUELO_CMD");
+    assert_non_null(suelo);
+    int master = -1, slave = -1;
+    char name[128];
+    assert_int_equal(openpty(&master, &slave, name, nullptr, nullptr), 0);
+    test::TempDir dir;
+    const std::string log = dir.file("station.log");
+    const pid_t station =
+        spawn(std::string(suelo) + " station --listen 127.0.0.1:0 --http " +
+                  "127.0.0.1:0 --serial " + name + " --record-tum " + dir.file("serial.tum") +
+                  " --record-status " + dir.file("status.csv"),
+              log);
+    assert_true(!wait_for_line(log, "suelo station: http://", 10).empty());
+    std::string lines;
+    for (int i = 1; i <= 20; ++i) {
+        char l[128];
+        std::snprintf(l, sizeof l, "P %.3f %.4f 0.0000 0.0000 0.000 0.000 %.3f 80\n", i * 0.05,
+                      i * 0.001, i * 0.5);
+        lines += l;
+    }
+    lines += "S t=1.000 frames=90 cam=ok calib=done\n";
+    assert_int_equal(write(master, lines.data(), lines.size()), static_cast<ssize_t>(lines.size()));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    kill(station, SIGTERM);
+    assert_int_equal(wait_exit(station, 10), 0);
+    close(master);
+    close(slave);
+    const std::string tum = test::read_file(dir.file("serial.tum"));
+    assert_int_equal(std::count(tum.begin(), tum.end(), '\n'), 20 + 2);    // and two comment lines
+    assert_true(contains(tum, "\n1.000000 0.020000 0.000000 0.000000 "));  // the 20th pose
+    const std::string csv = test::read_file(dir.file("status.csv"));
+    assert_true(contains(csv, "station_s,calib,cam,frames,t,line\n"));
+    assert_true(contains(csv, ",done,ok,90,1.000,t=1.000 frames=90 cam=ok calib=done\n"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_station_against_the_simulator_in_chromium),
+        cmocka_unit_test(test_station_reads_a_serial_port),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
