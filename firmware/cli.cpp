@@ -33,6 +33,13 @@ struct Command {
     int (*handler)(int argc, char** argv, const Command& self);
 };
 
+// A positive number of seconds.
+bool parse_seconds(const char* text, double& out) {
+    char* end = nullptr;
+    out = std::strtod(text, &end);
+    return *text != '\0' && *end == '\0' && out > 0 && std::isfinite(out);
+}
+
 int usage_error(const Command& c, const char* fmt, const char* arg) {
     std::fprintf(stderr, "suelo %s: ", c.name);
     std::fprintf(stderr, fmt, arg);
@@ -188,13 +195,8 @@ int cmd_run(int argc, char** argv, const Command& c) {
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     RunOptions ro;
     ro.trajectory = o.trajectory;
-    if (o.duration) {
-        char* end = nullptr;
-        ro.duration_s = std::strtod(o.duration, &end);
-        if (*o.duration == '\0' || *end != '\0' || !(ro.duration_s > 0))
-            return usage_error(c, "--duration '%s' is not a positive number of seconds",
-                               o.duration);
-    }
+    if (o.duration && !parse_seconds(o.duration, ro.duration_s))
+        return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
     return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
@@ -288,13 +290,8 @@ int cmd_record(int argc, char** argv, const Command& c) {
     RunOptions ro;
     ro.record = o.out;
     ro.trajectory = o.trajectory;
-    if (o.duration) {
-        char* end = nullptr;
-        ro.duration_s = std::strtod(o.duration, &end);
-        if (*o.duration == '\0' || *end != '\0' || !(ro.duration_s > 0))
-            return usage_error(c, "--duration '%s' is not a positive number of seconds",
-                               o.duration);
-    }
+    if (o.duration && !parse_seconds(o.duration, ro.duration_s))
+        return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
     return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
@@ -362,13 +359,8 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     if (o.plot) so.plot = o.plot;
     if (o.record) so.record = o.record;
     so.stream_stdout = o.to_stdout;
-    if (o.duration) {
-        char* end = nullptr;
-        so.duration_s = std::strtod(o.duration, &end);
-        if (*o.duration == '\0' || *end != '\0' || !(so.duration_s > 0))
-            return usage_error(c, "--duration '%s' is not a positive number of seconds",
-                               o.duration);
-    }
+    if (o.duration && !parse_seconds(o.duration, so.duration_s))
+        return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
     SimSummary sum;

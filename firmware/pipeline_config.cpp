@@ -1,5 +1,8 @@
 #include "firmware/pipeline_config.h"
 
+#include <cmath>
+#include <cstring>
+
 namespace suelo {
 
 PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& camera, int width,
@@ -40,6 +43,45 @@ PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& came
     p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
     return p;
+}
+
+drivers::DriveParams drive_params(const Config& cfg) {
+    const auto& c = cfg.motors;
+    drivers::DriveParams p;
+    p.wheel_base_m = c.wheel_base_m;
+    p.max_wheel_speed_mps = c.max_wheel_speed_mps;
+    p.max_speed_mps = c.max_speed_mps;
+    p.max_turn_rate_rps = c.max_turn_rate_dps * M_PI / 180.0;
+    p.accel_mps2 = c.accel_mps2;
+    p.angular_accel_rps2 = c.angular_accel_dps2 * M_PI / 180.0;
+    p.motion_fraction = c.motion_fraction;
+    p.min_duty = c.min_duty;
+    p.deadman = static_cast<hal::TimeNs>(c.deadman_ms) * hal::kNsPerMs;
+    return p;
+}
+
+int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal::UdpSocket>& out,
+                          std::string& error) {
+    out.reset();
+    const std::string& peer_text = cfg.telemetry.udp_peer;
+    const std::string& bind_text = cfg.telemetry.udp_bind;
+    if (peer_text.empty()) return 0;
+    hal::Endpoint local{}, peer{};
+    if (hal::parse_endpoint(peer_text.c_str(), 14550, peer) != 0) {
+        error = "telemetry.udp_peer: '" + peer_text + "' is not ipv4:port";
+        return -EINVAL;
+    }
+    if (!bind_text.empty() && hal::parse_bind_endpoint(bind_text.c_str(), local) != 0) {
+        error = "telemetry.udp_bind: '" + bind_text + "' is not ipv4:port";
+        return -EINVAL;
+    }
+    auto udp = std::make_unique<hal::UdpSocket>(sys);
+    if (const int r = udp->open(local, peer); r < 0) {
+        error = "telemetry.udp_bind " + bind_text + ": " + std::strerror(-r);
+        return r;
+    }
+    out = std::move(udp);
+    return 0;
 }
 
 }  // namespace suelo

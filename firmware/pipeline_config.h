@@ -1,14 +1,29 @@
-// The pipeline's parameters from the configuration, for a camera whose
-// geometry comes from the config (the robot) or from a recording (replay).
+// Parameters from the configuration, shared by suelo run, sim and replay:
+// the pipeline's (for a camera from the config or from a recording), the
+// drive's, and the telemetry socket.
 #pragma once
 
+#include <memory>
+#include <string>
+
+#include "drivers/differential_drive.h"
 #include "firmware/config.h"
 #include "firmware/pipeline.h"
+#include "hal/linux/udp_socket.h"
 #include "vo/camera_model.h"
 
 namespace suelo {
 
 PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& camera, int width,
                                int height, bool use_imu);
+
+// The drive's limits, ramps and deadman from [motors].
+drivers::DriveParams drive_params(const Config& cfg);
+
+// The telemetry socket: bound to telemetry.udp_bind, sending to
+// telemetry.udp_peer; `out` stays empty when udp_peer is empty. 0, or a
+// negative errno with `error` naming the key.
+int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal::UdpSocket>& out,
+                          std::string& error);
 
 }  // namespace suelo

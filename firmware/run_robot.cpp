@@ -106,16 +106,7 @@ int open_motors(const Config& cfg, hal::Sys& sys, hal::Clock& clock, MotorHardwa
                      std::strerror(-r));
         return r;
     }
-    drivers::DriveParams p;
-    p.wheel_base_m = c.wheel_base_m;
-    p.max_wheel_speed_mps = c.max_wheel_speed_mps;
-    p.max_speed_mps = c.max_speed_mps;
-    p.max_turn_rate_rps = c.max_turn_rate_dps * M_PI / 180.0;
-    p.accel_mps2 = c.accel_mps2;
-    p.angular_accel_rps2 = c.angular_accel_dps2 * M_PI / 180.0;
-    p.motion_fraction = c.motion_fraction;
-    p.min_duty = c.min_duty;
-    p.deadman = static_cast<hal::TimeNs>(c.deadman_ms) * hal::kNsPerMs;
+    const drivers::DriveParams p = drive_params(cfg);
     m.drive = std::make_unique<drivers::DifferentialDrive>(*m.left, *m.right, p);
     return 0;
 }
@@ -190,25 +181,9 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
 
     // Telemetry.
     std::unique_ptr<hal::UdpSocket> udp;
-    if (!cfg.telemetry.udp_peer.empty()) {
-        hal::Endpoint local{}, peer{};
-        if (hal::parse_endpoint(cfg.telemetry.udp_peer.c_str(), 14550, peer) != 0) {
-            std::fprintf(stderr, "suelo run: telemetry.udp_peer: '%s' is not ipv4:port\n",
-                         cfg.telemetry.udp_peer.c_str());
-            return kFailure;
-        }
-        const std::string& b = cfg.telemetry.udp_bind;
-        if (!b.empty() && hal::parse_bind_endpoint(b.c_str(), local) != 0) {
-            std::fprintf(stderr, "suelo run: telemetry.udp_bind: '%s' is not ipv4:port\n",
-                         b.c_str());
-            return kFailure;
-        }
-        udp = std::make_unique<hal::UdpSocket>(sys);
-        if (const int r = udp->open(local, peer); r < 0) {
-            std::fprintf(stderr, "suelo run: telemetry.udp_bind %s: %s\n", b.c_str(),
-                         std::strerror(-r));
-            return kFailure;
-        }
+    if (std::string error; open_telemetry_socket(cfg, sys, udp, error) < 0) {
+        std::fprintf(stderr, "suelo run: %s\n", error.c_str());
+        return kFailure;
     }
     std::unique_ptr<hal::TermiosSerial> serial;
     if (!cfg.telemetry.serial_port.empty()) {

@@ -163,39 +163,14 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         std::fprintf(stderr, "suelo sim: motors: PWM setup failed\n");
         return 1;
     }
-    drivers::DriveParams dp;
-    dp.wheel_base_m = cfg.motors.wheel_base_m;
-    dp.max_wheel_speed_mps = cfg.motors.max_wheel_speed_mps;
-    dp.max_speed_mps = cfg.motors.max_speed_mps;
-    dp.max_turn_rate_rps = cfg.motors.max_turn_rate_dps * M_PI / 180.0;
-    dp.accel_mps2 = cfg.motors.accel_mps2;
-    dp.angular_accel_rps2 = cfg.motors.angular_accel_dps2 * M_PI / 180.0;
-    dp.motion_fraction = cfg.motors.motion_fraction;
-    dp.min_duty = cfg.motors.min_duty;
-    dp.deadman = static_cast<hal::TimeNs>(cfg.motors.deadman_ms) * hal::kNsPerMs;
+    const drivers::DriveParams dp = drive_params(cfg);
     drivers::DifferentialDrive drive(left, right, dp);
 
     // Telemetry as on the robot (UDP), and optionally stdout.
     std::unique_ptr<hal::UdpSocket> udp;
-    if (!cfg.telemetry.udp_peer.empty()) {
-        hal::Endpoint local{}, peer{};
-        if (hal::parse_endpoint(cfg.telemetry.udp_peer.c_str(), 14550, peer) != 0) {
-            std::fprintf(stderr, "suelo sim: telemetry.udp_peer: '%s' is not ipv4:port\n",
-                         cfg.telemetry.udp_peer.c_str());
-            return 1;
-        }
-        const std::string& b = cfg.telemetry.udp_bind;
-        if (!b.empty() && hal::parse_bind_endpoint(b.c_str(), local) != 0) {
-            std::fprintf(stderr, "suelo sim: telemetry.udp_bind: '%s' is not ipv4:port\n",
-                         b.c_str());
-            return 1;
-        }
-        udp = std::make_unique<hal::UdpSocket>(hal::linux_sys());
-        if (const int r = udp->open(local, peer); r < 0) {
-            std::fprintf(stderr, "suelo sim: telemetry.udp_bind %s: %s\n", b.c_str(),
-                         std::strerror(-r));
-            return 1;
-        }
+    if (open_telemetry_socket(cfg, hal::linux_sys(), udp, error) < 0) {
+        std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
+        return 1;
     }
     StdoutStream out_stream;
 

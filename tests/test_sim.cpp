@@ -28,6 +28,21 @@ using namespace suelo::sim;
 
 namespace {
 
+// A quarter of the camera's resolution, to keep the whole-firmware tests
+// short (also under qemu); `camera_extra` adds [camera] lines.
+Config small_sim_config(const std::string& camera_extra) {
+    Config cfg;
+    std::vector<ConfigError> errors;
+    const bool ok = load_config_string(
+        "[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\ncx = 159.5\ncy = 119.5\n" +
+            camera_extra +
+            "[vo]\nmax_patches = 32\n[telemetry]\nudp_peer =\n[sim]\ntexture_size = 2048\n"
+            "texel_mm = 0.2\nfeature_mm = 0.8\nroute_turn_rate_dps = 90\n",
+        "test", cfg, errors);
+    assert_true(ok);
+    return cfg;
+}
+
 struct Bridge {
     Bridge(SimWorld& w, hal::Clock& c)
         : in{{w, c, 0}, {w, c, 1}, {w, c, 2}, {w, c, 3}}, en{{w, c, 0}, {w, c, 1}} {
@@ -211,14 +226,7 @@ static void test_sim_drives_a_circuit_on_its_estimate(void**) {
     // A small right triangle, 3 cm legs, at a quarter of the camera's
     // resolution to keep the test short (also under qemu).
     test::write_file(dir.file("tri.txt"), "0.03 0\n0.03 0.03\n0 0\n");
-    Config cfg;
-    std::vector<ConfigError> errors;
-    assert_true(
-        load_config_string("[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\n"
-                           "cx = 159.5\ncy = 119.5\n[vo]\nmax_patches = 32\n"
-                           "[telemetry]\nudp_peer =\n[sim]\ntexture_size = 2048\n"
-                           "texel_mm = 0.2\nfeature_mm = 0.8\nroute_turn_rate_dps = 90\n",
-                           "test", cfg, errors));
+    const Config cfg = small_sim_config("");
     SimOptions so;
     so.route = dir.file("tri.txt");
     so.trajectory = dir.file("est.tum");
@@ -309,14 +317,7 @@ static void test_recorder_never_blocks_and_refuses_to_overwrite(void**) {
 static void test_sim_recording_replays_to_the_same_trajectory(void**) {
     test::TempDir dir;
     test::write_file(dir.file("line.txt"), "0.03 0\n0.03 0.02\n");
-    Config cfg;
-    std::vector<ConfigError> errors;
-    assert_true(
-        load_config_string("[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\n"
-                           "cx = 159.5\ncy = 119.5\nk1 = -0.05\n[vo]\nmax_patches = 32\n"
-                           "[telemetry]\nudp_peer =\n[sim]\ntexture_size = 2048\n"
-                           "texel_mm = 0.2\nfeature_mm = 0.8\nroute_turn_rate_dps = 90\n",
-                           "test", cfg, errors));
+    const Config cfg = small_sim_config("k1 = -0.05\n");  // and a distorted lens
     SimOptions so;
     so.route = dir.file("line.txt");
     so.trajectory = dir.file("live.tum");
