@@ -3,11 +3,14 @@
 #include <signal.h>
 #include <time.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <thread>
 
 #include "drivers/camera_watchdog.h"
 #include "drivers/chip_imu_source.h"
@@ -19,6 +22,7 @@
 #include "firmware/log.h"
 #include "firmware/pipeline_config.h"
 #include "firmware/recorder.h"
+#include "firmware/ring.h"
 #include "firmware/robot.h"
 #include "firmware/signing_key.h"
 #include "hal/linux/clock_linux.h"
@@ -35,16 +39,40 @@ namespace {
 constexpr int kFailure = 1;
 
 // Writes every pose as a TUM line.
+// Writes every pose as a TUM line from its own thread: the link loop only
+// pushes into a ring (a full ring drops and counts), file I/O never blocks it.
 class TumFile final : public PoseSink {
   public:
-    explicit TumFile(FILE* f) : f_(f) {}
-    void write(const fusion::PoseSample& p) override {
-        std::fprintf(f_, "%.9f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t), p.x, p.y,
-                     p.z, p.qx, p.qy, p.qz, p.qw);
+    explicit TumFile(FILE* f) : f_(f) {
+        if (f_) thread_ = std::thread([this] { loop(); });
+    }
+    ~TumFile() override { close(); }
+    void write(const fusion::PoseSample& p) override { ring_.push(p); }
+    // Drains the ring and stops the writer. The number of poses dropped.
+    uint64_t close() {
+        if (thread_.joinable()) {
+            running_.store(false);
+            thread_.join();
+        }
+        return ring_.dropped();
     }
 
   private:
+    void loop() {
+        fusion::PoseSample p;
+        for (;;) {
+            const bool more = running_.load();
+            while (ring_.pop(p))
+                std::fprintf(f_, "%.9f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t),
+                             p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+            if (!more) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    }
     FILE* f_;
+    SpscRing<fusion::PoseSample, 4096> ring_;
+    std::atomic<bool> running_{true};
+    std::thread thread_;
 };
 
 // The motor hardware: four direction lines and two enables.
@@ -225,6 +253,7 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         std::string error;
         if (recorder->open(error) < 0) {
             std::fprintf(stderr, "suelo record: --out %s\n", error.c_str());
+            tum_sink.close();
             if (tum) std::fclose(tum);
             return kFailure;
         }
@@ -262,6 +291,7 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     if (const int r = camera.start(); r < 0) {
         std::fprintf(stderr, "suelo run: camera.device: %s\n", camera.last_error());
         robot.stop_motors();
+        tum_sink.close();
         if (tum) std::fclose(tum);
         return kFailure;
     }
@@ -271,6 +301,7 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
         robot.stop_motors();
         camera.stop();
+        tum_sink.close();
         if (tum) std::fclose(tum);
         return kFailure;
     }
@@ -312,6 +343,9 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
                      static_cast<unsigned long long>(rs.write_errors));
         if (r < 0) rc = kFailure;
     }
+    if (const uint64_t lost = tum_sink.close(); lost > 0)
+        std::fprintf(stderr, "suelo run: %s: %llu poses dropped (the writer fell behind)\n",
+                     opt.trajectory, static_cast<unsigned long long>(lost));
     if (tum && (std::fclose(tum) != 0)) {
         std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
         return kFailure;

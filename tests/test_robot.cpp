@@ -16,6 +16,7 @@
 #include "hal/linux/clock_linux.h"
 #include "hal/replay/euroc_dataset.h"
 #include "hal/replay/replay_devices.h"
+#include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"
@@ -23,6 +24,23 @@
 using namespace suelo;
 
 namespace {
+
+// The robot's end of the in-memory network, which can be muted: the
+// loopback fake allocates per datagram, the firmware must not.
+class Tap final : public hal::Datagram {
+  public:
+    explicit Tap(hal::Datagram& d) : d_(d) {}
+    ssize_t send(const uint8_t* buf, size_t len) override {
+        return muted ? static_cast<ssize_t>(len) : d_.send(buf, len);
+    }
+    ssize_t receive(uint8_t* buf, size_t len, hal::Endpoint* from) override {
+        return muted ? 0 : d_.receive(buf, len, from);
+    }
+    bool muted = false;
+
+  private:
+    hal::Datagram& d_;
+};
 
 struct Station {
     explicit Station(hal::Datagram& d) : link(d) {}
@@ -121,7 +139,8 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     RobotDevices dev;
     dev.camera = &camera;
     dev.imu = &imu;
-    dev.udp = &net.a();
+    Tap tap(net.a());
+    dev.udp = &tap;
     dev.drive = &drive;
     dev.key = &key;
     Robot robot(params, clock, wall, dev);
@@ -166,6 +185,13 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     assert_true(left.duty() == 0.0);
     assert_true(right.duty() == 0.0);
     assert_int_equal(ena.duty_ns(), 0);
+    // The loops allocate nothing after start-up (frames, VO, telemetry,
+    // status, commands): the rest of the recording, the network muted.
+    tap.muted = true;
+    const long before = test::allocations();
+    sched.run_until(3 * hal::kNsPerSec);
+    assert_int_equal(test::allocations() - before, 0);
+    assert_true(test::allocation_counter_works());
     const std::string status = robot.status_line();
     assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1"));
     assert_true(test::contains(status, "deadman=1"));
