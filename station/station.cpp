@@ -62,11 +62,11 @@ std::string csv_field(const std::string& s) {
 
 class Station {
   public:
-    explicit Station(const StationOptions& o) : opt_(o), udp_(hal::linux_sys()) {}
+    Station(const StationOptions& o, const sigset_t& stop_signals)
+        : opt_(o), stop_signals_(stop_signals), udp_(hal::linux_sys()) {}
     ~Station();
     int start();
     void run();
-    void stop() { stopping_ = true; }
 
     // libwebsockets callbacks.
     static int http_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len);
@@ -98,6 +98,7 @@ class Station {
     hal::TimeNs now() const { return clock_.now(); }
 
     StationOptions opt_;
+    sigset_t stop_signals_;
     hal::LinuxClock clock_;
     hal::UdpSocket udp_;
     std::unique_ptr<hal::TermiosSerial> serial_;
@@ -252,6 +253,8 @@ void Station::tick_cb(lws_sorted_usec_list_t* sul) {
 }
 
 void Station::tick() {
+    const timespec zero{0, 0};
+    if (sigtimedwait(&stop_signals_, nullptr, &zero) > 0) stopping_ = true;
     read_udp();
     read_serial();
     send_command();
@@ -615,24 +618,23 @@ int Station::ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, 
     return 0;
 }
 
-Station* g_station = nullptr;  // for the signal handler only
-void on_signal(int) {
-    if (g_station) g_station->stop();
-}
-
 }  // namespace
 
 int run_station(const StationOptions& opt) {
-    Station st(opt);
-    if (const int r = st.start(); r != 0) return r;
-    g_station = &st;
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-    st.run();
-    g_station = nullptr;
-    return 0;
+    // SIGINT/SIGTERM are taken synchronously by the 10 ms tick.
+    sigset_t stop_signals, old_mask;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
+    int rc;
+    {
+        Station st(opt, stop_signals);
+        rc = st.start();
+        if (rc == 0) st.run();
+    }
+    pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+    return rc;
 }
 
 }  // namespace suelo::station
