@@ -274,7 +274,7 @@ void Station::tick() {
                      {"problem", command_problem_}});
     }
     if (!outbox_.empty()) lws_callback_on_writable_all_protocol(ctx_, &kProtocols[1]);
-    if (!stopping_) lws_sul_schedule(ctx_, 0, &timer_.sul, tick_cb, 10 * LWS_US_PER_MS);
+    lws_sul_schedule(ctx_, 0, &timer_.sul, tick_cb, 10 * LWS_US_PER_MS);  // also wakes run()
 }
 
 void Station::read_udp() {
