@@ -105,21 +105,31 @@ static void test_station_against_the_simulator_in_chromium(void**) {
     std::string shot = std::string(suelo);
     shot = shot.substr(shot.rfind(' ') + 1);  // the binary, without a wrapper
     shot = shot.substr(0, shot.rfind('/')) + "/station.png";
-    const std::string cmd =
-        "node " + std::string(node_dir) + "/station_check.js " + url + " " + shot + " 2>&1";
+    // A trajectory to compare with: a 10 cm line, a bad line skipped.
+    test::write_file(dir.file("compare.tum"),
+                     "# t x y z qx qy qz qw\n0 0 0 0 0 0 0 1\n1 0.05 0 0 0 0 0 1\nbad line\n"
+                     "2 0.10 0 0 0 0 0 1\n");
+    const std::string cmd = "node " + std::string(node_dir) + "/station_check.js " + url + " " +
+                            shot + " " + dir.file("compare.tum") + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     assert_non_null(p);
     std::string out;
     char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0)
-        out.append(buf, n);
+    int sim_rc = -3;
+    while (fgets(buf, sizeof buf, p)) {
+        out += buf;
+        if (std::strncmp(buf, "READY_FOR_SILENCE", 17) == 0) {
+            // Stop the robot (it writes its trajectories): the page must notice.
+            kill(sim, SIGTERM);
+            sim_rc = wait_exit(sim, 20);
+        }
+    }
     const int node_rc = pclose(p);
     std::printf("# browser: %s", out.c_str());
-
-    // Stop the robot (it writes its trajectories), then the station.
-    kill(sim, SIGTERM);
-    const int sim_rc = wait_exit(sim, 20);
+    if (sim_rc == -3) {  // the browser failed before that point
+        kill(sim, SIGTERM);
+        sim_rc = wait_exit(sim, 20);
+    }
     kill(station, SIGTERM);
     const int st_rc = wait_exit(station, 10);
     std::printf("# sim exit %d, station exit %d\n", sim_rc, st_rc);
@@ -130,6 +140,12 @@ static void test_station_against_the_simulator_in_chromium(void**) {
     assert_true(contains(out, "\"title\":\"suelo station\""));
     assert_true(contains(out, "\"link_text\":\"robot alive\""));
     assert_true(contains(out, "\"status_has_cmd\":true"));
+    assert_true(contains(out, "\"compare_poses\":3"));
+    assert_true(contains(out, "1 unreadable lines skipped"));
+    assert_true(contains(out, "\"silent_text\":\"robot silent for"));
+    assert_true(contains(out, "\"compare_poses\":3"));
+    assert_true(contains(out, "1 unreadable lines skipped"));
+    assert_true(contains(out, "\"silent_text\":\"robot silent for"));
     assert_int_equal(sim_rc, 0);
     assert_int_equal(st_rc, 0);
 

@@ -2,11 +2,13 @@
 // puppeteer-core): the page loads, the trajectory grows as poses arrive,
 // holding the "forward" button moves the simulated robot, and a screenshot
 // is saved. Prints one JSON line with what it saw.
-//   node station_check.js URL SCREENSHOT.png
+// Then it loads a TUM file to compare with, prints "READY_FOR_SILENCE" (the
+// test stops the robot) and waits for the page to say the robot went silent.
+//   node station_check.js URL SCREENSHOT.png COMPARE.tum
 'use strict';
 const puppeteer = require('puppeteer-core');
 
-const [, , url, shot] = process.argv;
+const [, , url, shot, tum] = process.argv;
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 async function waitFor(page, fn, arg, timeoutMs, what) {
@@ -58,8 +60,20 @@ async function waitFor(page, fn, arg, timeoutMs, what) {
     out.commands = await page.evaluate(() => window.suelo.link.commands);
     out.status_has_cmd = await page.evaluate(() => /cmd_ok=\d+/.test(window.suelo.status));
     out.pose_text = await page.$eval('#p_x', (e) => e.textContent);
+    // A TUM file to compare with.
+    const input = await page.$('#tum');
+    await input.uploadFile(tum);
+    await waitFor(page, () => window.suelo.compare.length > 0, null, 5000, 'the TUM file');
+    out.compare_poses = await page.evaluate(() => window.suelo.compare.length);
+    out.tum_info = await page.$eval('#tuminfo', (e) => e.textContent);
+    await sleep(300);
     await page.screenshot({ path: shot });
     out.screenshot = shot;
+    // The robot stops answering: the page must say so.
+    console.log('READY_FOR_SILENCE');
+    await waitFor(page, () => /silent/.test(document.getElementById('link').textContent), null,
+                  15000, 'the robot-silent indicator');
+    out.silent_text = await page.$eval('#link', (e) => e.textContent);
     out.page_errors = errors;
     out.ok = errors.length === 0;
   } catch (e) {
