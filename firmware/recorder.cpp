@@ -235,9 +235,13 @@ bool Recorder::drain(bool final) {
     hal::ImuSample s;
     while (imu_q_.pop(s)) {
         any = true;
-        std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                     static_cast<long long>(s.t), s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0],
-                     s.accel[1], s.accel[2]);
+        if (s.accel_valid)
+            std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                         static_cast<long long>(s.t), s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0],
+                         s.accel[1], s.accel[2]);
+        else  // the accelerometer was not delivering: say so, keep the gyro
+            std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,nan,nan,nan\n",
+                         static_cast<long long>(s.t), s.gyro[0], s.gyro[1], s.gyro[2]);
         c_.imu.fetch_add(1, std::memory_order_relaxed);
     }
     hal::MagSample g;

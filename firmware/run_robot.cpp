@@ -63,7 +63,7 @@ class TumFile final : public PoseSink {
         for (;;) {
             const bool more = running_.load();
             while (ring_.pop(p))
-                std::fprintf(f_, "%.9f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t),
+                std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t),
                              p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
             if (!more) break;
             std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -63,7 +63,7 @@ bool write_tum(const std::string& path, const char* what,
     }
     std::fprintf(f, "# suelo sim: %s\n# t x y z qx qy qz qw\n", what);
     for (const auto& p : poses)
-        std::fprintf(f, "%.9f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t), p.x, p.y,
+        std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t), p.x, p.y,
                      p.z, p.qx, p.qy, p.qz, p.qw);
     const bool ok = std::fflush(f) == 0 && !std::ferror(f);
     std::fclose(f);

@@ -342,9 +342,10 @@ static void test_sim_recording_replays_to_the_same_trajectory(void**) {
         assert_float_equal(live[i][0], replay[i][0], 1e-9);  // the same frames, same times
         worst = std::max(worst, std::hypot(live[i][1] - replay[i][1], live[i][2] - replay[i][2]));
     }
-    std::printf("# live vs replay: %zu poses, largest difference %.4f mm\n", live.size(),
+    std::printf("# live vs replay: %zu poses, largest difference %.6f mm\n", live.size(),
                 1e3 * worst);
-    assert_true(worst < 50e-6);  // 0.05 mm
+    // The same trajectory: the replay reads each sample when it was read live.
+    assert_true(worst < 1e-9);
 }
 
 int main() {

@@ -145,7 +145,10 @@ bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& er
 // Reads a numeric CSV: the first field a timestamp in ns, then `n` numbers
 // (or, with n < 0, one file name). Calls add(t, fields) for each good row.
 template <typename Add>
-bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& error, Add add) {
+// Fields from `nan_from` on may also be "nan" (a sensor that was not
+// delivering: suelo record writes the accelerometer so).
+bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& error, Add add,
+              int nan_from = 1 << 30) {
     std::ifstream in(path);
     if (!in) {
         error = path + ": cannot open: " + std::strerror(errno);
@@ -180,6 +183,10 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
         double v[16] = {};
         bool ok = true;
         for (int i = 0; n > 0 && i < n; ++i) {
+            if (i >= nan_from && trim(f[i + 1]) == "nan") {
+                v[i] = std::nan("");
+                continue;
+            }
             if (!parse_double(f[i + 1], v[i])) {
                 skip("field " + std::to_string(i + 2) + " is not a number: '" + trim(f[i + 1]) +
                      "'");
@@ -223,9 +230,14 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
                       for (int i = 0; i < 3; ++i) {
                           s.gyro[i] = v[i];
                           s.accel[i] = v[i + 3];
+                          if (std::isnan(s.accel[i])) s.accel_valid = false;
                       }
+                      if (!s.accel_valid)
+                          for (double& a : s.accel)
+                              a = 0.0;
                       ds.imu.push_back(s);
-                  })) {
+                  },
+                  3)) {
         // An IMU is optional for vision-only replays; say so, do not fail.
         ds.problems.push_back(error + " (no IMU: vision only)");
         error.clear();
