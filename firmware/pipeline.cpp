@@ -73,8 +73,10 @@ bool Pipeline::ImuTask::run(hal::TimeNs) {
         p_.tick_imu_ring_.push(s);
     }
     hal::MagSample m;
-    while (p_.imu_->poll_mag(m) > 0)
-        p_.mag_ring_.push(m);
+    while (p_.imu_->poll_mag(m) > 0) {
+        p_.mag_ring_.push(m);        // the thesis's chain on the integrator tick
+        p_.frame_mag_ring_.push(m);  // the AHRS in the frame loop
+    }
     return true;
 }
 

@@ -185,8 +185,10 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
           static_cast<unsigned long long>(v.error_buffers),
           static_cast<unsigned long long>(v.io_errors));
     }
-    a(" imu_samples=%llu imu_dropped=%llu", static_cast<unsigned long long>(p.imu_samples),
-      static_cast<unsigned long long>(p.imu_dropped));
+    a(" imu_samples=%llu imu_dropped=%llu mag_used=%llu mag_disturbed=%llu",
+      static_cast<unsigned long long>(p.imu_samples),
+      static_cast<unsigned long long>(p.imu_dropped), static_cast<unsigned long long>(p.mag_used),
+      static_cast<unsigned long long>(p.mag_rejected));
     if (dev_.chips) {
         const drivers::ChipImuSource::Health h = dev_.chips->health();
         a(" gyro=%s/%llu accel=%s/%llu mag=%s/%llu", chip_state(h.gyro),

@@ -223,21 +223,22 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
                 std::to_string(ds.frames.size());
         return false;
     }
-    if (!read_csv(base + "/imu0/data.csv", 6, ds, error,
-                  [&](TimeNs t, const double* v, const std::string&) {
-                      ImuSample s;
-                      s.t = t;
-                      for (int i = 0; i < 3; ++i) {
-                          s.gyro[i] = v[i];
-                          s.accel[i] = v[i + 3];
-                          if (std::isnan(s.accel[i])) s.accel_valid = false;
-                      }
-                      if (!s.accel_valid)
-                          for (double& a : s.accel)
-                              a = 0.0;
-                      ds.imu.push_back(s);
-                  },
-                  3)) {
+    if (!read_csv(
+            base + "/imu0/data.csv", 6, ds, error,
+            [&](TimeNs t, const double* v, const std::string&) {
+                ImuSample s;
+                s.t = t;
+                for (int i = 0; i < 3; ++i) {
+                    s.gyro[i] = v[i];
+                    s.accel[i] = v[i + 3];
+                    if (std::isnan(s.accel[i])) s.accel_valid = false;
+                }
+                if (!s.accel_valid)
+                    for (double& a : s.accel)
+                        a = 0.0;
+                ds.imu.push_back(s);
+            },
+            3)) {
         // An IMU is optional for vision-only replays; say so, do not fail.
         ds.problems.push_back(error + " (no IMU: vision only)");
         error.clear();
