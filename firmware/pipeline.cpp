@@ -203,6 +203,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
     if (r < 0) {
         skipped_.fetch_add(1, std::memory_order_relaxed);
+        decode_failures_.fetch_add(1, std::memory_order_relaxed);
         std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
         LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
         return;
@@ -280,6 +281,7 @@ PipelineStats Pipeline::stats() const {
     PipelineStats s;
     s.frames = frames_.load();
     s.skipped = skipped_.load();
+    s.decode_failures = decode_failures_.load();
     s.invalid_motion = invalid_.load();
     s.gated = gated_.load();
     s.imu_samples = imu_samples_.load();

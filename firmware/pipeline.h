@@ -69,10 +69,11 @@ enum class CalibrationState : uint8_t {
 const char* calibration_state_name(CalibrationState s);
 
 struct PipelineStats {
-    uint64_t frames = 0;          // frames that went through VO
-    uint64_t skipped = 0;         // unreadable or undecodable frames
-    uint64_t invalid_motion = 0;  // frames whose motion could not be estimated
-    uint64_t gated = 0;           // mean model: translation dropped while turning
+    uint64_t frames = 0;           // frames that went through VO
+    uint64_t skipped = 0;          // unreadable or undecodable frames
+    uint64_t decode_failures = 0;  // of which undecodable (corrupt MJPEG, wrong size)
+    uint64_t invalid_motion = 0;   // frames whose motion could not be estimated
+    uint64_t gated = 0;            // mean model: translation dropped while turning
     uint64_t imu_samples = 0;
     uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
     uint64_t mag_rejected = 0;  // ...and ignored as disturbed
@@ -164,6 +165,7 @@ class Pipeline {
     fusion::BodyAngles prev_angles_;
     // Frame-loop counters (read by others through stats()).
     std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0};
+    std::atomic<uint64_t> decode_failures_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};
     char skip_reason_[256] = "";
