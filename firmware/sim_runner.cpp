@@ -340,7 +340,9 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     sum.decode_ms = ps.frames ? 1e3 * 1e-9 * double(ps.decode_ns) / ps.frames : 0;
     sum.vo_ms = ps.frames ? 1e3 * 1e-9 * double(ps.vo_ns) / ps.frames : 0;
 
-    if (!opt.quiet) std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
+    // The loops' timing means something on the real clock only.
+    if (!opt.quiet && opt.realtime)
+        std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
     if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return 1;
     if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return 1;
     if (!opt.plot.empty()) {
