@@ -172,9 +172,9 @@ void Telemetry::status(const char* line, uint8_t severity) {
     if (udp_t || ser_t) {
         char text[1024];
         const int n = std::snprintf(text, sizeof text, "S %s\n", line);
-        size_t len = n < 0 ? 0 : std::min(static_cast<size_t>(n), sizeof text - 1);
-        if (len > 0) text[len - 1] = '\n';  // a cut line still ends its line
-        send_text(udp_t, ser_t, text, len);
+        size_t text_len = n < 0 ? 0 : std::min(static_cast<size_t>(n), sizeof text - 1);
+        if (text_len > 0) text[text_len - 1] = '\n';  // a cut line still ends its line
+        send_text(udp_t, ser_t, text, text_len);
     }
     stats_.statuses.fetch_add(1, kRelaxed);
 }
