@@ -24,6 +24,7 @@
 #include "hal/linux/serial_termios.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
+#include "station/telemetry_reader.h"
 
 extern const char kStationPage[];  // station/page.html, embedded by the build
 
@@ -31,13 +32,6 @@ namespace suelo::station {
 namespace {
 
 using json = nlohmann::json;
-constexpr double kRadToDeg = 180.0 / M_PI;
-
-struct Pose {
-    double t, x, y, z, roll, pitch, yaw;  // s, m, deg
-    double qx, qy, qz, qw;
-    int quality;
-};
 
 uint64_t unix_us() {
     timeval tv{};
@@ -60,7 +54,7 @@ std::string csv_field(const std::string& s) {
     return q + "\"";
 }
 
-class Station {
+class Station final : private TelemetryReader::Sink {
   public:
     Station(const StationOptions& o, const sigset_t& stop_signals)
         : opt_(o), stop_signals_(stop_signals), udp_(hal::linux_sys()) {}
@@ -87,10 +81,10 @@ class Station {
     void tick();
     void read_udp();
     void read_serial();
-    void handle_frame(const mavlink::Frame& f);
-    void handle_line(const std::string& line, bool from_mavlink);
-    void on_pose(const Pose& p, bool from_mavlink);
-    void on_status(const std::string& text);
+    // TelemetryReader::Sink
+    void pose(const Pose& p) override;
+    void status(const std::string& text) override;
+    void heartbeat() override { ++heartbeats_; }
     void send_command();
     void publish(const json& j);
     void on_page_message(const char* data, size_t len);
@@ -102,9 +96,7 @@ class Station {
     hal::LinuxClock clock_;
     hal::UdpSocket udp_;
     std::unique_ptr<hal::TermiosSerial> serial_;
-    mavlink::Parser telemetry_parser_;  // the robot's stream is not signed
-    mavlink::Parser serial_parser_;
-    std::string serial_line_;
+    TelemetryReader reader_{*this};
     mavlink::SigningKey key_{};
     bool have_key_ = false;
     hal::Endpoint robot_{};
@@ -119,10 +111,8 @@ class Station {
     std::vector<Pose> poses_;
     std::deque<std::string> outbox_;
     uint64_t outbox_first_ = 0;
-    std::map<uint16_t, std::string> status_chunks_;  // STATUSTEXT id -> text so far
-    uint16_t status_id_ = 0;
     std::string last_status_;
-    hal::TimeNs last_rx_ = 0, last_mavlink_pose_ = -1'000'000'000'000;
+    hal::TimeNs last_rx_ = 0;
     hal::TimeNs last_link_msg_ = 0;
     uint64_t rx_datagrams_ = 0, rx_poses_ = 0, rx_statuses_ = 0, heartbeats_ = 0;
     // Drive command from the page.
@@ -292,23 +282,7 @@ void Station::read_udp() {
             robot_known_ = true;
             udp_.set_peer(from);
         }
-        if (buf[0] == mavlink::kStx) {
-            mavlink::Frame f;
-            for (ssize_t k = 0; k <= n; ++k) {
-                if (k < n ? !telemetry_parser_.push(buf[k], f)
-                          : !telemetry_parser_.end_of_packet(f))
-                    continue;
-                do
-                    handle_frame(f);
-                while (k < n ? telemetry_parser_.next(f) : telemetry_parser_.end_of_packet(f));
-            }
-        } else {
-            std::string text(reinterpret_cast<char*>(buf), static_cast<size_t>(n));
-            std::istringstream lines(text);
-            std::string line;
-            while (std::getline(lines, line))
-                handle_line(line, false);
-        }
+        reader_.datagram(buf, static_cast<size_t>(n), last_rx_);
     }
 }
 
@@ -319,102 +293,15 @@ void Station::read_serial() {
         const ssize_t n = serial_->read(buf, sizeof buf);
         if (n <= 0) break;
         last_rx_ = now();
-        for (ssize_t k = 0; k < n; ++k) {
-            mavlink::Frame f;
-            if (serial_parser_.push(buf[k], f)) do
-                    handle_frame(f);
-                while (serial_parser_.next(f));
-            const char c = static_cast<char>(buf[k]);
-            if (c == '\n') {
-                handle_line(serial_line_, false);
-                serial_line_.clear();
-            } else if (serial_line_.size() < 2048) {
-                serial_line_ += c;
-            }
-        }
+        reader_.serial(buf, static_cast<size_t>(n), last_rx_);
     }
 }
 
-void Station::handle_frame(const mavlink::Frame& f) {
-    auto f32 = [&](int off) {
-        float v;
-        std::memcpy(&v, f.payload + off, 4);
-        return static_cast<double>(v);
-    };
-    if (f.msgid == 0) {
-        ++heartbeats_;
-    } else if (f.msgid == 331) {  // ODOMETRY
-        uint64_t us = 0;
-        for (int i = 0; i < 8; ++i)
-            us |= static_cast<uint64_t>(f.payload[i]) << (8 * i);
-        Pose p{};
-        p.t = 1e-6 * static_cast<double>(us);
-        p.x = f32(8);
-        p.y = f32(12);
-        p.z = f32(16);
-        p.qw = f32(20);
-        p.qx = f32(24);
-        p.qy = f32(28);
-        p.qz = f32(32);
-        p.roll = kRadToDeg *
-                 std::atan2(2 * (p.qw * p.qx + p.qy * p.qz), 1 - 2 * (p.qx * p.qx + p.qy * p.qy));
-        p.pitch = kRadToDeg * std::asin(std::clamp(2 * (p.qw * p.qy - p.qz * p.qx), -1.0, 1.0));
-        p.yaw = kRadToDeg *
-                std::atan2(2 * (p.qw * p.qz + p.qx * p.qy), 1 - 2 * (p.qy * p.qy + p.qz * p.qz));
-        p.quality = static_cast<int8_t>(f.payload[232]);
-        on_pose(p, true);
-    } else if (f.msgid == 253) {  // STATUSTEXT: chunks of one line share an id
-        const char* text = reinterpret_cast<const char*>(f.payload + 1);
-        const size_t n = strnlen(text, mavlink::kStatusTextLen);
-        const uint16_t id = static_cast<uint16_t>(f.payload[51] | (f.payload[52] << 8));
-        const uint8_t chunk = f.payload[53];
-        if (id == 0) {
-            on_status(std::string(text, n));
-            return;
-        }
-        if (chunk == 0) status_chunks_[id].clear();
-        status_chunks_[id].append(text, n);
-        if (n < mavlink::kStatusTextLen) {  // a short chunk ends the line
-            on_status(status_chunks_[id]);
-            status_chunks_.erase(id);
-        }
-        while (status_chunks_.size() > 8)
-            status_chunks_.erase(status_chunks_.begin());
-    }
-}
-
-void Station::handle_line(const std::string& line, bool from_mavlink) {
-    if (line.rfind("P ", 0) == 0) {
-        Pose p{};
-        if (std::sscanf(line.c_str(), "P %lf %lf %lf %lf %lf %lf %lf %d", &p.t, &p.x, &p.y, &p.z,
-                        &p.roll, &p.pitch, &p.yaw, &p.quality) != 8)
-            return;
-        const double r = p.roll / kRadToDeg / 2, pi = p.pitch / kRadToDeg / 2,
-                     y = p.yaw / kRadToDeg / 2;
-        p.qw = std::cos(r) * std::cos(pi) * std::cos(y) + std::sin(r) * std::sin(pi) * std::sin(y);
-        p.qx = std::sin(r) * std::cos(pi) * std::cos(y) - std::cos(r) * std::sin(pi) * std::sin(y);
-        p.qy = std::cos(r) * std::sin(pi) * std::cos(y) + std::sin(r) * std::cos(pi) * std::sin(y);
-        p.qz = std::cos(r) * std::cos(pi) * std::sin(y) - std::sin(r) * std::sin(pi) * std::cos(y);
-        on_pose(p, from_mavlink);
-    } else if (line.rfind("S ", 0) == 0) {
-        // With both formats on, the status comes as text and STATUSTEXT: take one.
-        if (now() - last_mavlink_pose_ < 2 * hal::kNsPerSec) return;
-        on_status(line.substr(2));
-    }
-}
-
-void Station::on_pose(const Pose& p, bool from_mavlink) {
-    const hal::TimeNs t = now();
-    if (from_mavlink) {
-        last_mavlink_pose_ = t;
-    } else if (t - last_mavlink_pose_ < 2 * hal::kNsPerSec) {
-        return;  // the same pose came as ODOMETRY already
-    }
-    if (!poses_.empty() && p.t <= poses_.back().t) return;  // duplicate or out of order
+void Station::pose(const Pose& p) {
     poses_.push_back(p);
     ++rx_poses_;
     if (tum_)
-        std::fprintf(tum_, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", p.t, p.x, p.y, p.z, p.qx,
+        std::fprintf(tum_, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.t, p.x, p.y, p.z, p.qx,
                      p.qy, p.qz, p.qw);
     publish(json{{"type", "pose"},
                  {"t", p.t},
@@ -427,8 +314,7 @@ void Station::on_pose(const Pose& p, bool from_mavlink) {
                  {"q", p.quality}});
 }
 
-void Station::on_status(const std::string& text) {
-    if (text == last_status_) return;  // text and STATUSTEXT of the same one
+void Station::status(const std::string& text) {
     last_status_ = text;
     ++rx_statuses_;
     publish(json{{"type", "status"}, {"text", text}});

@@ -211,8 +211,8 @@ static void test_station_reads_a_serial_port(void**) {
     close(master);
     close(slave);
     const std::string tum = test::read_file(dir.file("serial.tum"));
-    assert_int_equal(std::count(tum.begin(), tum.end(), '\n'), 20 + 2);    // and two comment lines
-    assert_true(contains(tum, "\n1.000000 0.020000 0.000000 0.000000 "));  // the 20th pose
+    assert_int_equal(std::count(tum.begin(), tum.end(), '\n'), 20 + 2);  // and two comment lines
+    assert_true(contains(tum, "\n1.000000 0.020000000 0.000000000 0.000000000 "));  // the 20th pose
     const std::string csv = test::read_file(dir.file("status.csv"));
     assert_true(contains(csv, "station_s,calib,cam,frames,t,line\n"));
     assert_true(contains(csv, ",done,ok,90,1.000,t=1.000 frames=90 cam=ok calib=done\n"));
