@@ -42,26 +42,30 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       thesis_(params.thesis, params.calibration_samples) {}
 
 void Pipeline::add_loops(Scheduler& sched) {
+    const PipelineParams::Loops& l = params_.loops;
     LoopSpec imu;
     imu.name = "imu";
-    imu.period = 10 * hal::kNsPerMs;
-    imu.fifo_priority = 80;
+    imu.period = l.imu_period;
+    imu.fifo_priority = l.imu_priority;
+    imu.cpu = l.imu_cpu;
     sched.add(imu, imu_task_);
     LoopSpec frame;
     frame.name = "frame";
     frame.kind = LoopKind::kEvent;
     frame.period = 11 * hal::kNsPerMs;
-    frame.fifo_priority = 70;
+    frame.fifo_priority = l.frame_priority;
+    frame.cpu = l.frame_cpu;
     sched.add(frame, frame_task_);
     LoopSpec tick;
     tick.name = "integrator";
-    tick.period = 100 * hal::kNsPerMs;  // thesis Sec. 5.1
-    tick.fifo_priority = 75;
+    tick.period = l.integrator_period;
+    tick.fifo_priority = l.integrator_priority;
     sched.add(tick, tick_task_);
     if (!params_.output_loop) return;
     LoopSpec out;
     out.name = "output";
     out.period = 50 * hal::kNsPerMs;
+    out.fifo_priority = l.output_priority;
     sched.add(out, output_task_);
 }
 

@@ -49,6 +49,14 @@ struct PipelineParams {
     bool tilt_compensation = true;
     double vignetting_exponent = 2.0;  // vo/flat_field.h; 0 = off
     double tilt_time_constant_s = 1.0;
+    // The loops' rates and real-time settings ([scheduler] in the config).
+    struct Loops {
+        hal::TimeNs imu_period = 10 * hal::kNsPerMs;
+        hal::TimeNs integrator_period = 100 * hal::kNsPerMs;  // thesis Sec. 5.1
+        int imu_priority = 80, frame_priority = 70, integrator_priority = 75;
+        int output_priority = 0;
+        int imu_cpu = -1, frame_cpu = -1;
+    } loops;
     // The pipeline's own output loop (20 Hz) feeds the PoseSink; false when
     // the caller drains the poses itself with flush() (firmware/robot.h).
     bool output_loop = true;

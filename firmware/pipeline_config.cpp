@@ -42,6 +42,15 @@ PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& came
     p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
     p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
+    p.loops.imu_period = hal::kNsPerSec / cfg.scheduler.imu_rate_hz;
+    p.loops.integrator_period =
+        static_cast<hal::TimeNs>(cfg.scheduler.integrator_period_ms) * hal::kNsPerMs;
+    p.loops.imu_priority = cfg.scheduler.imu_priority;
+    p.loops.frame_priority = cfg.scheduler.frame_priority;
+    p.loops.integrator_priority = cfg.scheduler.integrator_priority;
+    p.loops.output_priority = cfg.scheduler.telemetry_priority;
+    p.loops.imu_cpu = cfg.scheduler.imu_cpu;
+    p.loops.frame_cpu = cfg.scheduler.frame_cpu;
     return p;
 }
 
@@ -82,6 +91,20 @@ int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal:
     }
     out = std::move(udp);
     return 0;
+}
+
+RobotParams robot_params(const Config& cfg, const vo::CameraGeometry& camera, int width,
+                         int height) {
+    RobotParams rp;
+    rp.pipeline = pipeline_params(cfg, camera, width, height, true);
+    parse_stream_format(cfg.telemetry.udp_format, rp.telemetry.udp_format);
+    parse_stream_format(cfg.telemetry.serial_format, rp.telemetry.serial_format);
+    rp.telemetry.sysid = static_cast<uint8_t>(cfg.telemetry.system_id);
+    rp.telemetry.max_patches = cfg.vo.max_patches;
+    rp.telemetry_rate_hz = cfg.scheduler.telemetry_rate_hz;
+    rp.max_speed_mps = cfg.motors.max_speed_mps;
+    rp.max_turn_rate_rps = cfg.motors.max_turn_rate_dps * M_PI / 180.0;
+    return rp;
 }
 
 }  // namespace suelo

@@ -9,6 +9,7 @@
 #include "drivers/differential_drive.h"
 #include "firmware/config.h"
 #include "firmware/pipeline.h"
+#include "firmware/robot.h"
 #include "hal/linux/udp_socket.h"
 #include "vo/camera_model.h"
 
@@ -16,6 +17,10 @@ namespace suelo {
 
 PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& camera, int width,
                                int height, bool use_imu);
+
+// Everything the Robot (suelo run, suelo sim) needs besides its devices.
+RobotParams robot_params(const Config& cfg, const vo::CameraGeometry& camera, int width,
+                         int height);
 
 // The drive's limits, ramps and deadman from [motors].
 drivers::DriveParams drive_params(const Config& cfg);

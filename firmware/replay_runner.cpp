@@ -56,13 +56,13 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     const PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
     hal::LinuxClock wall;
-    // The loops' phase: the IMU loop's 10 ms deadlines fall on the recorded
+    // The loops' phase: the IMU loop's deadlines fall on the recorded
     // IMU times (a recording of suelo's own has them at its IMU loop's
     // deadlines), so a sample is read when it was read live and a recording
     // replays to the trajectory it was recorded with.
     hal::TimeNs start = ds.frames.front().t - 1;
     if (!ds.imu.empty()) {
-        const hal::TimeNs period = 10 * hal::kNsPerMs, imu0 = ds.imu.front().t;
+        const hal::TimeNs period = params.loops.imu_period, imu0 = ds.imu.front().t;
         start = imu0 <= start ? imu0 : imu0 - ((imu0 - start + period - 1) / period) * period;
     }
     const hal::TimeNs end = ds.frames.back().t;

@@ -67,7 +67,7 @@ void Robot::add_loops(Scheduler& sched) {
         s.name = "softpwm";
         s.kind = LoopKind::kEvent;
         s.period = 10 * hal::kNsPerMs;
-        s.fifo_priority = std::min(99, params_.imu_priority + 5);
+        s.fifo_priority = std::min(99, params_.pipeline.loops.imu_priority + 5);
         sched.add(s, *t);
     }
 }

@@ -51,8 +51,8 @@ struct RobotParams {
     int telemetry_rate_hz = 20;
     double max_speed_mps = 0.15;  // full MANUAL_CONTROL deflection
     double max_turn_rate_rps = 1.57;
-    int imu_priority = 80, frame_priority = 70, integrator_priority = 75, link_priority = 60;
-    int imu_cpu = -1, frame_cpu = -1;
+    // The link loop carries the drive's deadman: real-time like the others.
+    int link_priority = 60;
 };
 
 class Robot {

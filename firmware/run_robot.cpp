@@ -261,16 +261,8 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         robot_imu = &recorder->imu(imu);
     }
 
-    RobotParams rp;
-    rp.pipeline =
-        pipeline_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height, true);
-    parse_stream_format(cfg.telemetry.udp_format, rp.telemetry.udp_format);
-    parse_stream_format(cfg.telemetry.serial_format, rp.telemetry.serial_format);
-    rp.telemetry.sysid = static_cast<uint8_t>(cfg.telemetry.system_id);
-    rp.telemetry.max_patches = cfg.vo.max_patches;
-    rp.telemetry_rate_hz = cfg.scheduler.telemetry_rate_hz;
-    rp.max_speed_mps = cfg.motors.max_speed_mps;
-    rp.max_turn_rate_rps = cfg.motors.max_turn_rate_dps * M_PI / 180.0;
+    const RobotParams rp =
+        robot_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height);
     RobotDevices dev;
     dev.camera = robot_camera;
     dev.imu = robot_imu;

@@ -179,15 +179,8 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     fp.turn_rate_rps = cfg.sim.route_turn_rate_dps * M_PI / 180.0;
     RouteFollower follower(route, fp);
 
-    RobotParams rp;
-    rp.pipeline = pipeline_params(cfg, cp.geometry, cp.width, cp.height, true);
-    parse_stream_format(cfg.telemetry.udp_format, rp.telemetry.udp_format);
-    rp.telemetry.serial_format = StreamFormat::kText;
-    rp.telemetry.sysid = static_cast<uint8_t>(cfg.telemetry.system_id);
-    rp.telemetry.max_patches = cfg.vo.max_patches;
-    rp.telemetry_rate_hz = cfg.scheduler.telemetry_rate_hz;
-    rp.max_speed_mps = cfg.motors.max_speed_mps;
-    rp.max_turn_rate_rps = dp.max_turn_rate_rps;
+    RobotParams rp = robot_params(cfg, cp.geometry, cp.width, cp.height);
+    rp.telemetry.serial_format = StreamFormat::kText;  // the "serial port" is stdout here
     RobotDevices dev;
     dev.camera = &camera;
     dev.imu = &imu;

@@ -9,6 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "firmware/camera_config.h"
+#include "firmware/config.h"
+#include "firmware/pipeline_config.h"
 #include "firmware/robot.h"
 #include "firmware/telemetry.h"
 #include "hal/fake/fake_outputs.h"
@@ -273,11 +276,47 @@ static void test_serial_telemetry_never_splits_a_message(void**) {
     assert_int_equal(tel.stats().serial_bytes, port.out.size());
 }
 
+static void test_scheduler_keys_reach_the_loops(void**) {
+    Config cfg;
+    std::vector<ConfigError> errors;
+    assert_true(
+        load_config_string("[scheduler]\nimu_rate_hz = 200\nintegrator_period_ms = 50\n"
+                           "imu_priority = 90\nframe_priority = 60\nimu_cpu = 1\n"
+                           "telemetry_rate_hz = 10\n[telemetry]\nsystem_id = 7\n",
+                           "test", cfg, errors));
+    const RobotParams rp = robot_params(cfg, camera_from_config(cfg), 640, 480);
+    assert_int_equal(rp.telemetry.sysid, 7);
+    assert_int_equal(rp.telemetry_rate_hz, 10);
+    struct NoCamera final : hal::Camera {
+        int start() override { return 0; }
+        int stop() override { return 0; }
+        int dequeue(hal::Frame&, hal::TimeNs) override { return -EAGAIN; }
+        int requeue(const hal::Frame&) override { return 0; }
+    } cam;
+    hal::ReplayClock clock(0);
+    RobotDevices dev;
+    dev.camera = &cam;
+    Robot robot(rp, clock, clock, dev);
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    const auto& loops = sched.loops();
+    assert_int_equal(loops.size(), 4);  // imu, frame, integrator, link
+    assert_string_equal(loops[0]->spec().name, "imu");
+    assert_int_equal(loops[0]->spec().period, 5 * hal::kNsPerMs);
+    assert_int_equal(loops[0]->spec().fifo_priority, 90);
+    assert_int_equal(loops[0]->spec().cpu, 1);
+    assert_int_equal(loops[1]->spec().fifo_priority, 60);
+    assert_int_equal(loops[2]->spec().period, 50 * hal::kNsPerMs);
+    assert_int_equal(loops[2]->spec().fifo_priority, 75);  // the default
+    assert_string_equal(loops[3]->spec().name, "link");
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_robot_streams_poses_and_obeys_signed_commands),
         cmocka_unit_test(test_pose_line_format),
         cmocka_unit_test(test_serial_telemetry_never_splits_a_message),
+        cmocka_unit_test(test_scheduler_keys_reach_the_loops),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
