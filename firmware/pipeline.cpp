@@ -9,6 +9,11 @@
 
 namespace suelo {
 
+void write_tum_line(FILE* f, const fusion::PoseSample& p) {
+    std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * static_cast<double>(p.t),
+                 p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+}
+
 const char* calibration_state_name(CalibrationState s) {
     switch (s) {
         case CalibrationState::kNoImu:

@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
 
 #include "drivers/mjpeg_decoder.h"
 #include "drivers/png_decoder.h"
@@ -67,6 +68,10 @@ class PoseSink {
     virtual ~PoseSink() = default;
     virtual void write(const fusion::PoseSample& pose) = 0;
 };
+
+// One TUM line "t x y z qx qy qz qw" (s, m; 9 decimals), as every suelo
+// trajectory file has it.
+void write_tum_line(FILE* f, const fusion::PoseSample& p);
 
 enum class CalibrationState : uint8_t {
     kNoImu,       // vision only

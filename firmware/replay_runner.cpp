@@ -19,8 +19,7 @@ class TumWriter final : public PoseSink {
     TumWriter(FILE* f, std::vector<XY>* keep) : f_(f), keep_(keep) {}
     void write(const fusion::PoseSample& p) override {
         if (keep_) keep_->push_back(XY{p.x, p.y});
-        std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
-                     1e-9 * static_cast<double>(p.t), p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+        write_tum_line(f_, p);
         ++written;
     }
     uint64_t written = 0;

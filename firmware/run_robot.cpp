@@ -63,8 +63,7 @@ class TumFile final : public PoseSink {
         for (;;) {
             const bool more = running_.load();
             while (ring_.pop(p))
-                std::fprintf(f_, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t),
-                             p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+                write_tum_line(f_, p);
             if (!more) break;
             std::this_thread::sleep_for(std::chrono::milliseconds(20));
         }

@@ -63,8 +63,7 @@ bool write_tum(const std::string& path, const char* what,
     }
     std::fprintf(f, "# suelo sim: %s\n# t x y z qx qy qz qw\n", what);
     for (const auto& p : poses)
-        std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * double(p.t), p.x, p.y,
-                     p.z, p.qx, p.qy, p.qz, p.qw);
+        write_tum_line(f, p);
     const bool ok = std::fflush(f) == 0 && !std::ferror(f);
     std::fclose(f);
     if (!ok) std::fprintf(stderr, "suelo sim: %s: write failed\n", path.c_str());
