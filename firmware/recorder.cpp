@@ -181,11 +181,14 @@ void Recorder::offer_frame(const hal::Frame& f) {
         std::this_thread::sleep_for(std::chrono::microseconds(200));  // ...unless simulated
     }
     uint8_t* dst = slots_.data() + static_cast<size_t>(slot) * slot_bytes_;
-    FrameMeta m{slot, f.timestamp, 0, f.format == hal::PixelFormat::kMjpeg};
-    if (m.jpeg || f.format == hal::PixelFormat::kPng) {
+    using Kind = FrameMeta::Kind;
+    FrameMeta m{slot, f.timestamp, 0,
+                f.format == hal::PixelFormat::kMjpeg ? Kind::kJpeg
+                : f.format == hal::PixelFormat::kPng ? Kind::kPng
+                                                     : Kind::kRawLuma};
+    if (m.kind != Kind::kRawLuma) {
         m.bytes = std::min(f.bytes, slot_bytes_);
         std::memcpy(dst, f.data, m.bytes);
-        m.jpeg = true;  // written as is; replay tells JPEG from PNG by content
     } else {
         // Raw frames keep their luma (GREY as is, YUYV every other byte).
         const int bpp = f.format == hal::PixelFormat::kYuyv ? 2 : 1;
@@ -199,15 +202,15 @@ void Recorder::offer_frame(const hal::Frame& f) {
     full_.push(m);
 }
 
-bool Recorder::drain(bool final) {
+bool Recorder::drain() {
     bool any = false;
     FrameMeta m;
     while (full_.pop(m)) {
         any = true;
         const uint8_t* src = slots_.data() + static_cast<size_t>(m.slot) * slot_bytes_;
-        const bool png_bytes = m.bytes >= 4 && src[0] == 0x89 && src[1] == 'P';
-        const bool raw = !m.jpeg;
-        const std::string name = std::to_string(m.t) + (raw || png_bytes ? ".png" : ".jpg");
+        const bool raw = m.kind == FrameMeta::Kind::kRawLuma;
+        const std::string name =
+            std::to_string(m.t) + (m.kind == FrameMeta::Kind::kJpeg ? ".jpg" : ".png");
         const std::string path = data_dir_ + "/" + name;
         bool ok;
         if (raw) {
@@ -251,7 +254,6 @@ bool Recorder::drain(bool final) {
                      g.field[1], g.field[2]);
         c_.mag.fetch_add(1, std::memory_order_relaxed);
     }
-    (void) final;
     return any;
 }
 
@@ -270,14 +272,14 @@ void Recorder::sync_all() {
 void Recorder::writer_main() {
     auto last_sync = std::chrono::steady_clock::now();
     while (running_.load()) {
-        if (!drain(false)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        if (!drain()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
         const auto now = std::chrono::steady_clock::now();
         if (now - last_sync >= std::chrono::seconds(1)) {
             sync_all();
             last_sync = now;
         }
     }
-    drain(true);
+    drain();
     sync_all();
 }
 

@@ -73,13 +73,15 @@ class Recorder {
         int slot;
         hal::TimeNs t;
         size_t bytes;
-        bool jpeg;
+        // The camera's MJPEG or PNG bytes, written as they came (".jpg" /
+        // ".png"), or raw luma the writer encodes as PNG.
+        enum class Kind : uint8_t { kJpeg, kPng, kRawLuma } kind;
     };
     class CameraTap;
     class ImuTap;
     void offer_frame(const hal::Frame& f);
     void writer_main();
-    bool drain(bool final);
+    bool drain();
     void sync_all();
     template <typename Q>
     void wait_for_room(const Q& q) {

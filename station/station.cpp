@@ -114,7 +114,7 @@ class Station final : private TelemetryReader::Sink {
     std::string last_status_;
     hal::TimeNs last_rx_ = 0;
     hal::TimeNs last_link_msg_ = 0;
-    uint64_t rx_datagrams_ = 0, rx_poses_ = 0, rx_statuses_ = 0, heartbeats_ = 0;
+    uint64_t rx_datagrams_ = 0, heartbeats_ = 0;
     // Drive command from the page.
     int16_t cmd_x_ = 0, cmd_r_ = 0;
     hal::TimeNs cmd_updated_ = 0, last_cmd_sent_ = 0, zero_until_ = 0;
@@ -257,7 +257,7 @@ void Station::tick() {
                      {"age", age},
                      {"robot", robot_known_ ? endpoint_str(robot_) : ""},
                      {"datagrams", rx_datagrams_},
-                     {"poses", rx_poses_},
+                     {"poses", reader_.poses()},
                      {"heartbeats", heartbeats_},
                      {"commands", commands_sent_},
                      {"command_errors", command_errors_},
@@ -299,7 +299,6 @@ void Station::read_serial() {
 
 void Station::pose(const Pose& p) {
     poses_.push_back(p);
-    ++rx_poses_;
     if (tum_)
         std::fprintf(tum_, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.t, p.x, p.y, p.z, p.qx,
                      p.qy, p.qz, p.qw);
@@ -316,7 +315,6 @@ void Station::pose(const Pose& p) {
 
 void Station::status(const std::string& text) {
     last_status_ = text;
-    ++rx_statuses_;
     publish(json{{"type", "status"}, {"text", text}});
     if (!csv_) return;
     std::map<std::string, std::string> kv;

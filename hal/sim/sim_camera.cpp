@@ -128,7 +128,6 @@ int SimCamera::dequeue(hal::Frame& out, hal::TimeNs timeout) {
     }
     const hal::TimeNs t = next_;
     next_ += period_;
-    if (unplugged_) return -EAGAIN;
     render(t);
     out.width = static_cast<uint16_t>(p_.width);
     out.height = static_cast<uint16_t>(p_.height);

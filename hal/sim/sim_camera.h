@@ -55,8 +55,6 @@ class SimCamera final : public hal::Camera {
     // Frames rendered so far and their true poses (read after the loops stop).
     const std::vector<FrameTruth>& truth() const { return truth_; }
     uint64_t frames() const { return sequence_; }
-    // Suspends frames, as an unplugged camera would (tests of the watchdog).
-    void set_unplugged(bool u) { unplugged_ = u; }
 
   private:
     void render(hal::TimeNs t);
@@ -68,7 +66,6 @@ class SimCamera final : public hal::Camera {
     hal::TimeNs next_;
     hal::TimeNs period_;
     bool started_ = false;
-    bool unplugged_ = false;
     uint32_t sequence_ = 0;
     std::vector<float> floor_x_, floor_y_, gain_;  // per pixel: body-frame floor point, vignetting
     std::vector<float> accum_;
