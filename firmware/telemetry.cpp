@@ -41,7 +41,18 @@ size_t format_pose_line(const fusion::PoseSample& p, int quality, char* out, siz
 }
 
 Telemetry::Telemetry(const TelemetryParams& params, hal::Datagram* udp, hal::ByteStream* serial)
-    : params_(params), udp_(udp), serial_(serial) {}
+    : params_(params), udp_(udp), serial_(serial) {
+    mavlink_ = route(StreamFormat::kMavlink);
+    text_ = route(StreamFormat::kText);
+}
+
+Telemetry::Route Telemetry::route(StreamFormat want) const {
+    auto carries = [&](StreamFormat f) { return f == StreamFormat::kBoth || f == want; };
+    Route r;
+    r.udp = udp_ && carries(params_.udp_format) ? udp_ : nullptr;
+    r.serial = serial_ && carries(params_.serial_format);
+    return r;
+}
 
 void Telemetry::serial_enqueue(const uint8_t* data, size_t len) {
     if (kSerialBuffer - serial_len_ < len) {  // whole messages or nothing
@@ -69,39 +80,28 @@ void Telemetry::flush() {
     }
 }
 
-void Telemetry::send_mavlink(hal::Datagram* udp, bool serial, uint32_t msgid,
-                             const uint8_t* payload, size_t len) {
-    if (!udp && !serial) return;
+void Telemetry::send_mavlink(const Route& to, uint32_t msgid, const uint8_t* payload, size_t len) {
+    if (!to.any()) return;
     const size_t n = mavlink::pack(frame_, sizeof frame_, seq_++, params_.sysid, params_.compid,
                                    msgid, payload, len);
-    if (n == 0) return;
-    if (udp) {
-        if (udp->send(frame_, n) == static_cast<ssize_t>(n))
-            stats_.udp_sent.fetch_add(1, kRelaxed);
-        else
-            stats_.udp_dropped.fetch_add(1, kRelaxed);
-    }
-    if (serial) serial_enqueue(frame_, n);
+    if (n > 0) deliver(to, frame_, n);
 }
 
-void Telemetry::send_text(hal::Datagram* udp, bool serial, const char* text, size_t len) {
-    const auto* bytes = reinterpret_cast<const uint8_t*>(text);
-    if (udp) {
-        if (udp->send(bytes, len) == static_cast<ssize_t>(len))
+void Telemetry::deliver(const Route& to, const uint8_t* bytes, size_t len) {
+    if (to.udp) {
+        if (to.udp->send(bytes, len) == static_cast<ssize_t>(len))
             stats_.udp_sent.fetch_add(1, kRelaxed);
         else
             stats_.udp_dropped.fetch_add(1, kRelaxed);
     }
-    if (serial) serial_enqueue(bytes, len);
+    if (to.serial) serial_enqueue(bytes, len);
 }
 
 void Telemetry::pose(const fusion::PoseSample& p) {
     const int quality = p.valid_increment
                             ? std::clamp(100 * p.inliers / std::max(1, params_.max_patches), 0, 100)
                             : 0;
-    hal::Datagram* udp_m = udp_ && wants(params_.udp_format, true) ? udp_ : nullptr;
-    const bool ser_m = serial_ && wants(params_.serial_format, true);
-    if (udp_m || ser_m) {
+    if (mavlink_.any()) {
         constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
         mavlink::Odometry o;
         o.time_usec = static_cast<uint64_t>(p.t / 1000);
@@ -127,14 +127,12 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         o.reset_counter = reset_counter_;
         o.quality = static_cast<int8_t>(quality);
         uint8_t payload[mavlink::kMaxPayload] = {};
-        send_mavlink(udp_m, ser_m, 331, payload, mavlink::encode_odometry(o, payload));
+        send_mavlink(mavlink_, 331, payload, mavlink::encode_odometry(o, payload));
     }
-    hal::Datagram* udp_t = udp_ && wants(params_.udp_format, false) ? udp_ : nullptr;
-    const bool ser_t = serial_ && wants(params_.serial_format, false);
-    if (udp_t || ser_t) {
+    if (text_.any()) {
         char line[160];
         const size_t n = format_pose_line(p, quality, line, sizeof line);
-        send_text(udp_t, ser_t, line, n);
+        deliver(text_, reinterpret_cast<const uint8_t*>(line), n);
     }
     prev_ = p;
     have_prev_ = true;
@@ -146,16 +144,13 @@ void Telemetry::heartbeat(bool healthy) {
     h.system_status = healthy ? 4 : 5;  // MAV_STATE_ACTIVE / MAV_STATE_CRITICAL
     uint8_t payload[mavlink::kMaxPayload] = {};
     const size_t len = mavlink::encode_heartbeat(h, payload);
-    send_mavlink(udp_ && wants(params_.udp_format, true) ? udp_ : nullptr,
-                 serial_ && wants(params_.serial_format, true), 0, payload, len);
+    send_mavlink(mavlink_, 0, payload, len);
     stats_.heartbeats.fetch_add(1, kRelaxed);
 }
 
 void Telemetry::status(const char* line, uint8_t severity) {
     const size_t len = std::strlen(line);
-    hal::Datagram* udp_m = udp_ && wants(params_.udp_format, true) ? udp_ : nullptr;
-    const bool ser_m = serial_ && wants(params_.serial_format, true);
-    if (udp_m || ser_m) {
+    if (mavlink_.any()) {
         ++status_id_;
         if (status_id_ == 0) status_id_ = 1;  // 0 means "not chunked"
         uint8_t payload[mavlink::kMaxPayload] = {};
@@ -164,17 +159,15 @@ void Telemetry::status(const char* line, uint8_t severity) {
             const size_t n = mavlink::encode_statustext(
                 severity, line + off, std::min(mavlink::kStatusTextLen, len - off), status_id_,
                 static_cast<uint8_t>(chunk), payload);
-            send_mavlink(udp_m, ser_m, 253, payload, n);
+            send_mavlink(mavlink_, 253, payload, n);
         }
     }
-    hal::Datagram* udp_t = udp_ && wants(params_.udp_format, false) ? udp_ : nullptr;
-    const bool ser_t = serial_ && wants(params_.serial_format, false);
-    if (udp_t || ser_t) {
+    if (text_.any()) {
         char text[1024];
         const int n = std::snprintf(text, sizeof text, "S %s\n", line);
         size_t text_len = n < 0 ? 0 : std::min(static_cast<size_t>(n), sizeof text - 1);
         if (text_len > 0) text[text_len - 1] = '\n';  // a cut line still ends its line
-        send_text(udp_t, ser_t, text, text_len);
+        deliver(text_, reinterpret_cast<const uint8_t*>(text), text_len);
     }
     stats_.statuses.fetch_add(1, kRelaxed);
 }

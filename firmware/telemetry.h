@@ -60,18 +60,22 @@ class Telemetry {
     TelemetryStats stats() const;
 
   private:
-    void send_mavlink(hal::Datagram* udp, bool serial, uint32_t msgid, const uint8_t* payload,
-                      size_t len);
-    void send_text(hal::Datagram* udp, bool serial, const char* text, size_t len);
+    // Where one format goes: the UDP link and/or the serial port.
+    struct Route {
+        hal::Datagram* udp = nullptr;
+        bool serial = false;
+        bool any() const { return udp || serial; }
+    };
+    Route route(StreamFormat want) const;
+    void send_mavlink(const Route& to, uint32_t msgid, const uint8_t* payload, size_t len);
+    // One message to the UDP link and/or the serial buffer.
+    void deliver(const Route& to, const uint8_t* bytes, size_t len);
     void serial_enqueue(const uint8_t* data, size_t len);
-    bool wants(StreamFormat f, bool mavlink) const {
-        return f == StreamFormat::kBoth ||
-               (mavlink ? f == StreamFormat::kMavlink : f == StreamFormat::kText);
-    }
 
     TelemetryParams params_;
     hal::Datagram* udp_;
     hal::ByteStream* serial_;
+    Route mavlink_, text_;  // fixed by the formats
     uint8_t seq_ = 0;
     uint8_t reset_counter_ = 0;
     uint16_t status_id_ = 0;
