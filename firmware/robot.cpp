@@ -73,10 +73,9 @@ void Robot::add_loops(Scheduler& sched) {
 }
 
 void Robot::Sink::write(const fusion::PoseSample& p) {
-    r_.newest_ = p;
-    r_.have_newest_ = true;
     r_.latest_ = p;
     r_.have_latest_ = true;
+    r_.latest_sent_ = false;
     if (r_.extra_sink_) r_.extra_sink_->write(p);
 }
 
@@ -105,9 +104,9 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         const int e = r.dev_.drive->update(now);
         if (e < 0) LOG_WARN_RL("motors", "motor write failed: %s", std::strerror(-e));
     }
-    if (r.have_newest_ && now >= r.next_pose_) {
-        r.telemetry_.pose(r.newest_);
-        r.have_newest_ = false;
+    if (r.have_latest_ && !r.latest_sent_ && now >= r.next_pose_) {
+        r.telemetry_.pose(r.latest_);
+        r.latest_sent_ = true;
         r.next_pose_ = now + hal::kNsPerSec / std::max(1, r.params_.telemetry_rate_hz) -
                        hal::kNsPerMs;  // a little slack so 20 Hz does not beat with 50 Hz
     }

@@ -108,10 +108,9 @@ class Robot {
     LinkTask link_task_{*this};
     std::vector<std::unique_ptr<SoftPwmTask>> pwm_tasks_;
     const Scheduler* sched_ = nullptr;
-    fusion::PoseSample newest_;  // not yet sent
-    bool have_newest_ = false;
     fusion::PoseSample latest_;  // the current estimate
     bool have_latest_ = false;
+    bool latest_sent_ = false;  // telemetry sends each estimate once
     hal::TimeNs last_station_command_ = INT64_MIN / 2;
     std::atomic<bool> route_done_{false};
     hal::TimeNs next_pose_ = 0, next_status_ = 0;
