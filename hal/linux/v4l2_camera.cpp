@@ -94,10 +94,7 @@ int V4l2Camera::start() {
     ++stats_.opens;
     LOG_INFO("camera", "%s: '%s' %dx%d %s at %d fps, %d buffers", settings_.device.c_str(),
              reinterpret_cast<const char*>(cap.card), settings_.width, settings_.height,
-             format_ == PixelFormat::kMjpeg   ? "MJPG"
-             : format_ == PixelFormat::kGrey8 ? "GREY"
-                                              : "YUYV",
-             fps_, nbuf_);
+             format_name_, fps_, nbuf_);
     return 0;
 }
 
@@ -131,6 +128,7 @@ int V4l2Camera::negotiate_format() {
             f.fmt.pix.width == static_cast<uint32_t>(settings_.width) &&
             f.fmt.pix.height == static_cast<uint32_t>(settings_.height)) {
             format_ = kFormats[k].format;
+            format_name_ = kFormats[k].name;
             stride_ = f.fmt.pix.bytesperline;
             if (stride_ == 0)
                 stride_ = static_cast<uint32_t>(settings_.width) *

@@ -77,6 +77,7 @@ class V4l2Camera final : public Camera {
     int fd_ = -1;
     bool streaming_ = false;
     PixelFormat format_ = PixelFormat::kMjpeg;
+    const char* format_name_ = "MJPG";
     uint32_t stride_ = 0;
     int fps_ = 0;
     int nbuf_ = 0;
