@@ -20,36 +20,31 @@ bool CommandLink::poll(drivers::DriveCommand& out) {
         const ssize_t n = link_.receive(buf, sizeof buf, nullptr);
         if (n <= 0) break;
         ++datagrams_;
-        mavlink::Frame f;
-        for (ssize_t k = 0; k <= n; ++k) {
-            // After the last byte: whatever is left is a truncated frame.
-            if (k < n ? !parser_.push(buf[k], f) : !parser_.end_of_packet(f)) continue;
-            do {
-                if (!key_) {  // no key: nothing is ever accepted
-                    ++disabled_;
-                    continue;
-                }
-                if (f.msgid != 69) {
-                    ++ignored_;
-                    continue;
-                }
-                mavlink::ManualControl mc;
-                if (!mavlink::decode_manual_control(f.payload, f.len, mc)) {
-                    ++truncated_;
-                    continue;
-                }
-                if (mc.target != sysid_) {
-                    ++wrong_target_;
-                    continue;
-                }
-                const double x = std::clamp(mc.x / 1000.0, -1.0, 1.0);
-                const double r = std::clamp(mc.r / 1000.0, -1.0, 1.0);
-                out.v = x * max_speed_;
-                out.omega = -r * max_turn_rate_;
-                ++accepted_;
-                got = true;
-            } while (k < n ? parser_.next(f) : parser_.end_of_packet(f));
-        }
+        parser_.datagram(buf, static_cast<size_t>(n), [&](const mavlink::Frame& f) {
+            if (!key_) {  // no key: nothing is ever accepted
+                ++disabled_;
+                return;
+            }
+            if (f.msgid != 69) {
+                ++ignored_;
+                return;
+            }
+            mavlink::ManualControl mc;
+            if (!mavlink::decode_manual_control(f.payload, f.len, mc)) {
+                ++truncated_;
+                return;
+            }
+            if (mc.target != sysid_) {
+                ++wrong_target_;
+                return;
+            }
+            const double x = std::clamp(mc.x / 1000.0, -1.0, 1.0);
+            const double r = std::clamp(mc.r / 1000.0, -1.0, 1.0);
+            out.v = x * max_speed_;
+            out.omega = -r * max_turn_rate_;
+            ++accepted_;
+            got = true;
+        });
     }
     publish();
     return got;

@@ -124,6 +124,18 @@ class Parser {
     // and the bytes after its start marker are searched for frames again.
     // Call after next() returned false, and again while it returns true.
     bool end_of_packet(Frame& out);
+    // A whole datagram: every accepted frame in it goes to on_frame(const
+    // Frame&), a frame cut by its end is dropped (and counted).
+    template <typename OnFrame>
+    void datagram(const uint8_t* data, size_t len, OnFrame&& on_frame) {
+        Frame f;
+        for (size_t k = 0; k < len; ++k)
+            if (push(data[k], f)) do
+                    on_frame(f);
+                while (next(f));
+        while (end_of_packet(f))
+            on_frame(f);
+    }
     const ParserStats& stats() const { return stats_; }
     // Signed frames must be newer than this on every link (MAVLink's rule for
     // a new stream: not more than a minute older than the local clock), so a

@@ -17,14 +17,7 @@ constexpr hal::TimeNs kPreferMavlink = 2 * hal::kNsPerSec;
 void TelemetryReader::datagram(const uint8_t* data, size_t len, hal::TimeNs now) {
     if (len == 0) return;
     if (data[0] == mavlink::kStx) {
-        mavlink::Frame f;
-        for (size_t k = 0; k <= len; ++k) {
-            // After the last byte: a frame cut by the datagram's end is dropped.
-            if (k < len ? !udp_parser_.push(data[k], f) : !udp_parser_.end_of_packet(f)) continue;
-            do
-                frame(f, now);
-            while (k < len ? udp_parser_.next(f) : udp_parser_.end_of_packet(f));
-        }
+        udp_parser_.datagram(data, len, [&](const mavlink::Frame& f) { frame(f, now); });
         return;
     }
     std::istringstream lines(std::string(reinterpret_cast<const char*>(data), len));
