@@ -300,7 +300,7 @@ PipelineStats Pipeline::stats() const {
     s.pose_dropped = pose_ring_.dropped();
     s.decode_ns = decode_ns_.load();
     s.vo_ns = vo_ns_.load();
-    s.calibration = imu_ ? calibration_.load() : CalibrationState::kNoImu;
+    s.calibration = calibration();
     return s;
 }
 

@@ -110,6 +110,9 @@ class Pipeline {
     // from the caller's loop when output_loop is false (one consumer only).
     void flush();
     PipelineStats stats() const;
+    CalibrationState calibration() const {
+        return imu_ ? calibration_.load() : CalibrationState::kNoImu;
+    }
     const drivers::MjpegDecoder& decoder() const { return decoder_; }
     const char* last_skip_reason() const { return skip_reason_; }
 

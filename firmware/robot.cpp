@@ -94,7 +94,8 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
     r.pipeline_.flush();  // -> Sink::write: the newest estimate
     if (r.dev_.follower && r.dev_.drive && r.have_latest_ &&
         now - r.last_station_command_ > hal::kNsPerSec) {
-        const CalibrationState c = r.pipeline_.stats().calibration;
+        const CalibrationState c =
+            r.pipeline_.calibration();  // not the whole stats, 50 times a second
         if (c == CalibrationState::kDone || c == CalibrationState::kNoImu) {
             r.dev_.drive->command(r.dev_.follower->update(r.latest_), now);
             if (r.dev_.follower->done()) r.route_done_.store(true);
