@@ -36,9 +36,8 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       camera_(camera),
       imu_(params.use_imu ? imu : nullptr),
       sink_(sink),
-      decoder_(params.width, params.height),
+      decoder_(params.width, params.height, params.jpeg_fast_idct),
       png_(params.width, params.height),
-      grey_(params.width, params.height),
       flat_(params.vo.camera, params.width, params.height, params.vignetting_exponent),
       vo_(params.vo, params.width, params.height),
       gyro_(params.calibration_samples, params.tilt_time_constant_s),
@@ -185,21 +184,25 @@ void Pipeline::process_frame(const hal::Frame& f) {
     }
 
     const hal::TimeNs t0 = wall_.now();
+    // Straight into VO's next frame buffer: no copy between decode and VO.
+    uint8_t* grey = vo_.next_frame_buffer();
+    const vo::ImageView grey_view{grey, params_.width, params_.height, params_.width};
     int r = 0;
     const char* why = "unsupported pixel format";
     if (f.format == hal::PixelFormat::kMjpeg) {
-        r = decoder_.decode(f.data, f.bytes, grey_.data());
+        r = decoder_.decode(f.data, f.bytes, grey);
         why = decoder_.last_error();
     } else if (f.format == hal::PixelFormat::kPng) {
-        r = png_.decode(f.data, f.bytes, grey_.data());
+        r = png_.decode(f.data, f.bytes, grey);
         why = png_.last_error();
     } else if (f.format == hal::PixelFormat::kGrey8 && raw_frame_ok(f, 1)) {
         for (int y = 0; y < params_.height; ++y)
-            std::memcpy(grey_.row(y), f.data + static_cast<size_t>(y) * f.stride, params_.width);
+            std::memcpy(grey + static_cast<size_t>(y) * params_.width,
+                        f.data + static_cast<size_t>(y) * f.stride, params_.width);
     } else if (f.format == hal::PixelFormat::kYuyv && raw_frame_ok(f, 2)) {
         for (int y = 0; y < params_.height; ++y) {  // Y0 U Y1 V: the luma is every other byte
             const uint8_t* src = f.data + static_cast<size_t>(y) * f.stride;
-            uint8_t* dst = grey_.row(y);
+            uint8_t* dst = grey + static_cast<size_t>(y) * params_.width;
             for (int x = 0; x < params_.width; ++x)
                 dst[x] = src[2 * x];
         }
@@ -207,7 +210,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
         r = -EINVAL;
         why = "wrong size, short payload or unsupported pixel format";
     }
-    if (r == 0) flat_.apply(grey_.data());
+    if (r == 0) flat_.apply(grey);
     const hal::TimeNs t1 = wall_.now();
     decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
     if (r < 0) {
@@ -227,7 +230,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
     const bool have_delta = have_gyro && have_prev_yaw_;
     const double gyro_dyaw = have_delta ? angles.z - prev_angles_.z : NAN;
-    const vo::FrameMotion m = vo_.process(grey_.view(), gyro_dyaw);
+    const vo::FrameMotion m = vo_.process(grey_view, gyro_dyaw);
     frames_.fetch_add(1, std::memory_order_relaxed);
 
     if (have_prev_frame_) {

@@ -1,6 +1,8 @@
 // Fixed-point kernels: the dispatching versions (NEON on ARM) must equal the
 // scalar references bit for bit. On x86 both names run the scalar code, so
-// this test is meaningful under qemu-arm-static, where make test-arm runs it.
+// that half is meaningful under qemu-arm-static, where make test-arm runs
+// it; the newer kernels are also checked against a naive formula written out
+// in the test, which holds the scalar references to account on every host.
 #include <algorithm>
 #include <cstdio>
 #include <random>
@@ -54,6 +56,80 @@ static void test_sad_window_matches_brute_force(void**) {
                              sad_scalar(tmpl.data(), 32, origin + dy * 128 + dx, 128, 32, 32));
 }
 
+// Naive SAD, written out independently of the kernels.
+static uint32_t naive_sad(const uint8_t* a, int as, const uint8_t* b, int bs, int w, int h) {
+    uint32_t s = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const int d = a[y * as + x] - b[y * bs + x];
+            s += static_cast<uint32_t>(d < 0 ? -d : d);
+        }
+    return s;
+}
+
+static void test_sad_odd_widths(void**) {
+    // Patch sizes need not be multiples of 8 (vo.patch_size 8..128, half of it
+    // on the coarse level): the columns past the last 8-pixel block count too.
+    std::mt19937 rng(5);
+    std::vector<uint8_t> a(100 * 100), b(100 * 100);
+    for (auto& p : a)
+        p = static_cast<uint8_t>(rng());
+    for (auto& p : b)
+        p = static_cast<uint8_t>(rng());
+    for (int w : {1, 5, 9, 12, 17, 20, 33, 47, 63})
+        assert_int_equal(sad(a.data() + 3, 100, b.data() + 1, 100, w, 11),
+                         naive_sad(a.data() + 3, 100, b.data() + 1, 100, w, 11));
+}
+
+static void test_sad_window_matches_scalar(void**) {
+    // Every radius the tracker uses (and more), widths with and without an
+    // 8- or 16-column remainder, heights past one 16-row accumulator band,
+    // and the extremes that fill every 16-bit lane.
+    std::mt19937 rng(11);
+    const int stride = 160;
+    std::vector<uint8_t> img(stride * 160), tmpl(64 * 64), zeros(stride * 160, 0),
+        full(64 * 64, 255);
+    for (auto& p : img)
+        p = static_cast<uint8_t>(rng());
+    for (auto& p : tmpl)
+        p = static_cast<uint8_t>(rng());
+    int cases = 0;
+    for (int r : {0, 1, 2, 3, 5, 7, 8, 16}) {
+        for (int w : {8, 12, 16, 24, 31, 32, 40, 64}) {
+            for (int h : {1, 16, 17, 32, 64}) {
+                const int side = 2 * r + 1;
+                std::vector<uint32_t> a(side * side), b(side * side);
+                const uint8_t* origin = img.data() + 20 * stride + 20;
+                sad_window(tmpl.data(), 64, origin, stride, w, h, r, a.data());
+                sad_window_scalar(tmpl.data(), 64, origin, stride, w, h, r, b.data());
+                for (int i = 0; i < side * side; ++i) {
+                    assert_int_equal(a[i], b[i]);
+                    const int dx = i % side - r, dy = i / side - r;
+                    assert_int_equal(
+                        b[i], naive_sad(tmpl.data(), 64, origin + dy * stride + dx, stride, w, h));
+                }
+                sad_window(full.data(), 64, zeros.data() + 20 * stride + 20, stride, w, h, r,
+                           a.data());
+                for (int i = 0; i < side * side; ++i)
+                    assert_int_equal(a[i], static_cast<uint32_t>(255 * w * h));
+                ++cases;
+            }
+        }
+    }
+    assert_int_equal(cases, 8 * 8 * 5);
+}
+
+static void test_sad_window_reads_only_the_window(void**) {
+    // The window flush against the end of the buffer: the kernel must not
+    // load a byte past it (ASan sees the heap buffer's end).
+    const int w = 16, r = 3, side = 2 * r + 1, stride = w + 2 * r;
+    std::vector<uint8_t> img(static_cast<size_t>(stride) * (w + 2 * r), 7), tmpl(w * w, 9);
+    std::vector<uint32_t> out(side * side);
+    sad_window(tmpl.data(), w, img.data() + r * stride + r, stride, w, w, r, out.data());
+    for (uint32_t v : out)
+        assert_int_equal(v, 2u * w * w);
+}
+
 static void test_downsample_matches_scalar(void**) {
     std::mt19937 rng(3);
     for (int w : {16, 30, 64, 641}) {
@@ -84,7 +160,7 @@ static void test_gain_matches_scalar(void**) {
         g[i] = static_cast<uint16_t>(rng() % 1200);  // gains 0 .. 4.7
     }
     g[0] = 256;
-    g[1] = 65535;  // saturates
+    g[1] = 32767;  // the largest gain (128x): saturates
     a[1] = 255;
     b = a;
     const uint8_t first = a[0];
@@ -134,6 +210,92 @@ static void test_lk_row_matches_scalar(void**) {
     assert_int_equal(cases, 200);
 }
 
+static void fill_random(std::mt19937& rng, std::vector<uint8_t>& v) {
+    for (auto& p : v)
+        p = static_cast<uint8_t>(rng());
+}
+
+static void test_lk_gradients_match_scalar_and_formula(void**) {
+    std::mt19937 rng(13);
+    const int stride = 80;
+    std::vector<uint8_t> img(stride * 80);
+    for (int m : {8, 13, 16, 32, 33, 64}) {
+        for (int trial = 0; trial < 3; ++trial) {
+            fill_random(rng, img);
+            if (trial == 2)  // alternating 0/255 columns and rows: the largest gradients
+                for (int y = 0; y < 80; ++y)
+                    for (int x = 0; x < stride; ++x)
+                        img[y * stride + x] = ((x + y) & 1) ? 255 : 0;
+            const uint8_t* p = img.data() + 5 * stride + 7;
+            std::vector<int16_t> gx(m * m), gy(m * m), hx(m * m), hy(m * m);
+            int64_t a[6], b[6];
+            lk_gradients(p, stride, m, gx.data(), gy.data(), a);
+            lk_gradients_scalar(p, stride, m, hx.data(), hy.data(), b);
+            int64_t hxx = 0, st = 0;
+            for (int y = 0; y < m; ++y)
+                for (int x = 0; x < m; ++x) {
+                    const int i = y * m + x;
+                    assert_int_equal(gx[i], hx[i]);
+                    assert_int_equal(gy[i], hy[i]);
+                    const int g = p[y * stride + x + 1] - p[y * stride + x - 1];
+                    assert_int_equal(hx[i], g);
+                    assert_int_equal(hy[i], p[(y + 1) * stride + x] - p[(y - 1) * stride + x]);
+                    hxx += g * g;
+                    st += p[y * stride + x];
+                }
+            for (int k = 0; k < 6; ++k)
+                assert_int_equal(a[k], b[k]);
+            assert_int_equal(b[0], hxx);
+            assert_int_equal(b[5], st);
+        }
+    }
+}
+
+static void test_lk_patch_matches_scalar_and_formula(void**) {
+    std::mt19937 rng(17);
+    const int stride = 80;
+    std::vector<uint8_t> cur(stride * 80), tmpl(stride * 80);
+    for (int m : {8, 12, 16, 32, 40, 64}) {
+        std::vector<int16_t> gx(m * m), gy(m * m);
+        for (int trial = 0; trial < 4; ++trial) {
+            fill_random(rng, cur);
+            fill_random(rng, tmpl);
+            for (int i = 0; i < m * m; ++i) {
+                gx[i] = static_cast<int16_t>(static_cast<int>(rng() % 511) - 255);
+                gy[i] = static_cast<int16_t>(static_cast<int>(rng() % 511) - 255);
+            }
+            if (trial == 0) {  // extremes: all 255 against template 0, full gradients
+                std::fill(cur.begin(), cur.end(), 255);
+                std::fill(tmpl.begin(), tmpl.end(), 0);
+                std::fill(gx.begin(), gx.end(), 255);
+                std::fill(gy.begin(), gy.end(), -255);
+            }
+            const int fx = static_cast<int>(rng() % 256), fy = static_cast<int>(rng() % 256);
+            int64_t a[4], b[4], naive[4] = {0, 0, 0, 0};
+            lk_patch(cur.data() + 3, stride, tmpl.data() + 1, stride, gx.data(), gy.data(), m, fx,
+                     fy, a);
+            lk_patch_scalar(cur.data() + 3, stride, tmpl.data() + 1, stride, gx.data(), gy.data(),
+                            m, fx, fy, b);
+            for (int y = 0; y < m; ++y)
+                for (int x = 0; x < m; ++x) {
+                    const uint8_t* c = cur.data() + 3 + y * stride + x;
+                    const int64_t h0 = c[0] * (256 - fx) + c[1] * fx;
+                    const int64_t h1 = c[stride] * (256 - fx) + c[stride + 1] * fx;
+                    const int64_t s = (h0 * (256 - fy) + h1 * fy + 128) >> 8;
+                    const int64_t e = s - 256 * tmpl[1 + y * stride + x];
+                    naive[0] += gx[y * m + x] * e;
+                    naive[1] += gy[y * m + x] * e;
+                    naive[2] += s;
+                    naive[3] += e < 0 ? -e : e;
+                }
+            for (int k = 0; k < 4; ++k) {
+                assert_int_equal(a[k], b[k]);
+                assert_int_equal(b[k], naive[k]);
+            }
+        }
+    }
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sad_matches_scalar),
@@ -141,6 +303,11 @@ int main() {
         cmocka_unit_test(test_downsample_matches_scalar),
         cmocka_unit_test(test_gain_matches_scalar),
         cmocka_unit_test(test_lk_row_matches_scalar),
+        cmocka_unit_test(test_sad_odd_widths),
+        cmocka_unit_test(test_sad_window_matches_scalar),
+        cmocka_unit_test(test_sad_window_reads_only_the_window),
+        cmocka_unit_test(test_lk_gradients_match_scalar_and_formula),
+        cmocka_unit_test(test_lk_patch_matches_scalar_and_formula),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -10,13 +10,16 @@
 
 namespace suelo::vo {
 
-// Sum of absolute differences of a w x h block (w a multiple of 8, w <= 64).
+// Sum of absolute differences of a w x h block (w <= 64).
 uint32_t sad_scalar(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h);
 uint32_t sad(const uint8_t* a, int a_stride, const uint8_t* b, int b_stride, int w, int h);
 
 // SAD of one template against every offset of a (2r+1) x (2r+1) window:
 // out[(dy + r) * (2r + 1) + (dx + r)] = SAD(template, image at origin + (dx, dy)).
-// The caller guarantees the whole window lies inside the image.
+// The caller guarantees the whole window lies inside the image; w <= 64.
+// NEON computes up to eight horizontal offsets per pass over the template.
+void sad_window_scalar(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_stride,
+                       int w, int h, int r, uint32_t* out);
 void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_stride, int w,
                 int h, int r, uint32_t* out);
 
@@ -25,8 +28,8 @@ void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_
 void downsample2_scalar(const ImageView& src, uint8_t* dst, int dst_stride);
 void downsample2(const ImageView& src, uint8_t* dst, int dst_stride);
 
-// Per-pixel gain in Q8 (256 = 1.0): out = min(255, (p * g + 128) >> 8), in
-// place over n pixels. Flat-field / vignetting correction.
+// Per-pixel gain in Q8 (256 = 1.0, at most 32767): out = min(255, (p * g +
+// 128) >> 8), in place over n pixels. Flat-field / vignetting correction.
 void apply_gain_scalar(uint8_t* pixels, const uint16_t* gain_q8, int n);
 void apply_gain(uint8_t* pixels, const uint16_t* gain_q8, int n);
 
@@ -40,6 +43,22 @@ void lk_row_scalar(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const
                    const int16_t* gy, int n, int fx, int fy, int32_t out[4]);
 void lk_row(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
             const int16_t* gy, int n, int fx, int fy, int32_t out[4]);
+
+// The template side of inverse-compositional Lucas-Kanade on an m x m patch
+// at p (1-pixel border readable): central-difference gradients (x2),
+// gx[y m + x] = p[y][x+1] - p[y][x-1], gy = p[y+1][x] - p[y-1][x], and
+// sums = {sum gx^2, sum gx gy, sum gy^2, sum gx, sum gy, sum p} (m <= 64).
+void lk_gradients_scalar(const uint8_t* p, int stride, int m, int16_t* gx, int16_t* gy,
+                         int64_t sums[6]);
+void lk_gradients(const uint8_t* p, int stride, int m, int16_t* gx, int16_t* gy, int64_t sums[6]);
+
+// One Lucas-Kanade iteration's sums over the whole m x m patch: lk_row() for
+// every row r (c0 = c + r c_stride, c1 = c0 + c_stride, t + r t_stride,
+// gx/gy + r m), exact in 64 bits: out = {sum gx e, sum gy e, sum s, sum |e|}.
+void lk_patch_scalar(const uint8_t* c, int c_stride, const uint8_t* t, int t_stride,
+                     const int16_t* gx, const int16_t* gy, int m, int fx, int fy, int64_t out[4]);
+void lk_patch(const uint8_t* c, int c_stride, const uint8_t* t, int t_stride, const int16_t* gx,
+              const int16_t* gy, int m, int fx, int fy, int64_t out[4]);
 
 // True when the NEON versions are compiled in.
 bool have_neon();

@@ -22,33 +22,33 @@ bool inside(const ImageView& img, int x, int y, int w, int h) {
 
 }  // namespace
 
+bool make_lk_template(const ImageView& prev, int x0, int y0, int m, int16_t* gx, int16_t* gy,
+                      LkTemplate& t) {
+    if (m > kMaxPatch || !inside(prev, x0 - 1, y0 - 1, m + 2, m + 2)) return false;
+    // Template gradients (central differences, x2) and the constant
+    // Gauss-Newton Hessian of the inverse-compositional formulation.
+    lk_gradients(prev.row(y0) + x0, prev.stride, m, gx, gy, t.sums);
+    t.gx = gx;
+    t.gy = gy;
+    return true;
+}
+
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int m, int start_dx,
-                int start_dy, int iterations) {
+                int start_dy, int iterations, const LkTemplate* tmpl) {
     Track t;
     t.dx = start_dx;
     t.dy = start_dy;
     if (m > kMaxPatch || !inside(prev, x0 - 1, y0 - 1, m + 2, m + 2)) return t;
-    // Template gradients (central differences, x2) and the constant
-    // Gauss-Newton Hessian of the inverse-compositional formulation.
-    int16_t gx[kMaxPatch * kMaxPatch], gy[kMaxPatch * kMaxPatch];
-    int64_t hxx = 0, hxy = 0, hyy = 0, sgx = 0, sgy = 0, sum_t = 0;
-    for (int y = 0; y < m; ++y) {
-        const uint8_t* r = prev.row(y0 + y);
-        const uint8_t* up = prev.row(y0 + y - 1);
-        const uint8_t* dn = prev.row(y0 + y + 1);
-        for (int x = 0; x < m; ++x) {
-            const int X = x0 + x;
-            const int ggx = r[X + 1] - r[X - 1], ggy = dn[X] - up[X];
-            gx[y * m + x] = static_cast<int16_t>(ggx);
-            gy[y * m + x] = static_cast<int16_t>(ggy);
-            hxx += ggx * ggx;
-            hxy += ggx * ggy;
-            hyy += ggy * ggy;
-            sgx += ggx;
-            sgy += ggy;
-            sum_t += r[X];
-        }
+    int16_t own_gx[kMaxPatch * kMaxPatch], own_gy[kMaxPatch * kMaxPatch];  // unused when given
+    LkTemplate own;
+    if (!tmpl) {
+        make_lk_template(prev, x0, y0, m, own_gx, own_gy, own);
+        tmpl = &own;
     }
+    const int16_t* gx = tmpl->gx;
+    const int16_t* gy = tmpl->gy;
+    const int64_t hxx = tmpl->sums[0], hxy = tmpl->sums[1], hyy = tmpl->sums[2],
+                  sgx = tmpl->sums[3], sgy = tmpl->sums[4], sum_t = tmpl->sums[5];
     const double det = static_cast<double>(hxx) * static_cast<double>(hyy) -
                        static_cast<double>(hxy) * static_cast<double>(hxy);
     if (det <= 1e-9 * static_cast<double>(hxx + hyy) * static_cast<double>(hxx + hyy) || hxx == 0) {
@@ -67,22 +67,10 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
             t.status = TrackStatus::kOutOfBounds;
             return t;
         }
-        int64_t bx = 0, by = 0, sum_s = 0, sum_abs = 0;
-        for (int y = 0; y < m; ++y) {
-            const uint8_t* c0 = cur.row(y0 + iy + y) + x0 + ix;
-            const uint8_t* c1 = c0 + cur.stride;
-            const uint8_t* tr = prev.row(y0 + y) + x0;
-            // Row sums in chunks of 32 pixels stay inside int32.
-            for (int x = 0; x < m; x += 32) {
-                const int len = m - x < 32 ? m - x : 32;
-                int32_t acc[4] = {0, 0, 0, 0};
-                lk_row(c0 + x, c1 + x, tr + x, gx + y * m + x, gy + y * m + x, len, fx, fy, acc);
-                bx += acc[0];
-                by += acc[1];
-                sum_s += acc[2];
-                sum_abs += acc[3];
-            }
-        }
+        int64_t acc[4];
+        lk_patch(cur.row(y0 + iy) + x0 + ix, cur.stride, prev.row(y0) + x0, prev.stride, gx, gy, m,
+                 fx, fy, acc);
+        const int64_t bx = acc[0], by = acc[1], sum_s = acc[2], sum_abs = acc[3];
         // Mean normalization: remove the brightness offset between the patches,
         // sum(g * (e - mean_e)) = sum(g * e) - mean_e * sum(g).
         const double mean_e = (static_cast<double>(sum_s) - 256.0 * static_cast<double>(sum_t)) / n;
@@ -130,7 +118,7 @@ bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& pa
 }
 
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
-                  double pred_dy, const TrackerParams& p) {
+                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl) {
     Track out;
     const int m = p.patch, m1 = m / 2;
     const int r1 = p.coarse_radius < kMaxRadius ? p.coarse_radius : kMaxRadius;
@@ -172,7 +160,7 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
         if (fine[i] < fine[fb]) fb = i;
     const int dx1 = dx0 + fb % 3 - 1, dy1 = dy0 + fb / 3 - 1;
     // Step 3: sub-pixel.
-    out = refine_lk(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations);
+    out = refine_lk(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations, tmpl);
     out.best_sad = fine[fb];
     out.coarse_at_edge = at_edge;
     if (out.status == TrackStatus::kOk) {

@@ -50,9 +50,25 @@ struct Pyramid {
     ImageView level1;
 };
 
+// The template side of the Lucas-Kanade refinement of one patch (its
+// gradients and their sums, lk_gradients()): it depends on the keyframe
+// only, so the keyframe computes it once for all the frames it is tracked
+// into. gx/gy point at m * m values owned by the caller.
+struct LkTemplate {
+    const int16_t* gx = nullptr;
+    const int16_t* gy = nullptr;
+    int64_t sums[6] = {0, 0, 0, 0, 0, 0};
+};
+
+// Fills gx, gy (m * m each) and t for the m x m patch at (x, y) of prev.
+// False when the patch's 1-pixel border leaves the image (t unusable).
+bool make_lk_template(const ImageView& prev, int x, int y, int m, int16_t* gx, int16_t* gy,
+                      LkTemplate& t);
+
 // Tracks one patch. pred_dx/dy: predicted shift in full-resolution pixels.
+// tmpl: the patch's precomputed template, or null to compute it here.
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
-                  double pred_dy, const TrackerParams& p);
+                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl = nullptr);
 
 // Forward-backward consistency: the found patch, searched for back in the
 // previous frame (integer SAD, +/-2 px), must come back to within 1 px of
@@ -62,6 +78,6 @@ bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& pa
 
 // Sub-pixel refinement alone (step 3), from an integer start; exposed for tests.
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x, int y, int m, int start_dx,
-                int start_dy, int iterations);
+                int start_dy, int iterations, const LkTemplate* tmpl = nullptr);
 
 }  // namespace suelo::vo

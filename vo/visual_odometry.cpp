@@ -25,6 +25,8 @@ VisualOdometry::VisualOdometry(const VoParams& params, int width, int height) : 
         level0_[i].resize(width, height);
         level1_[i].resize(width / 2, height / 2);
     }
+    const size_t m2 = static_cast<size_t>(params_.tracker.patch) * params_.tracker.patch;
+    lk_gradients_.resize(2 * m2 * kMaxPatches);
 }
 
 void VisualOdometry::predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const {
@@ -51,11 +53,12 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
     for (int i = 0; i < ps.count; ++i) {
         double du = 0, dv = 0;
         if (params_.predict) predict_shift(ps.patches[i], predicted, du, dv);
+        const LkTemplate* tmpl = lk_template_ok_[i] ? &lk_templates_[i] : nullptr;
         if (trusted) {
-            tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow);
+            tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow, tmpl);
             if (tracks_[i].status == TrackStatus::kOk && !tracks_[i].coarse_at_edge) continue;
         }
-        tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker);
+        tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker, tmpl);
     }
     if (params_.forward_backward) {
         for (int i = 0; i < ps.count; ++i) {
@@ -73,19 +76,32 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
 
 void VisualOdometry::make_keyframe(int index) {
     select_patches(level0_[index].view(), params_.selector, margin_, sets_[index]);
+    const int m = params_.tracker.patch;
+    const size_t m2 = static_cast<size_t>(m) * m;
+    const PatchSet& ps = sets_[index];
+    for (int i = 0; i < ps.count; ++i) {
+        int16_t* gx = lk_gradients_.data() + 2 * m2 * i;
+        lk_template_ok_[i] = make_lk_template(level0_[index].view(), ps.patches[i].x,
+                                              ps.patches[i].y, m, gx, gx + m2, lk_templates_[i]);
+    }
     key_ = index;
     key_to_prev_ = Se2{};
     ++keyframes_;
 }
 
-FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
-    // The buffer that is neither the keyframe nor the previous frame.
+int VisualOdometry::free_slot() const {
     int cur = 0;
     while (cur == key_ || cur == prev_)
         ++cur;
+    return cur;
+}
+
+FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
+    const int cur = free_slot();
     Image& l0 = level0_[cur];
-    for (int y = 0; y < l0.height(); ++y)
-        std::memcpy(l0.row(y), frame.row(y), l0.width());
+    if (frame.data != l0.data() || frame.stride != l0.width())
+        for (int y = 0; y < l0.height(); ++y)
+            std::memcpy(l0.row(y), frame.row(y), l0.width());
     downsample2(l0.view(), level1_[cur].data(), level1_[cur].width());
 
     if (!have_key_) {

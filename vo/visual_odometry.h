@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <vector>
 
 #include "vo/camera_model.h"
 #include "vo/image.h"
@@ -49,6 +50,11 @@ class VisualOdometry {
     // or NaN when there is none; it replaces the rotation in the prediction.
     FrameMotion process(const ImageView& frame, double dyaw_hint);
 
+    // Where the next frame goes (width x height, stride = width): a decoder
+    // that writes straight into it and passes its view to process() spares
+    // the copy. Valid until the next process().
+    uint8_t* next_frame_buffer() { return level0_[free_slot()].data(); }
+
     const PatchSet& patches() const { return sets_[key_]; }
     const std::array<Track, kMaxPatches>& tracks() const { return tracks_; }
     uint64_t keyframes() const { return keyframes_; }
@@ -56,6 +62,7 @@ class VisualOdometry {
     void reset() { have_key_ = false; }
 
   private:
+    int free_slot() const;  // the buffer that is neither keyframe nor previous frame
     void predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const;
     // trusted: the prediction comes from measured motion, so the small
     // search window is tried first.
@@ -67,6 +74,11 @@ class VisualOdometry {
     std::array<Image, 3> level0_;
     std::array<Image, 3> level1_;
     std::array<PatchSet, 3> sets_;
+    // The keyframe's Lucas-Kanade templates (one per patch of sets_[key_]),
+    // made with the keyframe; their gradients live in lk_gradients_.
+    std::array<LkTemplate, kMaxPatches> lk_templates_;
+    std::array<bool, kMaxPatches> lk_template_ok_{};
+    std::vector<int16_t> lk_gradients_;
     std::array<Track, kMaxPatches> tracks_;
     int key_ = 0, prev_ = 0;
     bool have_key_ = false;
