@@ -7,8 +7,11 @@
 
 namespace suelo::drivers {
 
-MjpegDecoder::MjpegDecoder(int width, int height)
-    : handle_(tjInitDecompress()), width_(width), height_(height) {}
+MjpegDecoder::MjpegDecoder(int width, int height, bool fast_idct)
+    : handle_(tjInitDecompress()),
+      width_(width),
+      height_(height),
+      flags_(TJFLAG_STOPONWARNING | TJFLAG_NOREALLOC | (fast_idct ? TJFLAG_FASTDCT : 0)) {}
 
 MjpegDecoder::~MjpegDecoder() {
     if (handle_) tjDestroy(static_cast<tjhandle>(handle_));
@@ -35,7 +38,7 @@ int MjpegDecoder::decode(const uint8_t* jpeg, size_t len, uint8_t* grey) {
         return -ERANGE;
     }
     if (tjDecompress2(h, jpeg, static_cast<unsigned long>(len), grey, width_, width_, height_,
-                      TJPF_GRAY, TJFLAG_STOPONWARNING | TJFLAG_NOREALLOC) != 0) {
+                      TJPF_GRAY, flags_) != 0) {
         ++stats_.corrupt;
         std::snprintf(error_, sizeof error_, "%s", tjGetErrorStr2(h));
         return -EINVAL;

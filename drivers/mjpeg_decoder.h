@@ -19,7 +19,9 @@ struct DecoderStats {
 
 class MjpegDecoder {
   public:
-    MjpegDecoder(int width, int height);
+    // fast_idct: libjpeg-turbo's fast integer IDCT (TJFLAG_FASTDCT), a third
+    // of the accurate one's cost on ARM NEON, within about one grey level.
+    MjpegDecoder(int width, int height, bool fast_idct = false);
     ~MjpegDecoder();
     MjpegDecoder(const MjpegDecoder&) = delete;
     MjpegDecoder& operator=(const MjpegDecoder&) = delete;
@@ -35,6 +37,7 @@ class MjpegDecoder {
   private:
     void* handle_;
     int width_, height_;
+    int flags_;
     DecoderStats stats_;
     char error_[200] = "";
 };

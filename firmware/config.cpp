@@ -86,6 +86,10 @@ const std::vector<ConfigKey> kKeys = {
     {"camera", "vignetting_exponent", KeyType::kDouble, FIELD(camera.vignetting_exponent), 0.0, 4.0,
      nullptr, "", "Vignetting correction: gain (1 + r^2)^k, r the normalized radius (0: off).",
      "natural cos^4 falloff: k = 2"},
+    {"camera", "jpeg_fast_idct", KeyType::kBool, FIELD(camera.jpeg_fast_idct), 0, 0, nullptr, "",
+     "Decode MJPEG with libjpeg-turbo's fast integer IDCT (TJFLAG_FASTDCT) instead of the "
+     "accurate one.",
+     "suelo: 0.5 M fewer ARM instructions a frame, same accuracy (README, Measured)"},
 
     {"camera", "auto_exposure", KeyType::kBool, FIELD(camera.auto_exposure), 0, 0, nullptr, "",
      "Let the camera choose its exposure (off: the robot's LED lights the floor evenly).", "suelo"},

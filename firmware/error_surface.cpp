@@ -53,7 +53,7 @@ int run_error_surface(const ErrorSurfaceOptions& opt, const Config& cfg) {
                      opt.frame, ds.frames.size() - 1);
         return 1;
     }
-    drivers::MjpegDecoder dec(ds.width, ds.height);
+    drivers::MjpegDecoder dec(ds.width, ds.height, cfg.camera.jpeg_fast_idct);
     const vo::FlatField flat(ds.camera, ds.width, ds.height, cfg.camera.vignetting_exponent);
     vo::Image a(ds.width, ds.height), b(ds.width, ds.height);
     if (!load_frame(ds, opt.frame - 1, dec, flat, a) || !load_frame(ds, opt.frame, dec, flat, b))

@@ -24,6 +24,7 @@ PipelineParams pipeline_params(const Config& cfg, const vo::CameraGeometry& came
     p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
     p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
     p.vignetting_exponent = cfg.camera.vignetting_exponent;
+    p.jpeg_fast_idct = cfg.camera.jpeg_fast_idct;
     p.tilt_compensation = cfg.fusion.tilt_compensation;
     p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
     p.calibration_samples = cfg.imu.calibration_samples;
