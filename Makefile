@@ -7,6 +7,8 @@
 #   make demo       the simulated robot drives the thesis's rectangle circuit:
 #                   metrics against the truth, trajectories and a plot in build/demo/
 #   make bench      benchmarks (numbers, never pass/fail)
+#   make bench-arm-budget   ARM instructions per frame and per stage, counted
+#                   under qemu-arm-static: the robot's budget (a few minutes)
 #   make format     clang-format the tree;  make clean
 #
 # Each target first runs toolchain/setup.sh, which installs whatever a fresh
@@ -15,7 +17,7 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: demo deploy all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
+.PHONY: demo deploy all host arm test test-host test-san test-arm bench bench-arm bench-arm-budget setup format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
@@ -65,6 +67,12 @@ bench: setup
 
 bench-arm: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf bench
+
+BUDGET_FRAMES ?= 24
+bench-arm-budget: setup
+	@$(MAKE) $(BUILD_MK) VARIANT=host main tools
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf main benches
+	@bash bench/arm_budget/run.sh $(BUDGET_FRAMES)
 
 format:
 	clang-format -i $(SOURCES)

@@ -53,6 +53,9 @@ BENCH_BINS := $(BENCH_SRCS:bench/%.cpp=$(BUILD)/bench/%)
 
 MAIN := $(BUILD)/suelo
 
+# Host tools: the ARM instruction counter (make bench-arm-budget).
+TOOL_BINS := $(if $(filter host,$(VARIANT)),$(BUILD)/tools/qemu_icount)
+
 # Quiet by default; `make V=1` shows the full commands.
 ifeq ($(V),1)
 Q :=
@@ -62,12 +65,13 @@ Q := @
 msg = @printf '  %-6s %s\n' $(1) $(2)
 endif
 
-.PHONY: all main tests benches test bench
+.PHONY: all main tests benches tools test bench
 .SECONDARY:
-all: main tests benches
+all: main tests benches tools
 main: $(MAIN)
 tests: $(TEST_BINS)
 benches: $(BENCH_BINS)
+tools: $(TOOL_BINS)
 
 # The VO hot loops: -O3 lets GCC vectorize the scalar reference kernels on
 # x86 (psadbw); on ARM the NEON intrinsics are used either way.
@@ -111,10 +115,17 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -lcmocka -lutil -o $@
 
+# Static on ARM like the firmware: the instruction counter maps the guest's
+# addresses to the symbol table, which a loaded PIE would offset.
 $(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(BUILD)/obj/tests/support/render.o $(LIB)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
-	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+
+$(BUILD)/tools/qemu_icount: $(BUILD)/obj/bench/arm_budget/qemu_icount.o
+	@mkdir -p $(@D)
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ -o $@
 
 # The test runner needs the main binary too (CLI tests run it).
 test: $(TEST_BINS) $(MAIN)
