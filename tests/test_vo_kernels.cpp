@@ -5,6 +5,7 @@
 // in the test, which holds the scalar references to account on every host.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <vector>
 
@@ -296,6 +297,45 @@ static void test_lk_patch_matches_scalar_and_formula(void**) {
     }
 }
 
+static void test_sobel_stats_match_scalar_and_formula(void**) {
+    std::mt19937 rng(19);
+    const int stride = 140;
+    std::vector<uint8_t> img(stride * 140);
+    for (int m : {8, 13, 32, 33, 64, 128}) {
+        for (int trial = 0; trial < 3; ++trial) {
+            fill_random(rng, img);
+            if (trial == 2)  // a checkerboard: the largest responses of both signs
+                for (int y = 0; y < 140; ++y)
+                    for (int x = 0; x < stride; ++x)
+                        img[y * stride + x] = ((x / 2 + y) & 1) ? 255 : 0;
+            const uint8_t* p = img.data() + 2 * stride + 3;
+            const int delta = trial == 0 ? 8 : 300;
+            int ca = 0, cb = 0, cn = 0;
+            int64_t a[3], b[3], n[3] = {0, 0, 0};
+            sobel_stats(p, stride, m, delta, &ca, a);
+            sobel_stats_scalar(p, stride, m, delta, &cb, b);
+            for (int y = 0; y < m; ++y)
+                for (int x = 0; x < m; ++x) {
+                    auto at = [&](int dx, int dy) { return int{p[(y + dy) * stride + x + dx]}; };
+                    const int gx = at(1, -1) + 2 * at(1, 0) + at(1, 1) - at(-1, -1) -
+                                   2 * at(-1, 0) - at(-1, 1);
+                    const int gy = at(-1, 1) + 2 * at(0, 1) + at(1, 1) - at(-1, -1) -
+                                   2 * at(0, -1) - at(1, -1);
+                    cn += std::abs(gx) > delta && std::abs(gy) > delta;
+                    n[0] += gx * gx;
+                    n[1] += gy * gy;
+                    n[2] += gx * gy;
+                }
+            assert_int_equal(ca, cb);
+            assert_int_equal(cb, cn);
+            for (int k = 0; k < 3; ++k) {
+                assert_int_equal(a[k], b[k]);
+                assert_int_equal(b[k], n[k]);
+            }
+        }
+    }
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sad_matches_scalar),
@@ -308,6 +348,7 @@ int main() {
         cmocka_unit_test(test_sad_window_reads_only_the_window),
         cmocka_unit_test(test_lk_gradients_match_scalar_and_formula),
         cmocka_unit_test(test_lk_patch_matches_scalar_and_formula),
+        cmocka_unit_test(test_sobel_stats_match_scalar_and_formula),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

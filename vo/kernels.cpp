@@ -108,6 +108,29 @@ void lk_gradients_scalar(const uint8_t* p, int stride, int m, int16_t* gx, int16
     sums[5] = st;
 }
 
+// Sobel responses of columns [x0, x1) of one row (a above, b, c below).
+static void sobel_row_scalar(const uint8_t* a, const uint8_t* b, const uint8_t* c, int x0, int x1,
+                             int delta, int* count, int64_t sums[3]) {
+    for (int x = x0; x < x1; ++x) {
+        const int gx = (a[x + 1] + 2 * b[x + 1] + c[x + 1]) - (a[x - 1] + 2 * b[x - 1] + c[x - 1]);
+        const int gy = (c[x - 1] + 2 * c[x] + c[x + 1]) - (a[x - 1] + 2 * a[x] + a[x + 1]);
+        *count += (std::abs(gx) > delta) & (std::abs(gy) > delta);
+        sums[0] += gx * gx;
+        sums[1] += gy * gy;
+        sums[2] += gx * gy;
+    }
+}
+
+void sobel_stats_scalar(const uint8_t* p, int stride, int m, int delta, int* count,
+                        int64_t sums[3]) {
+    *count = 0;
+    sums[0] = sums[1] = sums[2] = 0;
+    for (int y = 0; y < m; ++y) {
+        const uint8_t* b = p + static_cast<long>(y) * stride;
+        sobel_row_scalar(b - stride, b, b + stride, 0, m, delta, count, sums);
+    }
+}
+
 void lk_patch_scalar(const uint8_t* c, int c_stride, const uint8_t* t, int t_stride,
                      const int16_t* gx, const int16_t* gy, int m, int fx, int fy, int64_t out[4]) {
     out[0] = out[1] = out[2] = out[3] = 0;
@@ -272,6 +295,52 @@ void lk_gradients(const uint8_t* p, int stride, int m, int16_t* gx, int16_t* gy,
             sums[5] += r[x];
         }
     }
+}
+
+void sobel_stats(const uint8_t* p, int stride, int m, int delta, int* count, int64_t sums[3]) {
+    // |gx|, |gy| <= 1020 fit int16; a lane gathers m / 4 products (<= 1.04e6)
+    // a row in int32, widened into 64 bits per row; the count's lanes get
+    // m / 8 a row, m m / 8 <= 2048 in all.
+    const int m8 = m & ~7;
+    const int16x8_t d = vdupq_n_s16(static_cast<int16_t>(delta));
+    uint16x8_t cnt = vdupq_n_u16(0);
+    int64x2_t sxx = vdupq_n_s64(0), syy = vdupq_n_s64(0), sxy = vdupq_n_s64(0);
+    int tail_count = 0;
+    int64_t tail[3] = {0, 0, 0};
+    for (int y = 0; y < m; ++y) {
+        const uint8_t* b = p + static_cast<long>(y) * stride;
+        const uint8_t* a = b - stride;
+        const uint8_t* c = b + stride;
+        int32x4_t rxx = vdupq_n_s32(0), ryy = vdupq_n_s32(0), rxy = vdupq_n_s32(0);
+        for (int x = 0; x < m8; x += 8) {
+            const uint8x8_t a0 = vld1_u8(a + x - 1), a1 = vld1_u8(a + x), a2 = vld1_u8(a + x + 1);
+            const uint8x8_t b0 = vld1_u8(b + x - 1), b2 = vld1_u8(b + x + 1);
+            const uint8x8_t c0 = vld1_u8(c + x - 1), c1 = vld1_u8(c + x), c2 = vld1_u8(c + x + 1);
+            const uint16x8_t right = vaddq_u16(vaddl_u8(a2, c2), vshll_n_u8(b2, 1));
+            const uint16x8_t left = vaddq_u16(vaddl_u8(a0, c0), vshll_n_u8(b0, 1));
+            const uint16x8_t down = vaddq_u16(vaddl_u8(c0, c2), vshll_n_u8(c1, 1));
+            const uint16x8_t up = vaddq_u16(vaddl_u8(a0, a2), vshll_n_u8(a1, 1));
+            const int16x8_t gx = vreinterpretq_s16_u16(vsubq_u16(right, left));
+            const int16x8_t gy = vreinterpretq_s16_u16(vsubq_u16(down, up));
+            const uint16x8_t both =
+                vandq_u16(vcgtq_s16(vabsq_s16(gx), d), vcgtq_s16(vabsq_s16(gy), d));
+            cnt = vsubq_u16(cnt, both);  // a true lane is 0xffff = -1
+            const int16x4_t xl = vget_low_s16(gx), xh = vget_high_s16(gx);
+            const int16x4_t yl = vget_low_s16(gy), yh = vget_high_s16(gy);
+            rxx = vmlal_s16(vmlal_s16(rxx, xl, xl), xh, xh);
+            ryy = vmlal_s16(vmlal_s16(ryy, yl, yl), yh, yh);
+            rxy = vmlal_s16(vmlal_s16(rxy, xl, yl), xh, yh);
+        }
+        sxx = vpadalq_s32(sxx, rxx);
+        syy = vpadalq_s32(syy, ryy);
+        sxy = vpadalq_s32(sxy, rxy);
+        if (m8 < m) sobel_row_scalar(a, b, c, m8, m, delta, &tail_count, tail);
+    }
+    const uint64x2_t cs = vpaddlq_u32(vpaddlq_u16(cnt));
+    *count = static_cast<int>(vgetq_lane_u64(cs, 0) + vgetq_lane_u64(cs, 1)) + tail_count;
+    sums[0] = vgetq_lane_s64(sxx, 0) + vgetq_lane_s64(sxx, 1) + tail[0];
+    sums[1] = vgetq_lane_s64(syy, 0) + vgetq_lane_s64(syy, 1) + tail[1];
+    sums[2] = vgetq_lane_s64(sxy, 0) + vgetq_lane_s64(sxy, 1) + tail[2];
 }
 
 void apply_gain(uint8_t* p, const uint16_t* g, int n) {
@@ -522,6 +591,10 @@ void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_
 
 void lk_gradients(const uint8_t* p, int stride, int m, int16_t* gx, int16_t* gy, int64_t sums[6]) {
     lk_gradients_scalar(p, stride, m, gx, gy, sums);
+}
+
+void sobel_stats(const uint8_t* p, int stride, int m, int delta, int* count, int64_t sums[3]) {
+    sobel_stats_scalar(p, stride, m, delta, count, sums);
 }
 
 void lk_patch(const uint8_t* c, int c_stride, const uint8_t* t, int t_stride, const int16_t* gx,

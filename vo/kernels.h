@@ -60,6 +60,14 @@ void lk_patch_scalar(const uint8_t* c, int c_stride, const uint8_t* t, int t_str
 void lk_patch(const uint8_t* c, int c_stride, const uint8_t* t, int t_stride, const int16_t* gx,
               const int16_t* gy, int m, int fx, int fy, int64_t out[4]);
 
+// The selection's Sobel statistics of the m x m patch at p (1-pixel border
+// readable): gx = Eq. 5.7, gy = Eq. 5.6 (3x3 Sobel); count = pixels with
+// |gx| > delta and |gy| > delta (Eqs. 5.12-5.15), sums = {sum gx^2,
+// sum gy^2, sum gx gy} (m <= 128, 0 <= delta <= 32767).
+void sobel_stats_scalar(const uint8_t* p, int stride, int m, int delta, int* count,
+                        int64_t sums[3]);
+void sobel_stats(const uint8_t* p, int stride, int m, int delta, int* count, int64_t sums[3]);
+
 // True when the NEON versions are compiled in.
 bool have_neon();
 

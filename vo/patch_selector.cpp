@@ -4,29 +4,18 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "vo/kernels.h"
+
 namespace suelo::vo {
 
 Patch score_patch(const ImageView& img, int x0, int y0, int m, int delta) {
     Patch p;
     p.x = x0;
     p.y = y0;
-    int64_t sxx = 0, syy = 0, sxy = 0;
     int count = 0;
-    for (int y = y0; y < y0 + m; ++y) {
-        const uint8_t* a = img.row(y - 1);
-        const uint8_t* b = img.row(y);
-        const uint8_t* c = img.row(y + 1);
-        for (int x = x0; x < x0 + m; ++x) {
-            // Eq. 5.7 (vertical edges, d/dx) and Eq. 5.6 (horizontal, d/dy).
-            const int gx =
-                (a[x + 1] + 2 * b[x + 1] + c[x + 1]) - (a[x - 1] + 2 * b[x - 1] + c[x - 1]);
-            const int gy = (c[x - 1] + 2 * c[x] + c[x + 1]) - (a[x - 1] + 2 * a[x] + a[x + 1]);
-            count += (std::abs(gx) > delta) & (std::abs(gy) > delta);  // Eqs. 5.12-5.15
-            sxx += gx * gx;
-            syy += gy * gy;
-            sxy += gx * gy;
-        }
-    }
+    int64_t sums[3];
+    sobel_stats(img.row(y0) + x0, img.stride, m, delta, &count, sums);
+    const int64_t sxx = sums[0], syy = sums[1], sxy = sums[2];
     p.edge_pixels = count;
     const double n = static_cast<double>(m) * m;
     const double a = sxx / n, c = syy / n, b = sxy / n;
