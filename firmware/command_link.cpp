@@ -18,8 +18,12 @@ bool CommandLink::poll(drivers::DriveCommand& out) {
     uint8_t buf[2048];
     for (int i = 0; i < 64; ++i) {  // bounded: a flood cannot starve the loop
         const ssize_t n = link_.receive(buf, sizeof buf, nullptr);
-        if (n <= 0) break;
+        if (n < 0) break;  // -EAGAIN: nothing waiting (or a socket error)
         ++datagrams_;
+        if (n == 0) {  // UDP allows empty datagrams; they carry nothing
+            ++empty_;
+            continue;
+        }
         parser_.datagram(buf, static_cast<size_t>(n), [&](const mavlink::Frame& f) {
             if (!key_) {  // no key: nothing is ever accepted
                 ++disabled_;
@@ -54,6 +58,7 @@ void CommandLink::publish() {
     const mavlink::ParserStats& s = parser_.stats();
     constexpr auto r = std::memory_order_relaxed;
     pub_.datagrams.store(datagrams_, r);
+    pub_.empty.store(empty_, r);
     pub_.accepted.store(accepted_, r);
     pub_.unsigned_rejected.store(s.unsigned_rejected + disabled_, r);
     pub_.bad_signature.store(s.bad_signature, r);
@@ -68,6 +73,7 @@ CommandStats CommandLink::stats() const {
     constexpr auto r = std::memory_order_relaxed;
     CommandStats s;
     s.datagrams = pub_.datagrams.load(r);
+    s.empty = pub_.empty.load(r);
     s.accepted = pub_.accepted.load(r);
     s.unsigned_rejected = pub_.unsigned_rejected.load(r);
     s.bad_signature = pub_.bad_signature.load(r);

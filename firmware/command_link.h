@@ -19,6 +19,7 @@ namespace suelo {
 
 struct CommandStats {
     uint64_t datagrams = 0;
+    uint64_t empty = 0;  // 0-byte datagrams (in `datagrams`, not a rejection)
     uint64_t accepted = 0;
     uint64_t unsigned_rejected = 0;
     uint64_t bad_signature = 0;
@@ -52,11 +53,12 @@ class CommandLink {
     uint8_t sysid_;
     double max_speed_, max_turn_rate_;
     mavlink::Parser parser_;
-    uint64_t datagrams_ = 0, accepted_ = 0, wrong_target_ = 0, ignored_ = 0, truncated_ = 0;
+    uint64_t datagrams_ = 0, empty_ = 0, accepted_ = 0, wrong_target_ = 0, ignored_ = 0,
+             truncated_ = 0;
     uint64_t disabled_ = 0;  // frames seen while no key is configured
     struct Published {
-        std::atomic<uint64_t> datagrams{0}, accepted{0}, unsigned_rejected{0}, bad_signature{0},
-            replayed{0}, malformed{0}, wrong_target{0}, ignored{0};
+        std::atomic<uint64_t> datagrams{0}, empty{0}, accepted{0}, unsigned_rejected{0},
+            bad_signature{0}, replayed{0}, malformed{0}, wrong_target{0}, ignored{0};
     } pub_;
 };
 

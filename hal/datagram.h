@@ -25,8 +25,9 @@ class Datagram {
     // Sends one datagram to the configured peer. Returns bytes sent or a
     // negative errno (-EAGAIN when the socket buffer is full).
     virtual ssize_t send(const uint8_t* buf, size_t len) = 0;
-    // Receives one waiting datagram: its length, 0 when none is waiting, or a
-    // negative errno. A datagram longer than len is truncated and counted.
+    // Receives one waiting datagram: its length (0 for an empty datagram,
+    // which UDP allows), -EAGAIN when none is waiting, or another negative
+    // errno. A datagram longer than len is truncated and counted.
     virtual ssize_t receive(uint8_t* buf, size_t len, Endpoint* from) = 0;
 };
 

@@ -272,7 +272,7 @@ void Station::read_udp() {
     hal::Endpoint from{};
     for (int i = 0; i < 256; ++i) {
         const ssize_t n = udp_.receive(buf, sizeof buf, &from);
-        if (n <= 0) break;
+        if (n < 0) break;  // -EAGAIN: nothing waiting
         ++rx_datagrams_;
         last_rx_ = now();
         if (!robot_fixed_ && (!robot_known_ || !(from == robot_))) {

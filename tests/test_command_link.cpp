@@ -117,6 +117,29 @@ static void test_bad_commands_are_dropped_and_counted(void**) {
     assert_int_equal(fresh.cmd.stats().replayed, 1);
 }
 
+// Issue 13.1: an empty datagram used to read as "nothing waiting" and end
+// the tick's reading, so 200 of them a second starved the commands.
+static void test_empty_datagrams_do_not_end_the_poll(void**) {
+    const SigningKey key = key_of(1);
+    LinkRig rig(&key);
+    drivers::DriveCommand c;
+    int polls_with_command = 0;
+    for (int tick = 0; tick < 60; ++tick) {
+        for (int k = 0; k < 3; ++k)
+            rig.send({});  // empty datagrams ahead of the command
+        rig.send(manual_control(static_cast<int16_t>(10 * tick), 0, 1, &key, 1000 + tick));
+        rig.send({});
+        if (rig.cmd.poll(c)) ++polls_with_command;
+        assert_float_equal(c.v, 0.2 * 10 * tick / 1000.0, 1e-12);
+    }
+    assert_int_equal(polls_with_command, 60);
+    const CommandStats s = rig.cmd.stats();
+    assert_int_equal(s.accepted, 60);
+    assert_int_equal(s.empty, 240);
+    assert_int_equal(s.datagrams, 300);
+    assert_int_equal(s.rejected(), 0);
+}
+
 static void test_without_a_key_nothing_is_accepted(void**) {
     LinkRig rig(nullptr);
     const SigningKey zero{};
@@ -250,6 +273,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_signed_manual_control_is_accepted),
         cmocka_unit_test(test_bad_commands_are_dropped_and_counted),
+        cmocka_unit_test(test_empty_datagrams_do_not_end_the_poll),
         cmocka_unit_test(test_without_a_key_nothing_is_accepted),
         cmocka_unit_test(test_randomized_stream),
         cmocka_unit_test(test_signing_key_file),

@@ -51,10 +51,13 @@ static void test_loopback_link(void**) {
     assert_int_equal(link.b().receive(buf, sizeof buf, &from), 3);
     assert_int_equal(from.port, 14550);
     assert_int_equal(link.b().receive(buf, sizeof buf, &from), 2);
+    assert_int_equal(link.b().receive(buf, sizeof buf, &from), -EAGAIN);  // nothing waiting
+    assert_int_equal(link.a().send(d1, 0), 0);  // an empty datagram is a datagram
     assert_int_equal(link.b().receive(buf, sizeof buf, &from), 0);
+    assert_int_equal(link.b().receive(buf, sizeof buf, &from), -EAGAIN);
     link.drop_next();
     assert_int_equal(link.b().send(d1, 3), 3);  // lost on the wire
-    assert_int_equal(link.a().receive(buf, sizeof buf, &from), 0);
+    assert_int_equal(link.a().receive(buf, sizeof buf, &from), -EAGAIN);
 }
 
 static void test_fake_outputs(void**) {

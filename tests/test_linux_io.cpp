@@ -151,11 +151,11 @@ static void test_udp_loopback_round_trip(void**) {
     assert_int_equal(tx.open(any_local, rx.local()), 0);
     uint8_t buf[16];
     Endpoint from{};
-    assert_int_equal(rx.receive(buf, sizeof buf, &from), 0);  // nothing yet
+    assert_int_equal(rx.receive(buf, sizeof buf, &from), -EAGAIN);  // nothing yet
     const uint8_t msg[] = "pose 1 2 3";
     assert_int_equal(tx.send(msg, sizeof msg), sizeof msg);
-    ssize_t n = 0;
-    for (int i = 0; i < 1000 && n == 0; ++i)
+    ssize_t n = -EAGAIN;
+    for (int i = 0; i < 1000 && n == -EAGAIN; ++i)
         n = rx.receive(buf, sizeof buf, &from);
     assert_int_equal(n, sizeof msg);
     assert_memory_equal(buf, msg, sizeof msg);
@@ -164,11 +164,18 @@ static void test_udp_loopback_round_trip(void**) {
     uint8_t big[64];
     std::memset(big, 'x', sizeof big);
     assert_int_equal(tx.send(big, sizeof big), sizeof big);
-    n = 0;
-    for (int i = 0; i < 1000 && n == 0; ++i)
+    n = -EAGAIN;
+    for (int i = 0; i < 1000 && n == -EAGAIN; ++i)
         n = rx.receive(buf, sizeof buf, &from);
     assert_int_equal(n, sizeof buf);
     assert_int_equal(rx.truncated(), 1);
+    // An empty datagram reads as 0 bytes, not as "nothing waiting".
+    assert_int_equal(tx.send(msg, 0), 0);
+    n = -EAGAIN;
+    for (int i = 0; i < 1000 && n == -EAGAIN; ++i)
+        n = rx.receive(buf, sizeof buf, &from);
+    assert_int_equal(n, 0);
+    assert_int_equal(rx.receive(buf, sizeof buf, &from), -EAGAIN);
 }
 
 static void test_endpoint_parsing(void**) {

@@ -37,7 +37,7 @@ class Tap final : public hal::Datagram {
         return muted ? static_cast<ssize_t>(len) : d_.send(buf, len);
     }
     ssize_t receive(uint8_t* buf, size_t len, hal::Endpoint* from) override {
-        return muted ? 0 : d_.receive(buf, len, from);
+        return muted ? -EAGAIN : d_.receive(buf, len, from);
     }
     bool muted = false;
 
@@ -52,7 +52,8 @@ struct Station {
         uint8_t buf[2048];
         for (;;) {
             const ssize_t n = link.receive(buf, sizeof buf, nullptr);
-            if (n <= 0) break;
+            if (n < 0) break;
+            if (n == 0) continue;
             if (buf[0] == mavlink::kStx) {
                 mavlink::Frame f;
                 for (ssize_t i = 0; i < n; ++i) {

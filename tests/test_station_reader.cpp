@@ -23,7 +23,7 @@ struct Wire final : hal::Datagram, hal::ByteStream {
         datagrams.emplace_back(b, b + n);
         return static_cast<ssize_t>(n);
     }
-    ssize_t receive(uint8_t*, size_t, hal::Endpoint*) override { return 0; }
+    ssize_t receive(uint8_t*, size_t, hal::Endpoint*) override { return -EAGAIN; }
     ssize_t read(uint8_t*, size_t) override { return 0; }
     ssize_t write(const uint8_t* b, size_t n) override {
         bytes.insert(bytes.end(), b, b + n);

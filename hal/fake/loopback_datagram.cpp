@@ -21,7 +21,7 @@ ssize_t LoopbackLink::End::send(const uint8_t* buf, size_t len) {
 }
 
 ssize_t LoopbackLink::End::receive(uint8_t* buf, size_t len, Endpoint* from) {
-    if (in_.empty()) return 0;
+    if (in_.empty()) return -EAGAIN;
     const std::vector<uint8_t>& d = in_.front();
     const size_t n = std::min(len, d.size());
     std::copy(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(n), buf);

@@ -71,7 +71,7 @@ ssize_t UdpSocket::receive(uint8_t* buf, size_t len, Endpoint* from) {
     socklen_t sa_len = sizeof sa;
     const ssize_t n = sys_.recvfrom(fd_, buf, len, MSG_DONTWAIT | MSG_TRUNC,
                                     reinterpret_cast<sockaddr*>(&sa), &sa_len);
-    if (n == -EAGAIN || n == -EWOULDBLOCK) return 0;
+    if (n == -EWOULDBLOCK) return -EAGAIN;  // nothing waiting (the same value on Linux)
     if (n < 0) return n;
     if (from) {
         from->ipv4 = ntohl(sa.sin_addr.s_addr);
