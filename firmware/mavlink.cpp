@@ -207,6 +207,41 @@ bool Parser::process(Frame& out) {
     }
 }
 
+bool Parser::check_signature(uint8_t len, bool is_signed, uint8_t& link, uint64_t& ts) {
+    if (!is_signed) {
+        ++stats_.unsigned_rejected;
+        return false;
+    }
+    const uint8_t* sig = buf_ + kHeaderLen + len + 2;
+    link = sig[0];
+    ts = 0;
+    for (int i = 0; i < 6; ++i)
+        ts |= static_cast<uint64_t>(sig[1 + i]) << (8 * i);
+    // The stamp is checked before the signature: a stale or future one is
+    // refused whatever the signature says, and costs no hashing.
+    if (ts <= last_timestamp_[link]) {
+        ++stats_.replayed;
+        return false;
+    }
+    if (ts > max_timestamp_) {
+        ++stats_.future;
+        return false;
+    }
+    uint8_t expect[6];
+    ++stats_.hashed;
+    signature(*key_, buf_, kHeaderLen + len + 2 + 7, expect);
+    // Compare every byte: the time taken must not tell how many matched.
+    uint8_t diff = 0;
+    for (int i = 0; i < 6; ++i)
+        diff = static_cast<uint8_t>(diff | (expect[i] ^ sig[7 + i]));
+    if (diff != 0) {
+        ++stats_.bad_signature;
+        return false;
+    }
+    last_timestamp_[link] = ts;
+    return true;
+}
+
 bool Parser::finish(Frame& out) {
     const uint8_t len = buf_[1];
     const uint32_t msgid = buf_[7] | (buf_[8] << 8) | (static_cast<uint32_t>(buf_[9]) << 16);
@@ -227,34 +262,15 @@ bool Parser::finish(Frame& out) {
         ++stats_.bad_crc;
         return false;
     }
+    ++stats_.checked;
+    if (prefilter_ && !prefilter_(prefilter_ctx_, msgid, buf_ + kHeaderLen, len)) {
+        ++stats_.filtered;
+        return false;
+    }
     const bool is_signed = (buf_[2] & kIncompatSigned) != 0;
     uint8_t link = 0;
     uint64_t ts = 0;
-    if (key_) {
-        if (!is_signed) {
-            ++stats_.unsigned_rejected;
-            return false;
-        }
-        const uint8_t* sig = buf_ + kHeaderLen + len + 2;
-        uint8_t expect[6];
-        signature(*key_, buf_, kHeaderLen + len + 2 + 7, expect);
-        // Compare every byte: the time taken must not tell how many matched.
-        uint8_t diff = 0;
-        for (int i = 0; i < 6; ++i)
-            diff = static_cast<uint8_t>(diff | (expect[i] ^ sig[7 + i]));
-        if (diff != 0) {
-            ++stats_.bad_signature;
-            return false;
-        }
-        link = sig[0];
-        for (int i = 0; i < 6; ++i)
-            ts |= static_cast<uint64_t>(sig[1 + i]) << (8 * i);
-        if (ts <= last_timestamp_[link]) {
-            ++stats_.replayed;
-            return false;
-        }
-        last_timestamp_[link] = ts;
-    }
+    if (key_ && !check_signature(len, is_signed, link, ts)) return false;
     out.seq = buf_[4];
     out.sysid = buf_[5];
     out.compid = buf_[6];

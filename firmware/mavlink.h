@@ -104,9 +104,18 @@ struct ParserStats {
     uint64_t unsigned_rejected = 0;
     uint64_t bad_signature = 0;
     uint64_t replayed = 0;   // timestamp not newer than the last one on that link
+    uint64_t future = 0;     // timestamp later than set_max_timestamp() allows
+    uint64_t checked = 0;    // frames whose length and CRC checked out (accepted or not)
+    uint64_t filtered = 0;   // refused by the prefilter, before any signature was computed
+    uint64_t hashed = 0;     // signatures computed (SHA-256: the costly step)
     uint64_t resyncs = 0;    // bytes skipped looking for a frame start
     uint64_t truncated = 0;  // frames cut off by end_of_packet()
 };
+
+// Asked about every frame whose length and CRC checked out, before its
+// signature is computed: false drops it (counted as `filtered`). payload is
+// the frame's `len` bytes as sent (MAVLink 2 drops trailing zeros).
+using Prefilter = bool (*)(void* ctx, uint32_t msgid, const uint8_t* payload, uint8_t len);
 
 class Parser {
   public:
@@ -144,16 +153,29 @@ class Parser {
         for (auto& t : last_timestamp_)
             if (t < ts) t = ts;
     }
+    // Signed frames stamped later than this are refused (counted as
+    // `future`): one frame stamped far ahead would otherwise make every
+    // later one look replayed.
+    void set_max_timestamp(uint64_t ts) { max_timestamp_ = ts; }
+    void set_prefilter(Prefilter f, void* ctx) {
+        prefilter_ = f;
+        prefilter_ctx_ = ctx;
+    }
 
   private:
     bool process(Frame& out);
     bool finish(Frame& out);
+    // The timestamp window and the signature of the frame in buf_.
+    bool check_signature(uint8_t len, bool is_signed, uint8_t& link, uint64_t& ts);
     void consume(size_t n);
 
     const SigningKey* key_;
     uint8_t buf_[kMaxFrame];
     size_t have_ = 0;
     uint64_t last_timestamp_[256] = {};  // per link id
+    uint64_t max_timestamp_ = UINT64_MAX;
+    Prefilter prefilter_ = nullptr;
+    void* prefilter_ctx_ = nullptr;
     ParserStats stats_;
 };
 

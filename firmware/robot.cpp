@@ -49,7 +49,7 @@ Robot::Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall,
       telemetry_(params.telemetry, dev.udp, dev.serial) {
     if (dev_.udp)
         commands_.emplace(*dev_.udp, dev_.key, params.telemetry.sysid, params.max_speed_mps,
-                          params.max_turn_rate_rps);
+                          params.max_turn_rate_rps, dev_.utc ? *dev_.utc : realtime_);
     for (drivers::SoftPwm* p : dev_.soft_pwms)
         pwm_tasks_.push_back(std::make_unique<SoftPwmTask>(*p, clock));
 }
@@ -87,7 +87,7 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         r.last_status_t_ = now;
     }
     drivers::DriveCommand cmd;
-    if (r.commands_ && r.commands_->poll(cmd) && r.dev_.drive) {
+    if (r.commands_ && r.commands_->poll(now, cmd) && r.dev_.drive) {
         r.dev_.drive->command(cmd, now);
         r.last_station_command_ = now;
     }
@@ -199,13 +199,16 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
     }
     if (commands_) {
         const CommandStats c = commands_->stats();
+        using ull = unsigned long long;
         a(" cmd=%s cmd_ok=%llu cmd_unsigned=%llu cmd_badsig=%llu cmd_replayed=%llu "
-          "cmd_malformed=%llu",
-          commands_->enabled() ? "signed" : "disabled", static_cast<unsigned long long>(c.accepted),
-          static_cast<unsigned long long>(c.unsigned_rejected),
-          static_cast<unsigned long long>(c.bad_signature),
-          static_cast<unsigned long long>(c.replayed),
-          static_cast<unsigned long long>(c.malformed + c.wrong_target));
+          "cmd_future=%llu cmd_malformed=%llu",
+          commands_->enabled() ? "signed" : "disabled", static_cast<ull>(c.accepted),
+          static_cast<ull>(c.unsigned_rejected), static_cast<ull>(c.bad_signature),
+          static_cast<ull>(c.replayed), static_cast<ull>(c.future),
+          static_cast<ull>(c.malformed + c.wrong_target));
+        a(" cmd_empty=%llu cmd_junk=%llu cmd_junk_bytes=%llu cmd_rx=%lluHz flood=%s",
+          static_cast<ull>(c.empty), static_cast<ull>(c.junk), static_cast<ull>(c.junk_bytes),
+          static_cast<ull>(c.rate), c.flood ? "yes" : "no");
     }
     if (dev_.drive) {
         const drivers::DriveStatus s = dev_.drive->status();

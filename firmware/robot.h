@@ -24,6 +24,7 @@
 #include "firmware/route_follower.h"
 #include "firmware/scheduler.h"
 #include "firmware/telemetry.h"
+#include "hal/linux/clock_linux.h"
 #include "hal/linux/v4l2_camera.h"
 
 namespace suelo {
@@ -35,6 +36,9 @@ struct RobotDevices {
     hal::ByteStream* serial = nullptr;
     drivers::DifferentialDrive* drive = nullptr;
     const mavlink::SigningKey* key = nullptr;  // null: drive commands disabled
+    // The robot's UTC clock (ns since 1970) for the command timestamps'
+    // window (CommandPolicy); null: CLOCK_REALTIME.
+    const hal::Clock* utc = nullptr;
     std::vector<drivers::SoftPwm*> soft_pwms;
     // Drives a route on the pose estimate once the IMU is calibrated; a
     // station command takes over for the deadman time.
@@ -101,6 +105,7 @@ class Robot {
     hal::Clock& clock_;
     RobotDevices dev_;
     PoseSink* extra_sink_;
+    hal::RealtimeClock realtime_;  // dev.utc when none is given
     Sink sink_{*this};
     Pipeline pipeline_;
     Telemetry telemetry_;

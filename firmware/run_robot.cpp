@@ -144,12 +144,6 @@ int motors_off_now(MotorHardware& m) {
     return r < 0 ? r : r2;
 }
 
-uint64_t unix_us_now() {
-    timespec ts{};
-    clock_gettime(CLOCK_REALTIME, &ts);
-    return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
-}
-
 }  // namespace
 
 int run_robot(const Config& cfg, const RunOptions& opt) {
@@ -275,9 +269,6 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     dev.v4l2 = &v4l2;
     dev.chips = &imu;
     Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
-    if (robot.commands())
-        robot.commands()->set_min_timestamp(mavlink::signing_timestamp(unix_us_now()) -
-                                            60 * 100000);  // MAVLink: 1 minute
 
     if (const int r = camera.start(); r < 0) {
         std::fprintf(stderr, "suelo run: camera.device: %s\n", camera.last_error());

@@ -12,6 +12,7 @@
 
 #include "firmware/command_link.h"
 #include "firmware/signing_key.h"
+#include "hal/fake/fake_clock.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
@@ -47,11 +48,26 @@ std::vector<uint8_t> manual_control(int16_t x, int16_t r, uint8_t target, const 
     return std::vector<uint8_t>(frame, frame + n);
 }
 
+// 2015-01-01 00:00 UTC (signing timestamp 0) in ns since 1970.
+constexpr hal::TimeNs k2015 = 1420070400LL * hal::kNsPerSec;
+
+// The robot's end of a loopback link; its UTC clock reads signing timestamp
+// `now_ts` (10 us units), and each poll is one 20 ms link tick.
 struct LinkRig {
-    explicit LinkRig(const SigningKey* k) : link(256), cmd(link.a(), k, 1, 0.2, 2.0) {}
+    explicit LinkRig(const SigningKey* k, uint64_t now_ts = 5000, size_t queue = 256)
+        : link(queue),
+          utc(k2015 + static_cast<hal::TimeNs>(now_ts) * 10 * hal::kNsPerUs),
+          cmd(link.a(), k, 1, 0.2, 2.0, utc) {}
     void send(const std::vector<uint8_t>& d) { link.b().send(d.data(), d.size()); }
+    bool poll(drivers::DriveCommand& c) {
+        t += 20 * hal::kNsPerMs;
+        utc.advance(20 * hal::kNsPerMs);
+        return cmd.poll(t, c);
+    }
     hal::LoopbackLink link;
+    hal::FakeClock utc;
     CommandLink cmd;
+    hal::TimeNs t = 0;
 };
 
 }  // namespace
@@ -60,15 +76,15 @@ static void test_signed_manual_control_is_accepted(void**) {
     const SigningKey key = key_of(1);
     LinkRig rig(&key);
     drivers::DriveCommand c;
-    assert_false(rig.cmd.poll(c));  // nothing waiting
+    assert_false(rig.poll(c));  // nothing waiting
     rig.send(manual_control(500, 250, 1, &key, 1000));
-    assert_true(rig.cmd.poll(c));
+    assert_true(rig.poll(c));
     assert_float_equal(c.v, 0.1, 1e-12);       // half of 0.2 m/s
     assert_float_equal(c.omega, -0.5, 1e-12);  // r > 0 turns clockwise
     // Two in one poll: the newest wins.
     rig.send(manual_control(-1000, 0, 1, &key, 1001));
     rig.send(manual_control(0, -1000, 1, &key, 1002));
-    assert_true(rig.cmd.poll(c));
+    assert_true(rig.poll(c));
     assert_float_equal(c.v, 0.0, 1e-12);
     assert_float_equal(c.omega, 2.0, 1e-12);
     const CommandStats s = rig.cmd.stats();
@@ -85,7 +101,7 @@ static void test_bad_commands_are_dropped_and_counted(void**) {
     rig.send(manual_control(500, 0, 1, &other, 2000));  // another key
     const auto good = manual_control(500, 0, 1, &key, 3000);
     rig.send(good);
-    assert_true(rig.cmd.poll(c));
+    assert_true(rig.poll(c));
     rig.send(good);                                    // replayed as is
     rig.send(manual_control(500, 0, 1, &key, 2999));   // older timestamp
     rig.send(manual_control(500, 0, 7, &key, 3001));   // for system 7
@@ -99,7 +115,7 @@ static void test_bad_commands_are_dropped_and_counted(void**) {
     const std::vector<uint8_t> junk = {0xfd, 0xff, 0x01, 0, 0, 0, 0, 0, 0, 0, 1, 2, 3};
     rig.send(junk);
     c = drivers::DriveCommand{9, 9};
-    assert_false(rig.cmd.poll(c));
+    assert_false(rig.poll(c));
     assert_true(c.v == 9);  // untouched
     const CommandStats s = rig.cmd.stats();
     assert_int_equal(s.accepted, 1);
@@ -113,7 +129,7 @@ static void test_bad_commands_are_dropped_and_counted(void**) {
     LinkRig fresh(&key);
     fresh.cmd.set_min_timestamp(3000);
     fresh.send(good);
-    assert_false(fresh.cmd.poll(c));
+    assert_false(fresh.poll(c));
     assert_int_equal(fresh.cmd.stats().replayed, 1);
 }
 
@@ -129,7 +145,7 @@ static void test_empty_datagrams_do_not_end_the_poll(void**) {
             rig.send({});  // empty datagrams ahead of the command
         rig.send(manual_control(static_cast<int16_t>(10 * tick), 0, 1, &key, 1000 + tick));
         rig.send({});
-        if (rig.cmd.poll(c)) ++polls_with_command;
+        if (rig.poll(c)) ++polls_with_command;
         assert_float_equal(c.v, 0.2 * 10 * tick / 1000.0, 1e-12);
     }
     assert_int_equal(polls_with_command, 60);
@@ -140,13 +156,139 @@ static void test_empty_datagrams_do_not_end_the_poll(void**) {
     assert_int_equal(s.rejected(), 0);
 }
 
+// Issue 13.2: a flood of every kind of junk, 2000 datagrams per 20 ms tick
+// (100000/s) with one valid command somewhere in each tick's batch. The old
+// link read 64 datagrams a tick and let about one command in 30 through.
+// Every valid one is accepted, every junk datagram is counted by kind, and
+// only frames that could be valid are hashed.
+static void test_flood_does_not_starve_commands(void**) {
+    const SigningKey key = key_of(1), other = key_of(2);
+    LinkRig rig(&key, 5000, 1 << 16);
+    std::mt19937 rng(77);
+    constexpr int kTicks = 60, kJunk = 2000;
+    uint64_t forged_ts = 100000, garbage_bytes = 0;
+    drivers::DriveCommand c;
+    for (int tick = 0; tick < kTicks; ++tick) {
+        const int at = static_cast<int>(rng() % kJunk);
+        for (int k = 0; k < kJunk; ++k) {
+            if (k == at)
+                rig.send(manual_control(static_cast<int16_t>(tick * 10), 0, 1, &key, 1000 + tick));
+            std::vector<uint8_t> d;
+            switch (k % 5) {
+                case 0:  // empty
+                    break;
+                case 1:  // garbage without a frame start
+                    d.resize(1 + rng() % 100);
+                    for (auto& b : d)
+                        b = static_cast<uint8_t>(rng() % 0xfd);
+                    garbage_bytes += d.size();
+                    break;
+                case 2:  // a fresh stamp, the wrong key: must be hashed to tell
+                    d = manual_control(500, 0, 1, &other, ++forged_ts);
+                    break;
+                case 3:  // for another system
+                    d = manual_control(500, 0, 7, &other, ++forged_ts);
+                    break;
+                default:  // another message
+                    d = manual_control(0, 0, 1, nullptr, 0, 0);
+                    break;
+            }
+            rig.send(d);
+        }
+        assert_true(rig.poll(c));
+        assert_float_equal(c.v, 0.2 * tick * 10 / 1000.0, 1e-12);
+    }
+    const CommandStats s = rig.cmd.stats();
+    constexpr uint64_t kEach = kTicks * kJunk / 5;
+    assert_int_equal(s.accepted, kTicks);
+    assert_int_equal(s.datagrams, kTicks * (kJunk + 1));
+    assert_int_equal(s.empty, kEach);
+    assert_int_equal(s.junk, kEach);
+    assert_int_equal(s.junk_bytes, garbage_bytes);
+    assert_int_equal(s.bad_signature, kEach);
+    assert_int_equal(s.wrong_target, kEach);
+    assert_int_equal(s.ignored, kEach);
+    assert_int_equal(s.hashed, kTicks + kEach);  // the valid and the wrongly signed only
+    assert_int_equal(s.capped_polls, 0);
+    assert_int_equal(s.rate, (kJunk + 1) * 50);  // 2001 datagrams every 20 ms
+    assert_true(s.flood);
+    // The flood stops: the indicator clears after a quiet second.
+    for (int tick = 0; tick < 100; ++tick)
+        rig.poll(c);
+    assert_int_equal(rig.cmd.stats().rate, 0);
+    assert_false(rig.cmd.stats().flood);
+}
+
+// A flood larger than the cap is drained over several ticks, never
+// starving the link loop, and says so.
+static void test_flood_beyond_the_cap_is_bounded(void**) {
+    const SigningKey key = key_of(1);
+    LinkRig rig(&key, 5000, 1 << 16);
+    for (int k = 0; k < CommandPolicy::kMaxDatagramsPerPoll + 10; ++k)
+        rig.send({});
+    rig.send(manual_control(300, 0, 1, &key, 1000));
+    drivers::DriveCommand c;
+    assert_false(rig.poll(c));
+    CommandStats s = rig.cmd.stats();
+    assert_int_equal(s.datagrams, CommandPolicy::kMaxDatagramsPerPoll);
+    assert_int_equal(s.capped_polls, 1);
+    assert_true(s.flood);
+    assert_true(rig.poll(c));  // the rest, and the command, next tick
+    assert_float_equal(c.v, 0.06, 1e-12);
+    assert_int_equal(rig.cmd.stats().datagrams, CommandPolicy::kMaxDatagramsPerPoll + 11);
+}
+
+// Issue 13.3: one validly signed frame stamped 2^48-1 used to be accepted
+// and make every later command `replayed` until a restart.
+static void test_future_timestamp_does_not_lock_the_link(void**) {
+    const SigningKey key = key_of(1);
+    LinkRig rig(&key, 5000);  // each poll advances the clock by 2000 units first
+    drivers::DriveCommand c;
+    rig.send(manual_control(1000, 0, 1, &key, (1ull << 48) - 1));
+    assert_false(rig.poll(c));
+    assert_int_equal(rig.cmd.stats().future, 1);
+    assert_int_equal(rig.cmd.stats().hashed, 0);  // refused before hashing
+    for (int i = 0; i < 60; ++i) {
+        rig.send(manual_control(static_cast<int16_t>(i), 0, 1, &key, 6000 + i));
+        assert_true(rig.poll(c));
+    }
+    // The clock now reads 5000 + 61 * 2000 + 2000 at the next poll: a minute
+    // ahead of that (6,000,000 units) is the last stamp accepted.
+    const uint64_t next_now = 5000 + 62 * 2000;
+    rig.send(manual_control(1, 0, 1, &key, next_now + CommandPolicy::kMaxAhead + 1));
+    rig.send(manual_control(2, 0, 1, &key, next_now + CommandPolicy::kMaxAhead));
+    assert_true(rig.poll(c));
+    assert_float_equal(c.v, 0.2 * 2 / 1000.0, 1e-12);
+    const CommandStats s = rig.cmd.stats();
+    assert_int_equal(s.accepted, 61);
+    assert_int_equal(s.future, 2);
+    assert_int_equal(s.replayed, 0);
+}
+
+// The start-up rule (a link's first stamp at most a minute older than the
+// robot's clock) is the command link's own now, so run and sim share it: a
+// frame stamped in 2015 is refused on a clock reading 2026.
+static void test_stale_timestamp_at_start_is_refused(void**) {
+    const SigningKey key = key_of(1);
+    const uint64_t now = mavlink::signing_timestamp(1781481600ull * 1000000ull);  // 2026-06-15
+    LinkRig rig(&key, now);
+    drivers::DriveCommand c;
+    rig.send(manual_control(500, 0, 1, &key, 1));  // 2015-01-01
+    rig.send(manual_control(500, 0, 1, &key, now - CommandPolicy::kMaxAge));
+    assert_false(rig.poll(c));
+    assert_int_equal(rig.cmd.stats().replayed, 2);
+    rig.send(manual_control(400, 0, 1, &key, now - CommandPolicy::kMaxAge + 1));
+    assert_true(rig.poll(c));
+    assert_float_equal(c.v, 0.08, 1e-12);
+}
+
 static void test_without_a_key_nothing_is_accepted(void**) {
     LinkRig rig(nullptr);
     const SigningKey zero{};
     drivers::DriveCommand c;
     rig.send(manual_control(500, 0, 1, nullptr, 0));
     rig.send(manual_control(500, 0, 1, &zero, 5));
-    assert_false(rig.cmd.poll(c));
+    assert_false(rig.poll(c));
     assert_false(rig.cmd.enabled());
     assert_int_equal(rig.cmd.stats().accepted, 0);
     assert_int_equal(rig.cmd.stats().unsigned_rejected, 2);
@@ -205,7 +347,7 @@ static void test_randomized_stream(void**) {
         if (d.empty()) continue;
         rig.send(d);
         drivers::DriveCommand c;
-        const bool got = rig.cmd.poll(c);
+        const bool got = rig.poll(c);
         if (valid) {
             ++expected;
             // Garbage before it in the parser's buffer never hides it... the
@@ -274,6 +416,10 @@ int main() {
         cmocka_unit_test(test_signed_manual_control_is_accepted),
         cmocka_unit_test(test_bad_commands_are_dropped_and_counted),
         cmocka_unit_test(test_empty_datagrams_do_not_end_the_poll),
+        cmocka_unit_test(test_flood_does_not_starve_commands),
+        cmocka_unit_test(test_flood_beyond_the_cap_is_bounded),
+        cmocka_unit_test(test_future_timestamp_does_not_lock_the_link),
+        cmocka_unit_test(test_stale_timestamp_at_start_is_refused),
         cmocka_unit_test(test_without_a_key_nothing_is_accepted),
         cmocka_unit_test(test_randomized_stream),
         cmocka_unit_test(test_signing_key_file),

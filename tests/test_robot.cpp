@@ -14,6 +14,7 @@
 #include "firmware/pipeline_config.h"
 #include "firmware/robot.h"
 #include "firmware/telemetry.h"
+#include "hal/fake/fake_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
 #include "hal/linux/clock_linux.h"
@@ -147,6 +148,10 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     dev.udp = &tap;
     dev.drive = &drive;
     dev.key = &key;
+    // The robot's UTC clock: 2026-06-15 (signing timestamps are relative to it).
+    hal::FakeClock utc(1781481600LL * hal::kNsPerSec);
+    const uint64_t now_ts = mavlink::signing_timestamp(1781481600ull * 1000000ull);
+    dev.utc = &utc;
     Robot robot(params, clock, wall, dev);
     Scheduler sched(clock);
     robot.add_loops(sched);
@@ -177,7 +182,12 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     assert_true(left.duty() == 0.0);
     // A signed one drives both wheels forward at full command (0.15 m/s of
     // 0.30 m/s wheels: 50 % duty).
-    station.command(1000, 1000, &key);
+    // Stamped in 2015: more than a minute older than the robot's clock (the
+    // one policy, suelo run's and suelo sim's).
+    station.command(1000, 1, &key);
+    sched.run_until(clock.now() + 40 * hal::kNsPerMs);
+    assert_true(left.duty() == 0.0);
+    station.command(1000, now_ts, &key);
     sched.run_until(clock.now() + 100 * hal::kNsPerMs);
     assert_float_equal(left.duty(), 0.5, 1e-9);
     assert_float_equal(right.duty(), 0.5, 1e-9);
@@ -197,7 +207,10 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     assert_int_equal(test::allocations() - before, 0);
     assert_true(test::allocation_counter_works());
     const std::string status = robot.status_line();
-    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1"));
+    std::printf("# final status: %s\n", status.c_str());
+    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1 cmd_badsig=0 cmd_replayed=1"));
+    assert_true(
+        test::contains(status, "cmd_empty=0 cmd_junk=0 cmd_junk_bytes=0 cmd_rx=0Hz flood=no"));
     assert_true(test::contains(status, "deadman=1"));
     robot.stop_motors();
 }

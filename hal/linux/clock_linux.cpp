@@ -20,4 +20,18 @@ void LinuxClock::sleep_until(TimeNs deadline) {
     }
 }
 
+TimeNs RealtimeClock::now() const {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<TimeNs>(ts.tv_sec) * kNsPerSec + ts.tv_nsec;
+}
+
+void RealtimeClock::sleep_until(TimeNs deadline) {
+    timespec ts{};
+    ts.tv_sec = static_cast<time_t>(deadline / kNsPerSec);
+    ts.tv_nsec = static_cast<long>(deadline % kNsPerSec);
+    while (clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+}
+
 }  // namespace suelo::hal
