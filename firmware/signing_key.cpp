@@ -26,11 +26,26 @@ int failed(std::string& error, const std::string& path, const std::string& why, 
 
 }  // namespace
 
+const char* file_type(mode_t mode) {
+    if (S_ISDIR(mode)) return "a directory";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    return "not a regular file";
+}
+
 int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::string& error) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+    // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a
+    // writer, forever and with the stop signals blocked; the fstat below
+    // refuses anything but a regular file (the one we opened: no race).
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY);
     if (fd < 0) {
         const int e = errno;
-        return failed(error, path, std::string("cannot open the signing key: ") + std::strerror(e),
+        return failed(error, path,
+                      e == ELOOP ? std::string("the signing key is a symbolic link; set "
+                                               "telemetry.signing_key_file to the file itself")
+                                 : std::string("cannot open the signing key: ") + std::strerror(e),
                       -e);
     }
     struct stat st {};
@@ -44,7 +59,8 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
     int err = 0;
     std::string why;
     if (!S_ISREG(st.st_mode)) {
-        why = "the signing key is not a regular file";
+        why =
+            std::string("the signing key must be a regular file; this is ") + file_type(st.st_mode);
         err = -EINVAL;
     } else if (st.st_uid != geteuid()) {
         why = "the signing key belongs to uid " + std::to_string(st.st_uid) +
@@ -82,6 +98,14 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
                 -EINVAL);
         key.secret[i] = static_cast<uint8_t>(hi << 4 | lo);
     }
+    uint8_t any = 0;
+    for (uint8_t b : key.secret)
+        any = static_cast<uint8_t>(any | b);
+    if (any == 0)
+        return failed(error, path,
+                      "the signing key is all zeros, which anyone can guess; make one with "
+                      "suelo keygen",
+                      -EINVAL);
     return 0;
 }
 

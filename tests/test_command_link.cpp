@@ -3,6 +3,8 @@
 // misaddressed frames dropped and counted; a long randomized stream (the
 // parser's fuzz test); the signing key file and its permission checks.
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -409,6 +411,39 @@ static void test_signing_key_file(void**) {
     assert_int_equal(load_signing_key(bad, k, error), -EINVAL);
     assert_true(test::contains(error, "not a hex digit at character 64"));
     assert_int_equal(load_signing_key(dir.path(), k, error), -EINVAL);  // a directory
+    assert_true(test::contains(error, "this is a directory"));
+    // Issue 13.13: an all-zero key is no secret.
+    test::write_file(bad, std::string(64, '0') + "\n");
+    assert_int_equal(load_signing_key(bad, k, error), -EINVAL);
+    assert_true(test::contains(error, "all zeros"));
+    // A symbolic link is refused (O_NOFOLLOW), saying so.
+    const std::string link = dir.file("link");
+    assert_int_equal(symlink(path.c_str(), link.c_str()), 0);
+    assert_int_equal(load_signing_key(link, k, error), -ELOOP);
+    assert_true(test::contains(error, "symbolic link"));
+}
+
+// Issue 13.4: a FIFO as the key file used to hang start-up in open() (with
+// SIGINT/SIGTERM blocked). Loaded in a child that an alarm ends after 5 s,
+// so the old behaviour fails the test instead of hanging it.
+static void test_signing_key_fifo_is_refused_at_once(void**) {
+    test::TempDir dir;
+    const std::string fifo = dir.file("key");
+    assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
+    const pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        alarm(5);
+        SigningKey k;
+        std::string error;
+        const int r = load_signing_key(fifo, k, error);
+        _exit(r == -EINVAL && test::contains(error, "must be a regular file; this is a FIFO") ? 0
+                                                                                              : 1);
+    }
+    int status = 0;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));  // not killed by the alarm
+    assert_int_equal(WEXITSTATUS(status), 0);
 }
 
 int main() {
@@ -423,6 +458,7 @@ int main() {
         cmocka_unit_test(test_without_a_key_nothing_is_accepted),
         cmocka_unit_test(test_randomized_stream),
         cmocka_unit_test(test_signing_key_file),
+        cmocka_unit_test(test_signing_key_fifo_is_refused_at_once),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
