@@ -108,8 +108,11 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
     if (r.have_latest_ && !r.latest_sent_ && now >= r.next_pose_) {
         r.telemetry_.pose(r.latest_);
         r.latest_sent_ = true;
-        r.next_pose_ = now + hal::kNsPerSec / std::max(1, r.params_.telemetry_rate_hz) -
-                       hal::kNsPerMs;  // a little slack so 20 Hz does not beat with 50 Hz
+        // Absolute deadlines: on 20 ms ticks, 20 Hz goes out at 0, 60, 100,
+        // 160, 200 ms..., 20 a second ("now + period" made it 60 ms: 16.7 Hz).
+        const hal::TimeNs period = hal::kNsPerSec / std::max(1, r.params_.telemetry_rate_hz);
+        r.next_pose_ += period;
+        if (r.next_pose_ <= now) r.next_pose_ = now + period;  // after a gap: no burst
     }
     if (now >= r.next_status_) {
         r.next_status_ += hal::kNsPerSec;

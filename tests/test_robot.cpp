@@ -215,6 +215,93 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     robot.stop_motors();
 }
 
+namespace {
+
+// A camera on the test's clock: small noise frames at `fps`.
+class TickCamera final : public hal::Camera {
+  public:
+    TickCamera(hal::Clock& clock, int fps) : clock_(clock), period_(hal::kNsPerSec / fps) {
+        uint32_t x = 12345;
+        for (auto& p : pixels_) {
+            x = x * 1103515245u + 12345u;
+            p = static_cast<uint8_t>(x >> 24);
+        }
+    }
+    int start() override { return 0; }
+    int stop() override { return 0; }
+    int dequeue(hal::Frame& out, hal::TimeNs timeout) override {
+        if (next_ > clock_.now()) {
+            if (timeout <= 0) return -EAGAIN;
+            clock_.sleep_until(std::min(next_, clock_.now() + timeout));
+            if (next_ > clock_.now()) return -EAGAIN;
+        }
+        out.data = pixels_;
+        out.bytes = sizeof pixels_;
+        out.width = kW;
+        out.height = kH;
+        out.stride = kW;
+        out.format = hal::PixelFormat::kGrey8;
+        out.timestamp = next_;
+        out.sequence = seq_++;
+        out.buffer_index = 0;
+        next_ += period_;
+        return 0;
+    }
+    int requeue(const hal::Frame&) override { return 0; }
+    static constexpr int kW = 64, kH = 48;
+
+  private:
+    hal::Clock& clock_;
+    hal::TimeNs period_, next_ = 0;
+    uint32_t seq_ = 0;
+    uint8_t pixels_[kW * kH];
+};
+
+}  // namespace
+
+// Issue 13.12: the pose stream ran at 16.7 Hz for 20 configured (the next
+// pose was due "now + 49 ms", i.e. every third 20 ms tick). Measured on the
+// fake clock over 10 s: poses at telemetry_rate_hz, heartbeat and status at 1 Hz.
+static void test_stream_rates_hold_to_the_configuration(void**) {
+    for (const int rate : {20, 15, 50}) {
+        RobotParams params;
+        params.pipeline.width = TickCamera::kW;
+        params.pipeline.height = TickCamera::kH;
+        params.pipeline.use_imu = false;
+        params.telemetry.udp_format = StreamFormat::kBoth;
+        params.telemetry_rate_hz = rate;
+        hal::FakeClock clock(0);
+        TickCamera camera(clock, 90);
+        hal::LoopbackLink net(4096);
+        RobotDevices dev;
+        dev.camera = &camera;
+        dev.udp = &net.a();
+        Robot robot(params, clock, clock, dev);
+        Scheduler sched(clock);
+        robot.add_loops(sched);
+        Station station(net.b());
+        // Counted from 1 s to 11 s, draining what arrived every 100 ms.
+        sched.run_until(hal::kNsPerSec);
+        station.drain();
+        const int poses0 = station.pose_lines, beats0 = station.heartbeats;
+        const std::string status0 = station.last_status_line;
+        int statuses = 0;
+        for (int i = 0; i < 100; ++i) {
+            sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+            const std::string before = station.last_status_line;
+            station.drain();
+            statuses += station.last_status_line != before;
+        }
+        const double pose_hz = (station.pose_lines - poses0) / 10.0;
+        std::printf("# %d Hz configured: poses %.1f Hz, heartbeats %d, statuses %d in 10 s\n", rate,
+                    pose_hz, station.heartbeats - beats0, statuses);
+        assert_float_equal(pose_hz, rate, 0.5);
+        assert_int_equal(station.odometry, station.pose_lines);
+        assert_int_equal(station.heartbeats - beats0, 10);
+        assert_int_equal(statuses, 10);
+    }
+}
+
 static void test_pose_line_format(void**) {
     fusion::PoseSample p;
     p.t = 12345678901;
@@ -328,6 +415,7 @@ static void test_scheduler_keys_reach_the_loops(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_robot_streams_poses_and_obeys_signed_commands),
+        cmocka_unit_test(test_stream_rates_hold_to_the_configuration),
         cmocka_unit_test(test_pose_line_format),
         cmocka_unit_test(test_serial_telemetry_never_splits_a_message),
         cmocka_unit_test(test_scheduler_keys_reach_the_loops),
