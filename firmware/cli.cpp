@@ -180,6 +180,17 @@ int cmd_config(int argc, char** argv, const Command& c) {
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
+    // The key file as suelo run and sim load it (on the robot, the check
+    // tells a bad key before the service starts).
+    if (!cfg.telemetry.signing_key_file.empty()) {
+        mavlink::SigningKey key;
+        std::string error;
+        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
+            std::fprintf(stderr, "%s: telemetry.signing_key_file: %s\n",
+                         o.config ? o.config : "defaults", error.c_str());
+            return kExitFailure;
+        }
+    }
     if (o.print) {
         print_config(cfg, stdout);
     } else {

@@ -4,6 +4,7 @@
 
 #include <ini.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -305,7 +306,14 @@ std::string apply(const ConfigKey& k, Config& cfg, const char* value) {
     errno = 0;
     switch (k.type) {
         case KeyType::kInt: {
-            const long long v = std::strtoll(value, &end, 0);
+            // Base 10 (strtoll's base 0 read "010" as 8); addresses also in hex
+            // with 0x, as --print writes them.
+            const bool hex =
+                k.choices && std::strcmp(k.choices, "hex") == 0 &&
+                (std::strncmp(value, "0x", 2) == 0 || std::strncmp(value, "0X", 2) == 0);
+            const long long v = std::strtoll(hex ? value + 2 : value, &end, hex ? 16 : 10);
+            if (hex && (value[2] == '\0' || value[2] == '+' || value[2] == '-' || value[2] == ' '))
+                return std::string("not an integer: '") + value + "'";
             if (*value == '\0' || *end != '\0' || errno == ERANGE)
                 return std::string("not an integer: '") + value + "'";
             if (v < k.min || v > k.max) {
@@ -451,7 +459,61 @@ void print_wrapped(FILE* out, const char* text) {
     if (!line.empty()) std::fprintf(out, "# %s\n", line.c_str());
 }
 
+void validate_endpoints(const Config& cfg, std::vector<ConfigError>& errors) {
+    hal::Endpoint local, peer;
+    std::string why;
+    if (telemetry_endpoints(cfg, local, peer, why) != 0) {
+        const size_t colon = why.find(": ");
+        errors.push_back(ConfigError{"config", 0, why.substr(0, colon), why.substr(colon + 2)});
+    }
+}
+
+// The motor lines as suelo run opens them: each set, none shared (two
+// directions on one GPIO line would drive the bridge against itself).
+void validate_motor_lines(const Config& cfg, std::vector<ConfigError>& errors) {
+    const auto& m = cfg.motors;
+    const bool soft = m.pwm == "software";
+    const int lines[] = {m.in1_line, m.in2_line, m.in3_line, m.in4_line, m.ena_line, m.enb_line};
+    const char* names[] = {"motors.in1_line", "motors.in2_line", "motors.in3_line",
+                           "motors.in4_line", "motors.ena_line", "motors.enb_line"};
+    const int used = soft ? 6 : 4;
+    for (int i = 0; i < 4; ++i)
+        if (lines[i] < 0)
+            errors.push_back(
+                ConfigError{"config", 0, names[i], "must be set when motors.enabled is true"});
+    if (soft && (m.ena_line < 0 || m.enb_line < 0))
+        errors.push_back(ConfigError{"config", 0, "motors.ena_line",
+                                     "motors.pwm = software needs ena_line and enb_line"});
+    if (!soft && m.ena_channel == m.enb_channel)
+        errors.push_back(ConfigError{"config", 0, "motors.enb_channel",
+                                     "ENA and ENB cannot share one PWM channel"});
+    for (int i = 0; i < used; ++i)
+        for (int j = 0; j < i; ++j)
+            if (lines[i] >= 0 && lines[i] == lines[j]) {  // the first owner only
+                errors.push_back(ConfigError{
+                    "config", 0, names[i],
+                    "line " + std::to_string(lines[i]) + " is already " + names[j] + "'s"});
+                break;
+            }
+}
+
 }  // namespace
+
+int telemetry_endpoints(const Config& cfg, hal::Endpoint& local, hal::Endpoint& peer,
+                        std::string& error) {
+    local = peer = hal::Endpoint{};
+    const std::string& p = cfg.telemetry.udp_peer;
+    const std::string& b = cfg.telemetry.udp_bind;
+    if (!p.empty() && hal::parse_endpoint(p.c_str(), 14550, peer) != 0) {
+        error = "telemetry.udp_peer: expected ipv4[:port] (port 1-65535), got '" + p + "'";
+        return -EINVAL;
+    }
+    if (!b.empty() && hal::parse_bind_endpoint(b.c_str(), local) != 0) {
+        error = "telemetry.udp_bind: expected ipv4[:port] (port 0-65535), got '" + b + "'";
+        return -EINVAL;
+    }
+    return 0;
+}
 
 const std::vector<ConfigKey>& config_keys() {
     return kKeys;
@@ -469,6 +531,13 @@ std::string ConfigError::str() const {
 
 bool load_config_string(const std::string& text, const std::string& name, Config& cfg,
                         std::vector<ConfigError>& errors) {
+    // The parser works on C strings: what follows a NUL would be dropped
+    // without a word, so a file holding one is refused.
+    if (const size_t nul = text.find('\0'); nul != std::string::npos) {
+        const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + nul, '\n'));
+        errors.push_back(ConfigError{name, line, "", "a NUL byte: not a text file"});
+        return false;
+    }
     ParseState st;
     st.text = &text;
     st.name = name;
@@ -512,38 +581,12 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
         errors.push_back(
             ConfigError{"config", 0, "vo.min_edge_pixels",
                         "larger than the pixels in a patch: nothing could be selected"});
-    if (!cfg.telemetry.udp_peer.empty()) {
-        const std::string& p = cfg.telemetry.udp_peer;
-        const size_t colon = p.rfind(':');
-        if (colon == std::string::npos || colon == 0 || colon + 1 == p.size())
-            errors.push_back(ConfigError{"config", 0, "telemetry.udp_peer",
-                                         "expected ipv4:port, got '" + p + "'"});
-    }
-    if (!cfg.telemetry.udp_bind.empty()) {
-        hal::Endpoint e;
-        const std::string& b = cfg.telemetry.udp_bind;
-        if (hal::parse_bind_endpoint(b.c_str(), e) != 0)
-            errors.push_back(ConfigError{"config", 0, "telemetry.udp_bind",
-                                         "expected ipv4:port, got '" + b + "'"});
-    }
-    if (cfg.motors.enabled) {
-        const int lines[] = {cfg.motors.in1_line, cfg.motors.in2_line, cfg.motors.in3_line,
-                             cfg.motors.in4_line};
-        const char* names[] = {"motors.in1_line", "motors.in2_line", "motors.in3_line",
-                               "motors.in4_line"};
-        for (int i = 0; i < 4; ++i)
-            if (lines[i] < 0)
-                errors.push_back(
-                    ConfigError{"config", 0, names[i], "must be set when motors.enabled is true"});
-        if (cfg.motors.pwm == "software") {
-            if (cfg.motors.ena_line < 0 || cfg.motors.enb_line < 0)
-                errors.push_back(ConfigError{"config", 0, "motors.ena_line",
-                                             "motors.pwm = software needs ena_line and enb_line"});
-        } else if (cfg.motors.ena_channel == cfg.motors.enb_channel) {
-            errors.push_back(ConfigError{"config", 0, "motors.enb_channel",
-                                         "ENA and ENB cannot share one PWM channel"});
-        }
-    }
+    validate_endpoints(cfg, errors);
+    if (cfg.motors.enabled) validate_motor_lines(cfg, errors);
+    const int n = cfg.sim.texture_size;  // suelo sim's procedural floor
+    if ((n & (n - 1)) != 0)
+        errors.push_back(ConfigError{"config", 0, "sim.texture_size",
+                                     std::to_string(n) + " is not a power of two"});
     static const int kBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
     bool baud_ok = false;
     for (int b : kBauds)

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "hal/datagram.h"
+
 namespace suelo {
 
 struct Config {
@@ -156,8 +158,16 @@ bool load_config_file(const std::string& path, Config& cfg, std::vector<ConfigEr
 // The same from a string (tests, built-in presets); `name` is used in errors.
 bool load_config_string(const std::string& text, const std::string& name, Config& cfg,
                         std::vector<ConfigError>& errors);
-// Checks relations between keys (e.g. patch smaller than its search area).
+// Checks what the table cannot: relations between keys (e.g. patch smaller
+// than its search area, distinct motor lines), the endpoints' syntax, and
+// whatever else suelo run and sim would refuse before opening a device.
+// Every program runs it, so `suelo config` refuses what they refuse.
 bool validate_config(const Config& cfg, std::vector<ConfigError>& errors);
+
+// telemetry.udp_peer and udp_bind as endpoints: 0, or -EINVAL with `error`
+// naming the key. What open_telemetry_socket() and validate_config() use.
+int telemetry_endpoints(const Config& cfg, hal::Endpoint& local, hal::Endpoint& peer,
+                        std::string& error);
 
 // Writes the effective configuration as a commented INI file that loads back
 // to the same values.

@@ -72,18 +72,10 @@ drivers::DriveParams drive_params(const Config& cfg) {
 int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal::UdpSocket>& out,
                           std::string& error) {
     out.reset();
-    const std::string& peer_text = cfg.telemetry.udp_peer;
     const std::string& bind_text = cfg.telemetry.udp_bind;
-    if (peer_text.empty()) return 0;
+    if (cfg.telemetry.udp_peer.empty()) return 0;
     hal::Endpoint local{}, peer{};
-    if (hal::parse_endpoint(peer_text.c_str(), 14550, peer) != 0) {
-        error = "telemetry.udp_peer: '" + peer_text + "' is not ipv4:port";
-        return -EINVAL;
-    }
-    if (!bind_text.empty() && hal::parse_bind_endpoint(bind_text.c_str(), local) != 0) {
-        error = "telemetry.udp_bind: '" + bind_text + "' is not ipv4:port";
-        return -EINVAL;
-    }
+    if (const int r = telemetry_endpoints(cfg, local, peer, error); r < 0) return r;
     auto udp = std::make_unique<hal::UdpSocket>(sys);
     if (const int r = udp->open(local, peer); r < 0) {
         error = "telemetry.udp_bind " + bind_text + ": " + std::strerror(-r);

@@ -103,11 +103,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
             return 1;
         }
     } else {
-        const int n = cfg.sim.texture_size;
-        if ((n & (n - 1)) != 0) {
-            std::fprintf(stderr, "suelo sim: sim.texture_size: %d is not a power of two\n", n);
-            return 1;
-        }
+        const int n = cfg.sim.texture_size;  // a power of two (validate_config)
         floor = sim::FloorRaster::procedural(
             sim::FloorTexture(static_cast<uint32_t>(cfg.sim.seed), cfg.sim.feature_mm * 1e-3), n,
             cfg.sim.texel_mm * 1e-3);

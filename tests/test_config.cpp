@@ -158,6 +158,73 @@ static void test_cross_key_validation(void**) {
     assert_string_equal(errors[2].key.c_str(), "telemetry.serial_baud");
 }
 
+// Issue 13.13: what the table or the parser let through wrongly.
+static void test_integers_are_decimal(void**) {
+    Config cfg;
+    auto errors = load(
+        "[camera]\nfps = 010\nwidth = 0640\n[imu]\ngyro_address = 0x6a\n"
+        "accel_address = 25\nmag_address = 0x\n",
+        cfg);
+    assert_int_equal(cfg.camera.fps, 10);          // strtoll base 0 read 8
+    assert_int_equal(cfg.camera.width, 640);       // and 416
+    assert_int_equal(cfg.imu.gyro_address, 0x6a);  // addresses also in hex, as --print writes
+    assert_int_equal(cfg.imu.accel_address, 25);
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(), "t.conf:7: imu.mag_address: not an integer: '0x'");
+    errors = load("[camera]\nfps = 0x10\n", cfg);  // hex only where the key says so
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(), "t.conf:2: camera.fps: not an integer: '0x10'");
+}
+
+static void test_a_nul_byte_is_refused(void**) {
+    Config cfg;
+    const std::string text("[camera]\nfps = 30\n\0\n[camera]\nfps = 1000\n", 37);
+    auto errors = load(text, cfg);
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(), "t.conf:3: a NUL byte: not a text file");
+}
+
+static void test_what_the_programs_refuse_the_check_refuses(void**) {
+    Config cfg;
+    for (const char* peer : {"foo:14550", "999.1.1.1:99999", "127.0.0.1:0", "1.2.3.4:"}) {
+        cfg.telemetry.udp_peer = peer;
+        std::vector<ConfigError> errors;
+        assert_false(validate_config(cfg, errors));
+        assert_int_equal(errors.size(), 1);
+        assert_string_equal(errors[0].key.c_str(), "telemetry.udp_peer");
+    }
+    cfg.telemetry.udp_peer = "10.0.0.2";  // the default port, as suelo run takes it
+    cfg.telemetry.udp_bind = "0.0.0.0:70000";
+    std::vector<ConfigError> errors;
+    assert_false(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].key.c_str(), "telemetry.udp_bind");
+    // Four direction lines on one GPIO, and an enable on a direction line.
+    cfg = Config{};
+    cfg.motors.enabled = true;
+    cfg.motors.in1_line = cfg.motors.in2_line = cfg.motors.in3_line = cfg.motors.in4_line = 17;
+    cfg.motors.pwm = "software";
+    cfg.motors.ena_line = 17;
+    cfg.motors.enb_line = 22;
+    errors.clear();
+    assert_false(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 4);
+    assert_string_equal(errors[0].str().c_str(),
+                        "config: motors.in2_line: line 17 is already motors.in1_line's");
+    assert_string_equal(errors[3].key.c_str(), "motors.ena_line");
+    cfg.motors.in2_line = 18;
+    cfg.motors.in3_line = 19;
+    cfg.motors.in4_line = 20;
+    cfg.motors.ena_line = 21;
+    errors.clear();
+    assert_true(validate_config(cfg, errors));
+    // suelo sim's check, now the config's.
+    cfg.sim.texture_size = 1000;
+    assert_false(validate_config(cfg, errors));
+    assert_string_equal(errors[0].str().c_str(),
+                        "config: sim.texture_size: 1000 is not a power of two");
+}
+
 static void test_missing_file(void**) {
     Config cfg;
     std::vector<ConfigError> errors;
@@ -212,6 +279,9 @@ int main() {
         cmocka_unit_test(test_integer_rejects_trailing_junk_and_empty),
         cmocka_unit_test(test_overlong_line_is_an_error_not_a_cut),
         cmocka_unit_test(test_cross_key_validation),
+        cmocka_unit_test(test_integers_are_decimal),
+        cmocka_unit_test(test_a_nul_byte_is_refused),
+        cmocka_unit_test(test_what_the_programs_refuse_the_check_refuses),
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_print_round_trips),
         cmocka_unit_test(test_camera_mounting_from_config),

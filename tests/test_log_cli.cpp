@@ -117,6 +117,18 @@ static void test_cli_config_print_and_errors(void**) {
     r = run_suelo("config --print --config " + dir.file("good.conf"));
     assert_int_equal(r.exit_code, 0);
     assert_true(contains(r.output, "patch_size = 40\n"));
+    // The signing key is checked as suelo run and sim load it.
+    dir.write("zero.key", std::string(64, '0') + "\n");
+    assert_int_equal(chmod(dir.file("zero.key").c_str(), 0600), 0);
+    dir.write("key.conf", "[telemetry]\nsigning_key_file = " + dir.file("zero.key") + "\n");
+    r = run_suelo("config --config " + dir.file("key.conf"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "telemetry.signing_key_file: " + dir.file("zero.key") +
+                                       ": the signing key is all zeros"));
+    dir.write("peer.conf", "[telemetry]\nudp_peer = foo:14550\n");
+    r = run_suelo("config --config " + dir.file("peer.conf"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "telemetry.udp_peer: expected ipv4[:port]"));
     r = run_suelo("config --config /nonexistent.conf");
     assert_int_equal(r.exit_code, 1);
     assert_true(contains(r.output, "/nonexistent.conf: cannot open"));
