@@ -24,6 +24,7 @@
 #include "hal/linux/serial_termios.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
+#include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 
 extern const char kStationPage[];  // station/page.html, embedded by the build
@@ -99,9 +100,7 @@ class Station final : private TelemetryReader::Sink {
     TelemetryReader reader_{*this};
     mavlink::SigningKey key_{};
     bool have_key_ = false;
-    hal::Endpoint robot_{};
-    bool robot_known_ = false;
-    bool robot_fixed_ = false;
+    RobotAddress robot_{static_cast<uint8_t>(opt_.target_system)};
     lws_context* ctx_ = nullptr;
     // The 10 ms tick; the struct gets back from the list node to the station.
     struct Timer {
@@ -148,15 +147,16 @@ int Station::start() {
                      opt_.listen.c_str());
         return 1;
     }
+    hal::Endpoint robot{};
     if (!opt_.robot.empty()) {
-        if (hal::parse_endpoint(opt_.robot.c_str(), 14555, robot_) != 0) {
+        if (hal::parse_endpoint(opt_.robot.c_str(), 14555, robot) != 0) {
             std::fprintf(stderr, "suelo station: --robot '%s' is not ipv4:port\n",
                          opt_.robot.c_str());
             return 1;
         }
-        robot_known_ = robot_fixed_ = true;
+        robot_.fix(robot);
     }
-    if (const int r = udp_.open(local, robot_); r < 0) {
+    if (const int r = udp_.open(local, robot); r < 0) {
         std::fprintf(stderr, "suelo station: --listen %s: %s\n", opt_.listen.c_str(),
                      std::strerror(-r));
         return 1;
@@ -255,7 +255,8 @@ void Station::tick() {
         publish(json{{"type", "link"},
                      {"alive", last_rx_ != 0 && age < opt_.silence_s},
                      {"age", age},
-                     {"robot", robot_known_ ? endpoint_str(robot_) : ""},
+                     {"robot", robot_.known() ? endpoint_str(robot_.endpoint()) : ""},
+                     {"foreign", robot_.foreign()},
                      {"datagrams", rx_datagrams_},
                      {"poses", reader_.poses()},
                      {"heartbeats", heartbeats_},
@@ -273,15 +274,12 @@ void Station::read_udp() {
     for (int i = 0; i < 256; ++i) {
         const ssize_t n = udp_.receive(buf, sizeof buf, &from);
         if (n < 0) break;  // -EAGAIN: nothing waiting
+        const bool known = robot_.known();
+        if (!robot_.datagram(from, buf, static_cast<size_t>(n))) continue;  // not the robot
+        // Commands go to the robot's udp_bind port, learned from its stream.
+        if (!known && robot_.known()) udp_.set_peer(robot_.endpoint());
         ++rx_datagrams_;
         last_rx_ = now();
-        if (!robot_fixed_ && (!robot_known_ || !(from == robot_))) {
-            // Commands go back where the telemetry comes from (the robot's
-            // udp_bind port).
-            robot_ = from;
-            robot_known_ = true;
-            udp_.set_peer(from);
-        }
         reader_.datagram(buf, static_cast<size_t>(n), last_rx_);
     }
 }
@@ -351,11 +349,11 @@ void Station::send_command() {
     const bool active = cmd_x_ || cmd_r_ || t < zero_until_;
     if (!active || t - last_cmd_sent_ < 100 * hal::kNsPerMs) return;
     last_cmd_sent_ = t;
-    if (!have_key_ || !robot_known_) {
+    if (!have_key_ || !robot_.known()) {
         ++command_errors_;
         command_problem_ = !have_key_
                                ? "no signing key (--key): the robot refuses unsigned commands"
-                               : "robot address unknown: no telemetry yet (or --robot)";
+                               : "robot address unknown: no MAVLink telemetry yet (or --robot)";
         return;
     }
     uint8_t payload[mavlink::kMaxPayload] = {};

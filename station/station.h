@@ -15,8 +15,9 @@ namespace suelo::station {
 struct StationOptions {
     std::string listen = "0.0.0.0:14550";  // telemetry in
     std::string http = "127.0.0.1:8080";   // the page (port 0: any free port)
-    std::string robot;                     // ip:port for commands ("": where telemetry comes from)
-    std::string serial;                    // also read the stream from this port
+    std::string
+        robot;  // ip:port for commands ("": learned from its MAVLink stream, robot_address.h)
+    std::string serial;  // also read the stream from this port
     int baud = 115200;
     std::string key_file;  // MAVLink signing key: without it the page cannot drive
     int target_system = 1;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "firmware/telemetry.h"
+#include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 #include "tests/support/cmocka.h"
 
@@ -41,6 +42,10 @@ struct Seen final : TelemetryReader::Sink {
     std::vector<std::string> statuses;
     int heartbeats = 0;
 };
+
+bool test_is_odometry(const std::vector<uint8_t>& d) {
+    return d.size() > 9 && d[0] == mavlink::kStx && d[7] == (331 & 0xff) && d[8] == (331 >> 8);
+}
 
 fusion::PoseSample robot_pose(int i) {
     fusion::PoseSample p;
@@ -151,11 +156,63 @@ static void test_bad_input_is_dropped(void**) {
     assert_true(reader.mavlink_stats().truncated >= 1);
 }
 
+// Issue 13.14: the station sent its signed commands to whoever sent it the
+// last datagram, so a 1-byte spoof at 500/s captured them. The address is
+// learned only from the robot's own MAVLink frames (CRC-checked, its system
+// id and component), then kept: spoofed datagrams, even CRC-valid ones, do
+// not move it, and are not read as telemetry.
+static void test_spoofed_datagrams_do_not_redirect_commands(void**) {
+    const hal::Endpoint robot{0x0a000002, 14555}, spoofer{0x0a000063, 40000};
+    station::RobotAddress where(1);
+    // What the robot really sends (the firmware's Telemetry), MAVLink and text.
+    Wire wire;
+    TelemetryParams tp;
+    tp.udp_format = StreamFormat::kBoth;
+    Telemetry tel(tp, &wire, nullptr);
+    tel.pose(robot_pose(0));
+    tel.heartbeat(true);
+    const uint8_t one = 'x';
+    // Before any robot frame: text lines and junk teach nothing.
+    assert_true(where.datagram(spoofer, &one, 1));
+    assert_true(where.datagram(robot, wire.datagrams[1].data(), wire.datagrams[1].size()));
+    assert_false(where.known());
+    // A CRC-valid HEARTBEAT from another system or component teaches nothing.
+    Wire other;
+    TelemetryParams op;
+    op.sysid = 2;
+    Telemetry(op, &other, nullptr).heartbeat(true);
+    op.sysid = 1;
+    op.compid = 1;
+    Telemetry(op, &other, nullptr).heartbeat(true);
+    for (const auto& d : other.datagrams)
+        assert_true(where.datagram(spoofer, d.data(), d.size()));
+    assert_false(where.known());
+    // The robot's ODOMETRY does.
+    assert_true(test_is_odometry(wire.datagrams[0]));
+    assert_true(where.datagram(robot, wire.datagrams[0].data(), wire.datagrams[0].size()));
+    assert_true(where.known());
+    assert_true(where.endpoint() == robot);
+    // 500 one-byte spoofs and a forged, CRC-valid copy of the robot's own
+    // heartbeat from elsewhere: the address stays, nothing of theirs is read.
+    for (int i = 0; i < 500; ++i)
+        assert_false(where.datagram(spoofer, &one, 1));
+    assert_false(where.datagram(spoofer, wire.datagrams[2].data(), wire.datagrams[2].size()));
+    assert_true(where.endpoint() == robot);
+    assert_int_equal(where.foreign(), 501);
+    assert_true(where.datagram(robot, wire.datagrams[2].data(), wire.datagrams[2].size()));
+    // --robot: fixed from the start.
+    station::RobotAddress fixed(1);
+    fixed.fix(robot);
+    assert_true(fixed.datagram(spoofer, wire.datagrams[0].data(), wire.datagrams[0].size()));
+    assert_true(fixed.endpoint() == robot);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mavlink_text_and_both_give_each_pose_once),
         cmocka_unit_test(test_serial_bytes_in_any_chunks),
         cmocka_unit_test(test_bad_input_is_dropped),
+        cmocka_unit_test(test_spoofed_datagrams_do_not_redirect_commands),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
