@@ -10,8 +10,9 @@ namespace suelo::hal {
 
 struct I2cStats {
     uint64_t transfers = 0;
-    uint64_t errors = 0;   // transfers that failed after all retries
-    uint64_t retries = 0;  // extra attempts made
+    uint64_t errors = 0;       // transfers that failed after all retries
+    uint64_t retries = 0;      // extra attempts made
+    uint64_t interrupted = 0;  // calls interrupted by a signal (EINTR), retried at once
 };
 
 class I2cBus {

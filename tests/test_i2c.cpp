@@ -94,6 +94,28 @@ static void test_linux_bus_retries_transient_errors_a_bounded_number_of_times(vo
     assert_int_equal(bus.stats().errors, 1);
 }
 
+// EINTR (a signal arrived) used to fail the transfer at once, as if the chip
+// had NACKed. Now it is retried without using up the attempts for real errors.
+static void test_linux_bus_retries_eintr_without_using_attempts(void**) {
+    Rig rig;
+    LinuxI2cBus bus(rig.sys, "/dev/i2c-1");
+    assert_int_equal(bus.open(), 0);
+    uint8_t who = 0;
+    rig.node->fail_sequence({-EINTR, -EIO, -EINTR, -EINTR, -EIO});  // then success
+    assert_int_equal(i2c_read_registers(bus, 0x6b, 0x0f, &who, 1), 0);
+    assert_int_equal(who, 0xd7);
+    assert_int_equal(rig.node->rdwr_calls(), 6);
+    assert_int_equal(bus.stats().interrupted, 3);
+    assert_int_equal(bus.stats().retries, 2);
+    assert_int_equal(bus.stats().errors, 0);
+    // A storm of signals is bounded: the transfer fails, counted.
+    rig.node->fail_sequence(std::vector<int>(100, -EINTR));
+    assert_int_equal(i2c_read_registers(bus, 0x6b, 0x0f, &who, 1), -EINTR);
+    assert_int_equal(rig.node->rdwr_calls(), 6 + 1 + LinuxI2cBus::kMaxInterrupts);
+    assert_int_equal(bus.stats().interrupted, 3 + LinuxI2cBus::kMaxInterrupts);
+    assert_int_equal(bus.stats().errors, 1);
+}
+
 static void test_linux_bus_does_not_retry_a_nack(void**) {
     Rig rig;
     LinuxI2cBus bus(rig.sys, "/dev/i2c-1");
@@ -138,6 +160,7 @@ int main() {
         cmocka_unit_test(test_fake_bus_faults),
         cmocka_unit_test(test_linux_bus_reads_through_i2c_rdwr),
         cmocka_unit_test(test_linux_bus_retries_transient_errors_a_bounded_number_of_times),
+        cmocka_unit_test(test_linux_bus_retries_eintr_without_using_attempts),
         cmocka_unit_test(test_linux_bus_does_not_retry_a_nack),
         cmocka_unit_test(test_linux_bus_open_errors),
         cmocka_unit_test(test_linux_bus_rejects_bad_arguments),

@@ -33,6 +33,10 @@ int FakeI2cDevNode::ioctl(unsigned long request, void* arg) {
     }
     if (request != I2C_RDWR) return -ENOTTY;
     ++rdwr_calls_;
+    if (sequence_next_ < sequence_.size()) {
+        const int err = sequence_[sequence_next_++];
+        if (err) return err;
+    }
     if (fail_count_ > 0) {
         --fail_count_;
         return fail_err_;

@@ -58,6 +58,11 @@ class FakeI2cDevNode final : public FakeNode {
         fail_count_ = n;
         fail_err_ = err;
     }
+    // The next I2C_RDWR calls fail with these errors in turn (0: succeeds).
+    void fail_sequence(std::vector<int> errs) {
+        sequence_ = std::move(errs);
+        sequence_next_ = 0;
+    }
     void set_funcs(unsigned long funcs) { funcs_ = funcs; }
     uint64_t rdwr_calls() const { return rdwr_calls_; }
 
@@ -66,6 +71,8 @@ class FakeI2cDevNode final : public FakeNode {
     unsigned long funcs_;
     int fail_count_ = 0;
     int fail_err_ = 0;
+    std::vector<int> sequence_;
+    size_t sequence_next_ = 0;
     uint64_t rdwr_calls_ = 0;
 };
 

@@ -67,9 +67,17 @@ int LinuxI2cBus::transfer(uint8_t address, const uint8_t* tx, size_t tx_len, uin
     i2c_rdwr_ioctl_data data{msgs, n};
     transfers_.fetch_add(1, std::memory_order_relaxed);
     int r = 0;
+    int interrupted = 0;
     for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
         if (attempt > 0) retries_.fetch_add(1, std::memory_order_relaxed);
         r = sys_.ioctl(fd_, I2C_RDWR, &data);
+        // A signal before the transfer started: not the bus's fault, so it
+        // does not use up an attempt (but a signal storm cannot hang the loop).
+        while (r == -EINTR && interrupted < kMaxInterrupts) {
+            ++interrupted;
+            interrupted_.fetch_add(1, std::memory_order_relaxed);
+            r = sys_.ioctl(fd_, I2C_RDWR, &data);
+        }
         // I2C_RDWR returns the number of messages transferred.
         if (r == static_cast<int>(n)) return 0;
         if (r >= 0) r = -EIO;  // partial transfer
@@ -82,7 +90,7 @@ int LinuxI2cBus::transfer(uint8_t address, const uint8_t* tx, size_t tx_len, uin
 }
 
 I2cStats LinuxI2cBus::stats() const {
-    return I2cStats{transfers_.load(), errors_.load(), retries_.load()};
+    return I2cStats{transfers_.load(), errors_.load(), retries_.load(), interrupted_.load()};
 }
 
 }  // namespace suelo::hal

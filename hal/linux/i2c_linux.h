@@ -14,6 +14,7 @@ namespace suelo::hal {
 class LinuxI2cBus final : public I2cBus {
   public:
     static constexpr int kMaxAttempts = 3;
+    static constexpr int kMaxInterrupts = 16;  // EINTRs retried per transfer
     static constexpr size_t kMaxTransfer = 64;
 
     LinuxI2cBus(Sys& sys, std::string path);
@@ -36,6 +37,7 @@ class LinuxI2cBus final : public I2cBus {
     std::atomic<uint64_t> transfers_{0};
     std::atomic<uint64_t> errors_{0};
     std::atomic<uint64_t> retries_{0};
+    std::atomic<uint64_t> interrupted_{0};
 };
 
 }  // namespace suelo::hal
