@@ -185,9 +185,11 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
     }
     if (dev_.v4l2) {
         const hal::V4l2Stats v = dev_.v4l2->stats();
-        a(" cam_drops=%llu cam_bad=%llu cam_io=%llu", static_cast<unsigned long long>(v.dropped),
+        a(" cam_drops=%llu cam_bad=%llu cam_io=%llu cam_restamped=%llu",
+          static_cast<unsigned long long>(v.dropped),
           static_cast<unsigned long long>(v.error_buffers),
-          static_cast<unsigned long long>(v.io_errors));
+          static_cast<unsigned long long>(v.io_errors),
+          static_cast<unsigned long long>(v.restamped));
     }
     a(" imu_samples=%llu imu_dropped=%llu mag_used=%llu mag_disturbed=%llu",
       static_cast<unsigned long long>(p.imu_samples),

@@ -195,7 +195,7 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     vs.exposure_us = cfg.camera.exposure_us;
     vs.gain = cfg.camera.gain;
     vs.buffers = cfg.camera.buffers;
-    hal::V4l2Camera v4l2(sys, vs);
+    hal::V4l2Camera v4l2(sys, vs, clock);
     drivers::WatchdogParams wp;
     wp.timeout = static_cast<hal::TimeNs>(cfg.camera.watchdog_ms) * hal::kNsPerMs;
     drivers::CameraWatchdog camera(v4l2, clock, wp);

@@ -29,8 +29,9 @@ struct Rig {
     }
     V4l2Camera camera(V4l2Settings s = {}) {
         s.device = kDev;
-        return V4l2Camera(sys, s);
+        return V4l2Camera(sys, s, clock);
     }
+    FakeClock clock{hal::kNsPerSec};
     FakeSys sys;
     std::shared_ptr<FakeV4l2Device> dev;
 };
@@ -50,7 +51,7 @@ static void test_negotiates_mjpeg_90fps_manual_exposure(void**) {
     s.device = kDev;
     s.exposure_us = 2000;
     s.gain = 12;
-    V4l2Camera cam(rig.sys, s);
+    V4l2Camera cam(rig.sys, s, rig.clock);
     assert_int_equal(cam.start(), 0);
     assert_true(cam.format() == PixelFormat::kMjpeg);
     assert_int_equal(rig.dev->pixelformat(), V4L2_PIX_FMT_MJPEG);
@@ -73,6 +74,47 @@ static void test_negotiates_mjpeg_90fps_manual_exposure(void**) {
     assert_false(rig.dev->streaming());
     assert_int_equal(cam.start(), 0);
     assert_int_equal(cam.stats().opens, 2);
+}
+
+// A driver whose buffers are not stamped on CLOCK_MONOTONIC (UNKNOWN: old
+// drivers use CLOCK_REALTIME, hours away from the IMU's clock; COPY): the
+// kernel's stamp used to be taken as it was. Now the frame is stamped with
+// the monotonic clock at dequeue, once warned, and counted.
+static void test_a_non_monotonic_timestamp_is_replaced_at_dequeue(void**) {
+    for (const uint32_t clock_flags :
+         {uint32_t{V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN}, uint32_t{V4L2_BUF_FLAG_TIMESTAMP_COPY}}) {
+        FakeV4l2Device::Options o;
+        o.timestamp_flags = clock_flags | V4L2_BUF_FLAG_TSTAMP_SRC_EOF;
+        Rig rig(o);
+        V4l2Camera cam = rig.camera();
+        assert_int_equal(cam.start(), 0);
+        const auto a = payload(1);
+        const TimeNs realtime = 1781481600LL * kNsPerSec;  // 2026, as CLOCK_REALTIME reads
+        rig.clock.set(7 * kNsPerSec + 250);
+        rig.dev->deliver(a.data(), a.size(), realtime);
+        rig.dev->deliver(a.data(), a.size(), realtime + 11 * kNsPerMs);
+        Frame f;
+        assert_int_equal(cam.dequeue(f, 0), 0);
+        assert_int_equal(f.timestamp, 7 * kNsPerSec + 250);
+        assert_int_equal(cam.requeue(f), 0);
+        rig.clock.advance(3 * kNsPerMs);
+        assert_int_equal(cam.dequeue(f, 0), 0);
+        assert_int_equal(f.timestamp, 7 * kNsPerSec + 250 + 3 * kNsPerMs);
+        assert_int_equal(cam.stats().restamped, 2);
+        assert_int_equal(cam.stats().frames, 2);
+    }
+    // Monotonic (and either source) is taken as the kernel gave it.
+    FakeV4l2Device::Options o;
+    o.timestamp_flags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_EOF;
+    Rig rig(o);
+    V4l2Camera cam = rig.camera();
+    assert_int_equal(cam.start(), 0);
+    const auto a = payload(1);
+    rig.dev->deliver(a.data(), a.size(), 5 * kNsPerSec + 123456789);
+    Frame f;
+    assert_int_equal(cam.dequeue(f, 0), 0);
+    assert_int_equal(f.timestamp, 5 * kNsPerSec + 123456000);
+    assert_int_equal(cam.stats().restamped, 0);
 }
 
 static void test_frames_carry_data_timestamp_sequence(void**) {
@@ -231,7 +273,7 @@ static void test_start_failures_release_everything(void**) {
         Rig rig;
         V4l2Settings s;
         s.device = "/dev/video7";
-        V4l2Camera cam(rig.sys, s);
+        V4l2Camera cam(rig.sys, s, rig.clock);
         assert_int_equal(cam.start(), -ENOENT);
         assert_non_null(std::strstr(cam.last_error(), "/dev/video7: open"));
         Frame f;
@@ -384,6 +426,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_negotiates_mjpeg_90fps_manual_exposure),
         cmocka_unit_test(test_frames_carry_data_timestamp_sequence),
+        cmocka_unit_test(test_a_non_monotonic_timestamp_is_replaced_at_dequeue),
         cmocka_unit_test(test_sequence_gaps_count_as_drops),
         cmocka_unit_test(test_error_buffers_are_requeued_and_counted),
         cmocka_unit_test(test_io_errors_are_reported),

@@ -161,7 +161,7 @@ int FakeV4l2Device::handle(unsigned long request, void* arg) {
             b->index = i;
             b->bytesused = buf.bytesused;
             b->sequence = buf.sequence;
-            b->flags = buf.flags | V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+            b->flags = buf.flags | opt_.timestamp_flags;
             b->length = static_cast<uint32_t>(buf.memory.size());
             b->timestamp.tv_sec = static_cast<time_t>(buf.timestamp / kNsPerSec);
             b->timestamp.tv_usec = static_cast<suseconds_t>(buf.timestamp % kNsPerSec / kNsPerUs);

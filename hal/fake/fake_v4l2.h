@@ -28,6 +28,8 @@ class FakeV4l2Device final : public FakeNode {
         uint32_t max_buffers = 8;  // REQBUFS grants at most this many
         bool streaming_cap = true;
         std::vector<uint32_t> controls;  // control ids S_CTRL accepts (default exposure, gain)
+        // The clock bits of v4l2_buffer.flags (uvcvideo: monotonic, start of exposure).
+        uint32_t timestamp_flags = 0x2000 | 0x10000;  // TIMESTAMP_MONOTONIC | TSTAMP_SRC_SOE
     };
     FakeV4l2Device();
     explicit FakeV4l2Device(Options options);

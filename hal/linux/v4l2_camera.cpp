@@ -39,8 +39,8 @@ constexpr FormatChoice kFormats[] = {
 
 }  // namespace
 
-V4l2Camera::V4l2Camera(Sys& sys, V4l2Settings settings)
-    : sys_(sys), settings_(std::move(settings)) {}
+V4l2Camera::V4l2Camera(Sys& sys, V4l2Settings settings, const Clock& clock)
+    : sys_(sys), settings_(std::move(settings)), clock_(clock) {}
 
 V4l2Camera::~V4l2Camera() {
     release();
@@ -258,7 +258,24 @@ V4l2Stats V4l2Camera::stats() const {
     s.error_buffers = stats_.error_buffers.load(std::memory_order_relaxed);
     s.io_errors = stats_.io_errors.load(std::memory_order_relaxed);
     s.opens = stats_.opens.load(std::memory_order_relaxed);
+    s.restamped = stats_.restamped.load(std::memory_order_relaxed);
     return s;
+}
+
+TimeNs V4l2Camera::frame_time(uint32_t flags, const timeval& stamp) {
+    const uint32_t clock = flags & V4L2_BUF_FLAG_TIMESTAMP_MASK;
+    if (clock == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC)
+        return static_cast<TimeNs>(stamp.tv_sec) * kNsPerSec +
+               static_cast<TimeNs>(stamp.tv_usec) * kNsPerUs;
+    if (!warned_clock_) {
+        warned_clock_ = true;
+        LOG_WARN("camera",
+                 "%s: buffer timestamps are %s, not monotonic: stamping frames at dequeue",
+                 settings_.device.c_str(),
+                 clock == V4L2_BUF_FLAG_TIMESTAMP_COPY ? "copied (COPY)" : "of unknown clock");
+    }
+    ++stats_.restamped;
+    return clock_.now();
 }
 
 int V4l2Camera::stop() {
@@ -328,8 +345,7 @@ int V4l2Camera::dequeue(Frame& out, TimeNs timeout) {
         out.height = static_cast<uint16_t>(settings_.height);
         out.stride = stride_;
         out.format = format_;
-        out.timestamp = static_cast<TimeNs>(b.timestamp.tv_sec) * kNsPerSec +
-                        static_cast<TimeNs>(b.timestamp.tv_usec) * kNsPerUs;
+        out.timestamp = frame_time(b.flags, b.timestamp);
         out.sequence = b.sequence;
         out.buffer_index = static_cast<int>(b.index);
         ++stats_.frames;

@@ -7,13 +7,19 @@
 //
 // Frames carry the kernel's timestamp (CLOCK_MONOTONIC, the same clock as
 // hal/linux/clock_linux.h) and sequence number; a gap in the sequence counts
-// as dropped frames. Buffers the driver flags V4L2_BUF_FLAG_ERROR (UVC
+// as dropped frames. A buffer whose timestamp is not flagged MONOTONIC
+// (UNKNOWN: old drivers stamp CLOCK_REALTIME; COPY: a value from elsewhere)
+// is stamped with the given monotonic clock at dequeue instead, warned about
+// once and counted: a time on another clock would put the frame hours away
+// from the IMU samples. Buffers the driver flags V4L2_BUF_FLAG_ERROR (UVC
 // payload errors) are requeued and counted, never handed out.
 //
 // start() opens and negotiates; stop() closes everything, so start() again
 // after an unplug (-ENODEV) reopens the device (drivers/camera_watchdog.h
 // does that with back-off).
 #pragma once
+
+#include <sys/time.h>
 
 #include <atomic>
 #include <cstdint>
@@ -41,11 +47,14 @@ struct V4l2Stats {
     uint64_t error_buffers = 0;  // V4L2_BUF_FLAG_ERROR or empty payloads
     uint64_t io_errors = 0;      // failed DQBUF/QBUF/poll
     uint64_t opens = 0;          // successful start()s
+    uint64_t restamped = 0;      // frames stamped at dequeue (kernel stamp not monotonic)
 };
 
 class V4l2Camera final : public Camera {
   public:
-    V4l2Camera(Sys& sys, V4l2Settings settings);
+    // clock: the monotonic clock the firmware runs on (for frames whose
+    // kernel timestamp is not monotonic).
+    V4l2Camera(Sys& sys, V4l2Settings settings, const Clock& clock);
     ~V4l2Camera() override;
     V4l2Camera(const V4l2Camera&) = delete;
     V4l2Camera& operator=(const V4l2Camera&) = delete;
@@ -71,9 +80,12 @@ class V4l2Camera final : public Camera {
     void set_controls();
     int map_buffers();
     void release();
+    TimeNs frame_time(uint32_t flags, const timeval& stamp);  // see the top
 
     Sys& sys_;
     V4l2Settings settings_;
+    const Clock& clock_;
+    bool warned_clock_ = false;
     int fd_ = -1;
     bool streaming_ = false;
     PixelFormat format_ = PixelFormat::kMjpeg;
@@ -89,7 +101,8 @@ class V4l2Camera final : public Camera {
     bool have_sequence_ = false;
     uint32_t last_sequence_ = 0;
     struct Counters {
-        std::atomic<uint64_t> frames{0}, dropped{0}, error_buffers{0}, io_errors{0}, opens{0};
+        std::atomic<uint64_t> frames{0}, dropped{0}, error_buffers{0}, io_errors{0}, opens{0},
+            restamped{0};
     } stats_;
     char error_[200] = "";
 };
