@@ -38,9 +38,12 @@ bool CommandLink::prefilter(void* self, uint32_t msgid, const uint8_t* payload, 
     return true;
 }
 
-bool CommandLink::poll(hal::TimeNs now, drivers::DriveCommand& out) {
+bool CommandLink::take(drivers::DriveCommand& out) {
+    return accepted_commands_.pop_latest(out);
+}
+
+int CommandLink::receive(hal::TimeNs now) {
     parser_.set_max_timestamp(utc_timestamp() + CommandPolicy::kMaxAhead);
-    bool got = false;
     uint8_t buf[2048];
     int i = 0;
     for (; i < CommandPolicy::kMaxDatagramsPerPoll; ++i) {
@@ -61,10 +64,11 @@ bool CommandLink::poll(hal::TimeNs now, drivers::DriveCommand& out) {
             mavlink::decode_manual_control(f.payload, sizeof f.payload, mc);
             const double x = std::clamp(mc.x / 1000.0, -1.0, 1.0);
             const double r = std::clamp(mc.r / 1000.0, -1.0, 1.0);
-            out.v = x * max_speed_;
-            out.omega = -r * max_turn_rate_;
+            drivers::DriveCommand cmd;
+            cmd.v = x * max_speed_;
+            cmd.omega = -r * max_turn_rate_;
             ++accepted_;
-            got = true;
+            accepted_commands_.push(cmd);  // full (64 unread): dropped, counted by the ring
         });
         if (parser_.stats().checked == checked) {
             ++junk_;
@@ -73,7 +77,7 @@ bool CommandLink::poll(hal::TimeNs now, drivers::DriveCommand& out) {
     }
     update_rate(now, static_cast<uint64_t>(i), i == CommandPolicy::kMaxDatagramsPerPoll);
     publish();
-    return got;
+    return i;
 }
 
 void CommandLink::update_rate(hal::TimeNs now, uint64_t datagrams, bool capped) {

@@ -13,6 +13,7 @@
 
 #include "drivers/differential_drive.h"
 #include "firmware/mavlink.h"
+#include "firmware/ring.h"
 #include "hal/clock.h"
 #include "hal/datagram.h"
 
@@ -70,10 +71,20 @@ class CommandLink {
     // for the timestamp window.
     CommandLink(hal::Datagram& link, const mavlink::SigningKey* key, uint8_t sysid,
                 double max_speed_mps, double max_turn_rate_rps, const hal::Clock& utc);
-    // Reads every waiting datagram (up to the policy's cap). now: the loop's
-    // monotonic time (for the rate). Returns true with `out` set to the
-    // newest accepted command when at least one arrived.
-    bool poll(hal::TimeNs now, drivers::DriveCommand& out);
+    // Reads every waiting datagram (up to the policy's cap) and queues the
+    // accepted commands. now: monotonic time (for the rate). Returns the
+    // number of datagrams read. One thread: the receiver (Robot's "cmdrx"
+    // event loop, which reads as datagrams arrive, so a flood cannot fill
+    // the socket's queue between link ticks and push commands out of it).
+    int receive(hal::TimeNs now);
+    // The newest command queued by receive() since the last take(): true
+    // with `out` set. One thread: the link loop. No allocation, no waiting.
+    bool take(drivers::DriveCommand& out);
+    // Both, on one thread: receive(now), then take(out).
+    bool poll(hal::TimeNs now, drivers::DriveCommand& out) {
+        receive(now);
+        return take(out);
+    }
     // See mavlink::Parser::set_min_timestamp.
     void set_min_timestamp(uint64_t ts) { parser_.set_min_timestamp(ts); }
     CommandStats stats() const;  // any thread
@@ -92,6 +103,7 @@ class CommandLink {
     double max_speed_, max_turn_rate_;
     const hal::Clock& utc_;
     mavlink::Parser parser_;
+    SpscRing<drivers::DriveCommand, 64> accepted_commands_;  // receive() -> take()
     uint64_t datagrams_ = 0, empty_ = 0, junk_ = 0, junk_bytes_ = 0, accepted_ = 0,
              wrong_target_ = 0, ignored_ = 0, capped_ = 0;
     uint64_t disabled_ = 0;  // frames seen while no key is configured

@@ -62,6 +62,14 @@ void Robot::add_loops(Scheduler& sched) {
     link.period = 20 * hal::kNsPerMs;  // 50 Hz: commands, drive ramps, telemetry
     link.fifo_priority = params_.link_priority;
     sched.add(link, link_task_);
+    if (commands_) {
+        LoopSpec rx;
+        rx.name = "cmdrx";
+        rx.kind = LoopKind::kEvent;
+        rx.period = 100 * hal::kNsPerMs;  // the station's 10 Hz; waits up to 5 periods
+        rx.fifo_priority = params_.link_priority;
+        sched.add(rx, receive_task_);
+    }
     for (auto& t : pwm_tasks_) {
         LoopSpec s;
         s.name = "softpwm";
@@ -87,7 +95,7 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         r.last_status_t_ = now;
     }
     drivers::DriveCommand cmd;
-    if (r.commands_ && r.commands_->poll(now, cmd) && r.dev_.drive) {
+    if (r.commands_ && r.commands_->take(cmd) && r.dev_.drive) {
         r.dev_.drive->command(cmd, now);
         r.last_station_command_ = now;
     }
@@ -125,6 +133,15 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
     }
     r.telemetry_.flush();
     return true;
+}
+
+bool Robot::ReceiveTask::run(hal::TimeNs wait) {
+    // On the inline scheduler (wait 0) this drains between the other loops'
+    // steps; on threads it sleeps in poll() until a datagram arrives.
+    int n = r_.commands_->receive(r_.clock_.now());
+    if (n == 0 && wait > 0 && r_.dev_.udp->wait(wait) > 0)
+        n = r_.commands_->receive(r_.clock_.now());
+    return n > 0;
 }
 
 bool Robot::SoftPwmTask::run(hal::TimeNs wait) {

@@ -92,6 +92,13 @@ class Robot {
         bool run(hal::TimeNs deadline) override;
         Robot& r_;
     };
+    // Drive commands in as they arrive (CommandLink::receive), on a thread
+    // of its own: waits on the socket, never on the link loop.
+    struct ReceiveTask final : LoopTask {
+        explicit ReceiveTask(Robot& r) : r_(r) {}
+        bool run(hal::TimeNs wait) override;
+        Robot& r_;
+    };
     struct SoftPwmTask final : LoopTask {
         SoftPwmTask(drivers::SoftPwm& p, hal::Clock& c) : pwm(p), clock(c) {}
         bool run(hal::TimeNs wait) override;
@@ -111,6 +118,7 @@ class Robot {
     Telemetry telemetry_;
     std::optional<CommandLink> commands_;
     LinkTask link_task_{*this};
+    ReceiveTask receive_task_{*this};
     std::vector<std::unique_ptr<SoftPwmTask>> pwm_tasks_;
     const Scheduler* sched_ = nullptr;
     fusion::PoseSample latest_;  // the current estimate

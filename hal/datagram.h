@@ -29,6 +29,13 @@ class Datagram {
     // which UDP allows), -EAGAIN when none is waiting, or another negative
     // errno. A datagram longer than len is truncated and counted.
     virtual ssize_t receive(uint8_t* buf, size_t len, Endpoint* from) = 0;
+    // Waits up to `timeout` (ns) for a datagram to arrive: 1 when one is
+    // waiting, 0 on timeout, or a negative errno. For a receiving thread of
+    // its own; the default (fakes) does not wait.
+    virtual int wait(int64_t timeout) {
+        (void)timeout;
+        return 0;
+    }
 };
 
 }  // namespace suelo::hal

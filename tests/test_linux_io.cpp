@@ -2,8 +2,10 @@
 // each against an emulated kernel (FakeSys) or, for UDP, real loopback.
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -152,11 +154,15 @@ static void test_udp_loopback_round_trip(void**) {
     uint8_t buf[16];
     Endpoint from{};
     assert_int_equal(rx.receive(buf, sizeof buf, &from), -EAGAIN);  // nothing yet
+    assert_int_equal(rx.wait(0), 0);
+    // The receive queue is enlarged as far as net.core.rmem_max allows.
+    int rmem_max = 0;
+    std::ifstream("/proc/sys/net/core/rmem_max") >> rmem_max;
+    assert_int_equal(rx.receive_buffer(), 2 * std::min(UdpSocket::kReceiveBuffer, rmem_max));
     const uint8_t msg[] = "pose 1 2 3";
     assert_int_equal(tx.send(msg, sizeof msg), sizeof msg);
-    ssize_t n = -EAGAIN;
-    for (int i = 0; i < 1000 && n == -EAGAIN; ++i)
-        n = rx.receive(buf, sizeof buf, &from);
+    assert_int_equal(rx.wait(suelo::hal::kNsPerSec), 1);  // arrives at once on loopback
+    ssize_t n = rx.receive(buf, sizeof buf, &from);
     assert_int_equal(n, sizeof msg);
     assert_memory_equal(buf, msg, sizeof msg);
     assert_true(from == tx.local());

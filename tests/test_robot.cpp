@@ -210,7 +210,7 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     std::printf("# final status: %s\n", status.c_str());
     assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1 cmd_badsig=0 cmd_replayed=1"));
     assert_true(
-        test::contains(status, "cmd_empty=0 cmd_junk=0 cmd_junk_bytes=0 cmd_rx=0Hz flood=no"));
+        test::contains(status, "cmd_empty=0 cmd_junk=0 cmd_junk_bytes=0 cmd_rx=3Hz flood=no"));
     assert_true(test::contains(status, "deadman=1"));
     robot.stop_motors();
 }

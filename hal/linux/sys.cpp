@@ -61,6 +61,12 @@ class LinuxSys final : public Sys {
                      socklen_t* from_len) override {
         return neg_errno(::recvfrom(fd, buf, len, flags, from, from_len));
     }
+    int setsockopt(int fd, int level, int name, const void* value, socklen_t len) override {
+        return neg_errno(::setsockopt(fd, level, name, value, len));
+    }
+    int getsockopt(int fd, int level, int name, void* value, socklen_t* len) override {
+        return neg_errno(::getsockopt(fd, level, name, value, len));
+    }
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <sys/types.h>
 #include <termios.h>
 
+#include <cerrno>
 #include <cstddef>
 
 namespace suelo::hal {
@@ -37,6 +38,9 @@ class Sys {
                            const struct sockaddr* to, socklen_t to_len) = 0;
     virtual ssize_t recvfrom(int fd, void* buf, size_t len, int flags, struct sockaddr* from,
                              socklen_t* from_len) = 0;
+    // Socket options; emulated kernels without sockets need not have them.
+    virtual int setsockopt(int, int, int, const void*, socklen_t) { return -ENOPROTOOPT; }
+    virtual int getsockopt(int, int, int, void*, socklen_t*) { return -ENOPROTOOPT; }
 };
 
 // The real kernel.

@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 
 #include <cerrno>
@@ -49,6 +50,14 @@ int UdpSocket::open(const Endpoint& local, const Endpoint& peer) {
     } else {
         local_ = local;
     }
+    // A larger receive queue rides out a flood between two reads (the
+    // default 208 KiB holds about 300 small datagrams); the kernel caps the
+    // request at net.core.rmem_max, which is fine: best effort.
+    const int want = kReceiveBuffer;
+    sys_.setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want);
+    int got = 0;
+    socklen_t got_len = sizeof got;
+    if (sys_.getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &got, &got_len) == 0) receive_buffer_ = got;
     peer_ = peer;
     fd_ = fd;
     return 0;
@@ -82,6 +91,15 @@ ssize_t UdpSocket::receive(uint8_t* buf, size_t len, Endpoint* from) {
         return static_cast<ssize_t>(len);
     }
     return n;
+}
+
+int UdpSocket::wait(int64_t timeout) {
+    if (fd_ < 0) return -EBADF;
+    pollfd p{fd_, POLLIN, 0};
+    const int ms = timeout <= 0 ? 0 : static_cast<int>((timeout + 999999) / 1000000);
+    const int r = sys_.poll(&p, 1, ms);
+    if (r < 0) return r == -EINTR ? 0 : r;
+    return r > 0 ? 1 : 0;
 }
 
 }  // namespace suelo::hal
