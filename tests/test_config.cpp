@@ -182,6 +182,13 @@ static void test_a_nul_byte_is_refused(void**) {
     auto errors = load(text, cfg);
     assert_int_equal(errors.size(), 1);
     assert_string_equal(errors[0].str().c_str(), "t.conf:3: a NUL byte: not a text file");
+    // Within a line, what followed it used to vanish: "width = 64" read as 64.
+    errors = load(std::string("[camera]\nwidth = 64\0"
+                              "0\n",
+                              22),
+                  cfg);
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(), "t.conf:2: a NUL byte: not a text file");
 }
 
 static void test_what_the_programs_refuse_the_check_refuses(void**) {
