@@ -1,6 +1,7 @@
 #include "firmware/command_link.h"
 
 #include <algorithm>
+#include <cerrno>
 
 namespace suelo {
 
@@ -48,7 +49,10 @@ int CommandLink::receive(hal::TimeNs now) {
     int i = 0;
     for (; i < CommandPolicy::kMaxDatagramsPerPoll; ++i) {
         const ssize_t n = link_.receive(buf, sizeof buf, nullptr);
-        if (n < 0) break;  // -EAGAIN: nothing waiting (or a socket error)
+        if (n < 0) {  // -EAGAIN: nothing waiting
+            if (n != -EAGAIN) ++socket_errors_;
+            break;
+        }
         ++datagrams_;
         if (n == 0) {  // UDP allows empty datagrams; they carry nothing
             ++empty_;
@@ -108,6 +112,7 @@ void CommandLink::publish() {
     pub_.malformed.store(s.bad_crc + s.bad_length + s.bad_flags + s.unknown_message + s.truncated,
                          r);
     pub_.junk.store(junk_, r);
+    pub_.socket_errors.store(socket_errors_, r);
     pub_.junk_bytes.store(junk_bytes_, r);
     pub_.wrong_target.store(wrong_target_, r);
     pub_.ignored.store(ignored_, r);
@@ -129,6 +134,7 @@ CommandStats CommandLink::stats() const {
     s.future = pub_.future.load(r);
     s.malformed = pub_.malformed.load(r);
     s.junk = pub_.junk.load(r);
+    s.socket_errors = pub_.socket_errors.load(r);
     s.junk_bytes = pub_.junk_bytes.load(r);
     s.wrong_target = pub_.wrong_target.load(r);
     s.ignored = pub_.ignored.load(r);

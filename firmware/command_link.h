@@ -47,17 +47,18 @@ struct CommandStats {
     uint64_t accepted = 0;
     uint64_t unsigned_rejected = 0;
     uint64_t bad_signature = 0;
-    uint64_t replayed = 0;      // not newer than the last on its link, or too old at start
-    uint64_t future = 0;        // stamped more than kMaxAhead ahead of the robot's clock
-    uint64_t malformed = 0;     // bad CRC, length, flags, truncated
-    uint64_t junk = 0;          // non-empty datagrams without any frame that passed its CRC
-    uint64_t junk_bytes = 0;    // the bytes of those datagrams
-    uint64_t wrong_target = 0;  // MANUAL_CONTROL for another system
-    uint64_t ignored = 0;       // frames of other messages (not checked further)
-    uint64_t hashed = 0;        // signatures computed
-    uint64_t capped_polls = 0;  // polls that stopped at kMaxDatagramsPerPoll
-    uint64_t rate = 0;          // datagrams per second over the last second
-    bool flood = false;         // rate > kFloodRate, or the last poll was capped
+    uint64_t replayed = 0;       // not newer than the last on its link, or too old at start
+    uint64_t future = 0;         // stamped more than kMaxAhead ahead of the robot's clock
+    uint64_t malformed = 0;      // bad CRC, length, flags, truncated
+    uint64_t junk = 0;           // non-empty datagrams without any frame that passed its CRC
+    uint64_t junk_bytes = 0;     // the bytes of those datagrams
+    uint64_t socket_errors = 0;  // receive() failures other than -EAGAIN
+    uint64_t wrong_target = 0;   // MANUAL_CONTROL for another system
+    uint64_t ignored = 0;        // frames of other messages (not checked further)
+    uint64_t hashed = 0;         // signatures computed
+    uint64_t capped_polls = 0;   // polls that stopped at kMaxDatagramsPerPoll
+    uint64_t rate = 0;           // datagrams per second over the last second
+    bool flood = false;          // rate > kFloodRate, or the last poll was capped
     // Frames refused (junk datagrams hold no frame, so they are not in it).
     uint64_t rejected() const {
         return unsigned_rejected + bad_signature + replayed + future + malformed + wrong_target;
@@ -104,8 +105,8 @@ class CommandLink {
     const hal::Clock& utc_;
     mavlink::Parser parser_;
     SpscRing<drivers::DriveCommand, 64> accepted_commands_;  // receive() -> take()
-    uint64_t datagrams_ = 0, empty_ = 0, junk_ = 0, junk_bytes_ = 0, accepted_ = 0,
-             wrong_target_ = 0, ignored_ = 0, capped_ = 0;
+    uint64_t datagrams_ = 0, empty_ = 0, junk_ = 0, junk_bytes_ = 0, socket_errors_ = 0,
+             accepted_ = 0, wrong_target_ = 0, ignored_ = 0, capped_ = 0;
     uint64_t disabled_ = 0;  // frames seen while no key is configured
     hal::TimeNs window_start_ = INT64_MIN;
     uint64_t window_datagrams_ = 0, rate_ = 0;
@@ -113,7 +114,7 @@ class CommandLink {
     struct Published {
         std::atomic<uint64_t> datagrams{0}, empty{0}, accepted{0}, unsigned_rejected{0},
             bad_signature{0}, replayed{0}, future{0}, malformed{0}, junk{0}, junk_bytes{0},
-            wrong_target{0}, ignored{0}, hashed{0}, capped{0}, rate{0};
+            socket_errors{0}, wrong_target{0}, ignored{0}, hashed{0}, capped{0}, rate{0};
         std::atomic<bool> flood{false};
     } pub_;
 };

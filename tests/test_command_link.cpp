@@ -284,6 +284,22 @@ static void test_stale_timestamp_at_start_is_refused(void**) {
     assert_float_equal(c.v, 0.08, 1e-12);
 }
 
+// A failing socket ends the pass and is counted, never taken for "empty".
+static void test_socket_errors_are_counted(void**) {
+    struct Broken final : hal::Datagram {
+        ssize_t send(const uint8_t*, size_t len) override { return static_cast<ssize_t>(len); }
+        ssize_t receive(uint8_t*, size_t, hal::Endpoint*) override { return -EIO; }
+    } broken;
+    hal::FakeClock utc(k2015);
+    const SigningKey key = key_of(1);
+    CommandLink link(broken, &key, 1, 0.2, 2.0, utc);
+    drivers::DriveCommand c;
+    assert_false(link.poll(0, c));
+    assert_false(link.poll(20 * hal::kNsPerMs, c));
+    assert_int_equal(link.stats().socket_errors, 2);
+    assert_int_equal(link.stats().datagrams, 0);
+}
+
 static void test_without_a_key_nothing_is_accepted(void**) {
     LinkRig rig(nullptr);
     const SigningKey zero{};
@@ -455,6 +471,7 @@ int main() {
         cmocka_unit_test(test_flood_beyond_the_cap_is_bounded),
         cmocka_unit_test(test_future_timestamp_does_not_lock_the_link),
         cmocka_unit_test(test_stale_timestamp_at_start_is_refused),
+        cmocka_unit_test(test_socket_errors_are_counted),
         cmocka_unit_test(test_without_a_key_nothing_is_accepted),
         cmocka_unit_test(test_randomized_stream),
         cmocka_unit_test(test_signing_key_file),
