@@ -49,7 +49,7 @@ Robot::Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall,
       telemetry_(params.telemetry, dev.udp, dev.serial) {
     if (dev_.udp)
         commands_.emplace(*dev_.udp, dev_.key, params.telemetry.sysid, params.max_speed_mps,
-                          params.max_turn_rate_rps);
+                          params.max_turn_rate_rps, dev_.utc ? *dev_.utc : realtime_);
     for (drivers::SoftPwm* p : dev_.soft_pwms)
         pwm_tasks_.push_back(std::make_unique<SoftPwmTask>(*p, clock));
 }
@@ -62,6 +62,14 @@ void Robot::add_loops(Scheduler& sched) {
     link.period = 20 * hal::kNsPerMs;  // 50 Hz: commands, drive ramps, telemetry
     link.fifo_priority = params_.link_priority;
     sched.add(link, link_task_);
+    if (commands_) {
+        LoopSpec rx;
+        rx.name = "cmdrx";
+        rx.kind = LoopKind::kEvent;
+        rx.period = 100 * hal::kNsPerMs;  // the station's 10 Hz; waits up to 5 periods
+        rx.fifo_priority = params_.link_priority;
+        sched.add(rx, receive_task_);
+    }
     for (auto& t : pwm_tasks_) {
         LoopSpec s;
         s.name = "softpwm";
@@ -87,7 +95,7 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         r.last_status_t_ = now;
     }
     drivers::DriveCommand cmd;
-    if (r.commands_ && r.commands_->poll(cmd) && r.dev_.drive) {
+    if (r.commands_ && r.commands_->take(cmd) && r.dev_.drive) {
         r.dev_.drive->command(cmd, now);
         r.last_station_command_ = now;
     }
@@ -108,8 +116,11 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
     if (r.have_latest_ && !r.latest_sent_ && now >= r.next_pose_) {
         r.telemetry_.pose(r.latest_);
         r.latest_sent_ = true;
-        r.next_pose_ = now + hal::kNsPerSec / std::max(1, r.params_.telemetry_rate_hz) -
-                       hal::kNsPerMs;  // a little slack so 20 Hz does not beat with 50 Hz
+        // Absolute deadlines: on 20 ms ticks, 20 Hz goes out at 0, 60, 100,
+        // 160, 200 ms..., 20 a second ("now + period" made it 60 ms: 16.7 Hz).
+        const hal::TimeNs period = hal::kNsPerSec / std::max(1, r.params_.telemetry_rate_hz);
+        r.next_pose_ += period;
+        if (r.next_pose_ <= now) r.next_pose_ = now + period;  // after a gap: no burst
     }
     if (now >= r.next_status_) {
         r.next_status_ += hal::kNsPerSec;
@@ -122,6 +133,15 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
     }
     r.telemetry_.flush();
     return true;
+}
+
+bool Robot::ReceiveTask::run(hal::TimeNs wait) {
+    // On the inline scheduler (wait 0) this drains between the other loops'
+    // steps; on threads it sleeps in poll() until a datagram arrives.
+    int n = r_.commands_->receive(r_.clock_.now());
+    if (n == 0 && wait > 0 && r_.dev_.udp->wait(wait) > 0)
+        n = r_.commands_->receive(r_.clock_.now());
+    return n > 0;
 }
 
 bool Robot::SoftPwmTask::run(hal::TimeNs wait) {
@@ -182,9 +202,11 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
     }
     if (dev_.v4l2) {
         const hal::V4l2Stats v = dev_.v4l2->stats();
-        a(" cam_drops=%llu cam_bad=%llu cam_io=%llu", static_cast<unsigned long long>(v.dropped),
+        a(" cam_drops=%llu cam_bad=%llu cam_io=%llu cam_restamped=%llu",
+          static_cast<unsigned long long>(v.dropped),
           static_cast<unsigned long long>(v.error_buffers),
-          static_cast<unsigned long long>(v.io_errors));
+          static_cast<unsigned long long>(v.io_errors),
+          static_cast<unsigned long long>(v.restamped));
     }
     a(" imu_samples=%llu imu_dropped=%llu mag_used=%llu mag_disturbed=%llu",
       static_cast<unsigned long long>(p.imu_samples),
@@ -199,13 +221,16 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
     }
     if (commands_) {
         const CommandStats c = commands_->stats();
+        using ull = unsigned long long;
         a(" cmd=%s cmd_ok=%llu cmd_unsigned=%llu cmd_badsig=%llu cmd_replayed=%llu "
-          "cmd_malformed=%llu",
-          commands_->enabled() ? "signed" : "disabled", static_cast<unsigned long long>(c.accepted),
-          static_cast<unsigned long long>(c.unsigned_rejected),
-          static_cast<unsigned long long>(c.bad_signature),
-          static_cast<unsigned long long>(c.replayed),
-          static_cast<unsigned long long>(c.malformed + c.wrong_target));
+          "cmd_future=%llu cmd_malformed=%llu",
+          commands_->enabled() ? "signed" : "disabled", static_cast<ull>(c.accepted),
+          static_cast<ull>(c.unsigned_rejected), static_cast<ull>(c.bad_signature),
+          static_cast<ull>(c.replayed), static_cast<ull>(c.future),
+          static_cast<ull>(c.malformed + c.wrong_target));
+        a(" cmd_empty=%llu cmd_junk=%llu cmd_junk_bytes=%llu cmd_rx=%lluHz flood=%s",
+          static_cast<ull>(c.empty), static_cast<ull>(c.junk), static_cast<ull>(c.junk_bytes),
+          static_cast<ull>(c.rate), c.flood ? "yes" : "no");
     }
     if (dev_.drive) {
         const drivers::DriveStatus s = dev_.drive->status();

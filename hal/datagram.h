@@ -25,9 +25,17 @@ class Datagram {
     // Sends one datagram to the configured peer. Returns bytes sent or a
     // negative errno (-EAGAIN when the socket buffer is full).
     virtual ssize_t send(const uint8_t* buf, size_t len) = 0;
-    // Receives one waiting datagram: its length, 0 when none is waiting, or a
-    // negative errno. A datagram longer than len is truncated and counted.
+    // Receives one waiting datagram: its length (0 for an empty datagram,
+    // which UDP allows), -EAGAIN when none is waiting, or another negative
+    // errno. A datagram longer than len is truncated and counted.
     virtual ssize_t receive(uint8_t* buf, size_t len, Endpoint* from) = 0;
+    // Waits up to `timeout` (ns) for a datagram to arrive: 1 when one is
+    // waiting, 0 on timeout, or a negative errno. For a receiving thread of
+    // its own; the default (fakes) does not wait.
+    virtual int wait(int64_t timeout) {
+        (void)timeout;
+        return 0;
+    }
 };
 
 }  // namespace suelo::hal

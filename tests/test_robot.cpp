@@ -14,6 +14,7 @@
 #include "firmware/pipeline_config.h"
 #include "firmware/robot.h"
 #include "firmware/telemetry.h"
+#include "hal/fake/fake_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
 #include "hal/linux/clock_linux.h"
@@ -37,7 +38,7 @@ class Tap final : public hal::Datagram {
         return muted ? static_cast<ssize_t>(len) : d_.send(buf, len);
     }
     ssize_t receive(uint8_t* buf, size_t len, hal::Endpoint* from) override {
-        return muted ? 0 : d_.receive(buf, len, from);
+        return muted ? -EAGAIN : d_.receive(buf, len, from);
     }
     bool muted = false;
 
@@ -52,7 +53,8 @@ struct Station {
         uint8_t buf[2048];
         for (;;) {
             const ssize_t n = link.receive(buf, sizeof buf, nullptr);
-            if (n <= 0) break;
+            if (n < 0) break;
+            if (n == 0) continue;
             if (buf[0] == mavlink::kStx) {
                 mavlink::Frame f;
                 for (ssize_t i = 0; i < n; ++i) {
@@ -146,6 +148,10 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     dev.udp = &tap;
     dev.drive = &drive;
     dev.key = &key;
+    // The robot's UTC clock: 2026-06-15 (signing timestamps are relative to it).
+    hal::FakeClock utc(1781481600LL * hal::kNsPerSec);
+    const uint64_t now_ts = mavlink::signing_timestamp(1781481600ull * 1000000ull);
+    dev.utc = &utc;
     Robot robot(params, clock, wall, dev);
     Scheduler sched(clock);
     robot.add_loops(sched);
@@ -176,7 +182,12 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     assert_true(left.duty() == 0.0);
     // A signed one drives both wheels forward at full command (0.15 m/s of
     // 0.30 m/s wheels: 50 % duty).
-    station.command(1000, 1000, &key);
+    // Stamped in 2015: more than a minute older than the robot's clock (the
+    // one policy, suelo run's and suelo sim's).
+    station.command(1000, 1, &key);
+    sched.run_until(clock.now() + 40 * hal::kNsPerMs);
+    assert_true(left.duty() == 0.0);
+    station.command(1000, now_ts, &key);
     sched.run_until(clock.now() + 100 * hal::kNsPerMs);
     assert_float_equal(left.duty(), 0.5, 1e-9);
     assert_float_equal(right.duty(), 0.5, 1e-9);
@@ -196,9 +207,99 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     assert_int_equal(test::allocations() - before, 0);
     assert_true(test::allocation_counter_works());
     const std::string status = robot.status_line();
-    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1"));
+    std::printf("# final status: %s\n", status.c_str());
+    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1 cmd_badsig=0 cmd_replayed=1"));
+    assert_true(
+        test::contains(status, "cmd_empty=0 cmd_junk=0 cmd_junk_bytes=0 cmd_rx=3Hz flood=no"));
     assert_true(test::contains(status, "deadman=1"));
     robot.stop_motors();
+}
+
+namespace {
+
+// A camera on the test's clock: small noise frames at `fps`.
+class TickCamera final : public hal::Camera {
+  public:
+    TickCamera(hal::Clock& clock, int fps) : clock_(clock), period_(hal::kNsPerSec / fps) {
+        uint32_t x = 12345;
+        for (auto& p : pixels_) {
+            x = x * 1103515245u + 12345u;
+            p = static_cast<uint8_t>(x >> 24);
+        }
+    }
+    int start() override { return 0; }
+    int stop() override { return 0; }
+    int dequeue(hal::Frame& out, hal::TimeNs timeout) override {
+        if (next_ > clock_.now()) {
+            if (timeout <= 0) return -EAGAIN;
+            clock_.sleep_until(std::min(next_, clock_.now() + timeout));
+            if (next_ > clock_.now()) return -EAGAIN;
+        }
+        out.data = pixels_;
+        out.bytes = sizeof pixels_;
+        out.width = kW;
+        out.height = kH;
+        out.stride = kW;
+        out.format = hal::PixelFormat::kGrey8;
+        out.timestamp = next_;
+        out.sequence = seq_++;
+        out.buffer_index = 0;
+        next_ += period_;
+        return 0;
+    }
+    int requeue(const hal::Frame&) override { return 0; }
+    static constexpr int kW = 64, kH = 48;
+
+  private:
+    hal::Clock& clock_;
+    hal::TimeNs period_, next_ = 0;
+    uint32_t seq_ = 0;
+    uint8_t pixels_[kW * kH];
+};
+
+}  // namespace
+
+// Issue 13.12: the pose stream ran at 16.7 Hz for 20 configured (the next
+// pose was due "now + 49 ms", i.e. every third 20 ms tick). Measured on the
+// fake clock over 10 s: poses at telemetry_rate_hz, heartbeat and status at 1 Hz.
+static void test_stream_rates_hold_to_the_configuration(void**) {
+    for (const int rate : {20, 15, 50}) {
+        RobotParams params;
+        params.pipeline.width = TickCamera::kW;
+        params.pipeline.height = TickCamera::kH;
+        params.pipeline.use_imu = false;
+        params.telemetry.udp_format = StreamFormat::kBoth;
+        params.telemetry_rate_hz = rate;
+        hal::FakeClock clock(0);
+        TickCamera camera(clock, 90);
+        hal::LoopbackLink net(4096);
+        RobotDevices dev;
+        dev.camera = &camera;
+        dev.udp = &net.a();
+        Robot robot(params, clock, clock, dev);
+        Scheduler sched(clock);
+        robot.add_loops(sched);
+        Station station(net.b());
+        // Counted from 1 s to 11 s, draining what arrived every 100 ms.
+        sched.run_until(hal::kNsPerSec);
+        station.drain();
+        const int poses0 = station.pose_lines, beats0 = station.heartbeats;
+        const std::string status0 = station.last_status_line;
+        int statuses = 0;
+        for (int i = 0; i < 100; ++i) {
+            sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+            const std::string before = station.last_status_line;
+            station.drain();
+            statuses += station.last_status_line != before;
+        }
+        const double pose_hz = (station.pose_lines - poses0) / 10.0;
+        std::printf("# %d Hz configured: poses %.1f Hz, heartbeats %d, statuses %d in 10 s\n", rate,
+                    pose_hz, station.heartbeats - beats0, statuses);
+        assert_float_equal(pose_hz, rate, 0.5);
+        assert_int_equal(station.odometry, station.pose_lines);
+        assert_int_equal(station.heartbeats - beats0, 10);
+        assert_int_equal(statuses, 10);
+    }
 }
 
 static void test_pose_line_format(void**) {
@@ -314,6 +415,7 @@ static void test_scheduler_keys_reach_the_loops(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_robot_streams_poses_and_obeys_signed_commands),
+        cmocka_unit_test(test_stream_rates_hold_to_the_configuration),
         cmocka_unit_test(test_pose_line_format),
         cmocka_unit_test(test_serial_telemetry_never_splits_a_message),
         cmocka_unit_test(test_scheduler_keys_reach_the_loops),
