@@ -9,9 +9,13 @@
 
 namespace suelo {
 
-void write_tum_line(FILE* f, const fusion::PoseSample& p) {
+bool write_tum_line(FILE* f, const fusion::PoseSample& p) {
+    const double v[7] = {p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw};
+    for (double x : v)
+        if (!std::isfinite(x)) return false;  // a NaN in a TUM file breaks every reader
     std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * static_cast<double>(p.t),
                  p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+    return true;
 }
 
 const char* calibration_state_name(CalibrationState s) {

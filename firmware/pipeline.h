@@ -70,8 +70,9 @@ class PoseSink {
 };
 
 // One TUM line "t x y z qx qy qz qw" (s, m; 9 decimals), as every suelo
-// trajectory file has it.
-void write_tum_line(FILE* f, const fusion::PoseSample& p);
+// trajectory file has it. A pose with a non-finite value is not written
+// (returns false: the caller counts it).
+bool write_tum_line(FILE* f, const fusion::PoseSample& p);
 
 enum class CalibrationState : uint8_t {
     kNoImu,       // vision only

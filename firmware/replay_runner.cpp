@@ -3,6 +3,7 @@
 #include "firmware/pipeline_config.h"
 
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 
 #include "firmware/pipeline.h"
@@ -18,16 +19,37 @@ class TumWriter final : public PoseSink {
   public:
     TumWriter(FILE* f, std::vector<XY>* keep) : f_(f), keep_(keep) {}
     void write(const fusion::PoseSample& p) override {
+        if (!write_tum_line(f_, p)) {
+            ++nonfinite;
+            return;
+        }
         if (keep_) keep_->push_back(XY{p.x, p.y});
-        write_tum_line(f_, p);
         ++written;
     }
     uint64_t written = 0;
+    uint64_t nonfinite = 0;  // poses with a NaN or inf, not written
 
   private:
     FILE* f_;
     std::vector<XY>* keep_;
 };
+
+// A gap in the recording longer than this (no frame and no IMU sample) is
+// crossed in one step instead of stepping the loops through it.
+constexpr hal::TimeNs kMaxGapNs = 10 * hal::kNsPerSec;
+
+// Moves the replay clock to just before the next frame or IMU sample when
+// that is more than kMaxGapNs away: the loops then skip the deadlines in
+// between (counted as missed, phase kept), so a recording with an hour's
+// (or a century's) pause takes no longer than one without.
+void cross_gap(hal::ReplayClock& clock, const hal::EurocDataset& ds, size_t next_frame,
+               size_t next_imu) {
+    hal::TimeNs next = INT64_MAX;
+    if (next_frame < ds.frames.size()) next = ds.frames[next_frame].t;
+    if (next_imu < ds.imu.size() && ds.imu[next_imu].t < next) next = ds.imu[next_imu].t;
+    if (next != INT64_MAX && next - clock.now() > kMaxGapNs)
+        clock.sleep_until(next - hal::kNsPerSec);
+}
 
 }  // namespace
 
@@ -98,6 +120,8 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         sched.stop();
     } else {
         while (!pipeline.finished() && clock.now() <= end + hal::kNsPerSec) {
+            cross_gap(replay_clock, ds, camera.next_index(),
+                      params.use_imu ? imu.next_index() : ds.imu.size());
             sched.run_until(clock.now() + 100 * hal::kNsPerMs);
             progress();
         }
@@ -147,6 +171,10 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
     sum.vo_ms =
         st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+    sum.nonfinite_poses = writer.nonfinite;
+    if (writer.nonfinite > 0)
+        std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
+                     opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
     if (st.skipped > 0)
         std::fprintf(stderr, "suelo replay: last skipped frame: %s\n", pipeline.last_skip_reason());
     return 0;

@@ -25,6 +25,7 @@ struct ReplaySummary {
     uint64_t skipped = 0;
     uint64_t invalid_motion = 0;
     uint64_t bad_rows = 0;
+    uint64_t nonfinite_poses = 0;  // estimates with a NaN or inf, left out of the TUM file
     double wall_s = 0;
     double recording_s = 0;
     double fps = 0;             // thesis Eq. 6.2

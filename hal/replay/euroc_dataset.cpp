@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -78,6 +79,99 @@ bool parse_list(const std::string& v, std::vector<double>& out) {
     return true;
 }
 
+// Physical ranges of the camera file. Anything outside them is a typo or a
+// broken writer, and would give a wrong trajectory (or an absurd allocation)
+// without a word, so loading stops with the file, the key and the range.
+constexpr int kMinSide = 64, kMaxSide = 4096;
+constexpr double kMinHeightM = 0.005, kMaxHeightM = 1.0;
+constexpr double kMinFocalPerWidth = 0.05, kMaxFocalPerWidth = 50.0;
+constexpr double kMaxRadial = 10.0, kMaxTangential = 1.0;
+constexpr double kMaxRateHz = 10000.0;
+constexpr double kMaxMountOffsetM = 1.0, kRotationTolerance = 1e-3;
+// Timestamps: non-negative and far from overflow when the replay adds
+// periods and offsets to them (2^62 ns is 146 years).
+constexpr TimeNs kMaxTimestampNs = TimeNs{1} << 62;
+// Samples beyond any MEMS IMU's range (L3GD20H: 35 rad/s, LSM303DLHC: 16 g,
+// 8.1 gauss): a corrupt row, not motion.
+constexpr double kMaxGyroRadS = 100.0, kMaxAccelMs2 = 1000.0, kMaxFieldGauss = 100.0;
+
+double norm3(const double* v) {
+    return std::hypot(v[0], v[1], v[2]);  // no overflow for 1e300
+}
+
+std::string num(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    return b;
+}
+
+bool in_range(double v, double lo, double hi) {
+    return v >= lo && v <= hi;
+}
+
+// T_BS: the upper-left 3x3 a rotation (orthonormal, det +1, within
+// kRotationTolerance), the translation bounded, the last row 0 0 0 1.
+const char* check_mount(const std::vector<double>& m) {
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+            double dot = 0;
+            for (int k = 0; k < 3; ++k)
+                dot += m[k * 4 + r] * m[k * 4 + c];
+            if (std::fabs(dot - (r == c ? 1.0 : 0.0)) > kRotationTolerance)
+                return "rotation is not orthonormal (R^T R differs from I by more than 1e-3)";
+        }
+    const double det = m[0] * (m[5] * m[10] - m[6] * m[9]) - m[1] * (m[4] * m[10] - m[6] * m[8]) +
+                       m[2] * (m[4] * m[9] - m[5] * m[8]);
+    if (det < 0) return "rotation is a reflection (determinant -1)";
+    for (int r = 0; r < 3; ++r)
+        if (std::fabs(m[r * 4 + 3]) > kMaxMountOffsetM)
+            return "translation out of range (each component within +-1 m)";
+    if (std::fabs(m[12]) > 1e-6 || std::fabs(m[13]) > 1e-6 || std::fabs(m[14]) > 1e-6 ||
+        std::fabs(m[15] - 1.0) > 1e-6)
+        return "last row is not [0, 0, 0, 1]";
+    return nullptr;
+}
+
+bool check_camera(const std::string& path, const std::vector<double>& intr,
+                  const std::vector<double>& dist, double height, const std::vector<double>& res,
+                  double rate, const std::vector<double>& tbs, std::string& error) {
+    auto fail = [&](const char* key, const std::string& why) {
+        error = path + ": " + key + ": " + why;
+        return false;
+    };
+    for (double side : res)
+        if (!in_range(side, kMinSide, kMaxSide) || side != std::floor(side))
+            return fail("resolution",
+                        "[" + num(res[0]) + ", " + num(res[1]) + "] out of range (whole numbers, " +
+                            std::to_string(kMinSide) + ".." + std::to_string(kMaxSide) + " each)");
+    const double w = res[0], h = res[1];
+    if (!in_range(height, kMinHeightM, kMaxHeightM))
+        return fail("height_above_floor_m", num(height) + " m out of range (0.005..1 m)");
+    if (!(rate > 0 && rate <= kMaxRateHz))
+        return fail("rate_hz", num(rate) + " out of range (0 < rate_hz <= 10000)");
+    const double f_lo = kMinFocalPerWidth * w, f_hi = kMaxFocalPerWidth * w;
+    for (int i = 0; i < 2; ++i)
+        if (!in_range(intr[i], f_lo, f_hi))
+            return fail("intrinsics", std::string(i == 0 ? "fx " : "fy ") + num(intr[i]) +
+                                          " px out of range (" + num(f_lo) + ".." + num(f_hi) +
+                                          ": 0.05..50 x the width)");
+    if (!in_range(intr[2], 0, w) || !in_range(intr[3], 0, h))
+        return fail("intrinsics", "principal point (" + num(intr[2]) + ", " + num(intr[3]) +
+                                      ") outside the " + num(w) + " x " + num(h) + " image");
+    for (int i = 0; i < 4; ++i) {
+        const double lim = i < 2 ? kMaxRadial : kMaxTangential;
+        if (std::fabs(dist[i]) > lim)
+            return fail("distortion_coefficients",
+                        std::string(i == 0   ? "k1 "
+                                    : i == 1 ? "k2 "
+                                    : i == 2 ? "p1 "
+                                             : "p2 ") +
+                            num(dist[i]) + " out of range (|k1|, |k2| <= 10, |p1|, |p2| <= 1)");
+    }
+    if (const char* why = check_mount(tbs)) return fail("T_BS", why);
+    return true;
+}
+
 bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& error) {
     std::ifstream in(path);
     if (!in) {
@@ -117,10 +211,7 @@ bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& er
                 kv.at("distortion_model") + "'";
         return false;
     }
-    if (height[0] <= 0 || intr[0] <= 0 || intr[1] <= 0 || res[0] < 64 || res[1] < 64) {
-        error = path + ": intrinsics, resolution or height_above_floor_m out of range";
-        return false;
-    }
+    if (!check_camera(path, intr, dist, height[0], res, rate[0], tbs, error)) return false;
     vo::CameraGeometry& c = ds.camera;
     c.fx = intr[0];
     c.fy = intr[1];
@@ -143,10 +234,21 @@ bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& er
 }
 
 // Reads a numeric CSV: the first field a timestamp in ns, then `n` numbers
-// (or, with n < 0, one file name). Calls add(t, fields) for each good row.
+// (or, with n < 0, one file name). Calls add(t, fields, name) for each good
+// row; add returns "", or why the values are absurd (the row is then
+// skipped and reported). Fields from `nan_from` on may also be "nan" (a
+// sensor that was not delivering: suelo record writes the accelerometer so).
+// "" or why an IMU row (gyro, accelerometer; the latter may be NaN) cannot
+// be a measurement.
+std::string imu_row_absurd(const double* v) {
+    if (norm3(v) > kMaxGyroRadS)
+        return "gyro |w| = " + num(norm3(v)) + " rad/s out of range (<= 100 rad/s)";
+    if (!std::isnan(v[3]) && norm3(v + 3) > kMaxAccelMs2)
+        return "accelerometer |a| = " + num(norm3(v + 3)) + " m/s^2 out of range (<= 1000 m/s^2)";
+    return "";
+}
+
 template <typename Add>
-// Fields from `nan_from` on may also be "nan" (a sensor that was not
-// delivering: suelo record writes the accelerometer so).
 bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& error, Add add,
               int nan_from = 1 << 30) {
     std::ifstream in(path);
@@ -175,6 +277,10 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
             skip("timestamp is not an integer: '" + trim(f[0]) + "'");
             continue;
         }
+        if (t < 0 || t >= kMaxTimestampNs) {
+            skip("timestamp " + std::to_string(t) + " out of range (0 <= t < 2^62 ns)");
+            continue;
+        }
         if (t <= last) {
             skip("timestamp " + std::to_string(t) + " does not increase (previous " +
                  std::to_string(last) + ")");
@@ -199,10 +305,34 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
             skip("empty file name");
             continue;
         }
+        if (const std::string why = add(t, v, trim(f[1])); !why.empty()) {
+            skip(why);
+            continue;
+        }
         last = t;
-        add(t, v, trim(f[1]));
     }
     return true;
+}
+
+// Camera and IMU on different clocks (one from boot, one from the epoch,
+// say) would have the replay step its 100 Hz loops across the difference;
+// refuse, naming both ranges.
+bool ranges_overlap(const std::string& base, const EurocDataset& ds, std::string& error) {
+    if (ds.imu.empty()) return true;
+    const TimeNs f0 = ds.frames.front().t, f1 = ds.frames.back().t;
+    const TimeNs i0 = ds.imu.front().t, i1 = ds.imu.back().t;
+    if (i1 >= f0 && i0 <= f1) return true;
+    auto s = [](TimeNs t) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3f", 1e-9 * static_cast<double>(t));
+        return std::string(b);
+    };
+    error = base + "/cam0/data.csv and " + base +
+            "/imu0/data.csv: the time ranges do not overlap (camera " + s(f0) + ".." + s(f1) +
+            " s, IMU " + s(i0) + ".." + s(i1) + " s, " +
+            num(1e-9 * (static_cast<double>(f0) - static_cast<double>(i0))) +
+            " s apart): are they on different clocks?";
+    return false;
 }
 
 }  // namespace
@@ -216,6 +346,7 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
     if (!read_csv(base + "/cam0/data.csv", -1, ds, error,
                   [&](TimeNs t, const double*, const std::string& name) {
                       ds.frames.push_back(DatasetFrame{t, data_dir + name});
+                      return std::string();
                   }))
         return false;
     if (ds.frames.size() < 2) {
@@ -226,6 +357,7 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
     if (!read_csv(
             base + "/imu0/data.csv", 6, ds, error,
             [&](TimeNs t, const double* v, const std::string&) {
+                if (const std::string why = imu_row_absurd(v); !why.empty()) return why;
                 ImuSample s;
                 s.t = t;
                 for (int i = 0; i < 3; ++i) {
@@ -237,22 +369,27 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
                     for (double& a : s.accel)
                         a = 0.0;
                 ds.imu.push_back(s);
+                return std::string();
             },
             3)) {
         // An IMU is optional for vision-only replays; say so, do not fail.
         ds.problems.push_back(error + " (no IMU: vision only)");
         error.clear();
     }
+    if (!ranges_overlap(base, ds, error)) return false;
     std::string mag_error;
     std::ifstream probe(base + "/mag0/data.csv");
     if (probe) {
         read_csv(base + "/mag0/data.csv", 3, ds, mag_error,
                  [&](TimeNs t, const double* v, const std::string&) {
+                     if (norm3(v) > kMaxFieldGauss)
+                         return "field " + num(norm3(v)) + " gauss out of range (|m| <= 100)";
                      MagSample m;
                      m.t = t;
                      for (int i = 0; i < 3; ++i)
                          m.field[i] = v[i];
                      ds.mag.push_back(m);
+                     return std::string();
                  });
     }
     const std::string gt_path = base + "/state_groundtruth_estimate0/data.csv";
@@ -269,6 +406,7 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
             g.yaw =
                 std::atan2(2 * (v[3] * v[6] + v[4] * v[5]), 1 - 2 * (v[5] * v[5] + v[6] * v[6]));
             ds.groundtruth.push_back(g);
+            return std::string();
         });
     }
     return true;

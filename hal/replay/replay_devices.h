@@ -45,6 +45,7 @@ class ReplayImu final : public ImuSource {
     int poll(ImuSample& out) override;
     int poll_mag(MagSample& out) override;
     bool done() const { return next_ >= ds_.imu.size(); }
+    size_t next_index() const { return next_; }
 
   private:
     const EurocDataset& ds_;

@@ -1,0 +1,303 @@
+// The dataset loader's and the replay's defences against absurd input:
+// camera yaml out of physical range, timestamps out of range or on two
+// clocks, IMU rows no sensor can deliver, pauses in a recording, and
+// non-finite poses. Each of these used to hang, abort or write a wrong
+// trajectory with exit 0.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "firmware/pipeline.h"
+#include "firmware/replay_runner.h"
+#include "hal/replay/euroc_dataset.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using test::contains;
+
+namespace {
+
+Config test_config() {
+    Config cfg;
+    cfg.imu.calibration_samples = 20;
+    cfg.scheduler.lock_memory = false;
+    return cfg;
+}
+
+int replay(const std::string& ds, const std::string& out, ReplaySummary& sum) {
+    ReplayOptions o;
+    o.dataset = ds;
+    o.trajectory = out;
+    o.quiet = true;
+    return run_replay(o, test_config(), sum);
+}
+
+// Rewrites a file line by line: edit(lineno, line) returns the new line.
+void edit_lines(const std::string& path, const std::function<std::string(int, std::string)>& edit) {
+    std::istringstream in(test::read_file(path));
+    std::string line, out;
+    int n = 0;
+    while (std::getline(in, line))
+        out += edit(++n, line) + "\n";
+    test::write_file(path, out);
+}
+
+// Replaces the yaml line that starts with `key` by "key value".
+std::string with_key(const std::string& yaml, const std::string& key, const std::string& value) {
+    const size_t at = yaml.find(key);
+    assert_true(at != std::string::npos);
+    const size_t eol = yaml.find('\n', at);
+    return yaml.substr(0, at) + key + " " + value + yaml.substr(eol);
+}
+
+// All poses of a TUM file; fails on a line that does not parse to finite
+// numbers.
+std::vector<std::vector<double>> read_tum_rows(const std::string& path) {
+    std::vector<std::vector<double>> rows;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        std::istringstream ss(line);
+        std::vector<double> r(8);
+        for (double& v : r)
+            ss >> v;
+        assert_true(static_cast<bool>(ss));
+        for (double v : r)
+            assert_true(std::isfinite(v));
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+long long frame_ns(const test::WrittenDataset& w, size_t k) {
+    return std::llround(w.t[k] * 1e9);
+}
+
+}  // namespace
+
+static void test_camera_yaml_out_of_range_names_file_key_and_range(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.2;
+    test::write_dataset(dir.path(), d);
+    const std::string yaml = dir.path() + "/mav0/cam0/sensor.yaml";
+    const std::string good = test::read_file(yaml);
+    struct Case {
+        const char* key;
+        const char* value;
+        const char* says;
+    } cases[] = {
+        {"resolution:", "[1e10, 480]",
+         "resolution: [1e+10, 480] out of range (whole numbers, 64..4096 each)"},
+        {"resolution:", "[65000, 65000]", "resolution: [65000, 65000] out of range"},
+        {"resolution:", "[320.5, 240]", "resolution: [320.5, 240] out of range"},
+        {"rate_hz:", "0", "rate_hz: 0 out of range (0 < rate_hz <= 10000)"},
+        {"rate_hz:", "-90", "rate_hz: -90 out of range"},
+        {"height_above_floor_m:", "1e300",
+         "height_above_floor_m: 1e+300 m out of range (0.005..1 m)"},
+        {"height_above_floor_m:", "100", "height_above_floor_m: 100 m out of range"},
+        {"height_above_floor_m:", "0.001", "height_above_floor_m: 0.001 m out of range"},
+        {"intrinsics:", "[1e300, 160, 159.5, 119.5]",
+         "intrinsics: fx 1e+300 px out of range (16..16000: 0.05..50 x the width)"},
+        {"intrinsics:", "[160, 2, 159.5, 119.5]", "intrinsics: fy 2 px out of range"},
+        {"intrinsics:", "[160, 160, 900, 119.5]",
+         "intrinsics: principal point (900, 119.5) outside the 320 x 240 image"},
+        {"distortion_coefficients:", "[1e10, 0, 0, 0]",
+         "distortion_coefficients: k1 1e+10 out of range (|k1|, |k2| <= 10, |p1|, |p2| <= 1)"},
+        {"distortion_coefficients:", "[0, 0, 0, -3]", "distortion_coefficients: p2 -3 out of"},
+        {"  data:", "[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]",
+         "T_BS: rotation is not orthonormal (R^T R differs from I by more than 1e-3)"},
+        {"  data:", "[0, -2, 0, 0, -2, 0, 0, 0, 0, 0, -2, 0, 0, 0, 0, 1]",
+         "T_BS: rotation is not orthonormal"},
+        {"  data:", "[0, -1.002, 0, 0, -1, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1]",
+         "T_BS: rotation is not orthonormal"},
+        {"  data:", "[0, 1, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]",
+         "T_BS: rotation is a reflection (determinant -1)"},
+        {"  data:", "[0, -1, 0, 5, -1, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1]",
+         "T_BS: translation out of range (each component within +-1 m)"},
+    };
+    hal::EurocDataset ds;
+    std::string error;
+    for (const Case& c : cases) {
+        test::write_file(yaml, with_key(good, c.key, c.value));
+        error.clear();
+        const bool loaded = hal::load_euroc(dir.path(), ds, error);
+        std::printf("# %s %s -> %s\n", c.key, c.value, error.c_str());
+        assert_false(loaded);
+        assert_true(contains(error, yaml + ": " + c.says));
+    }
+    // Within range (a tilted mount within the tolerance, a wide lens) loads.
+    std::string ok = with_key(good, "intrinsics:", "[20, 20, 160, 120]");
+    ok = with_key(ok, "  data:", "[0, -1.0004, 0, 0.2, -1, 0, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1]");
+    test::write_file(yaml, ok);
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    assert_int_equal(ds.width, 320);
+    assert_true(ds.camera.fx == 20.0);
+    assert_true(ds.camera.t_bc[0] == 0.2);
+}
+
+static void test_out_of_range_timestamps_are_reported_per_row(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.3;
+    const auto w = test::write_dataset(dir.path(), d);
+    const std::string cam = dir.path() + "/mav0/cam0/data.csv";
+    const std::string imu = dir.path() + "/mav0/imu0/data.csv";
+    // Line 1 is the header: a negative first frame, an overflowing last one.
+    edit_lines(cam, [&](int n, std::string line) -> std::string {
+        if (n == 2) return "-5," + std::to_string(frame_ns(w, 0)) + ".jpg";
+        if (n == 3) return "4611686018427387904,x.jpg";  // 2^62: every later row "goes back"
+        return line;
+    });
+    edit_lines(imu, [&](int n, std::string line) -> std::string {
+        return n == 2 ? "-10000000,0,0,0,0,0,9.8" : line;
+    });
+    hal::EurocDataset ds;
+    std::string error;
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    for (const auto& p : ds.problems)
+        std::printf("# %s\n", p.c_str());
+    assert_int_equal(ds.skipped_rows, 3);
+    assert_string_equal(ds.problems[0].c_str(),
+                        (cam + ":2: timestamp -5 out of range (0 <= t < 2^62 ns)").c_str());
+    assert_string_equal(
+        ds.problems[1].c_str(),
+        (cam + ":3: timestamp 4611686018427387904 out of range (0 <= t < 2^62 ns)").c_str());
+    assert_string_equal(ds.problems[2].c_str(),
+                        (imu + ":2: timestamp -10000000 out of range (0 <= t < 2^62 ns)").c_str());
+    assert_int_equal(ds.frames.size(), w.t.size() - 2);
+    assert_true(ds.frames.front().t == frame_ns(w, 2));
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.frames, w.t.size() - 2);
+    assert_int_equal(read_tum_rows(dir.file("out.tum")).size(), w.t.size() - 2);
+}
+
+static void test_absurd_imu_rows_are_skipped_and_poses_stay_finite(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.6;
+    const auto w = test::write_dataset(dir.path(), d);
+    const std::string imu = dir.path() + "/mav0/imu0/data.csv";
+    edit_lines(imu, [&](int n, std::string line) -> std::string {
+        const std::string t = line.substr(0, line.find(','));
+        if (n >= 40 && n < 44) return t + ",0,0,1e300,0,0,9.8";  // while driving
+        if (n == 45) return t + ",0,0,0.3,0,0,2000";             // 204 g
+        if (n == 46) return t + ",150,0,0,0,0,9.8";              // 150 rad/s
+        return line;
+    });
+    hal::EurocDataset ds;
+    std::string error;
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    assert_int_equal(ds.skipped_rows, 6);
+    assert_string_equal(ds.problems[0].c_str(),
+                        (imu + ":40: gyro |w| = 1e+300 rad/s out of range (<= 100 rad/s)").c_str());
+    assert_string_equal(
+        ds.problems[4].c_str(),
+        (imu + ":45: accelerometer |a| = 2000 m/s^2 out of range (<= 1000 m/s^2)").c_str());
+    assert_true(contains(ds.problems[5], ":46: gyro |w| = 150 rad/s out of range"));
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.nonfinite_poses, 0);
+    const auto rows = read_tum_rows(dir.file("out.tum"));
+    assert_int_equal(rows.size(), w.t.size());
+    // The few missing samples cost little: the end is where the drive ended.
+    const double dist = d.speed * (d.duration_s - d.rest_s);
+    assert_true(std::hypot(rows.back()[1] - w.truth.back().x, rows.back()[2] - w.truth.back().y) <
+                0.03 * dist);
+}
+
+static void test_camera_and_imu_on_different_clocks_are_refused(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.3;
+    test::write_dataset(dir.path(), d);
+    const std::string cam = dir.path() + "/mav0/cam0/data.csv";
+    edit_lines(cam, [&](int, std::string line) -> std::string {
+        if (line[0] == '#') return line;
+        const size_t comma = line.find(',');
+        return std::to_string(std::stoll(line.substr(0, comma)) + 1700000000000000000LL) +
+               line.substr(comma);
+    });
+    hal::EurocDataset ds;
+    std::string error;
+    alarm(20);  // the old replay stepped towards 1.7e18 ns for ever
+    assert_false(hal::load_euroc(dir.path(), ds, error));
+    std::printf("# %s\n", error.c_str());
+    const std::string base = dir.path() + "/mav0";
+    assert_string_equal(error.c_str(),
+                        (base + "/cam0/data.csv and " + base +
+                         "/imu0/data.csv: the time ranges do not overlap (camera "
+                         "1700000000.005..1700000000.294 s, IMU 0.000..0.320 s, 1.7e+09 s "
+                         "apart): are they on different clocks?")
+                            .c_str());
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 1);
+    alarm(0);
+}
+
+static void test_a_long_pause_in_the_recording_is_crossed_at_once(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.6;
+    const auto w = test::write_dataset(dir.path(), d);
+    // Both streams pause for 30 years after 0.45 s (the ranges overlap).
+    const long long pause = 1000000000000000000LL, after = 450000000LL;
+    for (const char* f : {"/mav0/cam0/data.csv", "/mav0/imu0/data.csv"})
+        edit_lines(dir.path() + f, [&](int, std::string line) -> std::string {
+            if (line[0] == '#') return line;
+            const size_t comma = line.find(',');
+            const long long t = std::stoll(line.substr(0, comma));
+            return std::to_string(t > after ? t + pause : t) + line.substr(comma);
+        });
+    alarm(20);  // stepping 100 Hz loops through the pause would take days
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    alarm(0);
+    assert_int_equal(sum.frames, w.t.size());
+    assert_true(sum.wall_s < 10.0);
+    const auto rows = read_tum_rows(dir.file("out.tum"));
+    assert_int_equal(rows.size(), w.t.size());
+    assert_true(rows.back()[0] > 1e9);  // the last pose is after the pause
+}
+
+static void test_non_finite_poses_are_not_written(void**) {
+    test::TempDir dir;
+    FILE* f = std::fopen(dir.file("p.tum").c_str(), "w");
+    assert_non_null(f);
+    fusion::PoseSample p;
+    p.t = 1500000000;
+    p.x = 0.25;
+    p.qw = 1.0;
+    assert_true(write_tum_line(f, p));
+    p.qz = NAN;
+    assert_false(write_tum_line(f, p));
+    p.qz = 0;
+    p.y = INFINITY;
+    assert_false(write_tum_line(f, p));
+    std::fclose(f);
+    assert_string_equal(test::read_file(dir.file("p.tum")).c_str(),
+                        "1.500000000 0.250000000 0.000000000 0.000000000 0.000000000 "
+                        "0.000000000 0.000000000 1.000000000\n");
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_camera_yaml_out_of_range_names_file_key_and_range),
+        cmocka_unit_test(test_out_of_range_timestamps_are_reported_per_row),
+        cmocka_unit_test(test_absurd_imu_rows_are_skipped_and_poses_stay_finite),
+        cmocka_unit_test(test_camera_and_imu_on_different_clocks_are_refused),
+        cmocka_unit_test(test_a_long_pause_in_the_recording_is_crossed_at_once),
+        cmocka_unit_test(test_non_finite_poses_are_not_written),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
