@@ -218,6 +218,10 @@ void Pipeline::process_frame(const hal::Frame& f) {
         skipped_.fetch_add(1, std::memory_order_relaxed);
         decode_failures_.fetch_add(1, std::memory_order_relaxed);
         std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
+        SkippedFrame sk;
+        sk.sequence = f.sequence;
+        std::snprintf(sk.why, sizeof sk.why, "%.*s", static_cast<int>(sizeof sk.why - 1), why);
+        skipped_ring_.push(sk);
         LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
         return;
     }

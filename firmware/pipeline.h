@@ -98,6 +98,15 @@ struct PipelineStats {
     CalibrationState calibration = CalibrationState::kCollecting;
 };
 
+// A frame the pipeline could not decode: its sequence number and why. The
+// pipeline keeps the latest in a small ring for whoever can name them (the
+// replay maps sequence numbers to files); on the robot nobody reads it and
+// a full ring drops, so the frame path never waits or allocates.
+struct SkippedFrame {
+    uint32_t sequence = 0;
+    char why[120] = "";
+};
+
 class Pipeline {
   public:
     Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall, hal::Camera& camera,
@@ -116,6 +125,9 @@ class Pipeline {
     }
     const drivers::MjpegDecoder& decoder() const { return decoder_; }
     const char* last_skip_reason() const { return skip_reason_; }
+    // One consumer: the undecodable frames since the last call, oldest first.
+    bool pop_skipped(SkippedFrame& out) { return skipped_ring_.pop(out); }
+    uint64_t skipped_not_itemized() const { return skipped_ring_.dropped(); }
 
   private:
     struct ImuTask : LoopTask {
@@ -186,6 +198,7 @@ class Pipeline {
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};
     char skip_reason_[256] = "";
+    SpscRing<SkippedFrame, 128> skipped_ring_;
 };
 
 }  // namespace suelo

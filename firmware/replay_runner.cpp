@@ -2,6 +2,7 @@
 
 #include "firmware/pipeline_config.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
@@ -50,6 +51,43 @@ void cross_gap(hal::ReplayClock& clock, const hal::EurocDataset& ds, size_t next
     if (next != INT64_MAX && next - clock.now() > kMaxGapNs)
         clock.sleep_until(next - hal::kNsPerSec);
 }
+
+// Which file each skipped frame was, and why: the pipeline's ring of
+// undecodable frames (by sequence number = dataset index) and the replay
+// camera's unreadable ones.
+class SkipLog {
+  public:
+    void drain(Pipeline& p) {
+        SkippedFrame sk;
+        while (p.pop_skipped(sk))
+            skips_.push_back({sk.sequence, sk.why});
+    }
+    void finish(const hal::ReplayCamera& camera, const hal::EurocDataset& ds, Pipeline& p,
+                ReplaySummary& sum) {
+        drain(p);
+        for (size_t i = 0; i < ds.frames.size(); ++i)
+            if (const int fault = camera.fault(i))
+                skips_.push_back({i, hal::ReplayCamera::fault_name(fault)});
+        std::stable_sort(skips_.begin(), skips_.end(),
+                         [](const Skip& a, const Skip& b) { return a.index < b.index; });
+        for (const Skip& s : skips_) {
+            auto g = std::find_if(sum.skipped_files.begin(), sum.skipped_files.end(),
+                                  [&](const SkippedFiles& f) { return f.reason == s.why; });
+            if (g == sum.skipped_files.end())
+                g = sum.skipped_files.insert(g, SkippedFiles{s.why, {}});
+            g->paths.push_back(s.index < ds.frames.size() ? ds.frames[s.index].path
+                                                          : "frame " + std::to_string(s.index));
+        }
+        sum.skipped_unnamed = p.skipped_not_itemized();
+    }
+
+  private:
+    struct Skip {
+        size_t index;
+        std::string why;
+    };
+    std::vector<Skip> skips_;
+};
 
 }  // namespace
 
@@ -101,6 +139,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     pipeline.add_loops(sched);
     camera.start();
 
+    SkipLog skips;
     const hal::TimeNs wall0 = wall.now();
     int last_decile = 0;
     auto progress = [&] {
@@ -115,6 +154,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         sched.start(cfg.scheduler.lock_memory);
         while (!pipeline.finished()) {
             wall.sleep_until(wall.now() + 200 * hal::kNsPerMs);
+            skips.drain(pipeline);
             progress();
         }
         sched.stop();
@@ -123,11 +163,13 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
             cross_gap(replay_clock, ds, camera.next_index(),
                       params.use_imu ? imu.next_index() : ds.imu.size());
             sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+            skips.drain(pipeline);
             progress();
         }
     }
     pipeline.flush();
     camera.stop();
+    skips.finish(camera, ds, pipeline, sum);
     const bool write_ok = std::fflush(out) == 0 && !std::ferror(out);
     std::fclose(out);
     if (!write_ok) {
@@ -175,9 +217,33 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     if (writer.nonfinite > 0)
         std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
                      opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
-    if (st.skipped > 0)
-        std::fprintf(stderr, "suelo replay: last skipped frame: %s\n", pipeline.last_skip_reason());
     return 0;
+}
+
+// Up to kShownReasons reasons with up to kShownFiles files each, and counts
+// of the rest: enough to find and fix them, short enough to read.
+void print_skipped_files(const ReplaySummary& s, FILE* out) {
+    constexpr size_t kShownReasons = 10, kShownFiles = 10;
+    size_t rest_frames = 0;
+    for (size_t g = 0; g < s.skipped_files.size(); ++g) {
+        const SkippedFiles& f = s.skipped_files[g];
+        if (g >= kShownReasons) {
+            rest_frames += f.paths.size();
+            continue;
+        }
+        std::fprintf(out, "skipped       %zu frame%s: %s\n", f.paths.size(),
+                     f.paths.size() == 1 ? "" : "s", f.reason.c_str());
+        for (size_t i = 0; i < f.paths.size() && i < kShownFiles; ++i)
+            std::fprintf(out, "                %s\n", f.paths[i].c_str());
+        if (f.paths.size() > kShownFiles)
+            std::fprintf(out, "                ... and %zu more\n", f.paths.size() - kShownFiles);
+    }
+    if (rest_frames > 0)
+        std::fprintf(out, "skipped       %zu more frames for %zu other reasons\n", rest_frames,
+                     s.skipped_files.size() - kShownReasons);
+    if (s.skipped_unnamed > 0)
+        std::fprintf(out, "skipped       %llu more frames not itemized\n",
+                     static_cast<unsigned long long>(s.skipped_unnamed));
 }
 
 void print_replay_summary(const ReplaySummary& s, FILE* out) {
@@ -193,6 +259,7 @@ void print_replay_summary(const ReplaySummary& s, FILE* out) {
                  static_cast<unsigned long long>(s.invalid_motion),
                  static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
                  s.realtime_ratio, s.decode_ms, s.vo_ms);
+    print_skipped_files(s, out);
 }
 
 }  // namespace suelo

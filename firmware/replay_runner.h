@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "firmware/config.h"
 
@@ -19,6 +20,12 @@ struct ReplayOptions {
     std::string plot;    // SVG of the trajectory (and ground truth), if set
 };
 
+// The frames skipped for one reason, by file, in dataset order.
+struct SkippedFiles {
+    std::string reason;
+    std::vector<std::string> paths;
+};
+
 struct ReplaySummary {
     uint64_t frames_in_dataset = 0;
     uint64_t frames = 0;
@@ -26,6 +33,8 @@ struct ReplaySummary {
     uint64_t invalid_motion = 0;
     uint64_t bad_rows = 0;
     uint64_t nonfinite_poses = 0;  // estimates with a NaN or inf, left out of the TUM file
+    std::vector<SkippedFiles> skipped_files;  // per reason, first seen first
+    uint64_t skipped_unnamed = 0;             // skips the pipeline could not itemize
     double wall_s = 0;
     double recording_s = 0;
     double fps = 0;             // thesis Eq. 6.2

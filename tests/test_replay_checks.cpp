@@ -3,10 +3,12 @@
 // clocks, IMU rows no sensor can deliver, pauses in a recording, and
 // non-finite poses. Each of these used to hang, abort or write a wrong
 // trajectory with exit 0.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -290,6 +292,93 @@ static void test_non_finite_poses_are_not_written(void**) {
                         "0.000000000 0.000000000 1.000000000\n");
 }
 
+static void test_a_fifo_in_place_of_a_frame_is_skipped_and_named(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.4;
+    const auto w = test::write_dataset(dir.path(), d);
+    const std::string fifo =
+        dir.path() + "/mav0/cam0/data/" + std::to_string(frame_ns(w, 12)) + ".jpg";
+    std::remove(fifo.c_str());
+    assert_int_equal(mkfifo(fifo.c_str(), 0644), 0);
+    alarm(20);  // the old replay blocked in open() for ever
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    alarm(0);
+    assert_int_equal(sum.skipped, 1);
+    assert_int_equal(sum.frames, w.t.size() - 1);
+    assert_int_equal(sum.skipped_files.size(), 1);
+    assert_string_equal(sum.skipped_files[0].reason.c_str(), "not a regular file");
+    assert_int_equal(sum.skipped_files[0].paths.size(), 1);
+    assert_string_equal(sum.skipped_files[0].paths[0].c_str(), fifo.c_str());
+}
+
+static void test_every_skipped_frame_is_named_with_its_reason(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.5;
+    const auto w = test::write_dataset(dir.path(), d);
+    auto name = [&](size_t k) {
+        return dir.path() + "/mav0/cam0/data/" + std::to_string(frame_ns(w, k)) + ".jpg";
+    };
+    // Twelve truncated frames, two of random bytes, one missing.
+    for (size_t k = 10; k < 22; ++k) {
+        const std::string good = test::read_file(name(k));
+        test::write_file(name(k), good.substr(0, good.size() / 3));
+    }
+    std::string noise(3000, '\0');
+    uint32_t x = 12345;
+    for (char& c : noise) {
+        x = x * 1103515245u + 12345u;
+        c = static_cast<char>(x >> 24);
+    }
+    test::write_file(name(30), noise);
+    test::write_file(name(31), noise.substr(7));
+    std::remove(name(35).c_str());
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.skipped, 15);
+    size_t named = 0;
+    for (const auto& g : sum.skipped_files) {
+        std::printf("# %s: %zu\n", g.reason.c_str(), g.paths.size());
+        named += g.paths.size();
+    }
+    assert_int_equal(named, 15);
+    assert_int_equal(sum.skipped_unnamed, 0);
+    // In dataset order: the truncated ones first, all with one reason.
+    const SkippedFiles& trunc = sum.skipped_files.front();
+    assert_int_equal(trunc.paths.size(), 12);
+    for (size_t i = 0; i < 12; ++i)
+        assert_string_equal(trunc.paths[i].c_str(), name(10 + i).c_str());
+    const SkippedFiles& missing = sum.skipped_files.back();
+    assert_string_equal(missing.reason.c_str(), "No such file or directory");
+    assert_string_equal(missing.paths[0].c_str(), name(35).c_str());
+    // Each noise frame is named, whatever the decoder made of it.
+    bool saw30 = false, saw31 = false;
+    for (const auto& g : sum.skipped_files)
+        for (const auto& p : g.paths) {
+            saw30 = saw30 || p == name(30);
+            saw31 = saw31 || p == name(31);
+        }
+    assert_true(saw30 && saw31);
+    // The summary lists them: first ten per reason and a count.
+    char* text = nullptr;
+    size_t len = 0;
+    FILE* mem = open_memstream(&text, &len);
+    print_replay_summary(sum, mem);
+    std::fclose(mem);
+    const std::string out(text, len);
+    std::free(text);
+    std::printf("%s", out.c_str());
+    assert_true(contains(
+        out, "skipped       12 frames: " + trunc.reason + "\n                " + name(10) + "\n"));
+    assert_true(
+        contains(out, "                " + name(19) + "\n                ... and 2 more\n"));
+    assert_false(contains(out, name(20)));
+    assert_true(contains(out, "skipped       1 frame: No such file or directory\n                " +
+                                  name(35) + "\n"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_yaml_out_of_range_names_file_key_and_range),
@@ -298,6 +387,8 @@ int main() {
         cmocka_unit_test(test_camera_and_imu_on_different_clocks_are_refused),
         cmocka_unit_test(test_a_long_pause_in_the_recording_is_crossed_at_once),
         cmocka_unit_test(test_non_finite_poses_are_not_written),
+        cmocka_unit_test(test_a_fifo_in_place_of_a_frame_is_skipped_and_named),
+        cmocka_unit_test(test_every_skipped_frame_is_named_with_its_reason),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -1,6 +1,7 @@
 #include "hal/replay/replay_devices.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -10,7 +11,7 @@
 namespace suelo::hal {
 
 ReplayCamera::ReplayCamera(const EurocDataset& ds, Clock& clock)
-    : ds_(ds), clock_(clock), buffer_(kMaxFrameBytes) {}
+    : ds_(ds), clock_(clock), buffer_(kMaxFrameBytes), faults_(ds.frames.size(), 0) {}
 
 int ReplayCamera::start() {
     started_ = true;
@@ -20,6 +21,33 @@ int ReplayCamera::start() {
 int ReplayCamera::stop() {
     started_ = false;
     return 0;
+}
+
+// Reads one frame file whole into the buffer. 0, or a negative errno /
+// kNotRegular / kTooBig.
+int ReplayCamera::read_frame(const std::string& path, size_t& len) {
+    // O_NONBLOCK: a FIFO (or a device) in place of a frame must not block
+    // the replay; only regular files are read.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) return -errno;
+    struct stat st {};
+    int r = ::fstat(fd, &st) < 0 ? -errno : S_ISREG(st.st_mode) ? 0 : kNotRegular;
+    len = 0;
+    while (r == 0 && len < buffer_.size()) {
+        const ssize_t n = ::read(fd, buffer_.data() + len, buffer_.size() - len);
+        if (n == 0) break;
+        if (n < 0 && errno != EINTR) r = -errno;
+        if (n > 0) len += static_cast<size_t>(n);
+    }
+    if (r == 0 && len == buffer_.size()) r = kTooBig;
+    ::close(fd);
+    return r;
+}
+
+const char* ReplayCamera::fault_name(int fault) {
+    if (fault == kNotRegular) return "not a regular file";
+    if (fault == kTooBig) return "larger than 4 MiB";
+    return std::strerror(-fault);
 }
 
 int ReplayCamera::dequeue(Frame& out, TimeNs timeout) {
@@ -34,20 +62,11 @@ int ReplayCamera::dequeue(Frame& out, TimeNs timeout) {
         if (f.t > clock_.now()) return -EAGAIN;
     }
     ++next_;
-    const int fd = ::open(f.path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) {
-        std::snprintf(error_, sizeof error_, "%s: %s", f.path.c_str(), std::strerror(errno));
-        return -EIO;
-    }
     size_t len = 0;
-    ssize_t n;
-    while (len < buffer_.size() && (n = ::read(fd, buffer_.data() + len, buffer_.size() - len)) > 0)
-        len += static_cast<size_t>(n);
-    const bool too_big = len == buffer_.size();
-    ::close(fd);
-    if (too_big) {
-        std::snprintf(error_, sizeof error_, "%s: larger than %zu bytes", f.path.c_str(),
-                      buffer_.size());
+    if (const int r = read_frame(f.path, len); r < 0) {
+        faults_[next_ - 1] = r;
+        ++faulty_;
+        std::snprintf(error_, sizeof error_, "%s: %s", f.path.c_str(), fault_name(r));
         return -EIO;
     }
     out.data = buffer_.data();

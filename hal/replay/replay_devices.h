@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "hal/camera.h"
@@ -23,16 +24,30 @@ class ReplayCamera final : public Camera {
     int stop() override;
     // -EAGAIN until the next frame is due (waiting up to `timeout` on the
     // clock), -ENODATA after the last one, -EIO when a frame file cannot be
-    // read (the frame is consumed, so the caller skips and counts it).
+    // read: missing, unreadable, not a regular file (a FIFO would block),
+    // larger than kMaxFrameBytes (the frame is consumed, so the caller skips
+    // and counts it; fault() says why).
     int dequeue(Frame& out, TimeNs timeout) override;
     int requeue(const Frame& frame) override;
     size_t next_index() const { return next_; }
     const char* last_error() const override { return error_; }
 
+    // Why frame `index` of the dataset could not be read (0: it was read,
+    // or not yet); fault_name() turns it into words. Preallocated, one per
+    // frame, so the frame path stays free of allocation.
+    static constexpr int kNotRegular = -100000, kTooBig = -100001;
+    int fault(size_t index) const { return index < faults_.size() ? faults_[index] : 0; }
+    uint64_t faulty() const { return faulty_; }
+    static const char* fault_name(int fault);
+
   private:
+    int read_frame(const std::string& path, size_t& len);
+
     const EurocDataset& ds_;
     Clock& clock_;
     std::vector<uint8_t> buffer_;
+    std::vector<int> faults_;
+    uint64_t faulty_ = 0;
     size_t next_ = 0;
     bool started_ = false;
     bool lent_ = false;
