@@ -44,12 +44,6 @@ int dir_is_empty(const std::string& path) {
     return empty;
 }
 
-void fsync_file(FILE* f) {
-    if (!f) return;
-    std::fflush(f);
-    ::fdatasync(fileno(f));
-}
-
 }  // namespace
 
 // The camera tap: hands frames through, offering a copy to the recorder.
@@ -96,8 +90,8 @@ class Recorder::ImuTap final : public hal::ImuSource {
     hal::ImuSource& inner_;
 };
 
-Recorder::Recorder(const RecorderParams& p)
-    : p_(p), slot_bytes_(static_cast<size_t>(p.width) * p.height + 4096) {
+Recorder::Recorder(const RecorderParams& p, FileWriter& files)
+    : p_(p), slot_bytes_(static_cast<size_t>(p.width) * p.height + 4096), files_(files) {
     slots_.resize(slot_bytes_ * kSlots);
     for (int i = 0; i < kSlots; ++i)
         free_.push(i);
@@ -117,6 +111,34 @@ hal::ImuSource& Recorder::imu(hal::ImuSource& inner) {
     return *imu_tap_;
 }
 
+int Recorder::write_sensor_yaml(const std::string& path, std::string& error) {
+    const vo::CameraGeometry& c = p_.camera;
+    char y[2048];
+    const int n =
+        std::snprintf(y, sizeof y,
+                      "# suelo record: the camera as configured\nsensor_type: camera\n"
+                      "T_BS:\n  cols: 4\n  rows: 4\n  data: [%.17g, %.17g, %.17g, %.17g, %.17g, "
+                      "%.17g, %.17g, %.17g, %.17g, %.17g, %.17g, %.17g, 0.0, 0.0, 0.0, 1.0]\n"
+                      "rate_hz: %.17g\nresolution: [%d, %d]\ncamera_model: pinhole\n"
+                      "intrinsics: [%.17g, %.17g, %.17g, %.17g]\n"
+                      "distortion_model: radial-tangential\n"
+                      "distortion_coefficients: [%.17g, %.17g, %.17g, %.17g]\n"
+                      "height_above_floor_m: %.17g\n",
+                      c.R_bc[0], c.R_bc[1], c.R_bc[2], c.t_bc[0], c.R_bc[3], c.R_bc[4], c.R_bc[5],
+                      c.t_bc[1], c.R_bc[6], c.R_bc[7], c.R_bc[8], c.t_bc[2], p_.fps, p_.width,
+                      p_.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.height_m);
+    int r = files_.create(path.c_str());
+    if (r >= 0) {
+        const int fd = r;
+        size_t written = 0;
+        r = write_all(files_, fd, y, static_cast<size_t>(n), written);
+        const int c2 = files_.close(fd);
+        if (r == 0) r = c2;
+    }
+    if (r < 0) error = path + ": cannot write: " + std::strerror(-r);
+    return r < 0 ? r : 0;
+}
+
 int Recorder::open(std::string& error) {
     const int empty = dir_is_empty(p_.dir);
     if (empty < 0) {
@@ -132,40 +154,29 @@ int Recorder::open(std::string& error) {
     for (const std::string& d :
          {p_.dir, mav, mav + "/cam0", data_dir_, mav + "/imu0", mav + "/mag0"})
         if (const int r = make_dir(d, error); r < 0) return r;
-    FILE* y = std::fopen((mav + "/cam0/sensor.yaml").c_str(), "w");
-    if (!y) {
-        error = mav + "/cam0/sensor.yaml: " + std::strerror(errno);
-        return -EIO;
+    if (const int r = write_sensor_yaml(mav + "/cam0/sensor.yaml", error); r < 0) return r;
+    const char* headers[3] = {
+        "#timestamp [ns],filename\n",
+        "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+        "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n",
+        "#timestamp [ns],m_x [gauss],m_y [gauss],m_z [gauss]\n"};
+    IndexFile* csvs[3] = {&cam_csv_, &imu_csv_, &mag_csv_};
+    const std::string paths[3] = {mav + "/cam0/data.csv", mav + "/imu0/data.csv",
+                                  mav + "/mag0/data.csv"};
+    for (int i = 0; i < 3; ++i) {
+        int r = csvs[i]->open(files_, paths[i]);
+        if (r == 0) r = csvs[i]->append(headers[i], std::strlen(headers[i]));
+        if (r == 0) r = csvs[i]->flush();
+        if (r < 0) {
+            error = paths[i] + ": cannot create: " + std::strerror(-r);
+            return r;
+        }
     }
-    const vo::CameraGeometry& c = p_.camera;
-    std::fprintf(y,
-                 "# suelo record: the camera as configured\nsensor_type: camera\n"
-                 "T_BS:\n  cols: 4\n  rows: 4\n  data: [%.17g, %.17g, %.17g, %.17g, %.17g, "
-                 "%.17g, %.17g, %.17g, %.17g, %.17g, %.17g, %.17g, 0.0, 0.0, 0.0, 1.0]\n"
-                 "rate_hz: %.17g\nresolution: [%d, %d]\ncamera_model: pinhole\n"
-                 "intrinsics: [%.17g, %.17g, %.17g, %.17g]\n"
-                 "distortion_model: radial-tangential\n"
-                 "distortion_coefficients: [%.17g, %.17g, %.17g, %.17g]\n"
-                 "height_above_floor_m: %.17g\n",
-                 c.R_bc[0], c.R_bc[1], c.R_bc[2], c.t_bc[0], c.R_bc[3], c.R_bc[4], c.R_bc[5],
-                 c.t_bc[1], c.R_bc[6], c.R_bc[7], c.R_bc[8], c.t_bc[2], p_.fps, p_.width, p_.height,
-                 c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, c.height_m);
-    if (std::fclose(y) != 0) {
-        error = mav + "/cam0/sensor.yaml: write failed";
-        return -EIO;
-    }
-    cam_csv_ = std::fopen((mav + "/cam0/data.csv").c_str(), "w");
-    imu_csv_ = std::fopen((mav + "/imu0/data.csv").c_str(), "w");
-    mag_csv_ = std::fopen((mav + "/mag0/data.csv").c_str(), "w");
-    if (!cam_csv_ || !imu_csv_ || !mag_csv_) {
-        error = mav + ": cannot create the index files: " + std::strerror(errno);
-        return -EIO;
-    }
-    std::fprintf(cam_csv_, "#timestamp [ns],filename\n");
-    std::fprintf(imu_csv_,
-                 "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-                 "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n");
-    std::fprintf(mag_csv_, "#timestamp [ns],m_x [gauss],m_y [gauss],m_z [gauss]\n");
+    png_image img{};
+    img.width = static_cast<png_uint_32>(p_.width);
+    img.height = static_cast<png_uint_32>(p_.height);
+    img.format = PNG_FORMAT_GRAY;
+    png_buf_.resize(PNG_IMAGE_PNG_SIZE_MAX(img));
     running_.store(true);
     writer_ = std::thread([this] { writer_main(); });
     return 0;
@@ -207,59 +218,127 @@ bool Recorder::drain() {
     FrameMeta m;
     while (full_.pop(m)) {
         any = true;
-        const uint8_t* src = slots_.data() + static_cast<size_t>(m.slot) * slot_bytes_;
-        const bool raw = m.kind == FrameMeta::Kind::kRawLuma;
-        const std::string name =
-            std::to_string(m.t) + (m.kind == FrameMeta::Kind::kJpeg ? ".jpg" : ".png");
-        const std::string path = data_dir_ + "/" + name;
-        bool ok;
-        if (raw) {
-            png_image img{};
-            img.version = PNG_IMAGE_VERSION;
-            img.width = static_cast<png_uint_32>(p_.width);
-            img.height = static_cast<png_uint_32>(p_.height);
-            img.format = PNG_FORMAT_GRAY;
-            ok = png_image_write_to_file(&img, path.c_str(), 0, src, p_.width, nullptr) != 0;
-        } else {
-            const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-            ok = fd >= 0 && ::write(fd, src, m.bytes) == static_cast<ssize_t>(m.bytes);
-            if (fd >= 0) ok = ::close(fd) == 0 && ok;
-        }
+        if (failed_)
+            c_.frames_discarded.fetch_add(1, std::memory_order_relaxed);
+        else
+            write_frame(m);
         free_.push(m.slot);
-        if (!ok) {
-            c_.write_errors.fetch_add(1, std::memory_order_relaxed);
-            LOG_ERROR_RL("record", "%s: write failed: %s", path.c_str(), std::strerror(errno));
-            continue;
-        }
-        std::fprintf(cam_csv_, "%lld,%s\n", static_cast<long long>(m.t), name.c_str());
-        c_.frames.fetch_add(1, std::memory_order_relaxed);
-        c_.bytes.fetch_add(m.bytes, std::memory_order_relaxed);
     }
+    char row[256];
     hal::ImuSample s;
     while (imu_q_.pop(s)) {
         any = true;
-        if (s.accel_valid)
-            std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                         static_cast<long long>(s.t), s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0],
-                         s.accel[1], s.accel[2]);
-        else  // the accelerometer was not delivering: say so, keep the gyro
-            std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,nan,nan,nan\n",
-                         static_cast<long long>(s.t), s.gyro[0], s.gyro[1], s.gyro[2]);
-        c_.imu.fetch_add(1, std::memory_order_relaxed);
+        const long long t = static_cast<long long>(s.t);
+        const int n =
+            s.accel_valid
+                ? std::snprintf(row, sizeof row, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", t,
+                                s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0], s.accel[1], s.accel[2])
+                // the accelerometer was not delivering: say so, keep the gyro
+                : std::snprintf(row, sizeof row, "%lld,%.17g,%.17g,%.17g,nan,nan,nan\n", t,
+                                s.gyro[0], s.gyro[1], s.gyro[2]);
+        append_sample_row(imu_csv_, row, n);
+        if (!failed_) c_.imu.fetch_add(1, std::memory_order_relaxed);
     }
     hal::MagSample g;
     while (mag_q_.pop(g)) {
         any = true;
-        std::fprintf(mag_csv_, "%lld,%.17g,%.17g,%.17g\n", static_cast<long long>(g.t), g.field[0],
-                     g.field[1], g.field[2]);
-        c_.mag.fetch_add(1, std::memory_order_relaxed);
+        const int n =
+            std::snprintf(row, sizeof row, "%lld,%.17g,%.17g,%.17g\n", static_cast<long long>(g.t),
+                          g.field[0], g.field[1], g.field[2]);
+        append_sample_row(mag_csv_, row, n);
+        if (!failed_) c_.mag.fetch_add(1, std::memory_order_relaxed);
     }
     return any;
 }
 
+void Recorder::append_sample_row(IndexFile& csv, const char* row, int len) {
+    if (failed_ || len <= 0) return;
+    if (const int r = csv.append(row, static_cast<size_t>(len)); r < 0) stop(csv.path(), r);
+}
+
+// The frame file first, whole; only then its row in cam0/data.csv, so the
+// index never names a file that is not all there.
+void Recorder::write_frame(const FrameMeta& m) {
+    const uint8_t* data = slots_.data() + static_cast<size_t>(m.slot) * slot_bytes_;
+    size_t len = m.bytes;
+    char name[40];
+    std::snprintf(name, sizeof name, "%lld%s", static_cast<long long>(m.t),
+                  m.kind == FrameMeta::Kind::kJpeg ? ".jpg" : ".png");
+    const std::string path = data_dir_ + "/" + name;
+    if (m.kind == FrameMeta::Kind::kRawLuma) {
+        png_image img{};
+        img.version = PNG_IMAGE_VERSION;
+        img.width = static_cast<png_uint_32>(p_.width);
+        img.height = static_cast<png_uint_32>(p_.height);
+        img.format = PNG_FORMAT_GRAY;
+        png_alloc_size_t size = png_buf_.size();
+        if (!png_image_write_to_memory(&img, png_buf_.data(), &size, 0, data, p_.width, nullptr))
+            return stop(path, -EIO, std::string(" (PNG encoding: ") + img.message + ")");
+        data = png_buf_.data();
+        len = size;
+    }
+    const int fd = files_.create(path.c_str());
+    if (fd < 0) return stop(path, fd);
+    size_t written = 0;
+    int r = write_all(files_, fd, data, len, written);
+    const int c = files_.close(fd);
+    if (r == 0) r = c;
+    if (r < 0) {
+        files_.remove(path.c_str());  // a partial frame is no frame
+        return stop(path, r,
+                    " (" + std::to_string(written) + " of " + std::to_string(len) + " bytes)");
+    }
+    char row[64];
+    const int n = std::snprintf(row, sizeof row, "%lld,%s\n", static_cast<long long>(m.t), name);
+    if (const int a = cam_csv_.append(row, static_cast<size_t>(n)); a < 0) {
+        files_.remove(path.c_str());  // its row is not in the index
+        return stop(cam_csv_.path(), a);
+    }
+    c_.frames.fetch_add(1, std::memory_order_relaxed);
+    c_.bytes.fetch_add(len, std::memory_order_relaxed);
+}
+
+// The first failed write ends the recording: what is in the index files so
+// far is written out (rows that no longer fit take their frames with them),
+// one error says why, and everything offered later is discarded.
+void Recorder::stop(const std::string& what, int err, const std::string& detail) {
+    if (failed_) return;
+    failed_ = true;
+    first_error_ = err;
+    c_.write_errors.fetch_add(1, std::memory_order_relaxed);
+    finish_index_files();
+    error_ = what + ": " + std::strerror(-err) + detail + ": recording stopped; the " +
+             std::to_string(c_.frames.load()) + " frames before it are kept";
+    LOG_ERROR("record", "%s", error_.c_str());
+    stopped_.store(true, std::memory_order_release);
+}
+
+void Recorder::finish_index_files() {
+    if (cam_csv_.sync() < 0) {
+        // The rows that could not be written: their frames go too.
+        const std::string rest = cam_csv_.unwritten();
+        for (size_t a = 0, b; a < rest.size(); a = b + 1) {
+            b = rest.find('\n', a);
+            if (b == std::string::npos) b = rest.size();
+            const size_t comma = rest.find(',', a);
+            if (comma == std::string::npos || comma > b) continue;
+            files_.remove((data_dir_ + "/" + rest.substr(comma + 1, b - comma - 1)).c_str());
+            c_.frames.fetch_sub(1, std::memory_order_relaxed);
+        }
+        cam_csv_.discard();
+    }
+    imu_csv_.sync();  // on failure cut back to whole rows: the IMU ends earlier
+    mag_csv_.sync();
+}
+
 void Recorder::sync_all() {
-    for (FILE* f : {cam_csv_, imu_csv_, mag_csv_})
-        fsync_file(f);
+    if (!failed_) {
+        for (IndexFile* f : {&cam_csv_, &imu_csv_, &mag_csv_})
+            if (const int r = f->sync(); r < 0) {
+                stop(f->path(), r);
+                break;
+            }
+    }
     // The frames' directory entries too.
     const int d = ::open(data_dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (d >= 0) {
@@ -287,13 +366,19 @@ int Recorder::close() {
     if (!writer_.joinable()) return 0;
     running_.store(false);
     writer_.join();
-    bool ok = true;
-    for (FILE** f : {&cam_csv_, &imu_csv_, &mag_csv_}) {
-        if (*f && (std::ferror(*f) || std::fclose(*f) != 0)) ok = false;
-        *f = nullptr;
+    int r = 0;
+    for (IndexFile* f : {&cam_csv_, &imu_csv_, &mag_csv_})
+        if (const int c = f->close(); c < 0 && r == 0) r = c;
+    if (failed_) return first_error_;
+    if (r < 0) {
+        c_.write_errors.fetch_add(1, std::memory_order_relaxed);
+        error_ = std::string("closing the index files: ") + std::strerror(-r);
     }
-    if (!ok) c_.write_errors.fetch_add(1, std::memory_order_relaxed);
-    return ok && c_.write_errors.load() == 0 ? 0 : -EIO;
+    return r;
+}
+
+std::string Recorder::error() const {
+    return stopped_.load(std::memory_order_acquire) || !writer_.joinable() ? error_ : "";
 }
 
 RecorderStats Recorder::stats() const {
@@ -307,6 +392,8 @@ RecorderStats Recorder::stats() const {
     s.write_errors = c_.write_errors.load();
     s.bytes = c_.bytes.load();
     s.fsyncs = c_.fsyncs.load();
+    s.frames_discarded = c_.frames_discarded.load();
+    s.stopped = stopped_.load(std::memory_order_acquire);
     return s;
 }
 

@@ -9,7 +9,12 @@
 //   DIR/mav0/mag0/data.csv         magnetometer (gauss)
 // The taps (a Camera and an ImuSource wrapped around the real ones) copy
 // into preallocated slots and never block: a full queue drops the sample and
-// counts it. A writer thread does the file I/O and fsyncs once a second.
+// counts it. A writer thread does the file I/O (through a FileWriter) and
+// flushes the index files and fsyncs once a second. A frame's row goes into
+// cam0/data.csv only once the frame file is whole; the first write that
+// fails (a full disk) removes its file, flushes what came before and stops
+// the recording with one error, while the taps keep passing everything
+// through: what was written replays.
 #pragma once
 
 #include <atomic>
@@ -21,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "firmware/record_files.h"
 #include "firmware/ring.h"
 #include "hal/camera.h"
 #include "hal/imu_sample.h"
@@ -43,6 +49,8 @@ struct RecorderStats {
     uint64_t imu = 0, imu_dropped = 0;
     uint64_t mag = 0, mag_dropped = 0;
     uint64_t write_errors = 0;
+    uint64_t frames_discarded = 0;  // offered after the recording stopped
+    bool stopped = false;           // a write failed: see Recorder::error()
     uint64_t bytes = 0;
     uint64_t fsyncs = 0;
 };
@@ -51,7 +59,9 @@ class Recorder {
   public:
     static constexpr int kSlots = 32;  // frames in flight (~0.35 s at 90 fps)
 
-    explicit Recorder(const RecorderParams& p);
+    // Writes through `files` (the real file system by default).
+    Recorder(const RecorderParams& p, FileWriter& files);
+    explicit Recorder(const RecorderParams& p) : Recorder(p, linux_file_writer()) {}
     ~Recorder();
     Recorder(const Recorder&) = delete;
     Recorder& operator=(const Recorder&) = delete;
@@ -60,8 +70,11 @@ class Recorder {
     // and starts the writer. 0, or -errno with `error` set.
     int open(std::string& error);
     // Drains everything queued, fsyncs and stops the writer. Returns 0, or
-    // -EIO when something could not be written (see stats()).
+    // the -errno of the first write that failed (error() says which file).
     int close();
+    // Why the recording stopped ("" while it has not): the file, the
+    // reason and how many frames were kept. Read it after close().
+    std::string error() const;
 
     // The taps: use these in place of the devices.
     hal::Camera& camera(hal::Camera& inner);
@@ -81,8 +94,13 @@ class Recorder {
     class ImuTap;
     void offer_frame(const hal::Frame& f);
     void writer_main();
+    int write_sensor_yaml(const std::string& path, std::string& error);
     bool drain();
+    void write_frame(const FrameMeta& m);
+    void append_sample_row(IndexFile& csv, const char* row, int len);
     void sync_all();
+    void stop(const std::string& what, int err, const std::string& detail = "");
+    void finish_index_files();
     template <typename Q>
     void wait_for_room(const Q& q) {
         while (q.size() >= Q::capacity())
@@ -98,15 +116,20 @@ class Recorder {
     SpscRing<hal::MagSample, 1024> mag_q_;
     std::unique_ptr<CameraTap> cam_tap_;
     std::unique_ptr<ImuTap> imu_tap_;
-    FILE* cam_csv_ = nullptr;
-    FILE* imu_csv_ = nullptr;
-    FILE* mag_csv_ = nullptr;
+    FileWriter& files_;
+    IndexFile cam_csv_, imu_csv_, mag_csv_;
+    std::vector<uint8_t> png_buf_;  // raw frames encoded for writing
     std::string data_dir_;
+    // Writer thread only until stopped_ is set; read after that.
+    bool failed_ = false;
+    int first_error_ = 0;
+    std::string error_;
+    std::atomic<bool> stopped_{false};
     std::thread writer_;
     std::atomic<bool> running_{false};
     struct Counters {
         std::atomic<uint64_t> frames{0}, frames_dropped{0}, imu{0}, mag{0}, write_errors{0},
-            bytes{0}, fsyncs{0};
+            bytes{0}, fsyncs{0}, frames_discarded{0};
     } c_;
 };
 

@@ -280,16 +280,18 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
     robot.stop_motors();
     robot.flush();
+    // A recording that stopped early (a full disk) has said why; the run's
+    // metrics and files are still written, and the exit status says so.
+    bool record_failed = false;
     if (recorder) {
-        const int rc = recorder->close();
+        record_failed = recorder->close() < 0;
         const RecorderStats rs = recorder->stats();
         sum.recorded_frames = rs.frames;
         sum.record_drops = rs.frames_dropped + rs.imu_dropped + rs.mag_dropped;
-        if (rc < 0) {
-            std::fprintf(stderr, "suelo sim: --record %s: %llu write errors\n", opt.record.c_str(),
-                         static_cast<unsigned long long>(rs.write_errors));
-            return 1;
-        }
+        if (record_failed)
+            std::fprintf(stderr, "suelo sim: --record %s: incomplete, %llu frames recorded (%s)\n",
+                         opt.record.c_str(), static_cast<unsigned long long>(rs.frames),
+                         rs.stopped ? "stopped at the first failed write" : "write error");
     }
     sum.wall_s = 1e-9 * double(wall.now() - wall0);
     sum.sim_s = 1e-9 * double(clock.now() - t0);
@@ -357,7 +359,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     }
     if (!sum.completed && !interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
-    return sum.completed || interrupted ? 0 : 1;
+    return (sum.completed || interrupted) && !record_failed ? 0 : 1;
 }
 
 void print_sim_summary(const SimSummary& s, FILE* out) {
