@@ -44,14 +44,55 @@ class Collect final : public PoseSink {
     std::vector<fusion::PoseSample> poses;
 };
 
-// Standard output as a byte stream (text telemetry with --stdout).
+// Standard output as a byte stream (text telemetry with --stdout). A reader
+// that went away (--stdout | head -1: EPIPE, SIGPIPE being ignored) ends
+// the output quietly; the run goes on.
 class StdoutStream final : public hal::ByteStream {
   public:
     ssize_t read(uint8_t*, size_t) override { return 0; }
     ssize_t write(const uint8_t* buf, size_t len) override {
+        if (closed_) return -EPIPE;
         const ssize_t n = ::write(1, buf, len);
+        if (n < 0 && errno == EPIPE) closed_ = true;
         return n < 0 ? -errno : n;
     }
+
+  private:
+    bool closed_ = false;
+};
+
+// SIGINT, SIGTERM and SIGHUP end a run early with its metrics and files:
+// they are blocked from construction (before any thread starts, so every
+// thread inherits the mask: the recorder's writer, the loops) and taken
+// synchronously by taken(). SIGPIPE is ignored for good (the caller prints
+// the summary to the same stdout). The destructor restores the mask.
+class StopSignals {
+  public:
+    StopSignals() {
+        sigemptyset(&set_);
+        for (int sig : {SIGINT, SIGTERM, SIGHUP})
+            sigaddset(&set_, sig);
+        pthread_sigmask(SIG_BLOCK, &set_, &old_mask_);
+        struct sigaction ignore {};
+        ignore.sa_handler = SIG_IGN;
+        sigaction(SIGPIPE, &ignore, nullptr);
+    }
+    ~StopSignals() {
+        // The run is over and its files are written: a late signal is
+        // already answered.
+        while (taken()) {
+        }
+        pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
+    }
+    StopSignals(const StopSignals&) = delete;
+    StopSignals& operator=(const StopSignals&) = delete;
+    bool taken() {
+        const timespec zero{0, 0};
+        return sigtimedwait(&set_, nullptr, &zero) > 0;
+    }
+
+  private:
+    sigset_t set_, old_mask_;
 };
 
 bool write_tum(const std::string& path, const char* what,
@@ -84,6 +125,7 @@ fusion::PoseSample truth_pose(const sim::FrameTruth& t) {
 }  // namespace
 
 int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
+    StopSignals stop_signals;  // first: before any thread
     Route route;
     std::string error;
     const bool drive_route = opt.route != "none";
@@ -228,17 +270,9 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         std::fprintf(stderr, "suelo sim: route %s (%.3f m, %zu waypoints), %s clock\n",
                      sum.route.c_str(), sum.route_m, route.points.size(),
                      opt.realtime ? "real" : "simulated");
-    // SIGINT/SIGTERM end the run early, with the metrics and files of what
-    // was driven so far (taken synchronously; blocked before threads start).
-    sigset_t stop_signals, old_mask;
-    sigemptyset(&stop_signals);
-    sigaddset(&stop_signals, SIGINT);
-    sigaddset(&stop_signals, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
     bool interrupted = false;
     auto signalled = [&] {
-        const timespec zero{0, 0};
-        if (sigtimedwait(&stop_signals, nullptr, &zero) > 0) interrupted = true;
+        if (stop_signals.taken()) interrupted = true;
         return interrupted;
     };
     const hal::TimeNs wall0 = wall.now();
@@ -276,7 +310,6 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
             progress();
         }
     }
-    pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
     if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
     robot.stop_motors();
     robot.flush();
