@@ -2,6 +2,7 @@
 // with exit 0, the metrics and the files (the recorder's writer thread used
 // to start before the signals were blocked, and took the signal's default:
 // death); a closed stdout under --stdout ends the output, not the run.
+#include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -59,10 +60,16 @@ int wait_for(pid_t pid, double seconds) {
     return -1;
 }
 
-bool wait_for_file(const std::string& path, double seconds) {
-    struct stat st {};
+// Waits until `dir` holds at least `n` entries.
+bool wait_for_entries(const std::string& dir, size_t n, double seconds) {
     for (int i = 0; i < seconds * 100; ++i) {
-        if (stat(path.c_str(), &st) == 0 && st.st_size > 0) return true;
+        size_t count = 0;
+        if (DIR* d = opendir(dir.c_str())) {
+            while (dirent* e = readdir(d))
+                count += e->d_name[0] != '.';
+            closedir(d);
+        }
+        if (count >= n) return true;
         usleep(10000);
     }
     return false;
@@ -91,11 +98,11 @@ void signal_ends_a_recording_cleanly(int sig) {
             " --trajectory " + dir.file("est.tum") + " --truth " + dir.file("true.tum"),
         out_fd, dir.file("err.txt"));
     ::close(out_fd);
-    // Running and recording: the writer thread is up and frames are on disk.
-    const bool started = wait_for_file(rec + "/mav0/cam0/data/1005000000.jpg", 60);
+    // Running and recording: the writer thread is up and frames are on disk
+    // (under qemu this takes a while).
+    const bool started = wait_for_entries(rec + "/mav0/cam0/data", 20, 120);
     if (!started) kill(pid, SIGKILL);
     assert_true(started);
-    usleep(300000);
     assert_int_equal(kill(pid, sig), 0);
     const int status = wait_for(pid, 60);
     const std::string err = test::read_file(dir.file("err.txt"));
