@@ -89,6 +89,67 @@ class SkipLog {
     std::vector<Skip> skips_;
 };
 
+void print_problems(const hal::EurocDataset& ds) {
+    const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
+    for (size_t i = 0; i < shown; ++i)
+        std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
+    if (ds.problems.size() > shown)
+        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n",
+                     ds.problems.size() - shown);
+}
+
+// The loops' phase: the IMU loop's deadlines fall on the recorded IMU
+// times (a recording of suelo's own has them at its IMU loop's deadlines),
+// so a sample is read when it was read live and a recording replays to the
+// trajectory it was recorded with. The loader bounds every timestamp to
+// 0..2^62 ns, so none of this can overflow.
+hal::TimeNs loop_start(const hal::EurocDataset& ds, hal::TimeNs period) {
+    hal::TimeNs start = ds.frames.front().t - 1;
+    if (!ds.imu.empty()) {
+        const hal::TimeNs imu0 = ds.imu.front().t;
+        start = imu0 <= start ? imu0 : imu0 - ((imu0 - start + period - 1) / period) * period;
+    }
+    return start;
+}
+
+bool write_plot(const ReplayOptions& opt, const hal::EurocDataset& ds,
+                const std::vector<XY>& track) {
+    std::vector<Series> series;
+    if (!ds.groundtruth.empty()) {
+        Series gt{"ground truth", "#888888", {}};
+        for (const auto& g : ds.groundtruth)
+            gt.points.push_back(XY{g.x, g.y});
+        series.push_back(gt);
+    }
+    series.push_back(Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
+    if (write_trajectory_svg(opt.plot, opt.dataset, series)) return true;
+    std::fprintf(stderr, "suelo replay: %s: cannot write plot: %s\n", opt.plot.c_str(),
+                 std::strerror(errno));
+    return false;
+}
+
+void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const PipelineStats& st,
+                  double wall_s, ReplaySummary& sum) {
+    sum.frames_in_dataset = ds.frames.size();
+    sum.frames = st.frames;
+    sum.skipped = st.skipped;
+    sum.invalid_motion = st.invalid_motion;
+    sum.bad_rows = ds.skipped_rows;
+    sum.wall_s = wall_s;
+    sum.recording_s = 1e-9 * static_cast<double>(ds.frames.back().t - ds.frames.front().t);
+    sum.fps = sum.wall_s > 0 ? static_cast<double>(st.frames + st.skipped) / sum.wall_s : 0;
+    // Eq. 6.3's processing time: as fast as possible, the whole run is
+    // processing; in real time the loops wait for the data, so count the
+    // time spent decoding and in VO instead.
+    const double processing_s =
+        opt.realtime ? 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns) : sum.wall_s;
+    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * processing_s / sum.recording_s : 0;
+    const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
+    sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
+    sum.vo_ms =
+        st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+}
+
 }  // namespace
 
 int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
@@ -98,12 +159,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
         return 1;
     }
-    const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
-    for (size_t i = 0; i < shown; ++i)
-        std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
-    if (ds.problems.size() > shown)
-        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n",
-                     ds.problems.size() - shown);
+    print_problems(ds);
     FILE* out = std::fopen(opt.trajectory.c_str(), "w");
     if (!out) {
         std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
@@ -115,15 +171,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     const PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
     hal::LinuxClock wall;
-    // The loops' phase: the IMU loop's deadlines fall on the recorded
-    // IMU times (a recording of suelo's own has them at its IMU loop's
-    // deadlines), so a sample is read when it was read live and a recording
-    // replays to the trajectory it was recorded with.
-    hal::TimeNs start = ds.frames.front().t - 1;
-    if (!ds.imu.empty()) {
-        const hal::TimeNs period = params.loops.imu_period, imu0 = ds.imu.front().t;
-        start = imu0 <= start ? imu0 : imu0 - ((imu0 - start + period - 1) / period) * period;
-    }
+    const hal::TimeNs start = loop_start(ds, params.loops.imu_period);
     const hal::TimeNs end = ds.frames.back().t;
 
     hal::ReplayClock replay_clock(start);
@@ -177,42 +225,9 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         return 1;
     }
 
-    if (!opt.plot.empty()) {
-        std::vector<Series> series;
-        if (!ds.groundtruth.empty()) {
-            Series gt{"ground truth", "#888888", {}};
-            for (const auto& g : ds.groundtruth)
-                gt.points.push_back(XY{g.x, g.y});
-            series.push_back(gt);
-        }
-        series.push_back(
-            Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
-        if (!write_trajectory_svg(opt.plot, opt.dataset, series)) {
-            std::fprintf(stderr, "suelo replay: %s: cannot write plot: %s\n", opt.plot.c_str(),
-                         std::strerror(errno));
-            return 1;
-        }
-    }
+    if (!opt.plot.empty() && !write_plot(opt, ds, track)) return 1;
 
-    const PipelineStats st = pipeline.stats();
-    sum.frames_in_dataset = ds.frames.size();
-    sum.frames = st.frames;
-    sum.skipped = st.skipped;
-    sum.invalid_motion = st.invalid_motion;
-    sum.bad_rows = ds.skipped_rows;
-    sum.wall_s = 1e-9 * static_cast<double>(wall.now() - wall0);
-    sum.recording_s = 1e-9 * static_cast<double>(end - ds.frames.front().t);
-    sum.fps = sum.wall_s > 0 ? static_cast<double>(st.frames + st.skipped) / sum.wall_s : 0;
-    // Eq. 6.3's processing time: as fast as possible, the whole run is
-    // processing; in real time the loops wait for the data, so count the
-    // time spent decoding and in VO instead.
-    const double processing_s =
-        opt.realtime ? 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns) : sum.wall_s;
-    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * processing_s / sum.recording_s : 0;
-    const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
-    sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
-    sum.vo_ms =
-        st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+    fill_summary(opt, ds, pipeline.stats(), 1e-9 * static_cast<double>(wall.now() - wall0), sum);
     sum.nonfinite_poses = writer.nonfinite;
     if (writer.nonfinite > 0)
         std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
