@@ -68,8 +68,8 @@ class SkipLog {
         for (size_t i = 0; i < ds.frames.size(); ++i)
             if (const int fault = camera.fault(i))
                 skips_.push_back({i, hal::ReplayCamera::fault_name(fault)});
-        std::stable_sort(skips_.begin(), skips_.end(),
-                         [](const Skip& a, const Skip& b) { return a.index < b.index; });
+        std::sort(skips_.begin(), skips_.end(),  // each frame is skipped once at most
+                  [](const Skip& a, const Skip& b) { return a.index < b.index; });
         for (const Skip& s : skips_) {
             auto g = std::find_if(sum.skipped_files.begin(), sum.skipped_files.end(),
                                   [&](const SkippedFiles& f) { return f.reason == s.why; });
