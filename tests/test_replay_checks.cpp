@@ -184,6 +184,30 @@ static void test_out_of_range_timestamps_are_reported_per_row(void**) {
     assert_int_equal(read_tum_rows(dir.file("out.tum")).size(), w.t.size() - 2);
 }
 
+static void test_timestamps_just_below_the_bound_replay(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.3;
+    const auto w = test::write_dataset(dir.path(), d);
+    // Both streams 2^62 - 1 s later: the replay's arithmetic (loop phase,
+    // clock offsets, the end plus a second) must not overflow (UBSan).
+    const long long shift = (1LL << 62) - 1000000000LL;
+    for (const char* f : {"/mav0/cam0/data.csv", "/mav0/imu0/data.csv"})
+        edit_lines(dir.path() + f, [&](int, std::string line) -> std::string {
+            if (line[0] == '#') return line;
+            const size_t comma = line.find(',');
+            return std::to_string(std::stoll(line.substr(0, comma)) + shift) + line.substr(comma);
+        });
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_int_equal(sum.bad_rows, 0);
+    assert_int_equal(sum.frames, w.t.size());
+    const auto rows = read_tum_rows(dir.file("out.tum"));
+    assert_int_equal(rows.size(), w.t.size());
+    assert_true(std::fabs(rows.back()[0] -
+                          1e-9 * static_cast<double>(shift + frame_ns(w, w.t.size() - 1))) < 1e-3);
+}
+
 static void test_absurd_imu_rows_are_skipped_and_poses_stay_finite(void**) {
     test::TempDir dir;
     test::DriveSpec d;
@@ -383,6 +407,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_yaml_out_of_range_names_file_key_and_range),
         cmocka_unit_test(test_out_of_range_timestamps_are_reported_per_row),
+        cmocka_unit_test(test_timestamps_just_below_the_bound_replay),
         cmocka_unit_test(test_absurd_imu_rows_are_skipped_and_poses_stay_finite),
         cmocka_unit_test(test_camera_and_imu_on_different_clocks_are_refused),
         cmocka_unit_test(test_a_long_pause_in_the_recording_is_crossed_at_once),
