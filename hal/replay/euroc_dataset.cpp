@@ -233,11 +233,6 @@ bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& er
     return true;
 }
 
-// Reads a numeric CSV: the first field a timestamp in ns, then `n` numbers
-// (or, with n < 0, one file name). Calls add(t, fields, name) for each good
-// row; add returns "", or why the values are absurd (the row is then
-// skipped and reported). Fields from `nan_from` on may also be "nan" (a
-// sensor that was not delivering: suelo record writes the accelerometer so).
 // "" or why an IMU row (gyro, accelerometer; the latter may be NaN) cannot
 // be a measurement.
 std::string imu_row_absurd(const double* v) {
@@ -248,6 +243,11 @@ std::string imu_row_absurd(const double* v) {
     return "";
 }
 
+// Reads a numeric CSV: the first field a timestamp in ns, then `n` numbers
+// (or, with n < 0, one file name). Calls add(t, fields, name) for each good
+// row; add returns "", or why the values are absurd (the row is then
+// skipped and reported). Fields from `nan_from` on may also be "nan" (a
+// sensor that was not delivering: suelo record writes the accelerometer so).
 template <typename Add>
 bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& error, Add add,
               int nan_from = 1 << 30) {

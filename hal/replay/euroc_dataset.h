@@ -9,7 +9,10 @@
 //   mav0/state_groundtruth_estimate0/data.csv  EuRoC ground truth (optional)
 // Loading reads the index files only (frames are read one at a time during
 // replay). Problems are reported as "file:line: reason"; a bad row is
-// skipped and counted, a missing file or yaml key makes loading fail.
+// skipped and counted (timestamps must be 0 <= t < 2^62 ns and increasing,
+// IMU values physically possible), a missing file or yaml key, a camera
+// value out of its physical range, or camera and IMU time ranges that do
+// not overlap make loading fail.
 #pragma once
 
 #include <cstdint>
