@@ -44,6 +44,16 @@ int dir_is_empty(const std::string& path) {
     return empty;
 }
 
+int format_imu_row(char* row, size_t size, const hal::ImuSample& s) {
+    const long long t = static_cast<long long>(s.t);
+    if (s.accel_valid)
+        return std::snprintf(row, size, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", t, s.gyro[0],
+                             s.gyro[1], s.gyro[2], s.accel[0], s.accel[1], s.accel[2]);
+    // the accelerometer was not delivering: say so, keep the gyro
+    return std::snprintf(row, size, "%lld,%.17g,%.17g,%.17g,nan,nan,nan\n", t, s.gyro[0], s.gyro[1],
+                         s.gyro[2]);
+}
+
 }  // namespace
 
 // The camera tap: hands frames through, offering a copy to the recorder.
@@ -224,20 +234,17 @@ bool Recorder::drain() {
             write_frame(m);
         free_.push(m.slot);
     }
+    return write_samples() || any;
+}
+
+// The queued IMU and magnetometer samples into their index files.
+bool Recorder::write_samples() {
+    bool any = false;
     char row[256];
     hal::ImuSample s;
     while (imu_q_.pop(s)) {
         any = true;
-        const long long t = static_cast<long long>(s.t);
-        const int n =
-            s.accel_valid
-                ? std::snprintf(row, sizeof row, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", t,
-                                s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0], s.accel[1], s.accel[2])
-                // the accelerometer was not delivering: say so, keep the gyro
-                : std::snprintf(row, sizeof row, "%lld,%.17g,%.17g,%.17g,nan,nan,nan\n", t,
-                                s.gyro[0], s.gyro[1], s.gyro[2]);
-        append_sample_row(imu_csv_, row, n);
-        if (!failed_) c_.imu.fetch_add(1, std::memory_order_relaxed);
+        append_sample_row(imu_csv_, row, format_imu_row(row, sizeof row, s), c_.imu);
     }
     hal::MagSample g;
     while (mag_q_.pop(g)) {
@@ -245,15 +252,20 @@ bool Recorder::drain() {
         const int n =
             std::snprintf(row, sizeof row, "%lld,%.17g,%.17g,%.17g\n", static_cast<long long>(g.t),
                           g.field[0], g.field[1], g.field[2]);
-        append_sample_row(mag_csv_, row, n);
-        if (!failed_) c_.mag.fetch_add(1, std::memory_order_relaxed);
+        append_sample_row(mag_csv_, row, n, c_.mag);
     }
     return any;
 }
 
-void Recorder::append_sample_row(IndexFile& csv, const char* row, int len) {
-    if (failed_ || len <= 0) return;
-    if (const int r = csv.append(row, static_cast<size_t>(len)); r < 0) stop(csv.path(), r);
+void Recorder::append_sample_row(IndexFile& csv, const char* row, int len,
+                                 std::atomic<uint64_t>& count) {
+    if (discarding_ || len <= 0) return;
+    const int r = csv.append(row, static_cast<size_t>(len));
+    if (r == 0) {
+        count.fetch_add(1, std::memory_order_relaxed);
+    } else if (!failed_) {
+        stop(csv.path(), r);
+    }
 }
 
 // The frame file first, whole; only then its row in cam0/data.csv, so the
@@ -306,7 +318,11 @@ void Recorder::stop(const std::string& what, int err, const std::string& detail)
     failed_ = true;
     first_error_ = err;
     c_.write_errors.fetch_add(1, std::memory_order_relaxed);
+    // The samples already queued were taken before the failure: keep them
+    // (the writer may be behind the taps by a whole queue).
+    write_samples();
     finish_index_files();
+    discarding_ = true;
     error_ = what + ": " + std::strerror(-err) + detail + ": recording stopped; the " +
              std::to_string(c_.frames.load()) + " frames before it are kept";
     LOG_ERROR("record", "%s", error_.c_str());

@@ -97,7 +97,8 @@ class Recorder {
     int write_sensor_yaml(const std::string& path, std::string& error);
     bool drain();
     void write_frame(const FrameMeta& m);
-    void append_sample_row(IndexFile& csv, const char* row, int len);
+    bool write_samples();
+    void append_sample_row(IndexFile& csv, const char* row, int len, std::atomic<uint64_t>& count);
     void sync_all();
     void stop(const std::string& what, int err, const std::string& detail = "");
     void finish_index_files();
@@ -121,7 +122,8 @@ class Recorder {
     std::vector<uint8_t> png_buf_;  // raw frames encoded for writing
     std::string data_dir_;
     // Writer thread only until stopped_ is set; read after that.
-    bool failed_ = false;
+    bool failed_ = false;      // the recording stopped...
+    bool discarding_ = false;  // ...and what is queued now is dropped
     int first_error_ = 0;
     std::string error_;
     std::atomic<bool> stopped_{false};

@@ -2,6 +2,7 @@
 // (partial writes, then ENOSPC, as a full file system does) in place of
 // the real one. Whatever was recorded before the disk filled must replay.
 #include <dirent.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -31,7 +32,9 @@ namespace {
 // short, then refused with ENOSPC; removing or truncating gives space back.
 class SmallDisk final : public FileWriter {
   public:
-    explicit SmallDisk(size_t free) : free_(free) {}
+    // `write_us`: each write takes that long (a slow card: the writer falls
+    // behind the taps, with frames and IMU samples queued).
+    explicit SmallDisk(size_t free, int write_us = 0) : free_(free), write_us_(write_us) {}
     int create(const char* path) override {
         const int fd = real_.create(path);
         if (fd >= 0) {
@@ -42,6 +45,7 @@ class SmallDisk final : public FileWriter {
         return fd;
     }
     ssize_t write(int fd, const void* buf, size_t len) override {
+        if (write_us_ > 0) usleep(static_cast<useconds_t>(write_us_));
         if (free_ == 0) return -ENOSPC;
         const ssize_t n = real_.write(fd, buf, std::min(len, free_));
         if (n > 0) {
@@ -70,6 +74,7 @@ class SmallDisk final : public FileWriter {
   private:
     FileWriter& real_ = linux_file_writer();
     size_t free_;
+    int write_us_;
     std::map<std::string, size_t> sizes_;
     std::map<int, std::string> paths_;
 };
@@ -186,7 +191,7 @@ static void test_a_full_disk_stops_the_recording_and_keeps_what_was_written(void
     for (size_t k = 0; k < 20; ++k)
         budget += src.frame_bytes(k);
     budget += src.frame_bytes(20) / 2;
-    SmallDisk disk(budget);
+    SmallDisk disk(budget, 3000);
     const std::string out = src.dir.file("rec");
     std::unique_ptr<Recorder> owner;
     Recorder* rec = nullptr;
@@ -211,6 +216,13 @@ static void test_a_full_disk_stops_the_recording_and_keeps_what_was_written(void
     for (size_t k = 0; k < kept; ++k)
         assert_true(test::read_file(out + "/mav0/cam0/data/" + rows[k]) ==
                     test::read_file(src.ds.frames[k].path));
+    // The IMU samples queued before the failure are kept: the IMU covers
+    // every kept frame.
+    hal::EurocDataset rec_ds;
+    std::string error;
+    assert_true(hal::load_euroc(out, rec_ds, error));
+    assert_false(rec_ds.imu.empty());
+    assert_true(rec_ds.imu.back().t >= rec_ds.frames.back().t);
     check_replays(out, kept);
 }
 
