@@ -9,9 +9,13 @@
 
 namespace suelo {
 
-void write_tum_line(FILE* f, const fusion::PoseSample& p) {
+bool write_tum_line(FILE* f, const fusion::PoseSample& p) {
+    const double v[7] = {p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw};
+    for (double x : v)
+        if (!std::isfinite(x)) return false;  // a NaN in a TUM file breaks every reader
     std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * static_cast<double>(p.t),
                  p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+    return true;
 }
 
 const char* calibration_state_name(CalibrationState s) {
@@ -217,6 +221,10 @@ void Pipeline::process_frame(const hal::Frame& f) {
         skipped_.fetch_add(1, std::memory_order_relaxed);
         decode_failures_.fetch_add(1, std::memory_order_relaxed);
         std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
+        SkippedFrame sk;
+        sk.sequence = f.sequence;
+        std::snprintf(sk.why, sizeof sk.why, "%.*s", static_cast<int>(sizeof sk.why - 1), why);
+        skipped_ring_.push(sk);
         LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
         return;
     }

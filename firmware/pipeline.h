@@ -71,8 +71,9 @@ class PoseSink {
 };
 
 // One TUM line "t x y z qx qy qz qw" (s, m; 9 decimals), as every suelo
-// trajectory file has it.
-void write_tum_line(FILE* f, const fusion::PoseSample& p);
+// trajectory file has it. A pose with a non-finite value is not written
+// (returns false: the caller counts it).
+bool write_tum_line(FILE* f, const fusion::PoseSample& p);
 
 enum class CalibrationState : uint8_t {
     kNoImu,       // vision only
@@ -98,6 +99,15 @@ struct PipelineStats {
     CalibrationState calibration = CalibrationState::kCollecting;
 };
 
+// A frame the pipeline could not decode: its sequence number and why. The
+// pipeline keeps the latest in a small ring for whoever can name them (the
+// replay maps sequence numbers to files); on the robot nobody reads it and
+// a full ring drops, so the frame path never waits or allocates.
+struct SkippedFrame {
+    uint32_t sequence = 0;
+    char why[120] = "";
+};
+
 class Pipeline {
   public:
     Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall, hal::Camera& camera,
@@ -116,6 +126,9 @@ class Pipeline {
     }
     const drivers::MjpegDecoder& decoder() const { return decoder_; }
     const char* last_skip_reason() const { return skip_reason_; }
+    // One consumer: the undecodable frames since the last call, oldest first.
+    bool pop_skipped(SkippedFrame& out) { return skipped_ring_.pop(out); }
+    uint64_t skipped_not_itemized() const { return skipped_ring_.dropped(); }
 
   private:
     struct ImuTask : LoopTask {
@@ -185,6 +198,7 @@ class Pipeline {
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};
     char skip_reason_[256] = "";
+    SpscRing<SkippedFrame, 128> skipped_ring_;
 };
 
 }  // namespace suelo
