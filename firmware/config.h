@@ -40,7 +40,7 @@ struct Config {
         double mount_yaw_deg = 0.0;
         double offset_x_m = 0.0, offset_y_m = 0.0;
         double vignetting_exponent = 2.0;
-        bool jpeg_fast_idct = true;
+        bool jpeg_fast_idct = false;
         bool auto_exposure = false;
         int exposure_us = 2000;
         int gain = -1;

@@ -49,7 +49,7 @@ struct PipelineParams {
     // frames causes (height * d_tilt), using the gyro's x and y rates.
     bool tilt_compensation = true;
     double vignetting_exponent = 2.0;  // vo/flat_field.h; 0 = off
-    bool jpeg_fast_idct = true;        // drivers/mjpeg_decoder.h
+    bool jpeg_fast_idct = false;       // drivers/mjpeg_decoder.h
     double tilt_time_constant_s = 1.0;
     // The loops' rates and real-time settings ([scheduler] in the config).
     struct Loops {

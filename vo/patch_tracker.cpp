@@ -117,6 +117,23 @@ bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& pa
     return std::abs(best % 5 - 2) <= 1 && std::abs(best / 5 - 2) <= 1;
 }
 
+bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& patch, int m,
+                         const Track& t) {
+    const int m1 = m / 2;
+    const int bx = static_cast<int>(std::lround((patch.x + t.dx) / 2.0));
+    const int by = static_cast<int>(std::lround((patch.y + t.dy) / 2.0));
+    const int px = patch.x / 2, py = patch.y / 2;
+    if (!inside(cur.level1, bx, by, m1, m1) || !inside(prev.level1, px - 2, py - 2, m1 + 4, m1 + 4))
+        return false;
+    uint32_t costs[25];
+    sad_window(cur.level1.row(by) + bx, cur.level1.stride, prev.level1.row(py) + px,
+               prev.level1.stride, m1, m1, 2, costs);
+    int best = 0;
+    for (int i = 1; i < 25; ++i)
+        if (costs[i] < costs[best]) best = i;
+    return std::abs(best % 5 - 2) <= 1 && std::abs(best / 5 - 2) <= 1;
+}
+
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
                   double pred_dy, const TrackerParams& p, const LkTemplate* tmpl) {
     Track out;

@@ -76,6 +76,12 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
 bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& patch, int m,
                     const Track& t);
 
+// The same check on the half-resolution level, a quarter of the work: the
+// found patch (m / 2 wide) searched back +/-2 there must come back to
+// within one half-resolution pixel (2 px at full resolution).
+bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& patch, int m,
+                         const Track& t);
+
 // Sub-pixel refinement alone (step 3), from an integer start; exposed for tests.
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x, int y, int m, int start_dx,
                 int start_dy, int iterations, const LkTemplate* tmpl = nullptr);

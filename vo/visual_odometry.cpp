@@ -62,10 +62,13 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
     }
     if (params_.forward_backward) {
         for (int i = 0; i < ps.count; ++i) {
-            if (tracks_[i].status == TrackStatus::kOk &&
-                !check_backward(a.level0, b.level0, ps.patches[i], params_.selector.patch,
-                                tracks_[i]))
-                tracks_[i].status = TrackStatus::kInconsistent;
+            if (tracks_[i].status != TrackStatus::kOk) continue;
+            const int m = params_.selector.patch;
+            const bool back =
+                params_.backward_half
+                    ? check_backward_half(a, b, ps.patches[i], m, tracks_[i])
+                    : check_backward(a.level0, b.level0, ps.patches[i], m, tracks_[i]);
+            if (!back) tracks_[i].status = TrackStatus::kInconsistent;
         }
     }
     FrameMotion m = estimate_motion(ps.patches.data(), tracks_.data(), ps.count,

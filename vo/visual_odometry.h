@@ -31,6 +31,7 @@ struct VoParams {
     double rekey_inlier_fraction = 0.6;
     int min_inliers = 6;
     bool forward_backward = true;  // check_backward() on every track
+    bool backward_half = true;     // ...on the half-resolution level (check_backward_half)
 };
 
 // A planar rigid motion: translation in the earlier body frame, then yaw.
