@@ -291,17 +291,24 @@ static void test_forward_backward_check(void**) {
     PatchSet ps;
     Track tracks[kMaxPatches];
     run_pair(a, b, MotionModel::kSe2, ps, tracks);
-    int consistent = 0, ok = 0;
+    int consistent = 0, consistent_half = 0, ok = 0;
     for (int i = 0; i < ps.count; ++i) {
         if (tracks[i].status != TrackStatus::kOk) continue;
         ++ok;
         consistent += check_backward(a.l0.view(), b.l0.view(), ps.patches[i], 32, tracks[i]);
+        const Pyramid pa{a.l0.view(), a.l1.view()}, pb{b.l0.view(), b.l1.view()};
+        consistent_half += check_backward_half(pa, pb, ps.patches[i], 32, tracks[i]);
         Track wrong = tracks[i];
         wrong.dx += 5.0;  // a mismatch: the patch found elsewhere does not lead back
         assert_false(check_backward(a.l0.view(), b.l0.view(), ps.patches[i], 32, wrong));
+        assert_false(check_backward_half(pa, pb, ps.patches[i], 32, wrong));
+        wrong = tracks[i];
+        wrong.dy -= 4.0;  // on the half level, 2 px off
+        assert_false(check_backward_half(pa, pb, ps.patches[i], 32, wrong));
     }
     assert_true(ok >= 10);
     assert_int_equal(consistent, ok);
+    assert_int_equal(consistent_half, ok);
 }
 
 int main() {
