@@ -54,6 +54,7 @@ const Rule kRules[] = {
     {"downsample2", "downsample", false},
     {"select_patches", "selection", false},
     {"score_patch", "selection", false},
+    {"sobel_stats", "selection", false},
     {"suelo::vo::sad", "", true},
     {"check_backward", "fb check", false},
     {"track_patch", "search", false},
