@@ -68,11 +68,12 @@ bench: setup
 bench-arm: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf bench
 
+# BUDGET_CONFIG=FILE counts the replay with that configuration.
 BUDGET_FRAMES ?= 24
 bench-arm-budget: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main tools
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf main benches
-	@bash bench/arm_budget/run.sh $(BUDGET_FRAMES)
+	@bash bench/arm_budget/run.sh $(BUDGET_FRAMES) $(BUDGET_CONFIG)
 
 format:
 	clang-format -i $(SOURCES)

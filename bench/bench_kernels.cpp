@@ -82,6 +82,14 @@ __attribute__((noinline)) void patch_iteration(Data& d, int i) {
 }
 
 template <bool Fast>
+__attribute__((noinline)) void sobel(Data& d, int i) {
+    int count = 0;
+    int64_t sums[3];
+    (Fast ? sobel_stats : sobel_stats_scalar)(at(d.a, 20 + i % 50, 30), kW, 32, 8, &count, sums);
+    g_sink += static_cast<uint32_t>(count + sums[0]);
+}
+
+template <bool Fast>
 __attribute__((noinline)) void gain(Data& d, int) {
     // In place, again and again: the cost does not depend on the values.
     (Fast ? apply_gain : apply_gain_scalar)(d.frame.data(), d.gain.data(), kW * kH);
@@ -103,6 +111,7 @@ const Kernel kKernels[] = {
     {"sad 32x32", single_sad<true>, single_sad<false>},
     {"lk_gradients 32x32", gradients<true>, gradients<false>},
     {"lk_patch 32x32 (one iteration)", patch_iteration<true>, patch_iteration<false>},
+    {"sobel_stats 32x32 (selection)", sobel<true>, sobel<false>},
     {"apply_gain 640x480", gain<true>, gain<false>},
     {"downsample2 640x480", downsample<true>, downsample<false>},
 };

@@ -6,7 +6,7 @@
 # per block execution, no chaining) and counts the guest instructions by
 # stage of the frame path with build/host/tools/qemu_icount: the exact number
 # of ARM instructions executed, whatever the machine is doing meanwhile.
-#   bench/arm_budget/run.sh [FRAMES]      (default 24)
+#   bench/arm_budget/run.sh [FRAMES] [CONFIG]    (default 24 frames, default config)
 # The sequence is the project's own: `suelo sim` records the rectangle
 # circuit (build/budget/sim) and the replay takes FRAMES consecutive frames
 # from 3.33 s on, while the robot drives. Numbers only, never pass/fail.
@@ -14,6 +14,8 @@ set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 frames=${1:-24}
+config=()
+[ -n "${2:-}" ] && config=(--config "$2")
 out=build/budget
 host=build/host/suelo
 arm=build/armhf/suelo
@@ -93,20 +95,21 @@ libs=(--lib "jpeg decode=$syms/jpeg.txt" --lib "leaf=$syms/leaf.txt")
 echo "== suelo replay under qemu-arm-static, $frames frames of $out/sim (JSIMD_FORCENEON=1)"
 t0=$(date +%s)
 count --symbols "$syms/suelo.nm" --marker "$marker" "${libs[@]}" --top 30 -- \
-  "$arm" replay "$slice" --trajectory "$out/slice.tum" | tee "$out/report.txt"
+  "$arm" replay "$slice" --trajectory "$out/slice.tum" "${config[@]}" | tee "$out/report.txt"
 echo "(counted in $(( $(date +%s) - t0 )) s)"
 
 # 3. The kernels alone: NEON against the scalar references, per call.
 calls=$(qemu-arm-static "$kernels" --calls)
 echo
-echo "== NEON kernels against their scalar references (ARM instructions per call)"
+echo "== NEON kernels against their scalar references (ARM instructions per call; the"
+echo "   references are built with -O3 like the rest of vo/, so GCC vectorizes some of them)"
+printf "%-22s %12s %12s %7s\n" "kernel (bench wrapper)" "NEON" "scalar" "ratio"
 count --symbols "$syms/kernels.nm" --per-call "$calls" --only "(anonymous namespace)::" "${libs[@]}" \
   --leaf "suelo::vo::" -- "$kernels" --run |
   awk '{ n = $0; sub(/^ *[0-9]+ +(void )?\(anonymous namespace\)::/, "", n); sub(/\(\(anonymous.*$/, "", n);
          fast = (n ~ /true>$/); key = n; sub(/(, )?(true|false)>$/, ">", key); sub(/<>$/, "", key);
          if (fast) f[key] = $1; else sc[key] = $1 }
-       END { printf "%-22s %12s %12s %7s\n", "kernel (bench wrapper)", "NEON", "scalar", "ratio";
-             for (k in f) printf "%-22s %12d %12d %7.2f\n", k, f[k], sc[k], sc[k] / f[k] }' | sort
+       END { for (k in f) printf "%-22s %12d %12d %7.2f\n", k, f[k], sc[k], sc[k] / f[k] }' | sort
 
 # 4. Time on one Cortex-A17 core at 1.8 GHz.
 per=$(awk '/^per frame/ {print $3}' "$out/report.txt")
