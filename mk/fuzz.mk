@@ -1,0 +1,54 @@
+# libFuzzer targets for the parsers fed from outside (tests/fuzz/).
+# Invoked by the top-level Makefile as
+#   make -f mk/fuzz.mk all          build build/fuzz/fuzz_<name>
+# Debian's clang-14 (libFuzzer is in libclang-rt-14-dev). The sources under
+# test are built with coverage, ASan and UBSan; only the target binaries link
+# libFuzzer's main. Each target lists the few sources it needs, so the fuzz
+# build compiles a dozen files, not the whole library.
+BUILD := build/fuzz
+CXX   := clang++-14
+
+SAN      := -fsanitize=address,undefined -fno-sanitize-recover=all
+CPPFLAGS := -I. -isystem /usr/include/eigen3 -DSUELO_VARIANT=\"fuzz\"
+# The project's warnings, less one clang has and GCC does not: config.cpp's
+# unused kNoMin/kNoMax constants (GCC does not warn on unused constexpr).
+CXXFLAGS := -std=c++17 -O1 -g -fno-omit-frame-pointer -ffp-contract=off $(SAN) \
+            -fsanitize=fuzzer-no-link -Wall -Wextra -Werror -Wshadow -Wno-unused-const-variable \
+            -MMD -MP
+LDFLAGS  := $(SAN) -fsanitize=fuzzer
+
+# name: sources besides tests/fuzz/fuzz_<name>.cpp, and libraries.
+SRCS_mavlink         := firmware/mavlink.cpp
+LIBS_mavlink         := -lnettle
+SRCS_command_link    := firmware/mavlink.cpp firmware/command_link.cpp hal/fake/loopback_datagram.cpp
+LIBS_command_link    := -lnettle
+
+TARGETS := mavlink command_link
+BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
+
+ifeq ($(V),1)
+Q :=
+msg = @true
+else
+Q := @
+msg = @printf '  %-6s %s\n' $(1) $(2)
+endif
+
+.PHONY: all
+.SECONDARY:
+all: $(BINS)
+
+$(BUILD)/obj/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(call msg,CXX,fuzz/$<)
+	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+
+# One link rule per target: its own object plus the sources it lists.
+define fuzz_target
+$(BUILD)/fuzz_$(1): $(BUILD)/obj/tests/fuzz/fuzz_$(1).o $(SRCS_$(1):%.cpp=$(BUILD)/obj/%.o)
+	$$(call msg,LINK,$$@)
+	$$(Q)$$(CXX) $$(CXXFLAGS) $$(LDFLAGS) $$^ $$(LIBS_$(1)) -o $$@
+endef
+$(foreach t,$(TARGETS),$(eval $(call fuzz_target,$(t))))
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
