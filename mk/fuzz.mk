@@ -22,8 +22,12 @@ SRCS_mavlink         := firmware/mavlink.cpp
 LIBS_mavlink         := -lnettle
 SRCS_command_link    := firmware/mavlink.cpp firmware/command_link.cpp hal/fake/loopback_datagram.cpp
 LIBS_command_link    := -lnettle
+SRCS_config          := firmware/config.cpp hal/datagram.cpp
+LIBS_config          := -linih
+SRCS_dataset         := hal/replay/euroc_dataset.cpp
+LIBS_dataset         :=
 
-TARGETS := mavlink command_link
+TARGETS := mavlink command_link config dataset
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
 
 ifeq ($(V),1)
