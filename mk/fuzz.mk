@@ -26,8 +26,14 @@ SRCS_config          := firmware/config.cpp hal/datagram.cpp
 LIBS_config          := -linih
 SRCS_dataset         := hal/replay/euroc_dataset.cpp
 LIBS_dataset         :=
+SRCS_mjpeg           := drivers/mjpeg_decoder.cpp
+LIBS_mjpeg           := -lturbojpeg
+SRCS_png             := drivers/png_decoder.cpp
+LIBS_png             := -lpng16 -lz
+SRCS_telemetry_reader := station/telemetry_reader.cpp firmware/mavlink.cpp
+LIBS_telemetry_reader := -lnettle
 
-TARGETS := mavlink command_link config dataset
+TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
 
 ifeq ($(V),1)
