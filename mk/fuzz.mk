@@ -32,8 +32,12 @@ SRCS_png             := drivers/png_decoder.cpp
 LIBS_png             := -lpng16 -lz
 SRCS_telemetry_reader := station/telemetry_reader.cpp firmware/mavlink.cpp
 LIBS_telemetry_reader := -lnettle
+SRCS_route           := firmware/route_follower.cpp
+LIBS_route           :=
+SRCS_signing_key     := firmware/signing_key.cpp
+LIBS_signing_key     :=
 
-TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader
+TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
 
 ifeq ($(V),1)

@@ -1,0 +1,65 @@
+// The MAVLink signing key file (firmware/signing_key.h): 64 hex digits and
+// an optional line end, read by load_signing_key() from a file the target
+// writes with mode 0600 (the loader refuses any other).
+// Checks: a key loads exactly when the file is 64 hex digits plus line end
+// characters, and then holds those digits; a refused one says why.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "firmware/signing_key.h"
+#include "tests/fuzz/fuzz_support.h"
+
+using namespace suelo;
+
+namespace {
+
+std::string g_path;
+
+bool well_formed(const uint8_t* d, size_t n) {
+    while (n > 0 && (d[n - 1] == '\n' || d[n - 1] == '\r'))
+        --n;
+    if (n != 64) return false;
+    for (size_t i = 0; i < n; ++i)
+        if (!std::isxdigit(d[i])) return false;
+    return true;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+    char tmpl[] = "/dev/shm/suelo-fuzz-key-XXXXXX";  // tmpfs: no disk per input
+    const int fd = mkstemp(tmpl);  // mode 0600
+    FUZZ_CHECK(fd >= 0);
+    ::close(fd);
+    g_path = tmpl;
+    std::atexit([] { ::unlink(g_path.c_str()); });
+    return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    const int fd = ::open(g_path.c_str(), O_WRONLY | O_TRUNC);
+    FUZZ_CHECK(fd >= 0);
+    FUZZ_CHECK(::write(fd, data, size) == static_cast<ssize_t>(size));
+    ::close(fd);
+    mavlink::SigningKey key{};
+    std::string error;
+    const int r = load_signing_key(g_path, key, error);
+    // The loader reads 80 bytes at most: a longer file is refused either way.
+    const bool expect = size <= 80 && well_formed(data, size);
+    FUZZ_CHECK((r == 0) == expect);
+    if (r != 0) {
+        FUZZ_CHECK(r < 0 && !error.empty());
+        return 0;
+    }
+    for (int i = 0; i < 32; ++i) {
+        char hex[3];
+        std::snprintf(hex, sizeof hex, "%02x", key.secret[i]);
+        FUZZ_CHECK(std::tolower(data[2 * i]) == hex[0] && std::tolower(data[2 * i + 1]) == hex[1]);
+    }
+    return 0;
+}
