@@ -48,7 +48,12 @@ Q := @
 msg = @printf '  %-6s %s\n' $(1) $(2)
 endif
 
-.PHONY: all
+# The seed corpora's generator (tests/fuzz/make_seeds.cpp): a plain program.
+SEED_SRCS := tests/fuzz/make_seeds.cpp firmware/mavlink.cpp firmware/config.cpp hal/datagram.cpp \
+             firmware/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp
+SEED_LIBS := -lturbojpeg -lpng16 -lz -linih -lnettle
+
+.PHONY: all seeds
 .SECONDARY:
 all: $(BINS)
 
@@ -64,5 +69,13 @@ $(BUILD)/fuzz_$(1): $(BUILD)/obj/tests/fuzz/fuzz_$(1).o $(SRCS_$(1):%.cpp=$(BUIL
 	$$(Q)$$(CXX) $$(CXXFLAGS) $$(LDFLAGS) $$^ $$(LIBS_$(1)) -o $$@
 endef
 $(foreach t,$(TARGETS),$(eval $(call fuzz_target,$(t))))
+
+$(BUILD)/make_seeds: $(SEED_SRCS:%.cpp=$(BUILD)/obj/%.o)
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(SAN) $^ $(SEED_LIBS) -o $@
+
+# Rewrites tests/fuzz/corpus/*/seed-* (by hand, when an encoder changes).
+seeds: $(BUILD)/make_seeds
+	@$(BUILD)/make_seeds tests/fuzz/corpus
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
