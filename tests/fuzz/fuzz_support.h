@@ -6,6 +6,7 @@
 
 #include <nettle/sha2.h>
 
+#include <cctype>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -84,11 +85,23 @@ inline void feature(uint64_t v) {
     uint8_t& c = counters[v % sizeof counters];
     if (c < 255) ++c;
 }
-// A message with its numbers left out ("12 extraneous bytes" = "extraneous bytes").
+// A message without what varies from input to input: what comes before its
+// last ": " (libpng's chunk name, libjpeg's category), numbers and 0x...
+// hex ("Not a JPEG file: starts with 0x12 0x34" = "starts with 0x 0x").
 inline void feature(const char* text) {
+    const char* p = text;
+    for (const char* q = text; *q; ++q)
+        if (q[0] == ':' && q[1] == ' ') p = q + 2;
     uint64_t h = 1469598103934665603ull;  // FNV-1a
-    for (const char* p = text; *p; ++p)
+    for (; *p; ++p) {
+        if (p[0] == '0' && p[1] == 'x') {
+            p += 2;
+            while (std::isxdigit(static_cast<unsigned char>(*p)))
+                ++p;
+            if (!*p) break;
+        }
         if (*p < '0' || *p > '9') h = (h ^ static_cast<uint8_t>(*p)) * 1099511628211ull;
+    }
     feature(h);
 }
 // 0: the seeds' 64 x 48, 1: another size the target decodes, 2: too large.
