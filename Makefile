@@ -3,7 +3,10 @@
 #   make            host build: build/host/suelo (replay, sim, tools)
 #   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON)
 #   make test       every test: host, ASan+UBSan, and ARM under qemu-arm-static
-#   make test-host | test-san | test-arm    one part alone
+#   make test-host | test-san | test-arm | test-fuzz    one part alone
+#                   (test-fuzz: a short, fixed run of each libFuzzer target)
+#   make fuzz       each fuzz target for FUZZ_SECONDS (60), corpus merged into
+#                   tests/fuzz/corpus/; FUZZ_TARGETS="config dataset" for some
 #   make demo       the simulated robot drives the thesis's rectangle circuit:
 #                   metrics against the truth, trajectories and a plot in build/demo/
 #   make bench      benchmarks (numbers, never pass/fail)
@@ -15,7 +18,8 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: demo deploy all host arm test test-host test-san test-arm bench bench-arm setup format format-check clean
+.PHONY: demo deploy all host arm test test-host test-san test-arm test-fuzz fuzz bench bench-arm setup \
+        format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
@@ -45,8 +49,8 @@ deploy: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@bash toolchain/deploy.sh "$(SDROOT)" build/armhf/suelo build/host/suelo
 
-test: test-host test-san test-arm
-	@echo "make test: host, sanitizer and ARM test runs all passed"
+test: test-host test-san test-arm test-fuzz
+	@echo "make test: host, sanitizer, ARM and fuzz test runs all passed"
 
 # The deploy test installs the robot's binary: it is built first.
 test-host: setup
@@ -59,6 +63,14 @@ test-san: setup
 
 test-arm: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf test
+
+FUZZ_MK = --no-print-directory -f mk/fuzz.mk
+test-fuzz: setup
+	@$(MAKE) $(FUZZ_MK) test
+
+FUZZ_SECONDS ?= 60
+fuzz: setup
+	@$(MAKE) $(FUZZ_MK) fuzz FUZZ_SECONDS=$(FUZZ_SECONDS) $(if $(FUZZ_TARGETS),TARGETS="$(FUZZ_TARGETS)")
 
 bench: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host bench

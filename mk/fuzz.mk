@@ -1,6 +1,8 @@
 # libFuzzer targets for the parsers fed from outside (tests/fuzz/).
 # Invoked by the top-level Makefile as
 #   make -f mk/fuzz.mk all          build build/fuzz/fuzz_<name>
+#   make -f mk/fuzz.mk fuzz         fuzz each for FUZZ_SECONDS, merge the corpus
+#   make -f mk/fuzz.mk test         the short, deterministic run of `make test`
 # Debian's clang-14 (libFuzzer is in libclang-rt-14-dev). The sources under
 # test are built with coverage, ASan and UBSan; only the target binaries link
 # libFuzzer's main. Each target lists the few sources it needs, so the fuzz
@@ -53,7 +55,7 @@ SEED_SRCS := tests/fuzz/make_seeds.cpp firmware/mavlink.cpp firmware/config.cpp 
              firmware/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp
 SEED_LIBS := -lturbojpeg -lpng16 -lz -linih -lnettle
 
-.PHONY: all seeds
+.PHONY: all fuzz test seeds
 .SECONDARY:
 all: $(BINS)
 
@@ -77,5 +79,12 @@ $(BUILD)/make_seeds: $(SEED_SRCS:%.cpp=$(BUILD)/obj/%.o)
 # Rewrites tests/fuzz/corpus/*/seed-* (by hand, when an encoder changes).
 seeds: $(BUILD)/make_seeds
 	@$(BUILD)/make_seeds tests/fuzz/corpus
+
+FUZZ_SECONDS ?= 60
+fuzz: $(BINS)
+	@tests/fuzz/run.sh fuzz $(FUZZ_SECONDS) $(TARGETS)
+
+test: $(BINS)
+	@tests/fuzz/run.sh test 0 $(TARGETS)
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

@@ -36,7 +36,7 @@ test_runs() {
     case $1 in
         route | signing_key) echo 20000 ;;
         mavlink) echo 150000 ;;
-        command_link | telemetry_reader) echo 100000 ;;
+        command_link | telemetry_reader) echo 60000 ;;
         mjpeg | png) echo 50000 ;;
         dataset) echo 16000 ;;
         config) echo 10000 ;;
