@@ -11,11 +11,11 @@
 #include <ftw.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <sys/stat.h>
 
 #include "hal/replay/euroc_dataset.h"
 #include "tests/fuzz/fuzz_support.h"
@@ -85,8 +85,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
     FUZZ_CHECK(dir != nullptr);
     g_root = dir;
     std::atexit(remove_root);
-    for (const char* d : {"/mav0", "/mav0/cam0", "/mav0/imu0", "/mav0/mag0",
-                          "/mav0/state_groundtruth_estimate0"})
+    for (const char* d :
+         {"/mav0", "/mav0/cam0", "/mav0/imu0", "/mav0/mag0", "/mav0/state_groundtruth_estimate0"})
         FUZZ_CHECK(mkdir((g_root + d).c_str(), 0700) == 0);
     return 0;
 }

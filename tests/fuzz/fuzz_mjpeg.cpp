@@ -50,8 +50,8 @@ int decode_checked(int w, int h, const uint8_t* data, size_t size) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     tjhandle h = tjInitDecompress();
     int w = 0, ht = 0, sub = 0, cs = 0;
-    const bool header = tjDecompressHeader3(h, data, static_cast<unsigned long>(size), &w, &ht,
-                                            &sub, &cs) == 0;
+    const bool header =
+        tjDecompressHeader3(h, data, static_cast<unsigned long>(size), &w, &ht, &sub, &cs) == 0;
     fuzz::feature(header ? "header" : tjGetErrorStr2(h));
     tjDestroy(h);
     if (header) fuzz::feature(0x1000 + fuzz::size_class(w, ht) * 0x100 + sub * 0x10 + cs);

@@ -34,7 +34,7 @@ bool well_formed(const uint8_t* d, size_t n) {
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
     char tmpl[] = "/dev/shm/suelo-fuzz-key-XXXXXX";  // tmpfs: no disk per input
-    const int fd = mkstemp(tmpl);  // mode 0600
+    const int fd = mkstemp(tmpl);                    // mode 0600
     FUZZ_CHECK(fd >= 0);
     ::close(fd);
     g_path = tmpl;

@@ -65,7 +65,8 @@ Bytes record(const Bytes& d) {
 Bytes frame(uint32_t msgid, const uint8_t* payload, size_t len, const mavlink::SigningKey* key,
             uint8_t link = 1, uint64_t ts = 0) {
     uint8_t out[mavlink::kMaxFrame];
-    const size_t n = mavlink::pack(out, sizeof out, 7, 255, 190, msgid, payload, len, key, link, ts);
+    const size_t n =
+        mavlink::pack(out, sizeof out, 7, 255, 190, msgid, payload, len, key, link, ts);
     FUZZ_CHECK(n > 0);
     return Bytes(out, out + n);
 }
@@ -282,7 +283,8 @@ void telemetry_reader_seeds() {
 }
 
 void file_seeds() {
-    write("route", "rect", text("# the thesis's rectangle, metres\n0 0\n0.20 0\n0.20 0.12\n0 0.12\n0 0\n"));
+    write("route", "rect",
+          text("# the thesis's rectangle, metres\n0 0\n0.20 0\n0.20 0.12\n0 0.12\n0 0\n"));
     write("route", "blank-lines", text("\n  \t\n1e-1 -2.5e-2   # a comment\n\r\n-0.1 0\n"));
     const mavlink::SigningKey key = fuzz::test_key();
     std::string hex;
