@@ -2,11 +2,12 @@
 #
 #   make            host build: build/host/suelo (replay, sim, tools)
 #   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON)
-#   make test       every test: host, ASan+UBSan, and ARM under qemu-arm-static
+#   make test       every test: host, ASan+UBSan, ARM under qemu-arm-static, and a
+#                   short, seeded run of each libFuzzer target (tests/fuzz/)
 #   make test-host | test-san | test-arm | test-fuzz    one part alone
 #                   (test-fuzz: a short, fixed run of each libFuzzer target)
-#   make fuzz       each fuzz target for FUZZ_SECONDS (60), corpus merged into
-#                   tests/fuzz/corpus/; FUZZ_TARGETS="config dataset" for some
+#   make fuzz       each fuzz target for FUZZ_SECONDS (60), then the committed corpus
+#                   (tests/fuzz/corpus/) minimized again; FUZZ_TARGETS="config dataset" for some
 #   make demo       the simulated robot drives the thesis's rectangle circuit:
 #                   metrics against the truth, trajectories and a plot in build/demo/
 #   make bench      benchmarks (numbers, never pass/fail)
