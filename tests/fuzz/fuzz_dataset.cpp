@@ -41,13 +41,6 @@ void remove_root() {
         FTW_DEPTH | FTW_PHYS);
 }
 
-void write_file(const std::string& path, const std::string& text) {
-    FILE* f = std::fopen(path.c_str(), "wb");
-    FUZZ_CHECK(f != nullptr);
-    FUZZ_CHECK(std::fwrite(text.data(), 1, text.size(), f) == text.size());
-    std::fclose(f);
-}
-
 // Known break, being fixed separately (unbounded sensor.yaml resolution):
 // a resolution past int is cast to int (UBSan: float-cast-overflow), and a
 // large one aborts the replay later (std::length_error / bad_alloc). The
@@ -103,7 +96,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         }
         size_t end = text.find("\n%%\n", pos);
         if (end == std::string::npos) end = text.size();
-        write_file(path, text.substr(pos, end - pos + (end < text.size() ? 1 : 0)));
+        const std::string file = text.substr(pos, end - pos + (end < text.size() ? 1 : 0));
+        fuzz::write_file(path, reinterpret_cast<const uint8_t*>(file.data()), file.size());
         pos = end + 4;
     }
 

@@ -15,7 +15,6 @@
 
 #include <cerrno>
 #include <cstring>
-#include <vector>
 
 #include "drivers/png_decoder.h"
 #include "tests/fuzz/fuzz_support.h"
@@ -24,18 +23,13 @@ using namespace suelo;
 
 namespace {
 
-constexpr size_t kGuard = 64;
-constexpr uint8_t kGuardByte = 0xa5;
-
 int decode_checked(int w, int h, const uint8_t* data, size_t size) {
     drivers::PngDecoder dec(w, h);
-    const size_t frame = static_cast<size_t>(w) * h;
-    std::vector<uint8_t> grey(frame + kGuard, kGuardByte);
+    fuzz::GuardedFrame grey(w, h);
     const int r = dec.decode(data, size, grey.data());
     fuzz::feature(dec.last_error());
     FUZZ_CHECK(r == 0 || r == -EINVAL || r == -ERANGE);
-    for (size_t i = frame; i < grey.size(); ++i)
-        FUZZ_CHECK(grey[i] == kGuardByte);
+    FUZZ_CHECK(grey.intact());
     FUZZ_CHECK((r == -EINVAL) == (dec.corrupt() == 1));
     if (r != 0) FUZZ_CHECK(std::strlen(dec.last_error()) > 0);
     return r;

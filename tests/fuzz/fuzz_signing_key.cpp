@@ -4,12 +4,8 @@
 // Checks: a key loads exactly when the file is 64 hex digits plus line end
 // characters (in its first 80 bytes, see below), and then holds those
 // digits; a refused one says why.
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cctype>
 #include <cstdio>
-#include <cstdlib>
 #include <string>
 
 #include "firmware/signing_key.h"
@@ -18,8 +14,6 @@
 using namespace suelo;
 
 namespace {
-
-std::string g_path;
 
 bool well_formed(const uint8_t* d, size_t n) {
     while (n > 0 && (d[n - 1] == '\n' || d[n - 1] == '\r'))
@@ -32,24 +26,12 @@ bool well_formed(const uint8_t* d, size_t n) {
 
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-    char tmpl[] = "/dev/shm/suelo-fuzz-key-XXXXXX";  // tmpfs: no disk per input
-    const int fd = mkstemp(tmpl);                    // mode 0600
-    FUZZ_CHECK(fd >= 0);
-    ::close(fd);
-    g_path = tmpl;
-    std::atexit([] { ::unlink(g_path.c_str()); });
-    return 0;
-}
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    const int fd = ::open(g_path.c_str(), O_WRONLY | O_TRUNC);
-    FUZZ_CHECK(fd >= 0);
-    FUZZ_CHECK(::write(fd, data, size) == static_cast<ssize_t>(size));
-    ::close(fd);
+    const std::string& path = fuzz::scratch_file("key");  // mode 0600
+    fuzz::write_file(path, data, size);
     mavlink::SigningKey key{};
     std::string error;
-    const int r = load_signing_key(g_path, key, error);
+    const int r = load_signing_key(path, key, error);
     // Found by this target (tests/fuzz/found/signing_key/junk-after-80-bytes):
     // the loader reads 80 bytes and never looks further, so 64 digits, 16
     // line ends and then anything load. Judged as the loader reads it until

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <nettle/sha2.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <cstddef>
@@ -12,6 +13,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include "firmware/mavlink.h"
 
@@ -107,6 +110,49 @@ inline void feature(const char* text) {
 inline int size_class(uint64_t w, uint64_t h) {
     return w == 64 && h == 48 ? 0 : w <= 256 && h <= 256 ? 1 : 2;
 }
+
+// For loaders that take a path: a file in /dev/shm (tmpfs, so no disk I/O
+// per input), mode 0600, removed at exit. One per target, made on first use.
+inline const std::string& scratch_file(const char* name) {
+    static std::string path;
+    if (path.empty()) {
+        std::string tmpl = std::string("/dev/shm/suelo-fuzz-") + name + "-XXXXXX";
+        const int fd = mkstemp(tmpl.data());
+        FUZZ_CHECK(fd >= 0);
+        ::close(fd);
+        path = tmpl;
+        std::atexit([] { ::unlink(path.c_str()); });
+    }
+    return path;
+}
+
+// Replaces a file's contents (its mode stays).
+inline void write_file(const std::string& path, const uint8_t* data, size_t size) {
+    FILE* f = std::fopen(path.c_str(), "wb");
+    FUZZ_CHECK(f != nullptr);
+    FUZZ_CHECK(std::fwrite(data, 1, size, f) == size);
+    std::fclose(f);
+}
+
+// A width x height frame with guard bytes after it: Debian's decoders are
+// not built with ASan, so a write past the frame is caught this way.
+class GuardedFrame {
+  public:
+    GuardedFrame(int width, int height)
+        : size_(static_cast<size_t>(width) * height), buf_(size_ + kGuard, kGuardByte) {}
+    uint8_t* data() { return buf_.data(); }
+    bool intact() const {
+        for (size_t i = size_; i < buf_.size(); ++i)
+            if (buf_[i] != kGuardByte) return false;
+        return true;
+    }
+
+  private:
+    static constexpr size_t kGuard = 64;
+    static constexpr uint8_t kGuardByte = 0xa5;
+    size_t size_;
+    std::vector<uint8_t> buf_;
+};
 
 // Reads fuzz input front to back: fixed fields, then length-prefixed records.
 class Input {
