@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "firmware/command_link.h"
+#include "hal/fake/fake_clock.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/fuzz/fuzz_support.h"
 
@@ -22,6 +23,9 @@ namespace {
 constexpr uint8_t kSysid = 1;
 constexpr double kMaxSpeed = 0.15, kMaxTurn = 1.5;
 constexpr size_t kMaxDatagrams = 256;
+// The robot's UTC clock: 30 s after the signing epoch (2015-01-01), so the
+// small timestamps the seeds carry fall inside the policy's window.
+constexpr hal::TimeNs kUtc = (1420070400LL + 30) * hal::kNsPerSec;
 
 }  // namespace
 
@@ -31,31 +35,29 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const mavlink::SigningKey k = fuzz::test_key();
     const mavlink::SigningKey* key = (flags & 1) ? &k : nullptr;
     hal::LoopbackLink link(kMaxDatagrams);
-    CommandLink cmd(link.a(), key, kSysid, kMaxSpeed, kMaxTurn);
+    hal::FakeClock utc(kUtc);
+    CommandLink cmd(link.a(), key, kSysid, kMaxSpeed, kMaxTurn, utc);
     if (flags & 4) cmd.set_min_timestamp(in.u48());
 
     size_t sent = 0;
     while (!in.empty() && sent < kMaxDatagrams) {
         size_t len = 0;
         const uint8_t* bytes = in.bytes(in.u16(), len);
-        // Known break, being fixed separately (empty datagrams): receive()
-        // returns 0 for an empty datagram and for none waiting, so poll()
-        // stops there and never counts it. Skipped so the fuzzer goes on;
-        // the input is tests/fuzz/found/command_link/empty-datagram.
-        if (len == 0) continue;
+        // Empty datagrams are sent too: they used to end poll() as if nothing
+        // were waiting (tests/fuzz/found/command_link/empty-datagram, fixed).
         std::vector<uint8_t> d(bytes, bytes + len);
         if (flags & 2) fuzz::fix_frames(d.data(), d.size(), key);
         FUZZ_CHECK(link.b().send(d.data(), d.size()) == static_cast<ssize_t>(d.size()));
         ++sent;
     }
 
-    // Poll as the link loop does until everything sent has been read: at
-    // most 64 datagrams a call, so this many calls read them all.
-    const size_t calls = sent / 64 + 2;
+    // Poll as the link loop does until everything sent has been read.
+    const size_t calls = sent / CommandPolicy::kMaxDatagramsPerPoll + 2;
     for (size_t i = 0; i < calls; ++i) {
         const uint64_t before = cmd.stats().accepted;
         drivers::DriveCommand out;
-        const bool got = cmd.poll(out);
+        utc.advance(20 * hal::kNsPerMs);
+        const bool got = cmd.poll(static_cast<hal::TimeNs>(i) * 20 * hal::kNsPerMs, out);
         const CommandStats s = cmd.stats();
         FUZZ_CHECK(got == (s.accepted > before));
         if (got) {

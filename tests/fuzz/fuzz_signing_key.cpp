@@ -1,7 +1,7 @@
 // The MAVLink signing key file (firmware/signing_key.h): 64 hex digits and
 // an optional line end, read by load_signing_key() from a file the target
 // writes with mode 0600 (the loader refuses any other).
-// Checks: a key loads exactly when the file is 64 hex digits plus line end
+// Checks: a key loads exactly when the file is 64 hex digits, not all zero, plus line end
 // characters (in its first 80 bytes, see below), and then holds those
 // digits; a refused one says why.
 #include <cctype>
@@ -19,9 +19,12 @@ bool well_formed(const uint8_t* d, size_t n) {
     while (n > 0 && (d[n - 1] == '\n' || d[n - 1] == '\r'))
         --n;
     if (n != 64) return false;
-    for (size_t i = 0; i < n; ++i)
+    bool all_zero = true;
+    for (size_t i = 0; i < n; ++i) {
         if (!std::isxdigit(d[i])) return false;
-    return true;
+        all_zero = all_zero && d[i] == '0';
+    }
+    return !all_zero;  // an all-zero key is refused (it is no secret)
 }
 
 }  // namespace
