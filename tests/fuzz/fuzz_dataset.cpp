@@ -41,27 +41,6 @@ void remove_root() {
         FTW_DEPTH | FTW_PHYS);
 }
 
-// Known break, being fixed separately (unbounded sensor.yaml resolution):
-// a resolution past int is cast to int (UBSan: float-cast-overflow), and a
-// large one aborts the replay later (std::length_error / bad_alloc). The
-// input is tests/fuzz/found/dataset/huge-resolution. Inputs whose yaml has
-// a number outside +-4096 anywhere on a `resolution` line are skipped, so
-// the fuzzer explores the rest; strtod from every position sees every
-// number the loader's parser could read there.
-bool huge_resolution(const std::string& yaml) {
-    size_t at = 0;
-    while ((at = yaml.find("resolution", at)) != std::string::npos) {
-        const size_t eol = yaml.find('\n', at);
-        const std::string line = yaml.substr(at, eol == std::string::npos ? eol : eol - at);
-        for (size_t i = 0; i < line.size(); ++i) {
-            const double v = std::strtod(line.c_str() + i, nullptr);
-            if (!(std::fabs(v) <= 4096)) return true;
-        }
-        at += 1;
-    }
-    return false;
-}
-
 bool increasing(const std::vector<hal::TimeNs>& t) {
     for (size_t i = 1; i < t.size(); ++i)
         if (t[i] <= t[i - 1]) return false;
@@ -86,7 +65,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string text(reinterpret_cast<const char*>(data), size);
-    if (huge_resolution(text.substr(0, text.find("\n%%\n")))) return 0;
+    // A huge resolution (tests/fuzz/found/dataset/huge-resolution) used to be
+    // cast to int; the loader now refuses anything outside 64..4096 first.
     size_t pos = 0;
     for (const char* name : kFiles) {
         const std::string path = g_root + "/" + name;
