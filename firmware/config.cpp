@@ -356,6 +356,11 @@ std::string apply(const ConfigKey& k, Config& cfg, const char* value) {
             *static_cast<std::string*>(field) = value;
             return "";
         case KeyType::kString:
+            // `key = ;x` reads back as an empty value with a comment, so a
+            // value starting a comment could not survive --print
+            // (tests/fuzz/found/config/semicolon-value).
+            if (value[0] == ';' || value[0] == '#')
+                return "a value may not start with ';' or '#' (it would read as a comment)";
             *static_cast<std::string*>(field) = value;
             return "";
     }

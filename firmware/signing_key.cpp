@@ -72,6 +72,12 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
         why = std::string("the signing key is accessible to others (mode ") + mode +
               "); run: chmod 600 " + path;
         err = -EPERM;
+    } else if (st.st_size > static_cast<off_t>(sizeof text)) {
+        // 64 digits and line ends fit in 80 bytes; more is not a key file
+        // (tests/fuzz/found/signing_key/junk-after-80-bytes).
+        why = "a signing key file is 64 hex digits and a line end; this one has " +
+              std::to_string(static_cast<long long>(st.st_size)) + " bytes";
+        err = -EINVAL;
     } else {
         n = ::read(fd, text, sizeof text);
         if (n < 0) {

@@ -114,6 +114,12 @@ void TelemetryReader::line(const std::string& text, hal::TimeNs now) {
 }
 
 void TelemetryReader::emit_pose(const Pose& p, bool from_mavlink, hal::TimeNs now) {
+    // A NaN time would pass the ordering test below and reset it for the next
+    // pose (tests/fuzz/found/telemetry_reader/nan-time).
+    if (!std::isfinite(p.t)) {
+        ++invalid_;
+        return;
+    }
     if (from_mavlink) {
         last_mavlink_pose_ = now;
     } else if (now - last_mavlink_pose_ < kPreferMavlink) {

@@ -43,6 +43,7 @@ class TelemetryReader {
 
     uint64_t poses() const { return poses_; }
     uint64_t duplicates() const { return duplicates_; }
+    uint64_t invalid() const { return invalid_; }  // poses with a non-finite time or value
     const mavlink::ParserStats& mavlink_stats() const { return udp_parser_.stats(); }
 
   private:
@@ -59,7 +60,7 @@ class TelemetryReader {
     std::string last_status_;
     hal::TimeNs last_mavlink_pose_ = INT64_MIN / 2;
     double last_t_ = -1e300;
-    uint64_t poses_ = 0, duplicates_ = 0;
+    uint64_t poses_ = 0, duplicates_ = 0, invalid_ = 0;
 };
 
 }  // namespace suelo::station

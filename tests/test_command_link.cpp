@@ -432,6 +432,13 @@ static void test_signing_key_file(void**) {
     test::write_file(bad, std::string(64, '0') + "\n");
     assert_int_equal(load_signing_key(bad, k, error), -EINVAL);
     assert_true(test::contains(error, "all zeros"));
+    // A key followed by anything past 80 bytes is not a key file (found by
+    // fuzzing: tests/fuzz/found/signing_key/junk-after-80-bytes).
+    test::write_file(bad, std::string(64, 'a') + std::string(16, '\n') + "junk");
+    assert_int_equal(load_signing_key(bad, k, error), -EINVAL);
+    assert_true(test::contains(error, "84 bytes"));
+    test::write_file(bad, std::string(64, 'a') + std::string(16, '\n'));
+    assert_int_equal(load_signing_key(bad, k, error), 0);
     // A symbolic link is refused (O_NOFOLLOW), saying so.
     const std::string link = dir.file("link");
     assert_int_equal(symlink(path.c_str(), link.c_str()), 0);

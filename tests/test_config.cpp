@@ -144,6 +144,17 @@ static void test_integer_rejects_trailing_junk_and_empty(void**) {
     assert_string_equal(errors[1].str().c_str(), "t.conf:3: vo.search_area: not an integer: ''");
 }
 
+// Found by fuzzing (tests/fuzz/found/config/semicolon-value): `texture
+// =;floor.png` loaded as ";floor.png", but --print wrote `texture =
+// ;floor.png`, which reads back as an empty value and a comment.
+static void test_a_value_that_would_print_as_a_comment_is_refused(void**) {
+    Config cfg;
+    auto errors = load("[sim]\ntexture =;floor.png\n[camera]\ndevice =#0\n", cfg);
+    assert_int_equal(errors.size(), 2);
+    assert_true(errors[0].str().find("t.conf:2: sim.texture: a value may not start with ';'") == 0);
+    assert_true(errors[1].str().find("t.conf:4: camera.device:") == 0);
+}
+
 static void test_cross_key_validation(void**) {
     Config cfg;
     cfg.vo.patch_size = 64;
@@ -286,6 +297,7 @@ int main() {
         cmocka_unit_test(test_integer_rejects_trailing_junk_and_empty),
         cmocka_unit_test(test_overlong_line_is_an_error_not_a_cut),
         cmocka_unit_test(test_cross_key_validation),
+        cmocka_unit_test(test_a_value_that_would_print_as_a_comment_is_refused),
         cmocka_unit_test(test_integers_are_decimal),
         cmocka_unit_test(test_a_nul_byte_is_refused),
         cmocka_unit_test(test_what_the_programs_refuse_the_check_refuses),

@@ -1,5 +1,6 @@
 // suelo replay on datasets the test writes itself: accuracy against the
 // known drive, bit-for-bit determinism, and every kind of bad input.
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -7,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "drivers/png_decoder.h"
 #include "firmware/replay_runner.h"
 #include "hal/replay/euroc_dataset.h"
 #include "tests/support/cmocka.h"
@@ -239,6 +241,23 @@ static void test_error_surface_tool(void**) {
     assert_true(contains(r.output, "has no mav0/mag0/data.csv"));
 }
 
+// Found by fuzzing (tests/fuzz/found/png/huge-text-chunk): libpng allocates
+// what a chunk declares before reading it, so a 41-byte frame declaring an
+// 828 MB text chunk cost 813 MB. A chunk longer than the bytes that follow
+// is refused before libpng sees it.
+static void test_png_chunk_longer_than_the_frame_is_refused(void**) {
+    const uint8_t
+        png[] = {0x89, 'P',  'N',  'G',  '\r', '\n', 0x1a, '\n', 0,    0,  0, 13,
+                 'I',  'H',  'D',  'R',  0,    0,    0,    64,   0,    0,  0, 48,
+                 8,    0,    0,    0,    0,    0xde, 0xad, 0xbe, 0xef,  // the CRC (not reached)
+                 0x31, 0x5a, 0x00, 0x00, 't',  'E',  'X',  't',  'a',  'b'};
+    suelo::drivers::PngDecoder dec(64, 48);
+    std::vector<uint8_t> grey(64 * 48);
+    assert_int_equal(dec.decode(png, sizeof png, grey.data()), -EINVAL);
+    assert_true(suelo::test::contains(dec.last_error(), "chunk tEXt declares 827981824 bytes, 2 follow"));
+    assert_int_equal(dec.corrupt(), 1);
+}
+
 static void test_png_frames(void**) {
     test::TempDir dir;
     test::DriveSpec d;
@@ -299,6 +318,7 @@ int main() {
         cmocka_unit_test(test_cli_replay),
         cmocka_unit_test(test_error_surface_tool),
         cmocka_unit_test(test_png_frames),
+        cmocka_unit_test(test_png_chunk_longer_than_the_frame_is_refused),
         cmocka_unit_test(test_calibrate_mag_saves_the_offset),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

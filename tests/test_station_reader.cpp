@@ -156,6 +156,25 @@ static void test_bad_input_is_dropped(void**) {
     assert_true(reader.mavlink_stats().truncated >= 1);
 }
 
+// Found by fuzzing (tests/fuzz/found/telemetry_reader/nan-time): a pose with
+// a NaN time passed the ordering filter and reset it, so the next pose got
+// through whatever its time.
+static void test_a_nan_time_is_dropped(void**) {
+    Seen seen;
+    TelemetryReader reader(seen);
+    auto line = [&](const char* text, hal::TimeNs now) {
+        reader.datagram(reinterpret_cast<const uint8_t*>(text), std::strlen(text), now);
+    };
+    line("P 5.0 0.1 0 0 0 0 0 50\n", 1);
+    line("P nan 0.2 0 0 0 0 0 50\n", 2);
+    line("P 4.0 0.3 0 0 0 0 0 50\n", 3);  // older than 5.0: dropped
+    line("P 6.0 0.4 0 0 0 0 0 50\n", 4);
+    assert_int_equal(seen.poses.size(), 2);
+    assert_float_equal(seen.poses[1].x, 0.4, 1e-9);
+    assert_int_equal(reader.invalid(), 1);
+    assert_int_equal(reader.duplicates(), 1);
+}
+
 // Issue 13.14: the station sent its signed commands to whoever sent it the
 // last datagram, so a 1-byte spoof at 500/s captured them. The address is
 // learned only from the robot's own MAVLink frames (CRC-checked, its system
@@ -212,6 +231,7 @@ int main() {
         cmocka_unit_test(test_mavlink_text_and_both_give_each_pose_once),
         cmocka_unit_test(test_serial_bytes_in_any_chunks),
         cmocka_unit_test(test_bad_input_is_dropped),
+        cmocka_unit_test(test_a_nan_time_is_dropped),
         cmocka_unit_test(test_spoofed_datagrams_do_not_redirect_commands),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -32,10 +32,9 @@ std::string printed(const Config& cfg) {
     return s;
 }
 
-// Values print_config cannot write back, until it handles them:
-// - found by this target (tests/fuzz/found/config/semicolon-value): a
-//   string starting with ';' loads, but "key = ;..." loads back as empty
-//   (the " ;" starts a comment);
+// Values print_config cannot write back, until it handles them (a string
+// starting with ';', tests/fuzz/found/config/semicolon-value, is refused
+// at load now):
 // - found by hand with this target's check (tests/fuzz/found/config/
 //   long-value): a string that fits a 198-character line as "key=value"
 //   but not as "key = value" is refused as too long when it loads back.
@@ -44,7 +43,6 @@ bool known_not_to_print_back(Config& cfg) {
     for (const ConfigKey& k : config_keys())
         if (k.type == KeyType::kString) {
             const std::string& v = *static_cast<std::string*>(k.field(cfg));
-            if (!v.empty() && v[0] == ';') return true;
             if (std::strlen(k.name) + 3 + v.size() > 198) return true;
         }
     return false;
