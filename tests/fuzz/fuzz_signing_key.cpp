@@ -2,7 +2,7 @@
 // an optional line end, read by load_signing_key() from a file the target
 // writes with mode 0600 (the loader refuses any other).
 // Checks: a key loads exactly when the file is 64 hex digits, not all zero, plus line end
-// characters (in its first 80 bytes, see below), and then holds those
+// characters (80 bytes at most), and then holds those
 // digits; a refused one says why.
 #include <cctype>
 #include <cstdio>
@@ -36,10 +36,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::string error;
     const int r = load_signing_key(path, key, error);
     // Found by this target (tests/fuzz/found/signing_key/junk-after-80-bytes):
-    // the loader reads 80 bytes and never looks further, so 64 digits, 16
-    // line ends and then anything load. Judged as the loader reads it until
-    // that is decided, so the fuzzer goes on.
-    const bool expect = well_formed(data, size < 80 ? size : 80);
+    // the loader read 80 bytes and never looked further; a file over 80
+    // bytes is refused now.
+    const bool expect = size <= 80 && well_formed(data, size);
     FUZZ_CHECK((r == 0) == expect);
     if (r != 0) {
         FUZZ_CHECK(r < 0 && !error.empty());

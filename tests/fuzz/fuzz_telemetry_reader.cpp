@@ -25,13 +25,9 @@ class CheckingSink final : public station::TelemetryReader::Sink {
     void pose(const station::Pose& p) override {
         ++poses;
         // Found by this target (tests/fuzz/found/telemetry_reader/nan-time):
-        // a NaN time passes the reader's ordering filter, and so does the
-        // next pose whatever its time. Checked from the pose after that on
-        // until the reader drops NaN times, so the fuzzer goes on.
-        if (std::isnan(p.t)) {
-            last_t_ = -HUGE_VAL;
-            return;
-        }
+        // a NaN time passed the reader's ordering filter, and so did the
+        // next pose whatever its time. The reader drops them now.
+        FUZZ_CHECK(std::isfinite(p.t));
         FUZZ_CHECK(p.t > last_t_);
         last_t_ = p.t;
     }
