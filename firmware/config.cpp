@@ -255,6 +255,12 @@ const std::vector<ConfigKey> kKeys = {
      "Average sub-frames over the exposure.", "suelo"},
     {"sim", "exposure_drift", KeyType::kDouble, FIELD(sim.exposure_drift), 0.0, 0.5, nullptr, "",
      "Relative brightness drift (a 7 s sine).", "suelo"},
+    {"sim", "stall_every_s", KeyType::kDouble, FIELD(sim.stall_every_s), 0.0, 3600.0, nullptr, "s",
+     "A camera stall (no frames for sim.stall_s) this often, the first one after as long "
+     "(0: none).",
+     "suelo: USB cameras stall for 0.15-0.3 s"},
+    {"sim", "stall_s", KeyType::kDouble, FIELD(sim.stall_s), 0.0, 10.0, nullptr, "s",
+     "How long each camera stall lasts.", "suelo"},
     {"sim", "wheel_slip", KeyType::kDouble, FIELD(sim.wheel_slip), 0.0, 0.5, nullptr, "",
      "Relative wheel-speed noise (1 s correlation).", "suelo"},
     {"sim", "left_wheel_scale", KeyType::kDouble, FIELD(sim.left_wheel_scale), 0.5, 1.5, nullptr,

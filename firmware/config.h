@@ -108,6 +108,8 @@ struct Config {
         double exposure_us = 2000;
         bool motion_blur = true;
         double exposure_drift = 0.04;
+        double stall_every_s = 0.0;
+        double stall_s = 0.25;
         double wheel_slip = 0.02;
         double left_wheel_scale = 1.015;
         double right_wheel_scale = 0.990;

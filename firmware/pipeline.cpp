@@ -238,30 +238,36 @@ void Pipeline::process_frame(const hal::Frame& f) {
     const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
     const bool have_delta = have_gyro && have_prev_yaw_;
     const double gyro_dyaw = have_delta ? angles.z - prev_angles_.z : NAN;
-    const vo::FrameMotion m = vo_.process(grey_view, gyro_dyaw);
+    // The time since the previous frame scales VO's motion model over a gap
+    // (a camera stall): VO searches the predicted shift, or stands it in.
+    const double dt =
+        have_prev_frame_ ? 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t) : NAN;
+    const vo::FrameMotion m = vo_.process(grey_view, gyro_dyaw, dt);
     frames_.fetch_add(1, std::memory_order_relaxed);
 
     if (have_prev_frame_) {
         double dx = m.dx, dy = m.dy;
         const bool valid = m.valid;
         const bool has_gyro = !std::isnan(gyro_dyaw);
-        const double dt = 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t);
+        const bool moved = m.valid || m.predicted;
         double dyaw = 0.0;
         switch (params_.heading) {
             case HeadingSource::kFused:
                 dyaw = heading_.step(dt, has_gyro, gyro_dyaw, m.valid, m.dyaw);
                 break;
             case HeadingSource::kGyro:
-                dyaw = has_gyro ? gyro_dyaw : (m.valid ? m.dyaw : 0.0);
+                dyaw = has_gyro ? gyro_dyaw : (moved ? m.dyaw : 0.0);
                 break;
             case HeadingSource::kVision:
-                dyaw = m.valid ? m.dyaw : 0.0;
+                dyaw = moved ? m.dyaw : 0.0;
                 break;
             case HeadingSource::kThesis:
                 dyaw = have_thesis_ ? thesis_att_.yaw - prev_thesis_yaw_ : 0.0;
                 break;
         }
-        if (!m.valid) {
+        if (m.predicted) {
+            predicted_.fetch_add(1, std::memory_order_relaxed);  // dx, dy: the motion model
+        } else if (!m.valid) {
             invalid_.fetch_add(1, std::memory_order_relaxed);
             dx = dy = 0.0;
         } else if (params_.tilt_compensation && have_delta) {
@@ -303,6 +309,7 @@ PipelineStats Pipeline::stats() const {
     s.skipped = skipped_.load();
     s.decode_failures = decode_failures_.load();
     s.invalid_motion = invalid_.load();
+    s.predicted = predicted_.load();
     s.gated = gated_.load();
     s.imu_samples = imu_samples_.load();
     s.mag_used = mag_used_.load();

@@ -88,7 +88,8 @@ struct PipelineStats {
     uint64_t skipped = 0;          // unreadable or undecodable frames
     uint64_t decode_failures = 0;  // of which undecodable (corrupt MJPEG, wrong size)
     uint64_t invalid_motion = 0;   // frames whose motion could not be estimated
-    uint64_t gated = 0;            // mean model: translation dropped while turning
+    uint64_t predicted = 0;  // frames the motion model gave the pose instead (a stall, lost view)
+    uint64_t gated = 0;      // mean model: translation dropped while turning
     uint64_t imu_samples = 0;
     uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
     uint64_t mag_rejected = 0;  // ...and ignored as disturbed
@@ -193,7 +194,8 @@ class Pipeline {
     bool have_prev_yaw_ = false;
     fusion::BodyAngles prev_angles_;
     // Frame-loop counters (read by others through stats()).
-    std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0};
+    std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0},
+        predicted_{0};
     std::atomic<uint64_t> decode_failures_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};

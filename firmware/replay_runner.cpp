@@ -134,6 +134,7 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
     sum.frames = st.frames;
     sum.skipped = st.skipped;
     sum.invalid_motion = st.invalid_motion;
+    sum.predicted = st.predicted;
     sum.bad_rows = ds.skipped_rows;
     sum.wall_s = wall_s;
     sum.recording_s = 1e-9 * static_cast<double>(ds.frames.back().t - ds.frames.front().t);
@@ -263,7 +264,8 @@ void print_skipped_files(const ReplaySummary& s, FILE* out) {
 
 void print_replay_summary(const ReplaySummary& s, FILE* out) {
     std::fprintf(out,
-                 "frames        %llu of %llu (skipped %llu, no motion %llu, bad index rows %llu)\n"
+                 "frames        %llu of %llu (skipped %llu, no motion %llu, predicted %llu, bad "
+                 "index rows %llu)\n"
                  "time          %.2f s for %.2f s of recording\n"
                  "frames/s      %.1f (thesis Eq. 6.2)\n"
                  "realtime      %.2f %% (thesis Eq. 6.3: processing / recording time)\n"
@@ -272,6 +274,7 @@ void print_replay_summary(const ReplaySummary& s, FILE* out) {
                  static_cast<unsigned long long>(s.frames_in_dataset),
                  static_cast<unsigned long long>(s.skipped),
                  static_cast<unsigned long long>(s.invalid_motion),
+                 static_cast<unsigned long long>(s.predicted),
                  static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
                  s.realtime_ratio, s.decode_ms, s.vo_ms);
     print_skipped_files(s, out);

@@ -31,6 +31,7 @@ struct ReplaySummary {
     uint64_t frames = 0;
     uint64_t skipped = 0;
     uint64_t invalid_motion = 0;
+    uint64_t predicted = 0;  // poses from the motion model (a stall, a lost view)
     uint64_t bad_rows = 0;
     uint64_t nonfinite_poses = 0;  // estimates with a NaN or inf, left out of the TUM file
     std::vector<SkippedFiles> skipped_files;  // per reason, first seen first

@@ -189,10 +189,11 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
         if (live) last_status_t_ = now;
     }
     const PipelineStats p = pipeline_.stats();
-    a(" frames=%llu skipped=%llu decode_fail=%llu invalid=%llu calib=%s",
+    a(" frames=%llu skipped=%llu decode_fail=%llu invalid=%llu predicted=%llu calib=%s",
       static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.skipped),
       static_cast<unsigned long long>(p.decode_failures),
-      static_cast<unsigned long long>(p.invalid_motion), calibration_state_name(p.calibration));
+      static_cast<unsigned long long>(p.invalid_motion),
+      static_cast<unsigned long long>(p.predicted), calibration_state_name(p.calibration));
     if (dev_.watchdog) {
         const drivers::CameraHealth h = dev_.watchdog->health();
         a(" cam=%s cam_timeouts=%llu cam_lost=%llu cam_reopens=%llu", h.healthy ? "ok" : "down",

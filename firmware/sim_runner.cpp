@@ -177,6 +177,8 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     cp.max_blur_samples = cfg.sim.motion_blur ? 4 : 1;
     cp.noise = cfg.sim.noise;
     cp.exposure_drift = cfg.sim.exposure_drift;
+    cp.stall_every_s = cfg.sim.stall_every_s;
+    cp.stall_s = cfg.sim.stall_s;
     cp.mjpeg = cfg.sim.mjpeg;
     cp.jpeg_quality = cfg.sim.jpeg_quality;
     cp.seed = static_cast<uint32_t>(cfg.sim.seed) * 13 + 3;
@@ -347,6 +349,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     sum.frames = ps.frames;
     sum.skipped = ps.skipped;
     sum.invalid_motion = ps.invalid_motion;
+    sum.predicted = ps.predicted;
     if (!est.empty() && !truth.empty()) {
         const auto& e = est.back();
         const auto& t = truth.back();
@@ -395,7 +398,7 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
     std::fprintf(
         out,
         "route         %s, %.3f m; driven %.3f m in %.1f s simulated (%.1f s wall, %.1fx)%s\n"
-        "frames        %llu (skipped %llu, no motion %llu)\n"
+        "frames        %llu (skipped %llu, no motion %llu, predicted %llu)\n"
         "loop error    %.3f %% (thesis Eq. 6.1, gap = estimated vs true end: %.2f mm)\n"
         "true end      %.2f mm from the start (the robot closed the loop on its estimate)\n"
         "ATE           %.2f mm RMS over every pose\n"
@@ -410,8 +413,9 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         : s.completed ? ""
                       : " - NOT COMPLETED",
         static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.skipped),
-        static_cast<unsigned long long>(s.invalid_motion), s.loop_error_pct, s.end_gap_mm,
-        s.true_gap_mm, s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
+        static_cast<unsigned long long>(s.invalid_motion),
+        static_cast<unsigned long long>(s.predicted), s.loop_error_pct, s.end_gap_mm, s.true_gap_mm,
+        s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
         s.recorded_frames ? "" : "");
     if (s.recorded_frames)
         std::fprintf(out, "recorded      %llu frames (dropped: %llu samples)\n",

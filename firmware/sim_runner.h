@@ -34,7 +34,7 @@ struct SimSummary {
     double distance_m = 0;     // driven (truth)
     double sim_s = 0;          // simulated time
     double wall_s = 0;
-    uint64_t frames = 0, skipped = 0, invalid_motion = 0;
+    uint64_t frames = 0, skipped = 0, invalid_motion = 0, predicted = 0;
     double loop_error_pct = 0;  // thesis Eq. 6.1 (see print_sim_summary)
     double end_gap_mm = 0;      // |estimated end - true end|
     double true_gap_mm = 0;     // |true end - start|

@@ -1,5 +1,6 @@
 // VisualOdometry over a rendered drive: frame-to-frame motions integrated
 // along the way must land on the true end pose.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -83,6 +84,79 @@ static void test_mean_model_misses_the_turn(void**) {
     assert_true(std::fabs(est.yaw - truth.yaw) > 10 * M_PI / 180.0);
 }
 
+// Drives straight at 4 px a frame (90 fps) with a camera stall of `gap`
+// frames in the middle; dt passed to process() when `timed`. Returns the
+// end error in metres.
+double drive_through_a_stall(int gap, bool timed, int& predicted) {
+    vo::VisualOdometry odo(params(), 320, 240);
+    test::FloorTexture tex(31);
+    vo::Image img(320, 240);
+    const double step = 4e-4, period = 1.0 / 90;
+    Pose2 truth{0.0, 0.0, 0.3}, est = truth;
+    predicted = 0;
+    int since = 0;  // frames since the last one delivered
+    for (int k = 0; k < 30 + gap; ++k, ++since) {
+        if (k >= 15 && k < 15 + gap) {  // the stall: no frame
+            truth.x += std::cos(truth.yaw) * step;
+            truth.y += std::sin(truth.yaw) * step;
+            continue;
+        }
+        test::render_view(tex, truth, params().camera, img);
+        const vo::FrameMotion m = odo.process(img.view(), NAN, timed ? since * period : NAN);
+        since = 0;
+        predicted += m.predicted;
+        est.x += std::cos(est.yaw) * m.dx - std::sin(est.yaw) * m.dy;
+        est.y += std::sin(est.yaw) * m.dx + std::cos(est.yaw) * m.dy;
+        est.yaw += m.dyaw;
+        truth.x += std::cos(truth.yaw) * step;
+        truth.y += std::sin(truth.yaw) * step;
+    }
+    truth.x -= std::cos(truth.yaw) * step;  // the last render was before the last step
+    truth.y -= std::sin(truth.yaw) * step;
+    return std::hypot(est.x - truth.x, est.y - truth.y);
+}
+
+// Issue 12.4: each camera stall lost the distance driven during it. The
+// motion model over the gap (the last velocity times the time since the
+// previous frame) predicts the shift, and tracking from the keyframe
+// measures it.
+static void test_a_camera_stall_is_bridged(void**) {
+    int predicted = 0;
+    const double bridged = drive_through_a_stall(20, true, predicted);
+    const double lost = drive_through_a_stall(20, false, predicted);
+    std::printf(
+        "# stall of 20 frames (8 mm): end error %.3f mm with the gap's time, %.3f mm "
+        "without\n",
+        bridged * 1e3, lost * 1e3);
+    assert_true(bridged < 0.1e-3);  // measured across the gap
+    assert_true(lost > 2e-3);       // without the time, the gap's distance is lost
+}
+
+// When even the predicted search fails (nothing to track), the motion model
+// stands in, flagged, for at most max_predict_s in a row.
+static void test_prediction_stands_in_when_tracking_fails(void**) {
+    vo::VoParams p = params();
+    p.max_predict_s = 0.05;
+    vo::VisualOdometry odo(p, 320, 240);
+    test::FloorTexture tex(37);
+    vo::Image img(320, 240), blank(320, 240);
+    for (int k = 0; k < 5; ++k) {
+        test::render_view(tex, Pose2{k * 4e-4, 0, 0}, p.camera, img);
+        odo.process(img.view(), NAN, 1.0 / 90);
+    }
+    std::fill(blank.data(), blank.data() + 320 * 240, 128);
+    const vo::FrameMotion a = odo.process(blank.view(), NAN, 2.0 / 90);
+    assert_false(a.valid);
+    assert_true(a.predicted);
+    assert_true(std::fabs(a.dx - 8e-4) < 0.4e-4);  // 4 px a frame over two frames' time
+    assert_true(std::fabs(a.dy) < 0.4e-4);
+    int more = 0;
+    for (int k = 0; k < 10; ++k)
+        more += odo.process(blank.view(), NAN, 1.0 / 90).predicted;
+    assert_int_equal(more, 2);  // 0.022 s so far: two more frames fit in 0.05 s
+    assert_int_equal(odo.predicted(), 3);
+}
+
 static void test_no_allocation_per_frame(void**) {
     vo::VisualOdometry odo(params(), 320, 240);  // allocates here, once
     test::FloorTexture tex(23);
@@ -102,6 +176,8 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_integrated_drive_matches_truth),
         cmocka_unit_test(test_mean_model_misses_the_turn),
+        cmocka_unit_test(test_a_camera_stall_is_bridged),
+        cmocka_unit_test(test_prediction_stands_in_when_tracking_fails),
         cmocka_unit_test(test_no_allocation_per_frame),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -25,6 +25,10 @@ struct FrameMotion {
     int inliers = 0;            // patches the final fit kept
     double rms_px = 0.0;        // residual of the inliers, px
     bool valid = false;
+    // Not measured: dx, dy, dyaw are the motion model's prediction (the last
+    // measured velocity over the time since the previous frame), given when
+    // tracking failed after a gap in the frames or a lost view.
+    bool predicted = false;
 };
 
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int patch_size,

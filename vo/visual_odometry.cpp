@@ -99,7 +99,7 @@ int VisualOdometry::free_slot() const {
     return cur;
 }
 
-FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
+FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, double dt) {
     const int cur = free_slot();
     Image& l0 = level0_[cur];
     if (frame.data != l0.data() || frame.stride != l0.width())
@@ -116,9 +116,15 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
         return FrameMotion{};
     }
 
-    Se2 step = velocity_;
+    // The motion since the previous frame, predicted: the last velocity over
+    // this frame's interval (a gap after a camera stall scales it up, and
+    // the search is then not narrowed), the gyro's rotation when there is one.
+    double scale = 1.0;
+    if (!std::isnan(dt) && !std::isnan(velocity_dt_) && velocity_dt_ > 0) scale = dt / velocity_dt_;
+    Se2 step{velocity_.x * scale, velocity_.y * scale, velocity_.yaw * scale};
     if (!std::isnan(dyaw_hint)) step.yaw = dyaw_hint;
-    FrameMotion m = track(key_, cur, compose(key_to_prev_, step), velocity_known_);
+    const bool trusted = velocity_known_ && scale < 2.5;
+    FrameMotion m = track(key_, cur, compose(key_to_prev_, step), trusted);
     Se2 key_to_cur{m.dx, m.dy, m.dyaw};
     Se2 increment;
     if (m.valid) {
@@ -127,24 +133,19 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
         // The keyframe lost the view: measure from the previous frame instead.
         ++fallbacks_;
         make_keyframe(prev_);
-        m = track(key_, cur, step, velocity_known_);
+        m = track(key_, cur, step, trusted);
         key_to_cur = Se2{m.dx, m.dy, m.dyaw};
         increment = key_to_cur;
     }
+    if (!m.valid) return lost(cur, m, step, dt);
     FrameMotion out = m;
     out.dx = increment.x;
     out.dy = increment.y;
     out.dyaw = increment.yaw;
-    if (!m.valid) {
-        // Lost: start again from this frame.
-        make_keyframe(cur);
-        prev_ = cur;
-        velocity_ = Se2{};
-        velocity_known_ = false;
-        return out;
-    }
     velocity_ = increment;
+    velocity_dt_ = dt;
     velocity_known_ = true;
+    predicted_s_ = 0.0;
     key_to_prev_ = key_to_cur;
     prev_ = cur;
     const double shift_px =
@@ -154,6 +155,33 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint) {
         std::fabs(key_to_cur.yaw) > params_.rekey_yaw_deg * M_PI / 180.0 ||
         m.inliers < params_.rekey_inlier_fraction * patches)
         make_keyframe(cur);
+    return out;
+}
+
+FrameMotion VisualOdometry::lost(int cur, const FrameMotion& m, const Se2& step, double dt) {
+    // Start again from this frame. Until then the motion model stands in
+    // (flagged), for at most max_predict_s in a row: a stall or a blurred
+    // frame loses no distance, a robot that stopped on a blank floor does
+    // not drive on for ever.
+    FrameMotion out = m;
+    out.dx = out.dy = out.dyaw = 0.0;
+    const double span = std::isnan(dt) ? (std::isnan(velocity_dt_) ? 0.0 : velocity_dt_) : dt;
+    if (velocity_known_ && predicted_s_ + span <= params_.max_predict_s) {
+        out.dx = step.x;
+        out.dy = step.y;
+        out.dyaw = step.yaw;
+        out.predicted = true;
+        predicted_s_ += span;
+        ++predicted_;
+        // The velocity stays, per second, for the next frame's prediction.
+        velocity_ = Se2{step.x, step.y, step.yaw};
+        velocity_dt_ = dt;
+    } else {
+        velocity_ = Se2{};
+        velocity_known_ = false;
+    }
+    make_keyframe(cur);
+    prev_ = cur;
     return out;
 }
 

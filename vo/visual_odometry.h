@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "vo/camera_model.h"
@@ -31,7 +32,12 @@ struct VoParams {
     double rekey_inlier_fraction = 0.6;
     int min_inliers = 6;
     bool forward_backward = true;  // check_backward() on every track
-    bool backward_half = true;     // ...on the half-resolution level (check_backward_half)
+    // A gap in the frames (a USB camera stalls for 0.15-0.3 s) is bridged by
+    // the motion model: the last velocity over the gap predicts the shift,
+    // searched wide; when even that fails, the prediction stands in, for at
+    // most this long in a row.
+    double max_predict_s = 0.5;
+    bool backward_half = true;  // ...on the half-resolution level (check_backward_half)
 };
 
 // A planar rigid motion: translation in the earlier body frame, then yaw.
@@ -49,7 +55,9 @@ class VisualOdometry {
     // since the previous frame (invalid for the first frame).
     // dyaw_hint: yaw change since the previous frame from the gyro, radians,
     // or NaN when there is none; it replaces the rotation in the prediction.
-    FrameMotion process(const ImageView& frame, double dyaw_hint);
+    // dt: seconds since the previous frame (NaN: one frame period, as
+    // before), which scales the velocity to the gap.
+    FrameMotion process(const ImageView& frame, double dyaw_hint, double dt = NAN);
 
     // Where the next frame goes (width x height, stride = width): a decoder
     // that writes straight into it and passes its view to process() spares
@@ -60,6 +68,7 @@ class VisualOdometry {
     const std::array<Track, kMaxPatches>& tracks() const { return tracks_; }
     uint64_t keyframes() const { return keyframes_; }
     uint64_t fallbacks() const { return fallbacks_; }
+    uint64_t predicted() const { return predicted_; }  // frames given the prediction
     void reset() { have_key_ = false; }
 
   private:
@@ -69,6 +78,7 @@ class VisualOdometry {
     // search window is tried first.
     FrameMotion track(int from, int to, const Se2& predicted, bool trusted);
     void make_keyframe(int index);
+    FrameMotion lost(int cur, const FrameMotion& m, const Se2& step, double dt);
 
     VoParams params_;
     int margin_;
@@ -83,9 +93,12 @@ class VisualOdometry {
     std::array<Track, kMaxPatches> tracks_;
     int key_ = 0, prev_ = 0;
     bool have_key_ = false;
-    Se2 key_to_prev_;  // robot motion from the keyframe to the previous frame
-    Se2 velocity_;     // last per-frame increment
+    Se2 key_to_prev_;           // robot motion from the keyframe to the previous frame
+    Se2 velocity_;              // last per-frame increment...
+    double velocity_dt_ = NAN;  // ...over this many seconds (NaN: unknown)
     bool velocity_known_ = false;
+    double predicted_s_ = 0.0;  // time covered by predictions in a row
+    uint64_t predicted_ = 0;
     uint64_t keyframes_ = 0;
     uint64_t fallbacks_ = 0;
 };

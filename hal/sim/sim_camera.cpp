@@ -17,6 +17,7 @@ SimCamera::SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& 
       floor_(floor),
       clock_(clock),
       next_(first_frame),
+      first_(first_frame),
       period_(static_cast<hal::TimeNs>(std::llround(1e9 / p.fps))),
       rng_(p.seed ? p.seed : 1) {
     const size_t n = static_cast<size_t>(p.width) * p.height;
@@ -111,6 +112,13 @@ void SimCamera::render(hal::TimeNs t) {
     truth_.push_back(FrameTruth{t, mid.x, mid.y, mid.yaw});
 }
 
+bool SimCamera::in_stall(hal::TimeNs t) const {
+    if (p_.stall_every_s <= 0.0 || p_.stall_s <= 0.0) return false;
+    const double s = 1e-9 * static_cast<double>(t - first_);
+    if (s < p_.stall_every_s) return false;
+    return std::fmod(s, p_.stall_every_s) < p_.stall_s;
+}
+
 int SimCamera::dequeue(hal::Frame& out, hal::TimeNs timeout) {
     if (!started_) return -ENODEV;
     hal::TimeNs now = clock_.now();
@@ -126,6 +134,12 @@ int SimCamera::dequeue(hal::Frame& out, hal::TimeNs timeout) {
         next_ += period_;
         ++sequence_;
     }
+    while (in_stall(next_)) {  // a stall swallows its frames (sequence numbers go on)
+        next_ += period_;
+        ++sequence_;
+        ++stalled_;
+    }
+    if (next_ > now) return -EAGAIN;
     const hal::TimeNs t = next_;
     next_ += period_;
     render(t);

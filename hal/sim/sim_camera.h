@@ -30,6 +30,10 @@ struct CameraParams {
     bool mjpeg = true;                 // else GREY
     int jpeg_quality = 90;
     uint32_t seed = 11;
+    // Camera stalls: no frame for stall_s, every stall_every_s (0: none),
+    // the first at stall_every_s (USB cameras stall for 0.15-0.3 s).
+    double stall_every_s = 0.0;
+    double stall_s = 0.25;
 };
 
 // The true pose of one rendered frame.
@@ -55,15 +59,19 @@ class SimCamera final : public hal::Camera {
     // Frames rendered so far and their true poses (read after the loops stop).
     const std::vector<FrameTruth>& truth() const { return truth_; }
     uint64_t frames() const { return sequence_; }
+    uint64_t stalled_frames() const { return stalled_; }  // frames a stall swallowed
 
   private:
     void render(hal::TimeNs t);
+    bool in_stall(hal::TimeNs t) const;
 
     CameraParams p_;
     SimWorld& world_;
     const FloorRaster& floor_;
     hal::Clock& clock_;
     hal::TimeNs next_;
+    hal::TimeNs first_;  // the first frame's time (stalls count from it)
+    uint64_t stalled_ = 0;
     hal::TimeNs period_;
     bool started_ = false;
     uint32_t sequence_ = 0;
