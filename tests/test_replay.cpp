@@ -254,7 +254,8 @@ static void test_png_chunk_longer_than_the_frame_is_refused(void**) {
     suelo::drivers::PngDecoder dec(64, 48);
     std::vector<uint8_t> grey(64 * 48);
     assert_int_equal(dec.decode(png, sizeof png, grey.data()), -EINVAL);
-    assert_true(suelo::test::contains(dec.last_error(), "chunk tEXt declares 827981824 bytes, 2 follow"));
+    assert_true(
+        suelo::test::contains(dec.last_error(), "chunk tEXt declares 827981824 bytes, 2 follow"));
     assert_int_equal(dec.corrupt(), 1);
 }
 
