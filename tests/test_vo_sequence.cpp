@@ -155,6 +155,16 @@ static void test_prediction_stands_in_when_tracking_fails(void**) {
         more += odo.process(blank.view(), NAN, 1.0 / 90).predicted;
     assert_int_equal(more, 2);  // 0.022 s so far: two more frames fit in 0.05 s
     assert_int_equal(odo.predicted(), 3);
+    // Without the frames' times nothing stands in (how long would it cover?).
+    vo::VisualOdometry untimed(p, 320, 240);
+    for (int k = 0; k < 5; ++k) {
+        test::render_view(tex, Pose2{k * 4e-4, 0, 0}, p.camera, img);
+        untimed.process(img.view(), NAN);
+    }
+    const vo::FrameMotion b = untimed.process(blank.view(), NAN);
+    assert_false(b.valid);
+    assert_false(b.predicted);
+    assert_true(b.dx == 0.0 && b.dy == 0.0);
 }
 
 static void test_no_allocation_per_frame(void**) {

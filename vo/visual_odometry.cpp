@@ -165,13 +165,14 @@ FrameMotion VisualOdometry::lost(int cur, const FrameMotion& m, const Se2& step,
     // not drive on for ever.
     FrameMotion out = m;
     out.dx = out.dy = out.dyaw = 0.0;
-    const double span = std::isnan(dt) ? (std::isnan(velocity_dt_) ? 0.0 : velocity_dt_) : dt;
-    if (velocity_known_ && predicted_s_ + span <= params_.max_predict_s) {
+    // Without the frame's time (dt NaN) there is no telling how long the
+    // prediction would cover: nothing stands in, as before.
+    if (velocity_known_ && !std::isnan(dt) && predicted_s_ + dt <= params_.max_predict_s) {
         out.dx = step.x;
         out.dy = step.y;
         out.dyaw = step.yaw;
         out.predicted = true;
-        predicted_s_ += span;
+        predicted_s_ += dt;
         ++predicted_;
         // The velocity stays, per second, for the next frame's prediction.
         velocity_ = Se2{step.x, step.y, step.yaw};
