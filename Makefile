@@ -21,7 +21,7 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: demo deploy all host arm test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
+.PHONY: demo deploy all host arm arm-main test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
         bench-arm-budget setup format format-check clean
 .DEFAULT_GOAL := host
 
@@ -55,16 +55,19 @@ deploy: setup
 test: test-host test-san test-arm test-fuzz
 	@echo "make test: host, sanitizer, ARM and fuzz test runs all passed"
 
-# The deploy test installs the robot's binary: it is built first.
-test-host: setup
+# The deploy test installs the robot's binary: it is built first, once, as
+# a prerequisite of its own (with make -j the test runs go in parallel, and
+# two makes building build/armhf at once race on its objects and archive).
+arm-main: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf main
+
+test-host: setup arm-main
 	@$(MAKE) $(BUILD_MK) VARIANT=host test
 
-test-san: setup
-	@$(MAKE) $(BUILD_MK) VARIANT=armhf main
+test-san: setup arm-main
 	@$(MAKE) $(BUILD_MK) VARIANT=san test
 
-test-arm: setup
+test-arm: setup arm-main
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf test
 
 FUZZ_MK = --no-print-directory -f mk/fuzz.mk
