@@ -102,14 +102,15 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
     return t;
 }
 
-bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& patch, int m,
-                    const Track& t) {
-    const int bx = patch.x + static_cast<int>(std::lround(t.dx));
-    const int by = patch.y + static_cast<int>(std::lround(t.dy));
-    if (!inside(cur, bx, by, m, m) || !inside(prev, patch.x - 2, patch.y - 2, m + 4, m + 4))
-        return false;
+namespace {
+
+// The m x m block at (fx, fy) of `found`, searched +/-2 around (ox, oy) of
+// `origin`: true when its best match is within one pixel of (ox, oy).
+bool comes_back(const ImageView& found, int fx, int fy, const ImageView& origin, int ox, int oy,
+                int m) {
+    if (!inside(found, fx, fy, m, m) || !inside(origin, ox - 2, oy - 2, m + 4, m + 4)) return false;
     uint32_t costs[25];
-    sad_window(cur.row(by) + bx, cur.stride, prev.row(patch.y) + patch.x, prev.stride, m, m, 2,
+    sad_window(found.row(fy) + fx, found.stride, origin.row(oy) + ox, origin.stride, m, m, 2,
                costs);
     int best = 0;
     for (int i = 1; i < 25; ++i)
@@ -117,21 +118,20 @@ bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& pa
     return std::abs(best % 5 - 2) <= 1 && std::abs(best / 5 - 2) <= 1;
 }
 
+}  // namespace
+
+bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& patch, int m,
+                    const Track& t) {
+    const int bx = patch.x + static_cast<int>(std::lround(t.dx));
+    const int by = patch.y + static_cast<int>(std::lround(t.dy));
+    return comes_back(cur, bx, by, prev, patch.x, patch.y, m);
+}
+
 bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& patch, int m,
                          const Track& t) {
-    const int m1 = m / 2;
     const int bx = static_cast<int>(std::lround((patch.x + t.dx) / 2.0));
     const int by = static_cast<int>(std::lround((patch.y + t.dy) / 2.0));
-    const int px = patch.x / 2, py = patch.y / 2;
-    if (!inside(cur.level1, bx, by, m1, m1) || !inside(prev.level1, px - 2, py - 2, m1 + 4, m1 + 4))
-        return false;
-    uint32_t costs[25];
-    sad_window(cur.level1.row(by) + bx, cur.level1.stride, prev.level1.row(py) + px,
-               prev.level1.stride, m1, m1, 2, costs);
-    int best = 0;
-    for (int i = 1; i < 25; ++i)
-        if (costs[i] < costs[best]) best = i;
-    return std::abs(best % 5 - 2) <= 1 && std::abs(best / 5 - 2) <= 1;
+    return comes_back(cur.level1, bx, by, prev.level1, patch.x / 2, patch.y / 2, m / 2);
 }
 
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
