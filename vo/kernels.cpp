@@ -53,6 +53,22 @@ void apply_gain_scalar(uint8_t* p, const uint16_t* g, int n) {
     }
 }
 
+uint32_t block_sum_scalar(const uint8_t* p, int stride, int w, int h) {
+    uint32_t s = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            s += p[static_cast<long>(y) * stride + x];
+    return s;
+}
+
+void add_offset_scalar(const uint8_t* src, int stride, int w, int h, int offset, uint8_t* dst) {
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const int v = src[static_cast<long>(y) * stride + x] + offset;
+            dst[y * w + x] = static_cast<uint8_t>(v < 0 ? 0 : v > 255 ? 255 : v);
+        }
+}
+
 void lk_row_scalar(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,
                    const int16_t* gy, int n, int fx, int fy, int32_t out[4]) {
     int32_t bx = 0, by = 0, ss = 0, sa = 0;
@@ -543,6 +559,38 @@ void sad_window(const uint8_t* tmpl, int t_stride, const uint8_t* origin, int i_
     }
 }
 
+uint32_t block_sum(const uint8_t* p, int stride, int w, int h) {
+    // A u16 lane gathers two pixels per 16 of a row (at most 2 * 255 * 16
+    // at w = 256); each row is folded into 32 bits before the next.
+    uint32x4_t total = vdupq_n_u32(0);
+    uint32_t tail = 0;
+    const int w16 = w & ~15, w8 = w & ~7;
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* r = p + static_cast<long>(y) * stride;
+        uint16x8_t acc = vdupq_n_u16(0);
+        for (int x = 0; x < w16; x += 16)
+            acc = vpadalq_u8(acc, vld1q_u8(r + x));
+        if (w16 < w8) acc = vpadalq_u8(acc, vcombine_u8(vld1_u8(r + w16), vdup_n_u8(0)));
+        total = vpadalq_u16(total, acc);
+        for (int x = w8; x < w; ++x)
+            tail += r[x];
+    }
+    return vaddvq_u32_compat(total) + tail;
+}
+
+void add_offset(const uint8_t* src, int stride, int w, int h, int offset, uint8_t* dst) {
+    const int w16 = w & ~15;
+    const uint8x16_t up = vdupq_n_u8(static_cast<uint8_t>(offset > 255 ? 255 : offset > 0 ? offset : 0));
+    const uint8x16_t down = vdupq_n_u8(static_cast<uint8_t>(offset < -255 ? 255 : offset < 0 ? -offset : 0));
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* r = src + static_cast<long>(y) * stride;
+        uint8_t* d = dst + y * w;
+        for (int x = 0; x < w16; x += 16)
+            vst1q_u8(d + x, vqsubq_u8(vqaddq_u8(vld1q_u8(r + x), up), down));
+        if (w16 < w) add_offset_scalar(r + w16, stride, w - w16, 1, offset, d + w16);
+    }
+}
+
 void downsample2(const ImageView& src, uint8_t* dst, int dst_stride) {
     const int w = src.width / 2, h = src.height / 2;
     for (int y = 0; y < h; ++y) {
@@ -569,6 +617,14 @@ bool have_neon() {
 
 void apply_gain(uint8_t* p, const uint16_t* g, int n) {
     apply_gain_scalar(p, g, n);
+}
+
+uint32_t block_sum(const uint8_t* p, int stride, int w, int h) {
+    return block_sum_scalar(p, stride, w, h);
+}
+
+void add_offset(const uint8_t* src, int stride, int w, int h, int offset, uint8_t* dst) {
+    add_offset_scalar(src, stride, w, h, offset, dst);
 }
 
 void lk_row(const uint8_t* c0, const uint8_t* c1, const uint8_t* t, const int16_t* gx,

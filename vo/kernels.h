@@ -68,6 +68,15 @@ void sobel_stats_scalar(const uint8_t* p, int stride, int m, int delta, int* cou
                         int64_t sums[3]);
 void sobel_stats(const uint8_t* p, int stride, int m, int delta, int* count, int64_t sums[3]);
 
+// Sum of the pixels of a w x h block (w, h <= 256: the sum fits 32 bits).
+uint32_t block_sum_scalar(const uint8_t* p, int stride, int w, int h);
+uint32_t block_sum(const uint8_t* p, int stride, int w, int h);
+
+// dst = clamp(src + offset, 0, 255) over a w x h block (dst stride w): a
+// template shifted by the brightness difference between two frames.
+void add_offset_scalar(const uint8_t* src, int stride, int w, int h, int offset, uint8_t* dst);
+void add_offset(const uint8_t* src, int stride, int w, int h, int offset, uint8_t* dst);
+
 // True when the NEON versions are compiled in.
 bool have_neon();
 

@@ -33,8 +33,44 @@ bool make_lk_template(const ImageView& prev, int x0, int y0, int m, int16_t* gx,
     return true;
 }
 
+namespace {
+
+// The template's pixels as the current frame should see them: shifted by
+// the brightness step when there is one (into `buf`, m x m).
+struct TemplatePixels {
+    const uint8_t* px;
+    int stride;
+};
+
+TemplatePixels shifted_template(const ImageView& img, int x, int y, int w, int brightness,
+                                uint8_t* buf) {
+    if (brightness == 0) return TemplatePixels{img.row(y) + x, img.stride};
+    add_offset(img.row(y) + x, img.stride, w, w, brightness, buf);
+    return TemplatePixels{buf, w};
+}
+
+Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m, int start_dx,
+             int start_dy, int iterations, const LkTemplate* tmpl, TemplatePixels tp);
+
+}  // namespace
+
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int m, int start_dx,
-                int start_dy, int iterations, const LkTemplate* tmpl) {
+                int start_dy, int iterations, const LkTemplate* tmpl, int brightness) {
+    if (m > kMaxPatch || !inside(prev, x0 - 1, y0 - 1, m + 2, m + 2)) {
+        Track t;
+        t.dx = start_dx;
+        t.dy = start_dy;
+        return t;
+    }
+    uint8_t buf[kMaxPatch * kMaxPatch];
+    return refine(prev, cur, x0, y0, m, start_dx, start_dy, iterations, tmpl,
+                  shifted_template(prev, x0, y0, m, brightness, buf));
+}
+
+namespace {
+
+Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m, int start_dx,
+             int start_dy, int iterations, const LkTemplate* tmpl, TemplatePixels tp) {
     Track t;
     t.dx = start_dx;
     t.dy = start_dy;
@@ -48,7 +84,10 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
     const int16_t* gx = tmpl->gx;
     const int16_t* gy = tmpl->gy;
     const int64_t hxx = tmpl->sums[0], hxy = tmpl->sums[1], hyy = tmpl->sums[2],
-                  sgx = tmpl->sums[3], sgy = tmpl->sums[4], sum_t = tmpl->sums[5];
+                  sgx = tmpl->sums[3], sgy = tmpl->sums[4];
+    // A shifted template's own sum (saturation can clip the shift).
+    const bool own_pixels = tp.px == prev.row(y0) + x0;
+    const int64_t sum_t = own_pixels ? tmpl->sums[5] : block_sum(tp.px, tp.stride, m, m);
     const double det = static_cast<double>(hxx) * static_cast<double>(hyy) -
                        static_cast<double>(hxy) * static_cast<double>(hxy);
     if (det <= 1e-9 * static_cast<double>(hxx + hyy) * static_cast<double>(hxx + hyy) || hxx == 0) {
@@ -68,8 +107,7 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
             return t;
         }
         int64_t acc[4];
-        lk_patch(cur.row(y0 + iy) + x0 + ix, cur.stride, prev.row(y0) + x0, prev.stride, gx, gy, m,
-                 fx, fy, acc);
+        lk_patch(cur.row(y0 + iy) + x0 + ix, cur.stride, tp.px, tp.stride, gx, gy, m, fx, fy, acc);
         const int64_t bx = acc[0], by = acc[1], sum_s = acc[2], sum_abs = acc[3];
         // Mean normalization: remove the brightness offset between the patches,
         // sum(g * (e - mean_e)) = sum(g * e) - mean_e * sum(g).
@@ -102,16 +140,16 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
     return t;
 }
 
-namespace {
-
 // The m x m block at (fx, fy) of `found`, searched +/-2 around (ox, oy) of
 // `origin`: true when its best match is within one pixel of (ox, oy).
+// brightness: grey levels to add to `found` to match `origin`.
 bool comes_back(const ImageView& found, int fx, int fy, const ImageView& origin, int ox, int oy,
-                int m) {
+                int m, int brightness) {
     if (!inside(found, fx, fy, m, m) || !inside(origin, ox - 2, oy - 2, m + 4, m + 4)) return false;
+    uint8_t buf[kMaxPatch * kMaxPatch];
+    const TemplatePixels tp = shifted_template(found, fx, fy, m, brightness, buf);
     uint32_t costs[25];
-    sad_window(found.row(fy) + fx, found.stride, origin.row(oy) + ox, origin.stride, m, m, 2,
-               costs);
+    sad_window(tp.px, tp.stride, origin.row(oy) + ox, origin.stride, m, m, 2, costs);
     int best = 0;
     for (int i = 1; i < 25; ++i)
         if (costs[i] < costs[best]) best = i;
@@ -124,19 +162,21 @@ bool check_backward(const ImageView& prev, const ImageView& cur, const Patch& pa
                     const Track& t) {
     const int bx = patch.x + static_cast<int>(std::lround(t.dx));
     const int by = patch.y + static_cast<int>(std::lround(t.dy));
-    return comes_back(cur, bx, by, prev, patch.x, patch.y, m);
+    return comes_back(cur, bx, by, prev, patch.x, patch.y, m, -t.brightness);
 }
 
 bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& patch, int m,
                          const Track& t) {
     const int bx = static_cast<int>(std::lround((patch.x + t.dx) / 2.0));
     const int by = static_cast<int>(std::lround((patch.y + t.dy) / 2.0));
-    return comes_back(cur.level1, bx, by, prev.level1, patch.x / 2, patch.y / 2, m / 2);
+    return comes_back(cur.level1, bx, by, prev.level1, patch.x / 2, patch.y / 2, m / 2,
+                      -t.brightness);
 }
 
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
-                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl) {
+                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl, int brightness) {
     Track out;
+    out.brightness = brightness;
     const int m = p.patch, m1 = m / 2;
     const int r1 = p.coarse_radius < kMaxRadius ? p.coarse_radius : kMaxRadius;
     // Step 1: half resolution, around the prediction.
@@ -147,10 +187,13 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     if (!inside(prev.level1, tx1, ty1, m1, m1) ||
         !inside(cur.level1, cx1 - r1, cy1 - r1, m1 + 2 * r1, m1 + 2 * r1))
         return out;
+    // The template shifted by the brightness step, then plain SAD: zero-mean
+    // SAD with the means of the caller's (a light step, auto-exposure).
+    uint8_t buf1[(kMaxPatch / 2) * (kMaxPatch / 2)];
+    const TemplatePixels tp1 = shifted_template(prev.level1, tx1, ty1, m1, brightness, buf1);
     uint32_t costs[(2 * kMaxRadius + 1) * (2 * kMaxRadius + 1)];
     const int side = 2 * r1 + 1;
-    sad_window(prev.level1.row(ty1) + tx1, prev.level1.stride, cur.level1.row(cy1) + cx1,
-               cur.level1.stride, m1, m1, r1, costs);
+    sad_window(tp1.px, tp1.stride, cur.level1.row(cy1) + cx1, cur.level1.stride, m1, m1, r1, costs);
     int best = 0;
     for (int i = 1; i < side * side; ++i)
         if (costs[i] < costs[best]) best = i;
@@ -170,14 +213,16 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     const int cx = patch.x + dx0, cy = patch.y + dy0;
     if (!inside(cur.level0, cx - 1, cy - 1, m + 2, m + 2)) return out;
     uint32_t fine[9];
-    sad_window(prev.level0.row(patch.y) + patch.x, prev.level0.stride, cur.level0.row(cy) + cx,
-               cur.level0.stride, m, m, 1, fine);
+    uint8_t buf0[kMaxPatch * kMaxPatch];
+    const TemplatePixels tp0 = shifted_template(prev.level0, patch.x, patch.y, m, brightness, buf0);
+    sad_window(tp0.px, tp0.stride, cur.level0.row(cy) + cx, cur.level0.stride, m, m, 1, fine);
     int fb = 0;
     for (int i = 1; i < 9; ++i)
         if (fine[i] < fine[fb]) fb = i;
     const int dx1 = dx0 + fb % 3 - 1, dy1 = dy0 + fb / 3 - 1;
     // Step 3: sub-pixel.
-    out = refine_lk(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations, tmpl);
+    out = refine(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations, tmpl, tp0);
+    out.brightness = brightness;
     out.best_sad = fine[fb];
     out.coarse_at_edge = at_edge;
     if (out.status == TrackStatus::kOk) {

@@ -1,9 +1,12 @@
 // Aligns each selected patch of the previous frame in the current one
 // (thesis Eqs. 5.17-5.18, done coarse to fine and to sub-pixel precision):
-//  1. integer SAD search over +/- coarse_radius on the half-resolution level,
-//     around the predicted shift, with a uniqueness test (best against the
-//     best cost away from it);
-//  2. integer SAD refinement +/- 1 pixel at full resolution;
+//  1. integer zero-mean SAD search over +/- coarse_radius on the
+//     half-resolution level, around the predicted shift, with a uniqueness
+//     test (best against the best cost away from it); a brightness step
+//     between the keyframe and the frame (a light step, auto-exposure,
+//     flicker: the caller measures it) shifts the template instead of
+//     swamping the cost;
+//  2. integer zero-mean SAD refinement +/- 1 pixel at full resolution;
 //  3. inverse-compositional Lucas-Kanade on the full-resolution patch, with
 //     mean-normalized intensities (robust to exposure changes), in fixed
 //     point: Q8 sub-pixel positions, integer sums, a 2x2 solve per step.
@@ -41,6 +44,7 @@ struct Track {
     double residual = 0.0;
     uint32_t best_sad = 0;
     bool coarse_at_edge = false;  // the coarse optimum lay on the search window's edge
+    int brightness = 0;           // grey levels the current frame was taken to be brighter by
     TrackStatus status = TrackStatus::kOutOfBounds;
 };
 
@@ -67,8 +71,11 @@ bool make_lk_template(const ImageView& prev, int x, int y, int m, int16_t* gx, i
 
 // Tracks one patch. pred_dx/dy: predicted shift in full-resolution pixels.
 // tmpl: the patch's precomputed template, or null to compute it here.
+// brightness: grey levels the current frame is brighter by around the patch
+// (BrightnessGrid); every step compares the template shifted by it.
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
-                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl = nullptr);
+                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl = nullptr,
+                  int brightness = 0);
 
 // Forward-backward consistency: the found patch, searched for back in the
 // previous frame (integer SAD, +/-2 px), must come back to within 1 px of
@@ -83,7 +90,11 @@ bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& p
                          const Track& t);
 
 // Sub-pixel refinement alone (step 3), from an integer start; exposed for tests.
+// brightness: grey levels the current frame is brighter by (the search's
+// estimate); the template is shifted by it, so that the residual measures
+// the difference in texture, not the light.
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x, int y, int m, int start_dx,
-                int start_dy, int iterations, const LkTemplate* tmpl = nullptr);
+                int start_dy, int iterations, const LkTemplate* tmpl = nullptr,
+                int brightness = 0);
 
 }  // namespace suelo::vo

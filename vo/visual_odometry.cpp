@@ -54,11 +54,12 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
         double du = 0, dv = 0;
         if (params_.predict) predict_shift(ps.patches[i], predicted, du, dv);
         const LkTemplate* tmpl = lk_template_ok_[i] ? &lk_templates_[i] : nullptr;
+        const int light = brightness_step(from, to, i);
         if (trusted) {
-            tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow, tmpl);
+            tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow, tmpl, light);
             if (tracks_[i].status == TrackStatus::kOk && !tracks_[i].coarse_at_edge) continue;
         }
-        tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker, tmpl);
+        tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker, tmpl, light);
     }
     if (params_.forward_backward) {
         for (int i = 0; i < ps.count; ++i) {
@@ -75,6 +76,24 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
                                     params_.selector.patch, params_.camera, params_.model);
     if (m.inliers < params_.min_inliers) m.valid = false;
     return m;
+}
+
+int VisualOdometry::brightness_step(int from, int to, int i) const {
+    if (light_[from] == 0) return 0;
+    // Below a few per cent the whole-frame ratio says more about the view
+    // changing (bright newsprint entering the frame) than about the light,
+    // and plain SAD with the mean-normalized Lucas-Kanade absorbs it: only
+    // a real step (a light switched, exposure jumped) shifts the templates,
+    // so that bright patches are not clipped at 255 for nothing.
+    const double gain = static_cast<double>(light_[to]) / static_cast<double>(light_[from]);
+    if (std::fabs(gain - 1.0) < params_.min_light_step) return 0;
+    const int m = params_.selector.patch;
+    const Patch& p = sets_[from].patches[i];
+    const double mean = lk_template_ok_[i]
+                            ? static_cast<double>(lk_templates_[i].sums[5]) / (m * m)
+                            : block_sum(level0_[from].view().row(p.y) + p.x, level0_[from].width(),
+                                        m, m) / static_cast<double>(m * m);
+    return static_cast<int>(std::lround(mean * (gain - 1.0)));
 }
 
 void VisualOdometry::make_keyframe(int index) {
@@ -106,6 +125,8 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
         for (int y = 0; y < l0.height(); ++y)
             std::memcpy(l0.row(y), frame.row(y), l0.width());
     downsample2(l0.view(), level1_[cur].data(), level1_[cur].width());
+    const ImageView l1 = level1_[cur].view();
+    light_[cur] = block_sum(l1.data, 4 * l1.stride, l1.width, l1.height / 4);  // every 4th row
 
     if (!have_key_) {
         make_keyframe(cur);

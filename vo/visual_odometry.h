@@ -38,6 +38,9 @@ struct VoParams {
     // most this long in a row.
     double max_predict_s = 0.5;
     bool backward_half = true;  // ...on the half-resolution level (check_backward_half)
+    // The templates follow a light step between keyframe and frame larger
+    // than this fraction (the ratio of the frames' mean grey levels).
+    double min_light_step = 0.05;
 };
 
 // A planar rigid motion: translation in the earlier body frame, then yaw.
@@ -78,12 +81,18 @@ class VisualOdometry {
     // search window is tried first.
     FrameMotion track(int from, int to, const Se2& predicted, bool trusted);
     void make_keyframe(int index);
+    // Grey levels patch i of the keyframe `from` is brighter by in frame `to`.
+    int brightness_step(int from, int to, int i) const;
     FrameMotion lost(int cur, const FrameMotion& m, const Se2& step, double dt);
 
     VoParams params_;
     int margin_;
     std::array<Image, 3> level0_;
     std::array<Image, 3> level1_;
+    // The light of each frame: the sum of every 4th row of its level1_. Between the
+    // keyframe and a frame, their ratio is the light step (room light,
+    // exposure, flicker: all multiply the flat-field corrected picture).
+    std::array<uint64_t, 3> light_{};
     std::array<PatchSet, 3> sets_;
     // The keyframe's Lucas-Kanade templates (one per patch of sets_[key_]),
     // made with the keyframe; their gradients live in lk_gradients_.
