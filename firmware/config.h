@@ -110,6 +110,13 @@ struct Config {
         double exposure_drift = 0.04;
         double stall_every_s = 0.0;
         double stall_s = 0.25;
+        double light_step_every_s = 0.0;
+        double light_step_gain = 1.0;
+        double light_step_offset = 0.0;
+        double contrast = 1.0;
+        double drop_rate = 0.0;
+        double specular = 0.0;
+        double shadow = 1.0;
         double wheel_slip = 0.02;
         double left_wheel_scale = 1.015;
         double right_wheel_scale = 0.990;

@@ -179,6 +179,13 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     cp.exposure_drift = cfg.sim.exposure_drift;
     cp.stall_every_s = cfg.sim.stall_every_s;
     cp.stall_s = cfg.sim.stall_s;
+    cp.light_step_every_s = cfg.sim.light_step_every_s;
+    cp.light_step_gain = cfg.sim.light_step_gain;
+    cp.light_step_offset = cfg.sim.light_step_offset;
+    cp.contrast = cfg.sim.contrast;
+    cp.drop_rate = cfg.sim.drop_rate;
+    cp.specular = cfg.sim.specular;
+    cp.shadow = cfg.sim.shadow;
     cp.mjpeg = cfg.sim.mjpeg;
     cp.jpeg_quality = cfg.sim.jpeg_quality;
     cp.seed = static_cast<uint32_t>(cfg.sim.seed) * 13 + 3;

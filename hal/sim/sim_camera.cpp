@@ -40,7 +40,18 @@ SimCamera::SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& 
             const double yn = (vv - p.geometry.cy) / p.geometry.fy;
             gain_[i] =
                 static_cast<float>(std::pow(1.0 + xn * xn + yn * yn, -p.vignetting_exponent));
+            if (p.shadow < 1.0 && v >= p.height - p.shadow_px) gain_[i] *= static_cast<float>(p.shadow);
         }
+    }
+    if (p.specular > 0.0) {
+        fixed_.assign(n, 0.0f);
+        const double s2 = 2.0 * p.specular_px * p.specular_px;
+        for (int v = 0; v < p.height; ++v)
+            for (int u = 0; u < p.width; ++u) {
+                const double du = u - p.specular_x, dv = v - p.specular_y;
+                fixed_[static_cast<size_t>(v) * p.width + u] =
+                    static_cast<float>(p.specular * std::exp(-(du * du + dv * dv) / s2));
+            }
     }
     if (p.mjpeg) {
         tj_ = tjInitCompress();
@@ -90,8 +101,13 @@ void SimCamera::render(hal::TimeNs t) {
         }
     }
     const double te = 1e-9 * static_cast<double>(t);
+    float light = 1.0f, offset = 0.0f;
+    light_at(1e-9 * static_cast<double>(t - first_), light, offset);
     const float exposure = static_cast<float>(
-        (1.0 + p_.exposure_drift * std::sin(2 * M_PI * te / p_.exposure_period_s)) / subs);
+        (1.0 + p_.exposure_drift * std::sin(2 * M_PI * te / p_.exposure_period_s)) / subs) * light;
+    // Contrast around mid-grey: the floor's 128 stays 128.
+    const float contrast = static_cast<float>(p_.contrast);
+    const float grey_mid = 128.0f * subs * (1.0f - contrast);
     // Noise: the sum of two uniforms (triangular, RMS p.noise), xorshift32.
     const float noise_scale = static_cast<float>(p_.noise * std::sqrt(6.0) / 4294967296.0);
     uint32_t r = rng_;
@@ -105,11 +121,31 @@ void SimCamera::render(hal::TimeNs t) {
         r ^= r << 5;
         const float noise =
             (static_cast<float>(a) + static_cast<float>(r) - 4294967296.0f) * noise_scale * 0.5f;
-        const float g = accum_[i] * exposure * gain_[i] + noise;
+        float g = (accum_[i] * contrast + grey_mid) * exposure * gain_[i] + offset + noise;
+        if (!fixed_.empty()) g += fixed_[i];
         grey_[i] = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
     }
     rng_ = r;
     truth_.push_back(FrameTruth{t, mid.x, mid.y, mid.yaw});
+}
+
+void SimCamera::light_at(double t_s, float& gain, float& offset) const {
+    gain = 1.0f;
+    offset = 0.0f;
+    if (p_.light_step_every_s <= 0.0 || t_s < p_.light_step_every_s) return;
+    // Odd steps switch to the other light, even ones back.
+    if (static_cast<int64_t>(t_s / p_.light_step_every_s) % 2 == 1) {
+        gain = static_cast<float>(p_.light_step_gain);
+        offset = static_cast<float>(p_.light_step_offset);
+    }
+}
+
+bool SimCamera::dropped() {
+    if (p_.drop_rate <= 0.0) return false;
+    drop_rng_ ^= drop_rng_ << 13;
+    drop_rng_ ^= drop_rng_ >> 17;
+    drop_rng_ ^= drop_rng_ << 5;
+    return drop_rng_ < p_.drop_rate * 4294967296.0;
 }
 
 bool SimCamera::in_stall(hal::TimeNs t) const {
@@ -138,6 +174,11 @@ int SimCamera::dequeue(hal::Frame& out, hal::TimeNs timeout) {
         next_ += period_;
         ++sequence_;
         ++stalled_;
+    }
+    while (dropped()) {  // a frame lost on the bus: the next one comes
+        next_ += period_;
+        ++sequence_;
+        ++dropped_;
     }
     if (next_ > now) return -EAGAIN;
     const hal::TimeNs t = next_;

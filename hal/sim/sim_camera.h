@@ -34,6 +34,21 @@ struct CameraParams {
     // the first at stall_every_s (USB cameras stall for 0.15-0.3 s).
     double stall_every_s = 0.0;
     double stall_s = 0.25;
+    // Real-floor conditions (all off by default):
+    // the room light steps between 1 and light_step_gain (x) plus
+    // light_step_offset (grey levels) every light_step_every_s (0: never);
+    double light_step_every_s = 0.0;
+    double light_step_gain = 1.0;
+    double light_step_offset = 0.0;
+    double contrast = 1.0;   // floor texture contrast around mid-grey (the plastic table: 0.1-0.25)
+    double drop_rate = 0.0;  // fraction of frames lost at random (seeded)
+    // Image-fixed artefacts: an LED's specular reflection of `specular` grey
+    // levels (Gaussian, sigma specular_px, at image point specular_x/y), the
+    // chassis shadow darkening the bottom shadow_px rows to shadow (0..1).
+    double specular = 0.0;
+    double specular_x = 420.0, specular_y = 160.0, specular_px = 40.0;
+    double shadow = 1.0;
+    int shadow_px = 90;
 };
 
 // The true pose of one rendered frame.
@@ -60,10 +75,13 @@ class SimCamera final : public hal::Camera {
     const std::vector<FrameTruth>& truth() const { return truth_; }
     uint64_t frames() const { return sequence_; }
     uint64_t stalled_frames() const { return stalled_; }  // frames a stall swallowed
+    uint64_t dropped_frames() const { return dropped_; }  // frames drop_rate lost
 
   private:
     void render(hal::TimeNs t);
     bool in_stall(hal::TimeNs t) const;
+    bool dropped();  // drop_rate's draw for the next frame
+    void light_at(double t_s, float& gain, float& offset) const;
 
     CameraParams p_;
     SimWorld& world_;
@@ -72,10 +90,13 @@ class SimCamera final : public hal::Camera {
     hal::TimeNs next_;
     hal::TimeNs first_;  // the first frame's time (stalls count from it)
     uint64_t stalled_ = 0;
+    uint64_t dropped_ = 0;
+    uint32_t drop_rng_ = 0x9e3779b9u;
     hal::TimeNs period_;
     bool started_ = false;
     uint32_t sequence_ = 0;
     std::vector<float> floor_x_, floor_y_, gain_;  // per pixel: body-frame floor point, vignetting
+    std::vector<float> fixed_;                      // per pixel: image-fixed light (specular), grey levels
     std::vector<float> accum_;
     std::vector<uint8_t> grey_;
     std::vector<uint8_t> jpeg_;
