@@ -13,6 +13,8 @@
 #   make bench      benchmarks (numbers, never pass/fail)
 #   make bench-arm-budget   ARM instructions per frame and per stage, counted
 #                   under qemu-arm-static: the robot's budget (a few minutes)
+#   make envelope   the odometry on the simulator's floor zoo: one row per
+#                   condition, and the fastest speed that holds (minutes)
 #   make format     clang-format the tree;  make clean
 #
 # Each target first runs toolchain/setup.sh, which installs whatever a fresh
@@ -22,7 +24,7 @@ BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
 
 .PHONY: demo deploy all host arm arm-main test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
-        bench-arm-budget setup format format-check clean
+        bench-arm-budget envelope setup format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
@@ -90,6 +92,12 @@ bench-arm-budget: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main tools
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf main benches
 	@bash bench/arm_budget/run.sh $(BUDGET_FRAMES) $(BUDGET_CONFIG)
+
+# The odometry's envelope on the simulator's floor zoo (bench/envelope/run.sh).
+ENVELOPE_ROUTE ?= square
+envelope: setup
+	@$(MAKE) $(BUILD_MK) VARIANT=host main
+	@bash bench/envelope/run.sh $(ENVELOPE_ROUTE)
 
 format:
 	clang-format -i $(SOURCES)

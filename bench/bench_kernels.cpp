@@ -103,6 +103,19 @@ __attribute__((noinline)) void downsample(Data& d, int) {
     g_sink += d.frame[100];
 }
 
+template <bool Fast>
+__attribute__((noinline)) void light(Data& d, int) {
+    // The frame's light: every 4th row of the half-resolution level.
+    g_sink += (Fast ? block_sum : block_sum_scalar)(d.a.data(), 4 * kW, kW / 2, kH / 8);
+}
+
+template <bool Fast>
+__attribute__((noinline)) void shift_template(Data& d, int i) {
+    (Fast ? add_offset : add_offset_scalar)(at(d.a, 20 + i % 50, 30), kW, 32, 32, 1 + i % 40,
+                                            d.frame.data());
+    g_sink += d.frame[5];
+}
+
 const Kernel kKernels[] = {
     {"sad_window 16x16 r3 (coarse)", window<16, 3, true>, window<16, 3, false>},
     {"sad_window 32x32 r1 (fine)", window<32, 1, true>, window<32, 1, false>},
@@ -114,6 +127,8 @@ const Kernel kKernels[] = {
     {"sobel_stats 32x32 (selection)", sobel<true>, sobel<false>},
     {"apply_gain 640x480", gain<true>, gain<false>},
     {"downsample2 640x480", downsample<true>, downsample<false>},
+    {"block_sum 320x60 (light)", light<true>, light<false>},
+    {"add_offset 32x32 (light step)", shift_template<true>, shift_template<false>},
 };
 
 double ns_per_call(void (*f)(Data&, int), Data& d, int calls) {

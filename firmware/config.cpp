@@ -270,6 +270,8 @@ const std::vector<ConfigKey> kKeys = {
      "", "Brightness factor of the other light.", "make_dataset.py light_steps: x0.55, x1.6"},
     {"sim", "light_step_offset", KeyType::kDouble, FIELD(sim.light_step_offset), -128.0, 128.0,
      nullptr, "grey levels", "Brightness offset of the other light.", "suelo"},
+    {"sim", "light", KeyType::kDouble, FIELD(sim.light), 0.05, 4.0, nullptr, "",
+     "The room light: a brightness factor (a dim room: 0.5-0.8).", "suelo"},
     {"sim", "contrast", KeyType::kDouble, FIELD(sim.contrast), 0.02, 2.0, nullptr, "",
      "Floor texture contrast around mid-grey.", "thesis's plastic table: 0.10-0.25"},
     {"sim", "drop_rate", KeyType::kDouble, FIELD(sim.drop_rate), 0.0, 0.9, nullptr, "",

@@ -113,6 +113,7 @@ struct Config {
         double light_step_every_s = 0.0;
         double light_step_gain = 1.0;
         double light_step_offset = 0.0;
+        double light = 1.0;
         double contrast = 1.0;
         double drop_rate = 0.0;
         double specular = 0.0;

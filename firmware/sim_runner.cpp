@@ -182,6 +182,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     cp.light_step_every_s = cfg.sim.light_step_every_s;
     cp.light_step_gain = cfg.sim.light_step_gain;
     cp.light_step_offset = cfg.sim.light_step_offset;
+    cp.light = cfg.sim.light;
     cp.contrast = cfg.sim.contrast;
     cp.drop_rate = cfg.sim.drop_rate;
     cp.specular = cfg.sim.specular;

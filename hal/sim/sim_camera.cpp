@@ -130,12 +130,12 @@ void SimCamera::render(hal::TimeNs t) {
 }
 
 void SimCamera::light_at(double t_s, float& gain, float& offset) const {
-    gain = 1.0f;
+    gain = static_cast<float>(p_.light);
     offset = 0.0f;
     if (p_.light_step_every_s <= 0.0 || t_s < p_.light_step_every_s) return;
     // Odd steps switch to the other light, even ones back.
     if (static_cast<int64_t>(t_s / p_.light_step_every_s) % 2 == 1) {
-        gain = static_cast<float>(p_.light_step_gain);
+        gain *= static_cast<float>(p_.light_step_gain);
         offset = static_cast<float>(p_.light_step_offset);
     }
 }

@@ -40,6 +40,7 @@ struct CameraParams {
     double light_step_every_s = 0.0;
     double light_step_gain = 1.0;
     double light_step_offset = 0.0;
+    double light = 1.0;      // the room light: brightness factor
     double contrast = 1.0;   // floor texture contrast around mid-grey (the plastic table: 0.1-0.25)
     double drop_rate = 0.0;  // fraction of frames lost at random (seeded)
     // Image-fixed artefacts: an LED's specular reflection of `specular` grey
