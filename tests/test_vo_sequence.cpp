@@ -132,6 +132,45 @@ static void test_a_camera_stall_is_bridged(void**) {
     assert_true(lost > 2e-3);       // without the time, the gap's distance is lost
 }
 
+// Across a gap the gyro's rotation (the hint) checks the wide search's
+// match: one that disagrees is refused and the motion model stands in; one
+// that agrees is measured, flagged as measured across a gap.
+static void test_the_gyro_refutes_a_match_across_a_gap(void**) {
+    test::FloorTexture tex(41);
+    vo::Image img(320, 240);
+    for (double wrong_deg : {0.0, 3.0}) {
+        vo::VisualOdometry odo(params(), 320, 240);
+        const double step = 4e-4, period = 1.0 / 90;
+        int k = 0;
+        for (; k < 10; ++k) {
+            test::render_view(tex, Pose2{k * step, 0, 0}, params().camera, img);
+            odo.process(img.view(), 0.0, period);
+        }
+        k += 20;  // a stall of 20 frames, straight on
+        test::render_view(tex, Pose2{k * step, 0, 0}, params().camera, img);
+        const vo::FrameMotion m = odo.process(img.view(), wrong_deg * M_PI / 180.0, 21 * period);
+        if (wrong_deg == 0.0) {
+            assert_true(m.valid);
+            assert_true(m.after_gap);
+            assert_false(m.predicted);
+            assert_true(std::fabs(m.dx - 21 * step) < 0.05e-3);
+            assert_int_equal(odo.gap_rejects(), 0);
+        } else {
+            assert_false(m.valid);
+            assert_true(m.predicted);  // the velocity over the gap, the gyro's rotation
+            assert_true(std::fabs(m.dyaw - wrong_deg * M_PI / 180.0) < 1e-12);
+            assert_true(std::fabs(m.dx - 21 * step) < 0.05e-3);
+            assert_int_equal(odo.gap_rejects(), 1);
+        }
+        // The next frame, one interval on, is measured as usual.
+        ++k;
+        test::render_view(tex, Pose2{k * step, 0, 0}, params().camera, img);
+        const vo::FrameMotion n = odo.process(img.view(), 0.0, period);
+        assert_true(n.valid);
+        assert_false(n.after_gap);
+    }
+}
+
 // When even the predicted search fails (nothing to track), the motion model
 // stands in, flagged, for at most max_predict_s in a row.
 static void test_prediction_stands_in_when_tracking_fails(void**) {
@@ -187,6 +226,7 @@ int main() {
         cmocka_unit_test(test_integrated_drive_matches_truth),
         cmocka_unit_test(test_mean_model_misses_the_turn),
         cmocka_unit_test(test_a_camera_stall_is_bridged),
+        cmocka_unit_test(test_the_gyro_refutes_a_match_across_a_gap),
         cmocka_unit_test(test_prediction_stands_in_when_tracking_fails),
         cmocka_unit_test(test_no_allocation_per_frame),
     };

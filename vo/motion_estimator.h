@@ -29,6 +29,10 @@ struct FrameMotion {
     // measured velocity over the time since the previous frame), given when
     // tracking failed after a gap in the frames or a lost view.
     bool predicted = false;
+    // Measured across a gap in the frames (a camera stall, dropped frames:
+    // more than 2.5 frame intervals), with the wide search: the gyro's
+    // rotation over the gap is the better one.
+    bool after_gap = false;
 };
 
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int patch_size,

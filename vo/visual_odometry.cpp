@@ -158,8 +158,19 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
         key_to_cur = Se2{m.dx, m.dy, m.dyaw};
         increment = key_to_cur;
     }
+    if (m.valid && !trusted && velocity_known_ && !std::isnan(dyaw_hint) &&
+        std::fabs(increment.yaw - dyaw_hint) >
+            params_.gap_yaw_tolerance_rad + params_.gap_yaw_tolerance_fraction * std::fabs(dyaw_hint)) {
+        // Across a gap the wide search can lock onto the wrong period of a
+        // repetitive floor; the gyro's rotation over the gap is good to a few
+        // hundredths of a degree. A match that disagrees with it is refused
+        // and the motion model stands in (flagged), as for a lost track.
+        ++gap_rejects_;
+        m.valid = false;
+    }
     if (!m.valid) return lost(cur, m, step, dt);
     FrameMotion out = m;
+    out.after_gap = scale >= 2.5;
     out.dx = increment.x;
     out.dy = increment.y;
     out.dyaw = increment.yaw;

@@ -37,6 +37,10 @@ struct VoParams {
     // searched wide; when even that fails, the prediction stands in, for at
     // most this long in a row.
     double max_predict_s = 0.5;
+    // After a gap, a measured rotation further than this from the gyro's
+    // (dyaw_hint) is refused: radians plus a fraction of the gyro's rotation.
+    double gap_yaw_tolerance_rad = 0.5 * M_PI / 180.0;
+    double gap_yaw_tolerance_fraction = 0.05;
     bool backward_half = true;  // ...on the half-resolution level (check_backward_half)
     // The templates follow a light step between keyframe and frame larger
     // than this fraction (the ratio of the frames' mean grey levels).
@@ -72,6 +76,7 @@ class VisualOdometry {
     uint64_t keyframes() const { return keyframes_; }
     uint64_t fallbacks() const { return fallbacks_; }
     uint64_t predicted() const { return predicted_; }  // frames given the prediction
+    uint64_t gap_rejects() const { return gap_rejects_; }  // post-gap matches the gyro refuted
     void reset() { have_key_ = false; }
 
   private:
@@ -110,6 +115,7 @@ class VisualOdometry {
     uint64_t predicted_ = 0;
     uint64_t keyframes_ = 0;
     uint64_t fallbacks_ = 0;
+    uint64_t gap_rejects_ = 0;
 };
 
 }  // namespace suelo::vo

@@ -43,7 +43,9 @@ rows=(
 run() {
   local name=$1 mag=$2 settings=$3 cfg log
   cfg=$out/$(echo "$name $mag" | tr -c 'A-Za-z0-9' '_').ini
-  echo "$settings" | tr ';' '\n' | sed 's/^ *//' | awk '
+  # No UDP: the bench must not collide with a station or robot on this host.
+  { printf '[telemetry]\nudp_bind =\nudp_peer =\n'
+    echo "$settings" | tr ';' '\n' | sed 's/^ *//'; } | awk '
     /^\[/ { split($0, a, "]"); sec = a[1] "]"; line = substr($0, length(a[1]) + 2); sub(/^ */, "", line) }
     !/^\[/ { line = $0 }
     line != "" { if (sec != cur) { print sec; cur = sec } print line }' > "$cfg"
