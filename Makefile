@@ -19,7 +19,7 @@
 # Debian bookworm machine lacks (and does nothing when all is there).
 SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
-SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find firmware hal drivers vo fusion tests bench -name '*.cpp' -o -name '*.h')
+SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find base vo fusion protocol hal drivers dataset firmware station app tests bench -name '*.cpp' -o -name '*.h')
 
 .PHONY: demo deploy all host arm arm-main test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
         bench-arm-budget setup format format-check clean

@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "firmware/command_link.h"
+#include "firmware/link/command_link.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "firmware/scheduler.h"
+#include "firmware/runtime/scheduler.h"
 #include "hal/linux/clock_linux.h"
 
 using namespace suelo;

@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "firmware/recorder.h"
+#include "dataset/recorder.h"
 
 using namespace suelo;
 

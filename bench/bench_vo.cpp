@@ -12,7 +12,7 @@
 #include <turbojpeg.h>
 
 #include "drivers/mjpeg_decoder.h"
-#include "tests/support/render.h"
+#include "hal/sim/floor_view.h"
 #include "vo/flat_field.h"
 #include "vo/kernels.h"
 #include "vo/visual_odometry.h"
@@ -58,17 +58,17 @@ void run(const char* name, vo::VoParams params, const std::vector<vo::Image>& fr
 
 int main(int argc, char** argv) {
     const int n = argc > 1 ? std::atoi(argv[1]) : 400;
-    vo::CameraGeometry cam;
+    CameraGeometry cam;
     cam.fx = cam.fy = 500;
     cam.cx = 319.5;
     cam.cy = 239.5;
     cam.height_m = 0.05;
     // A forward drive with a slow turn, 1.5 px per frame.
-    test::FloorTexture tex(21, 0.0004);
+    sim::FloorTexture tex(21, 0.0004);
     std::vector<vo::Image> frames(40, vo::Image(640, 480));
-    test::Pose2 pose;
+    sim::Pose2 pose;
     for (auto& f : frames) {
-        test::render_view(tex, pose, cam, f);
+        sim::render_view(tex, pose, cam, f.data(), f.width(), f.height(), static_cast<size_t>(f.width()));
         pose.x += 1.5e-4 * std::cos(pose.yaw);
         pose.y += 1.5e-4 * std::sin(pose.yaw);
         pose.yaw += 0.002;

@@ -4,7 +4,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "firmware/log.h"
+#include "base/log.h"
 
 namespace suelo::drivers {
 

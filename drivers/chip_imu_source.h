@@ -8,7 +8,7 @@
 #include <atomic>
 
 #include "drivers/imu_chips.h"
-#include "hal/imu_sample.h"
+#include "hal/imu_source.h"
 
 namespace suelo::drivers {
 

@@ -12,7 +12,7 @@ void accel_tilt(const double a[3], double& roll, double& pitch) {
 
 }  // namespace
 
-void GyroIntegrator::finish_calibration(hal::TimeNs t, const double rate[3]) {
+void GyroIntegrator::finish_calibration(TimeNs t, const double rate[3]) {
     if (!calib_.at_rest(limits_, refusal_, sizeof refusal_)) {
         ++refusals_;  // the caller reports it: fusion does no I/O
         calib_.clear();
@@ -60,7 +60,7 @@ void GyroIntegrator::zero_rate_update(const double rate[3], const double* accel)
     zupt_.clear();
 }
 
-void GyroIntegrator::add(hal::TimeNs t, const double rate[3], const double* accel) {
+void GyroIntegrator::add(TimeNs t, const double rate[3], const double* accel) {
     if (t <= last_t_) {
         ++out_of_order_;
         return;
@@ -94,7 +94,7 @@ void GyroIntegrator::add(hal::TimeNs t, const double rate[3], const double* acce
     if (count_ < kHist) ++count_;
 }
 
-bool GyroIntegrator::angles_at(hal::TimeNs t, BodyAngles& out) const {
+bool GyroIntegrator::angles_at(TimeNs t, BodyAngles& out) const {
     if (!calibrated_ || count_ == 0) return false;
     const int oldest = (head_ + kHist - count_) % kHist;
     const int newest = (head_ + kHist - 1) % kHist;

@@ -22,7 +22,7 @@
 #include <cstdint>
 
 #include "fusion/rest_detector.h"
-#include "hal/clock.h"
+#include "base/time.h"
 
 namespace suelo::fusion {
 
@@ -42,7 +42,7 @@ class GyroIntegrator {
 
     // Samples must arrive in time order; others are ignored and counted.
     // accel (m/s^2) may be null: roll and pitch are then the plain integrals.
-    void add(hal::TimeNs t, const double rate[3], const double* accel);
+    void add(TimeNs t, const double rate[3], const double* accel);
     bool calibrated() const { return calibrated_; }
     const double* bias() const { return bias_; }
     // Accelerometer offset from the rest window (thesis Eq. 5.31): the mean
@@ -50,7 +50,7 @@ class GyroIntegrator {
     const double* accel_offset() const { return accel_offset_; }
     // Integrated angles at time t: linear between stored samples, held at
     // the ends of the history. False before calibration.
-    bool angles_at(hal::TimeNs t, BodyAngles& out) const;
+    bool angles_at(TimeNs t, BodyAngles& out) const;
     uint64_t out_of_order() const { return out_of_order_; }
     uint64_t calibration_refusals() const { return refusals_; }
     const char* last_refusal() const { return refusal_; }
@@ -60,10 +60,10 @@ class GyroIntegrator {
   private:
     static constexpr int kHist = 256;
     struct Entry {
-        hal::TimeNs t;
+        TimeNs t;
         BodyAngles a;
     };
-    void finish_calibration(hal::TimeNs t, const double rate[3]);
+    void finish_calibration(TimeNs t, const double rate[3]);
     void zero_rate_update(const double rate[3], const double* accel);
 
     int calib_n_;
@@ -79,7 +79,7 @@ class GyroIntegrator {
     bool calibrated_ = false;
     double bias_[3] = {0, 0, 0};
     double accel_offset_[3] = {0, 0, 0};
-    hal::TimeNs last_t_ = INT64_MIN;
+    TimeNs last_t_ = INT64_MIN;
     double last_rate_[3] = {0, 0, 0};
     BodyAngles angles_;
     std::array<Entry, kHist> hist_{};

@@ -4,7 +4,7 @@
 
 namespace suelo::fusion {
 
-void PlanarPose::apply(hal::TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid) {
+void PlanarPose::apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid) {
     pose_.t = t;
     pose_.inliers = inliers;
     pose_.valid_increment = valid;

@@ -7,12 +7,12 @@
 
 #include <cstdint>
 
-#include "hal/clock.h"
+#include "base/time.h"
 
 namespace suelo::fusion {
 
 struct PoseSample {
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     double x = 0, y = 0, z = 0;  // metres, world
     double yaw = 0;              // rad
     double qx = 0, qy = 0, qz = 0, qw = 1;
@@ -23,10 +23,10 @@ struct PoseSample {
 class PlanarPose {
   public:
     // The first frame: the pose is the origin at time t.
-    void start(hal::TimeNs t) { pose_.t = t; }
+    void start(TimeNs t) { pose_.t = t; }
     // Applies one frame's increment: translation (dx, dy) in the previous
     // body frame and the heading change dyaw (an exact SE(2) composition).
-    void apply(hal::TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid);
+    void apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid);
     // Roll and pitch of the chassis (rad, from the tilt filter) for the
     // pose's rotation R = Rz(yaw) Ry(pitch) Rx(roll), thesis Eq. 5.45. The
     // translation stays in the floor plane.

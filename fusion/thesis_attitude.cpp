@@ -17,7 +17,7 @@ double wrap(double a) {
 
 }  // namespace
 
-void ThesisAttitude::add_imu(const hal::ImuSample& s) {
+void ThesisAttitude::add_imu(const ImuSample& s) {
     if (calib_seen_ < calib_n_) {  // Eq. 5.22: the mean of the first samples
         for (int i = 0; i < 3; ++i)
             calib_sum_[i] += s.gyro[i];
@@ -33,7 +33,7 @@ void ThesisAttitude::add_imu(const hal::ImuSample& s) {
     if (s.accel_valid) lowpass(acc_, s.accel, p_.pb1, have_acc_);
 }
 
-void ThesisAttitude::add_mag(const hal::MagSample& m) {
+void ThesisAttitude::add_mag(const MagSample& m) {
     double v[3];
     for (int i = 0; i < 3; ++i)
         v[i] = m.field[i] - p_.mag_offset[i];
@@ -53,7 +53,7 @@ void ThesisAttitude::measured(double& roll, double& pitch, double& yaw) const {
     yaw = std::atan2(-y1, x2);
 }
 
-void ThesisAttitude::tick(hal::TimeNs t) {
+void ThesisAttitude::tick(TimeNs t) {
     if (!have_acc_ || !have_rate_) return;
     double roll, pitch, yaw;
     measured(roll, pitch, yaw);

@@ -14,8 +14,8 @@
 // Pure computation.
 #pragma once
 
-#include "hal/clock.h"
-#include "hal/imu_sample.h"
+#include "base/time.h"
+#include "base/imu_sample.h"
 
 namespace suelo::fusion {
 
@@ -29,7 +29,7 @@ struct ThesisParams {
 };
 
 struct Attitude {
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     double roll = 0, pitch = 0, yaw = 0;  // rad
 };
 
@@ -37,10 +37,10 @@ class ThesisAttitude {
   public:
     ThesisAttitude(const ThesisParams& p, int calibration_samples)
         : p_(p), calib_n_(calibration_samples) {}
-    void add_imu(const hal::ImuSample& s);
-    void add_mag(const hal::MagSample& m);
+    void add_imu(const ImuSample& s);
+    void add_mag(const MagSample& m);
     // The integrator tick (every 100 ms on the scheduler).
-    void tick(hal::TimeNs t);
+    void tick(TimeNs t);
     const Attitude& attitude() const { return att_; }
     bool started() const { return started_; }
 
@@ -58,7 +58,7 @@ class ThesisAttitude {
     bool have_acc_ = false, have_mag_ = false, have_rate_ = false;
     bool started_ = false;
     double yaw0_ = 0, roll0_ = 0, pitch0_ = 0;
-    hal::TimeNs last_tick_ = 0;
+    TimeNs last_tick_ = 0;
     Attitude att_;
 };
 

@@ -1,17 +1,15 @@
-// Time, as the firmware sees it: one monotonic clock in integer nanoseconds.
-// Every timestamp in suelo is a TimeNs from a Clock passed in by the caller,
-// so tests and replays drive time themselves.
+// The clock interface: one monotonic clock in integer nanoseconds (TimeNs,
+// base/time.h), passed in by the caller so tests and replays drive time.
 #pragma once
 
-#include <cstdint>
+#include "base/time.h"
 
 namespace suelo::hal {
 
-using TimeNs = int64_t;
-
-constexpr TimeNs kNsPerUs = 1000;
-constexpr TimeNs kNsPerMs = 1000 * 1000;
-constexpr TimeNs kNsPerSec = 1000 * 1000 * 1000;
+using suelo::kNsPerMs;
+using suelo::kNsPerSec;
+using suelo::kNsPerUs;
+using suelo::TimeNs;
 
 class Clock {
   public:

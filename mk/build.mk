@@ -26,9 +26,11 @@ CXXFLAGS := -std=c++17 $(OPT) $(ARCH_FLAGS) -ffp-contract=off -Wall -Wextra -Wer
 LDFLAGS  := -pthread $(SAN_LDFLAGS)
 LIBS     := -lgpiod -lturbojpeg -lpng16 -lz -linih -lnettle -lm
 
-# Library: everything but main and the tests.
-LIB_DIRS := firmware hal hal/linux hal/fake hal/replay hal/sim drivers vo fusion
-LIB_SRCS := $(filter-out firmware/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
+# Library: everything but main, the tests and their fakes (README, Layout:
+# the folders and the direction of their includes).
+LIB_DIRS := base vo fusion protocol hal hal/linux hal/emu hal/sim drivers dataset \
+            firmware/config firmware/runtime firmware/pipeline firmware/link firmware/robot app
+LIB_SRCS := $(filter-out app/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
 LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
 LIB      := $(BUILD)/libsuelo.a
 
@@ -40,7 +42,8 @@ CPPFLAGS += -DSUELO_HAVE_STATION
 LIBS     += -lwebsockets
 endif
 
-TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp)
+# The tests' emulated kernel, camera and links (hal/fake) are theirs alone.
+TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp hal/fake/*.cpp)
 TEST_SUPPORT_OBJS := $(TEST_SUPPORT_SRCS:%.cpp=$(BUILD)/obj/%.o)
 TEST_SRCS := $(wildcard tests/test_*.cpp)
 ifeq ($(VARIANT),armhf)
@@ -106,7 +109,7 @@ $(LIB): $(LIB_OBJS)
 	$(call msg,AR,$@)
 	$(Q)rm -f $@ && $(AR) rcs $@ $^
 
-$(MAIN): $(BUILD)/obj/firmware/main.o $(LIB)
+$(MAIN): $(BUILD)/obj/app/main.o $(LIB)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
 
@@ -117,7 +120,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
 
 # Static on ARM like the firmware: the instruction counter maps the guest's
 # addresses to the symbol table, which a loaded PIE would offset.
-$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(BUILD)/obj/tests/support/render.o $(LIB)
+$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(LIB)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@

@@ -20,23 +20,23 @@ CXXFLAGS := -std=c++17 -O1 -g -fno-omit-frame-pointer -ffp-contract=off $(SAN) \
 LDFLAGS  := $(SAN) -fsanitize=fuzzer
 
 # name: sources besides tests/fuzz/fuzz_<name>.cpp, and libraries.
-SRCS_mavlink         := firmware/mavlink.cpp
+SRCS_mavlink         := protocol/mavlink.cpp
 LIBS_mavlink         := -lnettle
-SRCS_command_link    := firmware/mavlink.cpp firmware/command_link.cpp hal/fake/loopback_datagram.cpp
+SRCS_command_link    := protocol/mavlink.cpp firmware/link/command_link.cpp hal/fake/loopback_datagram.cpp
 LIBS_command_link    := -lnettle
-SRCS_config          := firmware/config.cpp hal/datagram.cpp
+SRCS_config          := firmware/config/config.cpp hal/datagram.cpp
 LIBS_config          := -linih
-SRCS_dataset         := hal/replay/euroc_dataset.cpp
+SRCS_dataset         := dataset/euroc_dataset.cpp
 LIBS_dataset         :=
 SRCS_mjpeg           := drivers/mjpeg_decoder.cpp
 LIBS_mjpeg           := -lturbojpeg
 SRCS_png             := drivers/png_decoder.cpp
 LIBS_png             := -lpng16 -lz
-SRCS_telemetry_reader := station/telemetry_reader.cpp firmware/mavlink.cpp
+SRCS_telemetry_reader := station/telemetry_reader.cpp protocol/mavlink.cpp
 LIBS_telemetry_reader := -lnettle
-SRCS_route           := firmware/route_follower.cpp
+SRCS_route           := firmware/robot/route_follower.cpp
 LIBS_route           :=
-SRCS_signing_key     := firmware/signing_key.cpp
+SRCS_signing_key     := protocol/signing_key.cpp
 LIBS_signing_key     :=
 
 TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key
@@ -51,8 +51,8 @@ msg = @printf '  %-6s %s\n' $(1) $(2)
 endif
 
 # The seed corpora's generator (tests/fuzz/make_seeds.cpp): a plain program.
-SEED_SRCS := tests/fuzz/make_seeds.cpp firmware/mavlink.cpp firmware/config.cpp hal/datagram.cpp \
-             firmware/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp
+SEED_SRCS := tests/fuzz/make_seeds.cpp protocol/mavlink.cpp firmware/config/config.cpp hal/datagram.cpp \
+             firmware/link/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp
 SEED_LIBS := -lturbojpeg -lpng16 -lz -linih -lnettle
 
 .PHONY: all fuzz test seeds

@@ -18,7 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "firmware/mavlink.h"
+#include "protocol/mavlink.h"
 #include "hal/datagram.h"
 
 namespace suelo::station {

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "firmware/mavlink.h"
-#include "firmware/signing_key.h"
+#include "protocol/mavlink.h"
+#include "protocol/signing_key.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/serial_termios.h"
 #include "hal/linux/sys.h"

@@ -12,7 +12,7 @@
 #include <map>
 #include <string>
 
-#include "firmware/mavlink.h"
+#include "protocol/mavlink.h"
 #include "hal/clock.h"
 
 namespace suelo::station {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "drivers/camera_watchdog.h"
-#include "hal/fake/fake_clock.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/fake/fake_sys.h"
 #include "hal/fake/fake_v4l2.h"
 #include "hal/linux/v4l2_camera.h"

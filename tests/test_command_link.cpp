@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/command_link.h"
-#include "firmware/signing_key.h"
-#include "hal/fake/fake_clock.h"
+#include "firmware/link/command_link.h"
+#include "protocol/signing_key.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"

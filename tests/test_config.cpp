@@ -3,8 +3,8 @@
 #include <string>
 #include <vector>
 
-#include "firmware/camera_config.h"
-#include "firmware/config.h"
+#include "firmware/config/camera_config.h"
+#include "firmware/config/config.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/util.h"
 
@@ -272,19 +272,19 @@ static void test_print_round_trips(void**) {
 
 static void test_camera_mounting_from_config(void**) {
     Config cfg;
-    vo::CameraGeometry g = camera_from_config(cfg);
-    const vo::CameraGeometry def;
+    CameraGeometry g = camera_from_config(cfg);
+    const CameraGeometry def;
     for (int i = 0; i < 9; ++i)
         assert_true(std::fabs(g.R_bc[i] - def.R_bc[i]) < 1e-12);
     // Image up = forward: a pixel above the centre lies ahead of the robot.
     double X, Y;
-    assert_true(vo::pixel_to_floor(g, g.cx, g.cy - 42.0, X, Y));
+    assert_true(pixel_to_floor(g, g.cx, g.cy - 42.0, X, Y));
     assert_true(X > 0 && std::fabs(Y) < 1e-12);
     // Turned 90 degrees counter-clockwise: image up now points left.
     cfg.camera.mount_yaw_deg = 90.0;
     cfg.camera.offset_x_m = 0.03;
     g = camera_from_config(cfg);
-    assert_true(vo::pixel_to_floor(g, g.cx, g.cy - 42.0, X, Y));
+    assert_true(pixel_to_floor(g, g.cx, g.cy - 42.0, X, Y));
     assert_true(std::fabs(X - 0.03) < 1e-12 && Y > 0);
 }
 

@@ -20,7 +20,7 @@ using namespace suelo::fusion;
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-constexpr hal::TimeNs kStep = 10 * hal::kNsPerMs;  // 100 Hz
+constexpr TimeNs kStep = 10 * kNsPerMs;  // 100 Hz
 
 // A gyro like the L3GD20H at 2000 dps: bias, white noise, 70 mdps steps.
 struct GyroModel {
@@ -42,7 +42,7 @@ static void test_still_robot_bias_and_no_heading_drift(void**) {
     GyroModel g;
     const double zero[3] = {0, 0, 0}, acc[3] = {0, 0, 9.80665};
     double r[3];
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     for (int k = 0; k < 200; ++k, t += kStep) {
         g.read(zero, r);
         gi.add(t, r, acc);
@@ -68,7 +68,7 @@ static void test_calibration_refused_while_moving(void**) {
     GyroModel g;
     double r[3];
     const double acc[3] = {0, 0, 9.80665};
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     for (int k = 0; k < 100; ++k, t += kStep) {  // someone is turning the robot
         const double truth[3] = {0, 0, 20 * kDeg * std::sin(k * 0.2)};
         g.read(truth, r);
@@ -91,7 +91,7 @@ static void test_constant_turn_integrates_to_the_angle(void**) {
     GyroModel g;
     double r[3];
     const double acc[3] = {0, 0, 9.80665}, zero[3] = {0, 0, 0};
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     for (int k = 0; k < 100; ++k, t += kStep) {
         g.read(zero, r);
         gi.add(t, r, acc);
@@ -116,7 +116,7 @@ static void test_tilt_follows_accelerometer_without_drift(void**) {
     GyroIntegrator gi(100, 0.5);
     double r[3] = {0, 0, 0};
     const double level[3] = {0, 0, 9.80665};
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     for (int k = 0; k < 100; ++k, t += kStep)
         gi.add(t, r, level);
     // Pitched 5 degrees nose down, held: the accelerometer sees gravity tilt.
@@ -192,7 +192,7 @@ static void test_thesis_chain_heading_and_tilt_compensation(void**) {
     ThesisParams tp;  // Table 5.1 values
     ThesisAttitude th(tp, 10);
     const double N = 0.27, D = -0.29;  // earth field in the world frame, gauss
-    hal::TimeNs t = 0;
+    TimeNs t = 0;
     double yaw = 0.0;
     const double rate = 20 * kDeg;
     // Body-frame field for yaw psi, pitch p (nose down): m_b = (Rz Ry)^T (N, 0, D).
@@ -205,12 +205,12 @@ static void test_thesis_chain_heading_and_tilt_compensation(void**) {
     for (int k = 0; k < 600; ++k, t += kStep) {
         const bool turning = k >= 100 && k < 550;  // 4.5 s at 20 deg/s = 90 deg
         if (turning) yaw += rate * 0.01;
-        hal::ImuSample s;
+        ImuSample s;
         s.t = t;
         s.gyro[2] = turning ? rate : 0.0;
         s.accel[2] = 9.80665;
         th.add_imu(s);
-        hal::MagSample m;
+        MagSample m;
         m.t = t;
         field(yaw, 0.0, m.field);
         th.add_mag(m);
@@ -222,11 +222,11 @@ static void test_thesis_chain_heading_and_tilt_compensation(void**) {
     ThesisAttitude tilted(tp, 10);
     const double p = 10 * kDeg;
     for (int k = 0; k < 300; ++k, t += kStep) {
-        hal::ImuSample s;
+        ImuSample s;
         s.t = t;
         s.accel[0] = -9.80665 * std::sin(p);
         s.accel[2] = 9.80665 * std::cos(p);
-        hal::MagSample m;
+        MagSample m;
         m.t = t;
         field(k < 20 ? 0.0 : 30 * kDeg, k < 20 ? 0.0 : p, m.field);
         if (k < 20) {

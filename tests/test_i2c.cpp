@@ -5,7 +5,7 @@
 #include <cerrno>
 #include <memory>
 
-#include "hal/fake/fake_i2c.h"
+#include "hal/emu/fake_i2c.h"
 #include "hal/fake/fake_sys.h"
 #include "hal/linux/i2c_linux.h"
 #include "tests/support/cmocka.h"

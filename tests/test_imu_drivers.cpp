@@ -8,10 +8,10 @@
 
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
-#include "firmware/ring.h"
-#include "firmware/scheduler.h"
-#include "hal/fake/fake_clock.h"
-#include "hal/fake/fake_i2c.h"
+#include "base/ring.h"
+#include "firmware/runtime/scheduler.h"
+#include "hal/emu/fake_clock.h"
+#include "hal/emu/fake_i2c.h"
 #include "hal/sim/st_emulators.h"
 #include "tests/support/cmocka.h"
 

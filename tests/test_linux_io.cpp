@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "hal/fake/fake_clock.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/fake/fake_sys.h"
 #include "hal/linux/gpio_gpiod.h"
 #include "hal/linux/pwm_sysfs.h"

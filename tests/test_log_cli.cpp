@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/log.h"
+#include "base/log.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/util.h"
 

@@ -8,8 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/mavlink.h"
-#include "firmware/telemetry.h"
+#include "base/time.h"
+#include "protocol/mavlink.h"
+#include "firmware/link/telemetry.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"
@@ -274,9 +275,9 @@ static void test_node_mavlink_decodes_the_telemetry_stream(void**) {
     tp.sysid = 7;
     Telemetry tel(tp, nullptr, &port);
     fusion::PoseSample p;
-    p.t = 2 * hal::kNsPerSec;
+    p.t = 2 * kNsPerSec;
     tel.pose(p);
-    p.t = 2 * hal::kNsPerSec + 50 * hal::kNsPerMs;
+    p.t = 2 * kNsPerSec + 50 * kNsPerMs;
     p.x = 0.25;
     p.y = -0.125;
     p.z = 0.0;

@@ -8,7 +8,7 @@
 #include "drivers/differential_drive.h"
 #include "drivers/l298n.h"
 #include "drivers/soft_pwm.h"
-#include "hal/fake/fake_clock.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "tests/support/cmocka.h"
 

@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "firmware/record_files.h"
-#include "firmware/recorder.h"
-#include "firmware/replay_runner.h"
-#include "hal/replay/euroc_dataset.h"
-#include "hal/replay/replay_devices.h"
+#include "dataset/record_files.h"
+#include "dataset/recorder.h"
+#include "app/replay_runner.h"
+#include "dataset/euroc_dataset.h"
+#include "dataset/replay_devices.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"

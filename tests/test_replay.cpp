@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "drivers/png_decoder.h"
-#include "firmware/replay_runner.h"
-#include "hal/replay/euroc_dataset.h"
+#include "app/replay_runner.h"
+#include "dataset/euroc_dataset.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"

@@ -1,6 +1,6 @@
 #include <thread>
 
-#include "firmware/ring.h"
+#include "base/ring.h"
 #include "tests/support/cmocka.h"
 
 using suelo::SpscRing;

@@ -1,7 +1,7 @@
 #include <vector>
 
-#include "firmware/scheduler.h"
-#include "hal/fake/fake_clock.h"
+#include "firmware/runtime/scheduler.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/linux/clock_linux.h"
 #include "tests/support/cmocka.h"
 

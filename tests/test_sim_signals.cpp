@@ -13,7 +13,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "hal/replay/euroc_dataset.h"
+#include "dataset/euroc_dataset.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"

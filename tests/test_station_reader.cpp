@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/telemetry.h"
+#include "firmware/link/telemetry.h"
 #include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 #include "tests/support/cmocka.h"

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "vo/camera_model.h"
+#include "base/camera_model.h"
 
 namespace suelo::vo {
 

@@ -10,7 +10,7 @@
 //  - kMean: the thesis's mean of the shifts (Eq. 5.20), no rotation.
 #pragma once
 
-#include "vo/camera_model.h"
+#include "base/camera_model.h"
 #include "vo/patch_selector.h"
 #include "vo/patch_tracker.h"
 

@@ -13,7 +13,7 @@
 #include <cmath>
 #include <vector>
 
-#include "vo/camera_model.h"
+#include "base/camera_model.h"
 #include "vo/image.h"
 #include "vo/motion_estimator.h"
 #include "vo/patch_selector.h"

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/fake/fake_i2c.h"
+#include "hal/emu/fake_i2c.h"
 #include "hal/linux/sys.h"
 
 namespace suelo::hal {

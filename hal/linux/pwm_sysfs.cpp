@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "firmware/log.h"
+#include "base/log.h"
 
 namespace suelo::hal {
 

@@ -5,7 +5,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "firmware/log.h"
+#include "base/log.h"
 
 namespace suelo::hal {
 

@@ -30,12 +30,12 @@ SimCamera::SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& 
         for (int u = 0; u < p.width; ++u) {
             const size_t i = static_cast<size_t>(v) * p.width + u;
             double X = 0, Y = 0;
-            vo::pixel_to_floor(p.geometry, u, v, X, Y);
+            pixel_to_floor(p.geometry, u, v, X, Y);
             floor_x_[i] = static_cast<float>(X);
             floor_y_[i] = static_cast<float>(Y);
             // Natural vignetting: cos^4 of the ray's angle for k = 2.
             double uu = u, vv = v;
-            if (p.geometry.distorted()) vo::undistort_pixel(p.geometry, u, v, uu, vv);
+            if (p.geometry.distorted()) undistort_pixel(p.geometry, u, v, uu, vv);
             const double xn = (uu - p.geometry.cx) / p.geometry.fx;
             const double yn = (vv - p.geometry.cy) / p.geometry.fy;
             gain_[i] =

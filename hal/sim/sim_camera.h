@@ -13,14 +13,14 @@
 #include "hal/camera.h"
 #include "hal/sim/floor_texture.h"
 #include "hal/sim/sim_world.h"
-#include "vo/camera_model.h"
+#include "base/camera_model.h"
 
 namespace suelo::sim {
 
 struct CameraParams {
     int width = 640, height = 480;
     double fps = 90.0;
-    vo::CameraGeometry geometry;
+    CameraGeometry geometry;
     double exposure_s = 0.002;
     int max_blur_samples = 4;          // sub-frames over the exposure (1: no blur)
     double vignetting_exponent = 2.0;  // brightness (1 + |x_n|^2)^-k: cos^4 for k = 2

@@ -12,7 +12,7 @@
 #include <random>
 
 #include "hal/clock.h"
-#include "hal/fake/fake_i2c.h"
+#include "hal/emu/fake_i2c.h"
 #include "hal/sim/sim_world.h"
 #include "hal/sim/st_emulators.h"
 

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "hal/fake/fake_i2c.h"
+#include "hal/emu/fake_i2c.h"
 
 namespace suelo::sim {
 

@@ -11,8 +11,8 @@
 #include <cmath>
 #include <vector>
 
-#include "firmware/command_link.h"
-#include "hal/fake/fake_clock.h"
+#include "firmware/link/command_link.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/fuzz/fuzz_support.h"
 

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/config.h"
+#include "firmware/config/config.h"
 #include "hal/datagram.h"
 #include "tests/fuzz/fuzz_support.h"
 

@@ -17,7 +17,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "hal/replay/euroc_dataset.h"
+#include "dataset/euroc_dataset.h"
 #include "tests/fuzz/fuzz_support.h"
 
 using namespace suelo;
@@ -88,7 +88,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(ds.problems.size() >= ds.skipped_rows);
     if (!ok) return 0;
 
-    const vo::CameraGeometry& c = ds.camera;
+    const CameraGeometry& c = ds.camera;
     FUZZ_CHECK(ds.width >= 64 && ds.height >= 64);
     FUZZ_CHECK(c.fx > 0 && c.fy > 0 && c.height_m > 0);
     FUZZ_CHECK(std::isfinite(c.cx) && std::isfinite(c.cy) && std::isfinite(ds.rate_hz));

@@ -11,7 +11,7 @@
 #include <cstring>
 #include <vector>
 
-#include "firmware/mavlink.h"
+#include "protocol/mavlink.h"
 #include "tests/fuzz/fuzz_support.h"
 
 using namespace suelo;

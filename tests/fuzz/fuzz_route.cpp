@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "firmware/route_follower.h"
+#include "firmware/robot/route_follower.h"
 #include "tests/fuzz/fuzz_support.h"
 
 using namespace suelo;

@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "firmware/signing_key.h"
+#include "protocol/signing_key.h"
 #include "tests/fuzz/fuzz_support.h"
 
 using namespace suelo;

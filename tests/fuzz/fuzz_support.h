@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware/mavlink.h"
+#include "protocol/mavlink.h"
 
 // A property the code under test promises; on failure the input is a crash.
 #define FUZZ_CHECK(cond)                                                                       \

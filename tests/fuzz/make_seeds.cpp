@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/config.h"
-#include "firmware/mavlink.h"
-#include "firmware/telemetry.h"
+#include "firmware/config/config.h"
+#include "protocol/mavlink.h"
+#include "firmware/link/telemetry.h"
 #include "hal/fake/byte_pipe.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/fuzz/fuzz_support.h"

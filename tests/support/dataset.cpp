@@ -49,7 +49,7 @@ Pose2 drive_pose(const DriveSpec& d, double t) {
 
 WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
     WrittenDataset w;
-    vo::CameraGeometry& cam = w.camera;
+    CameraGeometry& cam = w.camera;
     cam.fx = cam.fy = 400.0;
     cam.cx = (d.width - 1) / 2.0;
     cam.cy = (d.height - 1) / 2.0;

@@ -30,7 +30,7 @@ struct DriveSpec {
 struct WrittenDataset {
     std::vector<double> t;     // frame times, s
     std::vector<Pose2> truth;  // pose at each frame
-    vo::CameraGeometry camera;
+    CameraGeometry camera;
 };
 
 Pose2 drive_pose(const DriveSpec& d, double t);

@@ -1,25 +1,19 @@
-// Renders what the downward camera sees of a procedural floor, for tests
-// that need frames with a known motion between them.
+// Frames of the procedural floor with a known motion between them, for the
+// tests: hal/sim's floor view into a vo::Image.
 #pragma once
 
-#include <cstdint>
-
-#include "hal/sim/floor_texture.h"
+#include "hal/sim/floor_view.h"
 #include "vo/image.h"
-#include "vo/motion_estimator.h"
 
 namespace suelo::test {
 
 using sim::FloorTexture;
+using sim::Pose2;
 
-// Robot pose on the floor: position (m) and heading (rad).
-struct Pose2 {
-    double x = 0, y = 0, yaw = 0;
-};
-
-// Renders the view from `pose` (camera on the rotation axis, image up =
-// forward, image right = right) with an optional brightness offset.
-void render_view(const FloorTexture& tex, const Pose2& pose, const vo::CameraGeometry& cam,
-                 vo::Image& out, double brightness = 0.0);
+inline void render_view(const FloorTexture& tex, const Pose2& pose, const CameraGeometry& cam,
+                        vo::Image& out, double brightness = 0.0) {
+    sim::render_view(tex, pose, cam, out.data(), out.width(), out.height(),
+                     static_cast<size_t>(out.width()), brightness);
+}
 
 }  // namespace suelo::test

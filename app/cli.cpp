@@ -1,0 +1,550 @@
+#include "app/cli.h"
+
+#include <getopt.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "firmware/config/config.h"
+#include "app/error_surface.h"
+#include "base/log.h"
+#include "app/replay_runner.h"
+#include "app/run_robot.h"
+#include "protocol/signing_key.h"
+#include "app/sim_runner.h"
+#ifdef SUELO_HAVE_STATION
+#include "station/station.h"
+#endif
+#include "fusion/mag_calibration.h"
+#include "dataset/euroc_dataset.h"
+
+namespace suelo {
+namespace {
+
+struct Command {
+    const char* name;
+    const char* summary;
+    const char* usage;  // options, one per line
+    int (*handler)(int argc, char** argv, const Command& self);
+};
+
+// A positive number of seconds.
+bool parse_seconds(const char* text, double& out) {
+    char* end = nullptr;
+    out = std::strtod(text, &end);
+    return *text != '\0' && *end == '\0' && out > 0 && std::isfinite(out);
+}
+
+int usage_error(const Command& c, const char* fmt, const char* arg) {
+    std::fprintf(stderr, "suelo %s: ", c.name);
+    std::fprintf(stderr, fmt, arg);
+    std::fprintf(stderr, "\nusage: suelo %s %s\n", c.name, c.usage);
+    std::fprintf(stderr, "Try 'suelo %s --help'.\n", c.name);
+    return kExitUsage;
+}
+
+void print_help(const Command& c) {
+    std::printf("usage: suelo %s %s\n\n%s\n", c.name, c.usage, c.summary);
+}
+
+// Loads the defaults, then FILE when given; prints every error. Returns true
+// when the configuration is usable.
+bool load_config(const char* file, Config& cfg) {
+    std::vector<ConfigError> errors;
+    bool ok = true;
+    if (file) ok = load_config_file(file, cfg, errors);
+    ok = validate_config(cfg, errors) && ok;
+    for (const auto& e : errors)
+        std::fprintf(stderr, "%s\n", e.str().c_str());
+    if (ok) {
+        log::Level level;
+        if (log::parse_level(cfg.log.level.c_str(), level)) log::set_level(level);
+    }
+    return ok;
+}
+
+// Parses the options shared by every command. Unknown options are usage
+// errors. Returns -1 to go on, or an exit code.
+struct CommonOptions {
+    const char* config = nullptr;
+    bool print = false;
+    bool realtime = false;
+    bool vision_only = false;
+    const char* trajectory = nullptr;
+    const char* route = nullptr;
+    const char* plot = nullptr;
+    const char* frame = nullptr;
+    const char* patch = nullptr;
+    const char* out = nullptr;
+    const char* duration = nullptr;
+    const char* truth = nullptr;
+    const char* record = nullptr;
+    bool to_stdout = false;
+    std::vector<const char*> positional;
+};
+
+int parse_options(int argc, char** argv, const Command& c, const char* allowed, CommonOptions& o) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},
+        {"config", required_argument, nullptr, 'c'},
+        {"print", no_argument, nullptr, 'p'},
+        {"save", no_argument, nullptr, 'p'},
+        {"realtime", no_argument, nullptr, 'r'},
+        {"vision-only", no_argument, nullptr, 'v'},
+        {"trajectory", required_argument, nullptr, 't'},
+        {"route", required_argument, nullptr, 'R'},
+        {"plot", required_argument, nullptr, 'P'},
+        {"frame", required_argument, nullptr, 'F'},
+        {"patch", required_argument, nullptr, 'X'},
+        {"out", required_argument, nullptr, 'o'},
+        {"duration", required_argument, nullptr, 'D'},
+        {"truth", required_argument, nullptr, 'T'},
+        {"record", required_argument, nullptr, 'W'},
+        {"stdout", no_argument, nullptr, 'S'},
+        {nullptr, 0, nullptr, 0},
+    };
+    optind = 1;
+    opterr = 0;
+    for (;;) {
+        int idx = 0;
+        const int ch = getopt_long(argc, argv, ":hc:", kLong, &idx);
+        if (ch == -1) break;
+        if (ch == 'h') {
+            print_help(c);
+            return kExitOk;
+        }
+        if (ch == '?' || ch == ':' || !std::strchr(allowed, ch)) {
+            const char* bad = argv[optind - 1];
+            return usage_error(c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'",
+                               bad);
+        }
+        switch (ch) {
+            case 'c':
+                o.config = optarg;
+                break;
+            case 'p':
+                o.print = true;
+                break;
+            case 'r':
+                o.realtime = true;
+                break;
+            case 'v':
+                o.vision_only = true;
+                break;
+            case 't':
+                o.trajectory = optarg;
+                break;
+            case 'D':
+                o.duration = optarg;
+                break;
+            case 'T':
+                o.truth = optarg;
+                break;
+            case 'W':
+                o.record = optarg;
+                break;
+            case 'S':
+                o.to_stdout = true;
+                break;
+            case 'R':
+                o.route = optarg;
+                break;
+            case 'P':
+                o.plot = optarg;
+                break;
+            case 'F':
+                o.frame = optarg;
+                break;
+            case 'X':
+                o.patch = optarg;
+                break;
+            case 'o':
+                o.out = optarg;
+                break;
+        }
+    }
+    for (int i = optind; i < argc; ++i)
+        o.positional.push_back(argv[i]);
+    return -1;
+}
+
+int cmd_config(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cp", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    // The key file as suelo run and sim load it (on the robot, the check
+    // tells a bad key before the service starts).
+    if (!cfg.telemetry.signing_key_file.empty()) {
+        mavlink::SigningKey key;
+        std::string error;
+        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
+            std::fprintf(stderr, "%s: telemetry.signing_key_file: %s\n",
+                         o.config ? o.config : "defaults", error.c_str());
+            return kExitFailure;
+        }
+    }
+    if (o.print) {
+        print_config(cfg, stdout);
+    } else {
+        std::printf("%s: configuration is valid\n", o.config ? o.config : "defaults");
+    }
+    return kExitOk;
+}
+
+int cmd_run(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "ctD", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    RunOptions ro;
+    ro.trajectory = o.trajectory;
+    if (o.duration && !parse_seconds(o.duration, ro.duration_s))
+        return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
+}
+
+#ifdef SUELO_HAVE_STATION
+int cmd_station(int argc, char** argv, const Command& c) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},
+        {"listen", required_argument, nullptr, 'l'},
+        {"http", required_argument, nullptr, 'H'},
+        {"robot", required_argument, nullptr, 'r'},
+        {"serial", required_argument, nullptr, 's'},
+        {"baud", required_argument, nullptr, 'b'},
+        {"key", required_argument, nullptr, 'k'},
+        {"target-system", required_argument, nullptr, 'T'},
+        {"record-tum", required_argument, nullptr, 't'},
+        {"record-status", required_argument, nullptr, 'S'},
+        {"duration", required_argument, nullptr, 'D'},
+        {nullptr, 0, nullptr, 0},
+    };
+    station::StationOptions so;
+    optind = 1;
+    opterr = 0;
+    for (;;) {
+        int idx = 0;
+        const int ch = getopt_long(argc, argv, ":h", kLong, &idx);
+        if (ch == -1) break;
+        auto number = [&](double lo, double hi, double& out) {
+            char* end = nullptr;
+            out = std::strtod(optarg, &end);
+            return *optarg != '\0' && *end == '\0' && out >= lo && out <= hi;
+        };
+        double v = 0;
+        switch (ch) {
+            case 'h':
+                print_help(c);
+                return kExitOk;
+            case 'l':
+                so.listen = optarg;
+                break;
+            case 'H':
+                so.http = optarg;
+                break;
+            case 'r':
+                so.robot = optarg;
+                break;
+            case 's':
+                so.serial = optarg;
+                break;
+            case 'b':
+                if (!number(9600, 921600, v)) return usage_error(c, "--baud '%s'", optarg);
+                so.baud = static_cast<int>(v);
+                break;
+            case 'k':
+                so.key_file = optarg;
+                break;
+            case 'T':
+                if (!number(1, 255, v)) return usage_error(c, "--target-system '%s'", optarg);
+                so.target_system = static_cast<int>(v);
+                break;
+            case 't':
+                so.record_tum = optarg;
+                break;
+            case 'S':
+                so.record_status = optarg;
+                break;
+            case 'D':
+                if (!number(0.001, 1e7, v))
+                    return usage_error(c, "--duration '%s' is not a positive number", optarg);
+                so.duration_s = v;
+                break;
+            default: {
+                const char* bad = argv[optind - 1];
+                return usage_error(
+                    c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'", bad);
+            }
+        }
+    }
+    if (optind < argc) return usage_error(c, "unexpected argument '%s'", argv[optind]);
+    return station::run_station(so) == 0 ? kExitOk : kExitFailure;
+}
+#endif
+
+int cmd_record(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cotD", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    if (!o.out) return usage_error(c, "%s", "--out DIR is required");
+    RunOptions ro;
+    ro.record = o.out;
+    ro.trajectory = o.trajectory;
+    if (o.duration && !parse_seconds(o.duration, ro.duration_s))
+        return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return run_robot(cfg, ro) == 0 ? kExitOk : kExitFailure;
+}
+
+int cmd_motors_off(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "c", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return motors_off(cfg) == 0 ? kExitOk : kExitFailure;
+}
+
+int cmd_keygen(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one KEY_FILE to create");
+    std::string error;
+    if (create_signing_key(o.positional[0], error) < 0) {
+        std::fprintf(stderr, "suelo keygen: %s\n", error.c_str());
+        return kExitFailure;
+    }
+    std::printf(
+        "wrote a new MAVLink signing key to %s (mode 0600)\n"
+        "copy it to the robot and the station; set telemetry.signing_key_file to it\n",
+        o.positional[0]);
+    return kExitOk;
+}
+
+int cmd_replay(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "ctrvP", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    ReplayOptions ro;
+    ro.dataset = o.positional[0];
+    ro.trajectory = o.trajectory;
+    ro.realtime = o.realtime;
+    ro.vision_only = o.vision_only;
+    if (o.plot) ro.plot = o.plot;
+    ReplaySummary sum;
+    if (run_replay(ro, cfg, sum) != 0) return kExitFailure;
+    print_replay_summary(sum, stdout);
+    std::printf("trajectory    %s\n", o.trajectory);
+    if (o.plot) std::printf("plot          %s\n", o.plot);
+    return kExitOk;
+}
+
+int cmd_sim(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cRrtTPWSD", o);
+    if (r >= 0) return r;
+    if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    SimOptions so;
+    if (o.route) so.route = o.route;
+    so.realtime = o.realtime;
+    if (o.trajectory) so.trajectory = o.trajectory;
+    if (o.truth) so.truth = o.truth;
+    if (o.plot) so.plot = o.plot;
+    if (o.record) so.record = o.record;
+    so.stream_stdout = o.to_stdout;
+    if (o.duration && !parse_seconds(o.duration, so.duration_s))
+        return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    SimSummary sum;
+    const int rc = run_sim(so, cfg, sum);
+    if (sum.frames > 0 || rc == 0) print_sim_summary(sum, stdout);
+    if (!so.trajectory.empty()) std::printf("trajectory    %s\n", so.trajectory.c_str());
+    if (!so.truth.empty()) std::printf("truth         %s\n", so.truth.c_str());
+    if (!so.plot.empty()) std::printf("plot          %s\n", so.plot.c_str());
+    return rc == 0 ? kExitOk : kExitFailure;
+}
+
+int cmd_error_surface(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cFXo", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (!o.frame) return usage_error(c, "%s", "--frame K is required");
+    ErrorSurfaceOptions eo;
+    eo.dataset = o.positional[0];
+    char* end = nullptr;
+    eo.frame = static_cast<int>(std::strtol(o.frame, &end, 10));
+    if (*o.frame == '\0' || *end != '\0')
+        return usage_error(c, "--frame '%s' is not a number", o.frame);
+    if (o.patch) {
+        int x = 0, y = 0;
+        char tail = 0;
+        if (std::sscanf(o.patch, "%d,%d%c", &x, &y, &tail) != 2)
+            return usage_error(c, "--patch '%s' is not X,Y", o.patch);
+        eo.have_patch = true;
+        eo.patch_x = x;
+        eo.patch_y = y;
+    }
+    if (o.out) eo.out = o.out;
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return run_error_surface(eo, cfg) == 0 ? kExitOk : kExitFailure;
+}
+
+// Offline from a recording; on the robot the same solver will run on a live
+// turn (issue 5 wires `suelo run`).
+int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cp", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    const bool save = o.print;  // --save shares the flag slot of --print
+    if (save && !o.config) return usage_error(c, "%s", "--save needs --config FILE to write to");
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    hal::EurocDataset ds;
+    std::string error;
+    if (!hal::load_euroc(o.positional[0], ds, error)) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s\n", error.c_str());
+        return kExitFailure;
+    }
+    if (ds.mag.empty()) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s has no mav0/mag0/data.csv\n",
+                     o.positional[0]);
+        return kExitFailure;
+    }
+    fusion::MagCalibration cal;
+    for (const auto& m : ds.mag)
+        cal.add(m.field);
+    double off[3];
+    std::string why;
+    if (!cal.solve(off, why)) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s\n", why.c_str());
+        return kExitFailure;
+    }
+    std::printf(
+        "# hard-iron offset from %d magnetometer samples\n[imu]\n"
+        "mag_offset_x = %.5f\nmag_offset_y = %.5f\nmag_offset_z = %.5f\n",
+        cal.samples(), off[0], off[1], off[2]);
+    if (!save) return kExitOk;
+    // Saved to the precision printed above (10 microgauss).
+    cfg.imu.mag_offset_x = std::round(off[0] * 1e5) / 1e5;
+    cfg.imu.mag_offset_y = std::round(off[1] * 1e5) / 1e5;
+    cfg.imu.mag_offset_z = std::round(off[2] * 1e5) / 1e5;
+    // Written whole (every key, documented) to a temporary file, then renamed
+    // over the old one, so an interrupted save never leaves half a config.
+    const std::string tmp = std::string(o.config) + ".tmp";
+    FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s: %s\n", tmp.c_str(), std::strerror(errno));
+        return kExitFailure;
+    }
+    print_config(cfg, f);
+    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+    std::fclose(f);
+    if (!ok || std::rename(tmp.c_str(), o.config) != 0) {
+        std::fprintf(stderr, "suelo calibrate-mag: cannot write %s: %s\n", o.config,
+                     std::strerror(errno));
+        std::remove(tmp.c_str());
+        return kExitFailure;
+    }
+    std::printf("saved to %s\n", o.config);
+    return kExitOk;
+}
+
+const Command kCommands[] = {
+    {"run",
+     "Runs the firmware on the robot with the Linux device backends (camera, IMU, motors, "
+     "telemetry, drive commands) until SIGINT/SIGTERM.",
+     "[--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_run},
+    {"record",
+     "suelo run, also recording the camera (MJPEG as received), IMU and magnetometer in the "
+     "EuRoC/ASL layout suelo replay reads.",
+     "--out DIR [--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_record},
+    {"motors-off",
+     "Drives the motor lines low and the PWM to 0 (the service runs it after the firmware "
+     "exits).",
+     "[--config FILE]", cmd_motors_off},
+    {"keygen", "Creates a MAVLink 2 signing key file (mode 0600) for drive commands.", "KEY_FILE",
+     cmd_keygen},
+#ifdef SUELO_HAVE_STATION
+    {"station",
+     "Watch the robot live and drive it from a web page: receives the pose stream, serves the "
+     "page on --http, sends the page's drive controls as signed MANUAL_CONTROL.",
+     "[--listen IP:PORT (0.0.0.0:14550)] [--http IP:PORT (127.0.0.1:8080)] [--key KEY_FILE] "
+     "[--robot IP:PORT] [--serial DEV [--baud N]] [--target-system N] [--record-tum OUT.tum] "
+     "[--record-status OUT.csv] [--duration S]",
+     cmd_station},
+#endif
+    {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
+     "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg]",
+     cmd_replay},
+    {"sim",
+     "Runs the unmodified firmware against the simulated robot driving a route (rect, "
+     "trapezoid, square, triangle, triangle-30, a waypoint file, or none) and prints the "
+     "thesis's metrics against the simulator's truth.",
+     "[--route NAME|FILE] [--config FILE] [--realtime] [--trajectory EST.tum] [--truth "
+     "TRUE.tum] [--plot OUT.svg] [--record DIR] [--stdout] [--duration SECONDS]",
+     cmd_sim},
+    {"error-surface",
+     "Draws one patch's photometric error over its search area (SVG), with the aligner's "
+     "optimum.",
+     "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
+    {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
+     "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
+    {"config", "Checks a configuration file; --print shows the effective configuration.",
+     "[--config FILE] [--print]", cmd_config},
+};
+
+void print_main_usage(FILE* out) {
+    std::fprintf(out, "usage: suelo <command> [options]\n\ncommands:\n");
+    for (const auto& c : kCommands)
+        std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
+    std::fprintf(out, "\n'suelo <command> --help' describes a command's options.\n");
+}
+
+}  // namespace
+
+int cli_main(int argc, char** argv) {
+    if (argc < 2) {
+        print_main_usage(stderr);
+        return kExitUsage;
+    }
+    const char* name = argv[1];
+    if (std::strcmp(name, "--help") == 0 || std::strcmp(name, "-h") == 0 ||
+        std::strcmp(name, "help") == 0) {
+        print_main_usage(stdout);
+        return kExitOk;
+    }
+    if (std::strcmp(name, "--version") == 0) {
+        std::printf("suelo 0.1 (%s build)\n", SUELO_VARIANT);
+        return kExitOk;
+    }
+    for (const auto& c : kCommands) {
+        if (std::strcmp(name, c.name) == 0) return c.handler(argc - 1, argv + 1, c);
+    }
+    std::fprintf(stderr, "suelo: unknown command '%s'\n", name);
+    print_main_usage(stderr);
+    return kExitUsage;
+}
+
+}  // namespace suelo

@@ -1,0 +1,283 @@
+#include "app/replay_runner.h"
+
+#include "firmware/robot/pipeline_config.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+
+#include "firmware/pipeline/pipeline.h"
+#include "app/svg_plot.h"
+#include "hal/linux/clock_linux.h"
+#include "dataset/euroc_dataset.h"
+#include "dataset/replay_devices.h"
+
+namespace suelo {
+namespace {
+
+class TumWriter final : public PoseSink {
+  public:
+    TumWriter(FILE* f, std::vector<XY>* keep) : f_(f), keep_(keep) {}
+    void write(const fusion::PoseSample& p) override {
+        if (!write_tum_line(f_, p)) {
+            ++nonfinite;
+            return;
+        }
+        if (keep_) keep_->push_back(XY{p.x, p.y});
+        ++written;
+    }
+    uint64_t written = 0;
+    uint64_t nonfinite = 0;  // poses with a NaN or inf, not written
+
+  private:
+    FILE* f_;
+    std::vector<XY>* keep_;
+};
+
+// A gap in the recording longer than this (no frame and no IMU sample) is
+// crossed in one step instead of stepping the loops through it.
+constexpr hal::TimeNs kMaxGapNs = 10 * hal::kNsPerSec;
+
+// Moves the replay clock to just before the next frame or IMU sample when
+// that is more than kMaxGapNs away: the loops then skip the deadlines in
+// between (counted as missed, phase kept), so a recording with an hour's
+// (or a century's) pause takes no longer than one without.
+void cross_gap(hal::ReplayClock& clock, const hal::EurocDataset& ds, size_t next_frame,
+               size_t next_imu) {
+    hal::TimeNs next = INT64_MAX;
+    if (next_frame < ds.frames.size()) next = ds.frames[next_frame].t;
+    if (next_imu < ds.imu.size() && ds.imu[next_imu].t < next) next = ds.imu[next_imu].t;
+    if (next != INT64_MAX && next - clock.now() > kMaxGapNs)
+        clock.sleep_until(next - hal::kNsPerSec);
+}
+
+// Which file each skipped frame was, and why: the pipeline's ring of
+// undecodable frames (by sequence number = dataset index) and the replay
+// camera's unreadable ones.
+class SkipLog {
+  public:
+    void drain(Pipeline& p) {
+        SkippedFrame sk;
+        while (p.pop_skipped(sk))
+            skips_.push_back({sk.sequence, sk.why});
+    }
+    void finish(const hal::ReplayCamera& camera, const hal::EurocDataset& ds, Pipeline& p,
+                ReplaySummary& sum) {
+        drain(p);
+        for (size_t i = 0; i < ds.frames.size(); ++i)
+            if (const int fault = camera.fault(i))
+                skips_.push_back({i, hal::ReplayCamera::fault_name(fault)});
+        std::sort(skips_.begin(), skips_.end(),  // each frame is skipped once at most
+                  [](const Skip& a, const Skip& b) { return a.index < b.index; });
+        for (const Skip& s : skips_) {
+            auto g = std::find_if(sum.skipped_files.begin(), sum.skipped_files.end(),
+                                  [&](const SkippedFiles& f) { return f.reason == s.why; });
+            if (g == sum.skipped_files.end())
+                g = sum.skipped_files.insert(g, SkippedFiles{s.why, {}});
+            g->paths.push_back(s.index < ds.frames.size() ? ds.frames[s.index].path
+                                                          : "frame " + std::to_string(s.index));
+        }
+        sum.skipped_unnamed = p.skipped_not_itemized();
+    }
+
+  private:
+    struct Skip {
+        size_t index;
+        std::string why;
+    };
+    std::vector<Skip> skips_;
+};
+
+void print_problems(const hal::EurocDataset& ds) {
+    const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
+    for (size_t i = 0; i < shown; ++i)
+        std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
+    if (ds.problems.size() > shown)
+        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n",
+                     ds.problems.size() - shown);
+}
+
+// The loops' phase: the IMU loop's deadlines fall on the recorded IMU
+// times (a recording of suelo's own has them at its IMU loop's deadlines),
+// so a sample is read when it was read live and a recording replays to the
+// trajectory it was recorded with. The loader bounds every timestamp to
+// 0..2^62 ns, so none of this can overflow.
+hal::TimeNs loop_start(const hal::EurocDataset& ds, hal::TimeNs period) {
+    hal::TimeNs start = ds.frames.front().t - 1;
+    if (!ds.imu.empty()) {
+        const hal::TimeNs imu0 = ds.imu.front().t;
+        start = imu0 <= start ? imu0 : imu0 - ((imu0 - start + period - 1) / period) * period;
+    }
+    return start;
+}
+
+bool write_plot(const ReplayOptions& opt, const hal::EurocDataset& ds,
+                const std::vector<XY>& track) {
+    std::vector<Series> series;
+    if (!ds.groundtruth.empty()) {
+        Series gt{"ground truth", "#888888", {}};
+        for (const auto& g : ds.groundtruth)
+            gt.points.push_back(XY{g.x, g.y});
+        series.push_back(gt);
+    }
+    series.push_back(Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
+    if (write_trajectory_svg(opt.plot, opt.dataset, series)) return true;
+    std::fprintf(stderr, "suelo replay: %s: cannot write plot: %s\n", opt.plot.c_str(),
+                 std::strerror(errno));
+    return false;
+}
+
+void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const PipelineStats& st,
+                  double wall_s, ReplaySummary& sum) {
+    sum.frames_in_dataset = ds.frames.size();
+    sum.frames = st.frames;
+    sum.skipped = st.skipped;
+    sum.invalid_motion = st.invalid_motion;
+    sum.predicted = st.predicted;
+    sum.bad_rows = ds.skipped_rows;
+    sum.wall_s = wall_s;
+    sum.recording_s = 1e-9 * static_cast<double>(ds.frames.back().t - ds.frames.front().t);
+    sum.fps = sum.wall_s > 0 ? static_cast<double>(st.frames + st.skipped) / sum.wall_s : 0;
+    // Eq. 6.3's processing time: as fast as possible, the whole run is
+    // processing; in real time the loops wait for the data, so count the
+    // time spent decoding and in VO instead.
+    const double processing_s =
+        opt.realtime ? 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns) : sum.wall_s;
+    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * processing_s / sum.recording_s : 0;
+    const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
+    sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
+    sum.vo_ms =
+        st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+}
+
+}  // namespace
+
+int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
+    hal::EurocDataset ds;
+    std::string error;
+    if (!hal::load_euroc(opt.dataset, ds, error)) {
+        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
+        return 1;
+    }
+    print_problems(ds);
+    FILE* out = std::fopen(opt.trajectory.c_str(), "w");
+    if (!out) {
+        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
+                     std::strerror(errno));
+        return 1;
+    }
+    std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
+
+    const PipelineParams params =
+        pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
+    hal::LinuxClock wall;
+    const hal::TimeNs start = loop_start(ds, params.loops.imu_period);
+    const hal::TimeNs end = ds.frames.back().t;
+
+    hal::ReplayClock replay_clock(start);
+    hal::OffsetClock real_clock(wall, start);
+    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : replay_clock;
+    hal::ReplayCamera camera(ds, clock);
+    hal::ReplayImu imu(ds, clock);
+    std::vector<XY> track;
+    if (!opt.plot.empty()) track.reserve(ds.frames.size());
+    TumWriter writer(out, opt.plot.empty() ? nullptr : &track);
+    Pipeline pipeline(params, clock, wall, camera, &imu, writer);
+    Scheduler sched(clock);
+    pipeline.add_loops(sched);
+    camera.start();
+
+    SkipLog skips;
+    const hal::TimeNs wall0 = wall.now();
+    int last_decile = 0;
+    auto progress = [&] {
+        const int decile = static_cast<int>(10 * camera.next_index() / ds.frames.size());
+        if (!opt.quiet && decile > last_decile) {
+            last_decile = decile;
+            std::fprintf(stderr, "suelo replay: %3d%% (%zu/%zu frames)\n", decile * 10,
+                         camera.next_index(), ds.frames.size());
+        }
+    };
+    if (opt.realtime) {
+        sched.start(cfg.scheduler.lock_memory);
+        while (!pipeline.finished()) {
+            wall.sleep_until(wall.now() + 200 * hal::kNsPerMs);
+            skips.drain(pipeline);
+            progress();
+        }
+        sched.stop();
+    } else {
+        while (!pipeline.finished() && clock.now() <= end + hal::kNsPerSec) {
+            cross_gap(replay_clock, ds, camera.next_index(),
+                      params.use_imu ? imu.next_index() : ds.imu.size());
+            sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+            skips.drain(pipeline);
+            progress();
+        }
+    }
+    pipeline.flush();
+    camera.stop();
+    skips.finish(camera, ds, pipeline, sum);
+    const bool write_ok = std::fflush(out) == 0 && !std::ferror(out);
+    std::fclose(out);
+    if (!write_ok) {
+        std::fprintf(stderr, "suelo replay: %s: write failed\n", opt.trajectory.c_str());
+        return 1;
+    }
+
+    if (!opt.plot.empty() && !write_plot(opt, ds, track)) return 1;
+
+    fill_summary(opt, ds, pipeline.stats(), 1e-9 * static_cast<double>(wall.now() - wall0), sum);
+    sum.nonfinite_poses = writer.nonfinite;
+    if (writer.nonfinite > 0)
+        std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
+                     opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
+    return 0;
+}
+
+// Up to kShownReasons reasons with up to kShownFiles files each, and counts
+// of the rest: enough to find and fix them, short enough to read.
+void print_skipped_files(const ReplaySummary& s, FILE* out) {
+    constexpr size_t kShownReasons = 10, kShownFiles = 10;
+    size_t rest_frames = 0;
+    for (size_t g = 0; g < s.skipped_files.size(); ++g) {
+        const SkippedFiles& f = s.skipped_files[g];
+        if (g >= kShownReasons) {
+            rest_frames += f.paths.size();
+            continue;
+        }
+        std::fprintf(out, "skipped       %zu frame%s: %s\n", f.paths.size(),
+                     f.paths.size() == 1 ? "" : "s", f.reason.c_str());
+        for (size_t i = 0; i < f.paths.size() && i < kShownFiles; ++i)
+            std::fprintf(out, "                %s\n", f.paths[i].c_str());
+        if (f.paths.size() > kShownFiles)
+            std::fprintf(out, "                ... and %zu more\n", f.paths.size() - kShownFiles);
+    }
+    if (rest_frames > 0)
+        std::fprintf(out, "skipped       %zu more frames for %zu other reasons\n", rest_frames,
+                     s.skipped_files.size() - kShownReasons);
+    if (s.skipped_unnamed > 0)
+        std::fprintf(out, "skipped       %llu more frames not itemized\n",
+                     static_cast<unsigned long long>(s.skipped_unnamed));
+}
+
+void print_replay_summary(const ReplaySummary& s, FILE* out) {
+    std::fprintf(out,
+                 "frames        %llu of %llu (skipped %llu, no motion %llu, predicted %llu, bad "
+                 "index rows %llu)\n"
+                 "time          %.2f s for %.2f s of recording\n"
+                 "frames/s      %.1f (thesis Eq. 6.2)\n"
+                 "realtime      %.2f %% (thesis Eq. 6.3: processing / recording time)\n"
+                 "ms/frame      decode %.3f, vo %.3f\n",
+                 static_cast<unsigned long long>(s.frames),
+                 static_cast<unsigned long long>(s.frames_in_dataset),
+                 static_cast<unsigned long long>(s.skipped),
+                 static_cast<unsigned long long>(s.invalid_motion),
+                 static_cast<unsigned long long>(s.predicted),
+                 static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
+                 s.realtime_ratio, s.decode_ms, s.vo_ms);
+    print_skipped_files(s, out);
+}
+
+}  // namespace suelo

@@ -1,0 +1,53 @@
+// `suelo replay`: the pipeline on a recorded dataset, as fast as possible on
+// the inline scheduler and a replay clock (deterministic: same input, same
+// output, bit for bit), or in real time on threads.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "firmware/config/config.h"
+
+namespace suelo {
+
+struct ReplayOptions {
+    std::string dataset;
+    std::string trajectory;  // TUM output
+    bool realtime = false;
+    bool vision_only = false;
+    bool quiet = false;  // no progress lines
+    std::string plot;    // SVG of the trajectory (and ground truth), if set
+};
+
+// The frames skipped for one reason, by file, in dataset order.
+struct SkippedFiles {
+    std::string reason;
+    std::vector<std::string> paths;
+};
+
+struct ReplaySummary {
+    uint64_t frames_in_dataset = 0;
+    uint64_t frames = 0;
+    uint64_t skipped = 0;
+    uint64_t invalid_motion = 0;
+    uint64_t predicted = 0;  // poses from the motion model (a stall, a lost view)
+    uint64_t bad_rows = 0;
+    uint64_t nonfinite_poses = 0;  // estimates with a NaN or inf, left out of the TUM file
+    std::vector<SkippedFiles> skipped_files;  // per reason, first seen first
+    uint64_t skipped_unnamed = 0;             // skips the pipeline could not itemize
+    double wall_s = 0;
+    double recording_s = 0;
+    double fps = 0;             // thesis Eq. 6.2
+    double realtime_ratio = 0;  // thesis Eq. 6.3, percent
+    double decode_ms = 0;       // per frame
+    double vo_ms = 0;           // per frame
+};
+
+// Returns 0 on success, 1 when the dataset or output cannot be used (the
+// reason is printed to stderr).
+int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& summary);
+
+void print_replay_summary(const ReplaySummary& s, FILE* out);
+
+}  // namespace suelo

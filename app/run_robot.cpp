@@ -1,0 +1,354 @@
+#include "app/run_robot.h"
+
+#include <signal.h>
+#include <time.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <thread>
+
+#include "drivers/camera_watchdog.h"
+#include "drivers/chip_imu_source.h"
+#include "drivers/differential_drive.h"
+#include "drivers/imu_chips.h"
+#include "drivers/l298n.h"
+#include "drivers/soft_pwm.h"
+#include "firmware/config/camera_config.h"
+#include "base/log.h"
+#include "firmware/robot/pipeline_config.h"
+#include "dataset/recorder.h"
+#include "base/ring.h"
+#include "firmware/robot/robot.h"
+#include "protocol/signing_key.h"
+#include "hal/linux/clock_linux.h"
+#include "hal/linux/gpio_gpiod.h"
+#include "hal/linux/i2c_linux.h"
+#include "hal/linux/pwm_sysfs.h"
+#include "hal/linux/serial_termios.h"
+#include "hal/linux/udp_socket.h"
+#include "hal/linux/v4l2_camera.h"
+
+namespace suelo {
+namespace {
+
+constexpr int kFailure = 1;
+
+// Writes every pose as a TUM line.
+// Writes every pose as a TUM line from its own thread: the link loop only
+// pushes into a ring (a full ring drops and counts), file I/O never blocks it.
+class TumFile final : public PoseSink {
+  public:
+    explicit TumFile(FILE* f) : f_(f) {
+        if (f_) thread_ = std::thread([this] { loop(); });
+    }
+    ~TumFile() override { close(); }
+    void write(const fusion::PoseSample& p) override { ring_.push(p); }
+    // Drains the ring and stops the writer. The number of poses dropped.
+    uint64_t close() {
+        if (thread_.joinable()) {
+            running_.store(false);
+            thread_.join();
+        }
+        return ring_.dropped();
+    }
+
+  private:
+    void loop() {
+        fusion::PoseSample p;
+        for (;;) {
+            const bool more = running_.load();
+            while (ring_.pop(p))
+                write_tum_line(f_, p);
+            if (!more) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    }
+    FILE* f_;
+    SpscRing<fusion::PoseSample, 4096> ring_;
+    std::atomic<bool> running_{true};
+    std::thread thread_;
+};
+
+// The motor hardware: four direction lines and two enables.
+struct MotorHardware {
+    hal::GpiodOutput in[4];
+    hal::GpiodOutput en_line[2];  // software PWM
+    std::unique_ptr<hal::SysfsPwm> sysfs[2];
+    std::unique_ptr<drivers::SoftPwm> soft[2];
+    std::unique_ptr<drivers::L298nMotor> left, right;
+    std::unique_ptr<drivers::DifferentialDrive> drive;
+};
+
+int open_motors(const Config& cfg, hal::Sys& sys, hal::Clock& clock, MotorHardware& m) {
+    const auto& c = cfg.motors;
+    const int lines[4] = {c.in1_line, c.in2_line, c.in3_line, c.in4_line};
+    for (int i = 0; i < 4; ++i) {
+        const int r = m.in[i].open(c.gpio_chip, static_cast<unsigned>(lines[i]), false, "suelo");
+        if (r < 0) {
+            std::fprintf(stderr, "suelo run: motors.in%d_line: %s line %d: %s\n", i + 1,
+                         c.gpio_chip.c_str(), lines[i], std::strerror(-r));
+            return r;
+        }
+    }
+    hal::Pwm* en[2];
+    if (c.pwm == "software") {
+        const int en_lines[2] = {c.ena_line, c.enb_line};
+        for (int i = 0; i < 2; ++i) {
+            const int r =
+                m.en_line[i].open(c.gpio_chip, static_cast<unsigned>(en_lines[i]), false, "suelo");
+            if (r < 0) {
+                std::fprintf(stderr, "suelo run: motors.en%c_line: %s line %d: %s\n", "ab"[i],
+                             c.gpio_chip.c_str(), en_lines[i], std::strerror(-r));
+                return r;
+            }
+            m.soft[i] = std::make_unique<drivers::SoftPwm>(m.en_line[i]);
+            en[i] = m.soft[i].get();
+        }
+    } else {
+        const int ch[2] = {c.ena_channel, c.enb_channel};
+        for (int i = 0; i < 2; ++i) {
+            m.sysfs[i] =
+                std::make_unique<hal::SysfsPwm>(sys, clock, "/sys/class/pwm", c.pwm_chip, ch[i]);
+            const int r = m.sysfs[i]->open();
+            if (r < 0) {
+                std::fprintf(stderr, "suelo run: motors.en%c_channel: pwmchip%d/pwm%d: %s\n",
+                             "ab"[i], c.pwm_chip, ch[i], std::strerror(-r));
+                return r;
+            }
+            en[i] = m.sysfs[i].get();
+        }
+    }
+    m.left = std::make_unique<drivers::L298nMotor>(m.in[0], m.in[1], *en[0], c.invert_left);
+    m.right = std::make_unique<drivers::L298nMotor>(m.in[2], m.in[3], *en[1], c.invert_right);
+    const uint32_t period = static_cast<uint32_t>(1000000000LL / c.pwm_frequency_hz);
+    int r = m.left->init(period);
+    if (r == 0) r = m.right->init(period);
+    if (r < 0) {
+        std::fprintf(stderr, "suelo run: motors: setting up the PWM failed: %s\n",
+                     std::strerror(-r));
+        return r;
+    }
+    const drivers::DriveParams p = drive_params(cfg);
+    m.drive = std::make_unique<drivers::DifferentialDrive>(*m.left, *m.right, p);
+    return 0;
+}
+
+int motors_off_now(MotorHardware& m) {
+    int r = m.left->stop();
+    const int r2 = m.right->stop();
+    return r < 0 ? r : r2;
+}
+
+}  // namespace
+
+int run_robot(const Config& cfg, const RunOptions& opt) {
+    // Signals are taken synchronously by this thread (sigtimedwait below);
+    // blocked before any thread starts, so every loop thread inherits it.
+    sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+    hal::Sys& sys = hal::linux_sys();
+    hal::LinuxClock clock;
+
+    // Drive-command key first: a bad key file is a configuration error.
+    mavlink::SigningKey key;
+    const mavlink::SigningKey* key_ptr = nullptr;
+    if (!cfg.telemetry.signing_key_file.empty()) {
+        std::string error;
+        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
+            std::fprintf(stderr, "suelo run: telemetry.signing_key_file: %s\n", error.c_str());
+            return kFailure;
+        }
+        key_ptr = &key;
+    } else if (cfg.motors.enabled) {
+        LOG_WARN("run", "no telemetry.signing_key_file: drive commands will be refused");
+    }
+
+    // IMU.
+    hal::LinuxI2cBus bus(sys, cfg.imu.i2c_bus);
+    if (const int r = bus.open(); r < 0) {
+        std::fprintf(stderr, "suelo run: imu.i2c_bus: %s: %s\n", cfg.imu.i2c_bus.c_str(),
+                     std::strerror(-r));
+        return kFailure;
+    }
+    drivers::L3gd20h gyro(bus, clock, static_cast<uint8_t>(cfg.imu.gyro_address));
+    drivers::Lsm303Accel accel(bus, clock, static_cast<uint8_t>(cfg.imu.accel_address));
+    drivers::Lsm303Mag mag(bus, clock, static_cast<uint8_t>(cfg.imu.mag_address));
+    drivers::ChipImuSource imu(gyro, accel, mag, clock);
+
+    // Camera.
+    hal::V4l2Settings vs;
+    vs.device = cfg.camera.device;
+    vs.width = cfg.camera.width;
+    vs.height = cfg.camera.height;
+    vs.fps = cfg.camera.fps;
+    vs.auto_exposure = cfg.camera.auto_exposure;
+    vs.exposure_us = cfg.camera.exposure_us;
+    vs.gain = cfg.camera.gain;
+    vs.buffers = cfg.camera.buffers;
+    hal::V4l2Camera v4l2(sys, vs, clock);
+    drivers::WatchdogParams wp;
+    wp.timeout = static_cast<hal::TimeNs>(cfg.camera.watchdog_ms) * hal::kNsPerMs;
+    drivers::CameraWatchdog camera(v4l2, clock, wp);
+
+    // Telemetry.
+    std::unique_ptr<hal::UdpSocket> udp;
+    if (std::string error; open_telemetry_socket(cfg, sys, udp, error) < 0) {
+        std::fprintf(stderr, "suelo run: %s\n", error.c_str());
+        return kFailure;
+    }
+    std::unique_ptr<hal::TermiosSerial> serial;
+    if (!cfg.telemetry.serial_port.empty()) {
+        serial = std::make_unique<hal::TermiosSerial>(
+            sys, cfg.telemetry.serial_port, static_cast<unsigned>(cfg.telemetry.serial_baud));
+        if (const int r = serial->open(); r < 0) {
+            std::fprintf(stderr, "suelo run: telemetry.serial_port: %s: %s\n",
+                         cfg.telemetry.serial_port.c_str(), std::strerror(-r));
+            return kFailure;
+        }
+    }
+
+    // Motors.
+    MotorHardware motors;
+    if (cfg.motors.enabled && open_motors(cfg, sys, clock, motors) < 0) return kFailure;
+
+    FILE* tum = nullptr;
+    if (opt.trajectory) {
+        tum = std::fopen(opt.trajectory, "w");
+        if (!tum) {
+            std::fprintf(stderr, "suelo run: %s: %s\n", opt.trajectory, std::strerror(errno));
+            return kFailure;
+        }
+        std::fprintf(tum, "# suelo run\n# t x y z qx qy qz qw\n");
+    }
+    TumFile tum_sink(tum);
+
+    std::unique_ptr<Recorder> recorder;
+    hal::Camera* robot_camera = &camera;
+    hal::ImuSource* robot_imu = &imu;
+    if (opt.record) {
+        RecorderParams rec;
+        rec.dir = opt.record;
+        rec.width = cfg.camera.width;
+        rec.height = cfg.camera.height;
+        rec.fps = cfg.camera.fps;
+        rec.camera = camera_from_config(cfg);
+        recorder = std::make_unique<Recorder>(rec);
+        std::string error;
+        if (recorder->open(error) < 0) {
+            std::fprintf(stderr, "suelo record: --out %s\n", error.c_str());
+            tum_sink.close();
+            if (tum) std::fclose(tum);
+            return kFailure;
+        }
+        robot_camera = &recorder->camera(camera);
+        robot_imu = &recorder->imu(imu);
+    }
+
+    const RobotParams rp =
+        robot_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height);
+    RobotDevices dev;
+    dev.camera = robot_camera;
+    dev.imu = robot_imu;
+    dev.udp = udp.get();
+    dev.serial = serial.get();
+    dev.drive = motors.drive.get();
+    dev.key = key_ptr;
+    for (auto& s : motors.soft)
+        if (s) dev.soft_pwms.push_back(s.get());
+    dev.watchdog = &camera;
+    dev.v4l2 = &v4l2;
+    dev.chips = &imu;
+    Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
+
+    if (const int r = camera.start(); r < 0) {
+        std::fprintf(stderr, "suelo run: camera.device: %s\n", camera.last_error());
+        robot.stop_motors();
+        tum_sink.close();
+        if (tum) std::fclose(tum);
+        return kFailure;
+    }
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
+        std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
+        robot.stop_motors();
+        camera.stop();
+        tum_sink.close();
+        if (tum) std::fclose(tum);
+        return kFailure;
+    }
+    LOG_INFO("run", "running; SIGINT or SIGTERM stops (status every 10 s on stderr)");
+    const hal::TimeNs t0 = clock.now();
+    hal::TimeNs next_print = t0 + 10 * hal::kNsPerSec;
+    int sig = 0;
+    for (;;) {
+        const timespec wait{0, 200 * 1000 * 1000};
+        sig = sigtimedwait(&stop_signals, nullptr, &wait);
+        if (sig > 0) break;
+        const hal::TimeNs now = clock.now();
+        if (opt.duration_s > 0 && now - t0 >= static_cast<hal::TimeNs>(opt.duration_s * 1e9)) break;
+        if (now >= next_print) {
+            next_print += 10 * hal::kNsPerSec;
+            std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
+        }
+    }
+    if (sig > 0) LOG_INFO("run", "%s: stopping", strsignal(sig));
+    sched.stop();
+    robot.stop_motors();  // before the lines are released
+    robot.flush();
+    camera.stop();
+    std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
+    sched.print_summary(stderr);
+    int rc = 0;
+    if (recorder) {
+        const int r = recorder->close();
+        const RecorderStats rs = recorder->stats();
+        std::fprintf(stderr,
+                     "suelo record: %s: %llu frames (%llu dropped), %llu IMU samples (%llu "
+                     "dropped), %llu magnetometer samples (%llu dropped), %llu write errors\n",
+                     opt.record, static_cast<unsigned long long>(rs.frames),
+                     static_cast<unsigned long long>(rs.frames_dropped),
+                     static_cast<unsigned long long>(rs.imu),
+                     static_cast<unsigned long long>(rs.imu_dropped),
+                     static_cast<unsigned long long>(rs.mag),
+                     static_cast<unsigned long long>(rs.mag_dropped),
+                     static_cast<unsigned long long>(rs.write_errors));
+        if (r < 0) rc = kFailure;
+    }
+    if (const uint64_t lost = tum_sink.close(); lost > 0)
+        std::fprintf(stderr, "suelo run: %s: %llu poses dropped (the writer fell behind)\n",
+                     opt.trajectory, static_cast<unsigned long long>(lost));
+    if (tum && (std::fclose(tum) != 0)) {
+        std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
+        return kFailure;
+    }
+    return rc;
+}
+
+int motors_off(const Config& cfg) {
+    if (!cfg.motors.enabled) {
+        std::fprintf(stderr, "suelo motors-off: motors.enabled is false: nothing to do\n");
+        return 0;
+    }
+    hal::LinuxClock clock;
+    MotorHardware motors;
+    if (open_motors(cfg, hal::linux_sys(), clock, motors) < 0) return kFailure;
+    if (const int r = motors_off_now(motors); r < 0) {
+        std::fprintf(stderr, "suelo motors-off: %s\n", std::strerror(-r));
+        return kFailure;
+    }
+    std::printf("motors off\n");
+    return 0;
+}
+
+}  // namespace suelo

@@ -1,0 +1,426 @@
+#include "app/sim_runner.h"
+
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "drivers/chip_imu_source.h"
+#include "drivers/differential_drive.h"
+#include "drivers/imu_chips.h"
+#include "drivers/l298n.h"
+#include "firmware/config/camera_config.h"
+#include "base/log.h"
+#include "firmware/robot/pipeline_config.h"
+#include "dataset/recorder.h"
+#include "firmware/robot/robot.h"
+#include "firmware/robot/route_follower.h"
+#include "protocol/signing_key.h"
+#include "app/svg_plot.h"
+#include "hal/emu/fake_clock.h"
+#include "hal/linux/clock_linux.h"
+#include "hal/linux/sys.h"
+#include "hal/linux/udp_socket.h"
+#include "dataset/replay_devices.h"
+#include "hal/sim/floor_texture.h"
+#include "hal/sim/sim_camera.h"
+#include "hal/sim/sim_imu.h"
+#include "hal/sim/sim_world.h"
+
+namespace suelo {
+namespace {
+
+// Keeps every estimated pose (reserved up front; the sim is not the robot).
+class Collect final : public PoseSink {
+  public:
+    Collect() { poses.reserve(1 << 16); }
+    void write(const fusion::PoseSample& p) override { poses.push_back(p); }
+    std::vector<fusion::PoseSample> poses;
+};
+
+// Standard output as a byte stream (text telemetry with --stdout). A reader
+// that went away (--stdout | head -1: EPIPE, SIGPIPE being ignored) ends
+// the output quietly; the run goes on.
+class StdoutStream final : public hal::ByteStream {
+  public:
+    ssize_t read(uint8_t*, size_t) override { return 0; }
+    ssize_t write(const uint8_t* buf, size_t len) override {
+        if (closed_) return -EPIPE;
+        const ssize_t n = ::write(1, buf, len);
+        if (n < 0 && errno == EPIPE) closed_ = true;
+        return n < 0 ? -errno : n;
+    }
+
+  private:
+    bool closed_ = false;
+};
+
+// SIGINT, SIGTERM and SIGHUP end a run early with its metrics and files:
+// they are blocked from construction (before any thread starts, so every
+// thread inherits the mask: the recorder's writer, the loops) and taken
+// synchronously by taken(). SIGPIPE is ignored for good (the caller prints
+// the summary to the same stdout). The destructor restores the mask.
+class StopSignals {
+  public:
+    StopSignals() {
+        sigemptyset(&set_);
+        for (int sig : {SIGINT, SIGTERM, SIGHUP})
+            sigaddset(&set_, sig);
+        pthread_sigmask(SIG_BLOCK, &set_, &old_mask_);
+        struct sigaction ignore {};
+        ignore.sa_handler = SIG_IGN;
+        sigaction(SIGPIPE, &ignore, nullptr);
+    }
+    ~StopSignals() {
+        // The run is over and its files are written: a late signal is
+        // already answered.
+        while (taken()) {
+        }
+        pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
+    }
+    StopSignals(const StopSignals&) = delete;
+    StopSignals& operator=(const StopSignals&) = delete;
+    bool taken() {
+        const timespec zero{0, 0};
+        return sigtimedwait(&set_, nullptr, &zero) > 0;
+    }
+
+  private:
+    sigset_t set_, old_mask_;
+};
+
+bool write_tum(const std::string& path, const char* what,
+               const std::vector<fusion::PoseSample>& poses) {
+    FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) {
+        std::fprintf(stderr, "suelo sim: %s: %s\n", path.c_str(), std::strerror(errno));
+        return false;
+    }
+    std::fprintf(f, "# suelo sim: %s\n# t x y z qx qy qz qw\n", what);
+    for (const auto& p : poses)
+        write_tum_line(f, p);
+    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+    std::fclose(f);
+    if (!ok) std::fprintf(stderr, "suelo sim: %s: write failed\n", path.c_str());
+    return ok;
+}
+
+fusion::PoseSample truth_pose(const sim::FrameTruth& t) {
+    fusion::PoseSample p;
+    p.t = t.t;
+    p.x = t.x;
+    p.y = t.y;
+    p.yaw = t.yaw;
+    p.qz = std::sin(0.5 * t.yaw);
+    p.qw = std::cos(0.5 * t.yaw);
+    return p;
+}
+
+}  // namespace
+
+int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
+    StopSignals stop_signals;  // first: before any thread
+    Route route;
+    std::string error;
+    const bool drive_route = opt.route != "none";
+    if (drive_route && !load_route(opt.route, route, error)) {
+        std::fprintf(stderr, "suelo sim: --route %s\n", error.c_str());
+        return 1;
+    }
+    sum.route = drive_route ? route.name : "none";
+    sum.route_m = drive_route ? route.length() : 0.0;
+
+    // The floor.
+    sim::FloorRaster floor;
+    if (!cfg.sim.texture.empty()) {
+        floor = sim::FloorRaster::from_png(cfg.sim.texture, cfg.sim.texel_mm * 1e-3, error);
+        if (floor.empty()) {
+            std::fprintf(stderr, "suelo sim: sim.texture: %s\n", error.c_str());
+            return 1;
+        }
+    } else {
+        const int n = cfg.sim.texture_size;  // a power of two (validate_config)
+        floor = sim::FloorRaster::procedural(
+            sim::FloorTexture(static_cast<uint32_t>(cfg.sim.seed), cfg.sim.feature_mm * 1e-3), n,
+            cfg.sim.texel_mm * 1e-3);
+    }
+
+    // Clocks: simulated (inline scheduler, as fast as it goes) or real.
+    const hal::TimeNs t0 = hal::kNsPerSec;
+    hal::LinuxClock wall;
+    hal::FakeClock sim_clock(t0);
+    hal::OffsetClock real_clock(wall, t0);
+    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : sim_clock;
+
+    // The simulated hardware.
+    sim::WorldParams wp;
+    wp.wheel_base_m = cfg.motors.wheel_base_m;
+    wp.max_wheel_speed_mps = cfg.motors.max_wheel_speed_mps;
+    wp.motor_time_constant_s = cfg.sim.motor_time_constant_s;
+    wp.left_scale = cfg.sim.left_wheel_scale;
+    wp.right_scale = cfg.sim.right_wheel_scale;
+    wp.slip = cfg.sim.wheel_slip;
+    wp.seed = static_cast<uint32_t>(cfg.sim.seed) * 7 + 1;
+    sim::SimWorld world(wp, t0);
+    sim::CameraParams cp;
+    cp.width = cfg.camera.width;
+    cp.height = cfg.camera.height;
+    cp.fps = cfg.camera.fps;
+    cp.geometry = camera_from_config(cfg);
+    cp.exposure_s = cfg.sim.exposure_us * 1e-6;
+    cp.max_blur_samples = cfg.sim.motion_blur ? 4 : 1;
+    cp.noise = cfg.sim.noise;
+    cp.exposure_drift = cfg.sim.exposure_drift;
+    cp.stall_every_s = cfg.sim.stall_every_s;
+    cp.stall_s = cfg.sim.stall_s;
+    cp.mjpeg = cfg.sim.mjpeg;
+    cp.jpeg_quality = cfg.sim.jpeg_quality;
+    cp.seed = static_cast<uint32_t>(cfg.sim.seed) * 13 + 3;
+    sim::SimCamera camera(cp, world, floor, clock, t0 + 5 * hal::kNsPerMs);
+    sim::ImuParams ip;
+    ip.gyro_address = static_cast<uint8_t>(cfg.imu.gyro_address);
+    ip.accel_address = static_cast<uint8_t>(cfg.imu.accel_address);
+    ip.mag_address = static_cast<uint8_t>(cfg.imu.mag_address);
+    ip.seed = static_cast<uint32_t>(cfg.sim.seed) * 17 + 5;
+    sim::SimImuBus bus(ip, world, clock);
+    drivers::L3gd20h gyro(bus, clock, ip.gyro_address);
+    drivers::Lsm303Accel accel(bus, clock, ip.accel_address);
+    drivers::Lsm303Mag mag(bus, clock, ip.mag_address);
+    drivers::ChipImuSource imu(gyro, accel, mag, clock);
+    sim::SimLine in1(world, clock, 0), in2(world, clock, 1), in3(world, clock, 2),
+        in4(world, clock, 3);
+    sim::SimPwm ena(world, clock, 0), enb(world, clock, 1);
+    drivers::L298nMotor left(in1, in2, ena, false), right(in3, in4, enb, false);
+    const uint32_t period = static_cast<uint32_t>(1000000000LL / cfg.motors.pwm_frequency_hz);
+    if (left.init(period) < 0 || right.init(period) < 0) {
+        std::fprintf(stderr, "suelo sim: motors: PWM setup failed\n");
+        return 1;
+    }
+    const drivers::DriveParams dp = drive_params(cfg);
+    drivers::DifferentialDrive drive(left, right, dp);
+
+    // Telemetry as on the robot (UDP), and optionally stdout.
+    std::unique_ptr<hal::UdpSocket> udp;
+    if (open_telemetry_socket(cfg, hal::linux_sys(), udp, error) < 0) {
+        std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
+        return 1;
+    }
+    StdoutStream out_stream;
+
+    FollowerParams fp;
+    fp.speed_mps = cfg.sim.route_speed_mps;
+    fp.turn_rate_rps = cfg.sim.route_turn_rate_dps * M_PI / 180.0;
+    RouteFollower follower(route, fp);
+
+    RobotParams rp = robot_params(cfg, cp.geometry, cp.width, cp.height);
+    rp.telemetry.serial_format = StreamFormat::kText;  // the "serial port" is stdout here
+    RobotDevices dev;
+    dev.camera = &camera;
+    dev.imu = &imu;
+    dev.udp = udp.get();
+    dev.serial = opt.stream_stdout ? &out_stream : nullptr;
+    dev.drive = &drive;
+    dev.chips = &imu;
+    dev.follower = drive_route ? &follower : nullptr;
+    mavlink::SigningKey key;
+    if (!cfg.telemetry.signing_key_file.empty()) {
+        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
+            std::fprintf(stderr, "suelo sim: telemetry.signing_key_file: %s\n", error.c_str());
+            return 1;
+        }
+        dev.key = &key;
+    }
+    std::unique_ptr<Recorder> recorder;
+    if (!opt.record.empty()) {
+        RecorderParams rec;
+        rec.dir = opt.record;
+        rec.width = cp.width;
+        rec.height = cp.height;
+        rec.fps = cp.fps;
+        rec.camera = cp.geometry;
+        rec.lossless = !opt.realtime;  // simulated time: nothing is late, nothing dropped
+        recorder = std::make_unique<Recorder>(rec);
+        if (recorder->open(error) < 0) {
+            std::fprintf(stderr, "suelo sim: --record %s\n", error.c_str());
+            return 1;
+        }
+        dev.camera = &recorder->camera(camera);
+        dev.imu = &recorder->imu(imu);
+    }
+    Collect collect;
+    Robot robot(rp, clock, wall, dev, &collect);
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    camera.start();
+
+    // Long enough for the route at the follower's speeds, three times over.
+    const double expected_s =
+        3.0 + sum.route_m / fp.speed_mps + (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
+    const double limit_s = opt.duration_s > 0 ? opt.duration_s : 3.0 * expected_s + 10.0;
+    const hal::TimeNs end = t0 + static_cast<hal::TimeNs>(limit_s * 1e9);
+    if (!opt.quiet)
+        std::fprintf(stderr, "suelo sim: route %s (%.3f m, %zu waypoints), %s clock\n",
+                     sum.route.c_str(), sum.route_m, route.points.size(),
+                     opt.realtime ? "real" : "simulated");
+    bool interrupted = false;
+    auto signalled = [&] {
+        if (stop_signals.taken()) interrupted = true;
+        return interrupted;
+    };
+    const hal::TimeNs wall0 = wall.now();
+    hal::TimeNs next_progress = t0 + 5 * hal::kNsPerSec;
+    hal::TimeNs done_at = 0;
+    auto progress = [&] {
+        const hal::TimeNs now = clock.now();
+        if (opt.quiet || now < next_progress) return;
+        next_progress += 5 * hal::kNsPerSec;
+        std::fprintf(stderr, "suelo sim: %5.1f s simulated, waypoint %zu/%zu, %.3f m driven\n",
+                     1e-9 * double(now - t0),
+                     std::min(follower.next_index() + 1, route.points.size()), route.points.size(),
+                     world.distance());
+    };
+    auto finished = [&] {
+        const hal::TimeNs now = clock.now();
+        if (now >= end || signalled()) return true;
+        if (opt.duration_s > 0 || !drive_route) return false;
+        if (robot.route_done() && done_at == 0) done_at = now;
+        return done_at != 0 && now - done_at > 300 * hal::kNsPerMs;  // let it settle
+    };
+    if (opt.realtime) {
+        if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
+            std::fprintf(stderr, "suelo sim: cannot start the loops: %s\n", std::strerror(-r));
+            return 1;
+        }
+        while (!finished()) {
+            wall.sleep_until(wall.now() + 50 * hal::kNsPerMs);
+            progress();
+        }
+        sched.stop();
+    } else {
+        while (!finished()) {
+            sched.run_until(clock.now() + 50 * hal::kNsPerMs);
+            progress();
+        }
+    }
+    if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
+    robot.stop_motors();
+    robot.flush();
+    // A recording that stopped early (a full disk) has said why; the run's
+    // metrics and files are still written, and the exit status says so.
+    bool record_failed = false;
+    if (recorder) {
+        record_failed = recorder->close() < 0;
+        const RecorderStats rs = recorder->stats();
+        sum.recorded_frames = rs.frames;
+        sum.record_drops = rs.frames_dropped + rs.imu_dropped + rs.mag_dropped;
+        if (record_failed)
+            std::fprintf(stderr, "suelo sim: --record %s: incomplete, %llu frames recorded (%s)\n",
+                         opt.record.c_str(), static_cast<unsigned long long>(rs.frames),
+                         rs.stopped ? "stopped at the first failed write" : "write error");
+    }
+    sum.wall_s = 1e-9 * double(wall.now() - wall0);
+    sum.sim_s = 1e-9 * double(clock.now() - t0);
+    sum.completed = !interrupted && (!drive_route || opt.duration_s > 0 || robot.route_done());
+    sum.interrupted = interrupted;
+    sum.distance_m = world.distance();
+
+    // Truth at the estimate's times (every pose is a rendered frame's).
+    std::vector<fusion::PoseSample> truth;
+    truth.reserve(camera.truth().size());
+    for (const auto& t : camera.truth())
+        truth.push_back(truth_pose(t));
+    const auto& est = collect.poses;
+    double se = 0;
+    size_t j = 0, matched = 0;
+    for (const auto& p : est) {
+        while (j < truth.size() && truth[j].t < p.t)
+            ++j;
+        if (j == truth.size() || truth[j].t != p.t) continue;
+        se += (p.x - truth[j].x) * (p.x - truth[j].x) + (p.y - truth[j].y) * (p.y - truth[j].y);
+        ++matched;
+    }
+    const PipelineStats ps = robot.pipeline().stats();
+    sum.frames = ps.frames;
+    sum.skipped = ps.skipped;
+    sum.invalid_motion = ps.invalid_motion;
+    sum.predicted = ps.predicted;
+    if (!est.empty() && !truth.empty()) {
+        const auto& e = est.back();
+        const auto& t = truth.back();
+        sum.ate_mm = matched ? 1e3 * std::sqrt(se / matched) : 0;
+        sum.end_gap_mm = 1e3 * std::hypot(e.x - t.x, e.y - t.y);
+        sum.true_gap_mm = 1e3 * std::hypot(t.x, t.y);
+        const double D = sum.distance_m;
+        sum.loop_error_pct = D > 0 ? 100.0 - 100.0 * D / (D + 1e-3 * sum.end_gap_mm) : 0;
+        sum.yaw_error_deg = std::fabs(std::remainder(e.yaw - t.yaw, 2 * M_PI)) * 180.0 / M_PI;
+    }
+    const double fw_s = 1e-9 * double(ps.decode_ns + ps.vo_ns);
+    sum.fps = fw_s > 0 ? ps.frames / fw_s : 0;
+    sum.realtime_ratio = sum.sim_s > 0 ? 100.0 * fw_s / sum.sim_s : 0;
+    sum.decode_ms = ps.frames ? 1e3 * 1e-9 * double(ps.decode_ns) / ps.frames : 0;
+    sum.vo_ms = ps.frames ? 1e3 * 1e-9 * double(ps.vo_ns) / ps.frames : 0;
+
+    // The loops' timing means something on the real clock only.
+    if (!opt.quiet && opt.realtime)
+        std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
+    if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return 1;
+    if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return 1;
+    if (!opt.plot.empty()) {
+        std::vector<Series> series;
+        Series r{"route", "#bbbbbb", {{0, 0}}};
+        for (const auto& w : route.points)
+            r.points.push_back(XY{w.x, w.y});
+        if (drive_route) series.push_back(r);
+        Series t{"truth", "#222222", {}}, e{"estimate", "#d62728", {}};
+        for (const auto& p : truth)
+            t.points.push_back(XY{p.x, p.y});
+        for (const auto& p : est)
+            e.points.push_back(XY{p.x, p.y});
+        series.push_back(t);
+        series.push_back(e);
+        if (!write_trajectory_svg(opt.plot, "suelo sim: " + sum.route, series)) {
+            std::fprintf(stderr, "suelo sim: %s: cannot write the plot\n", opt.plot.c_str());
+            return 1;
+        }
+    }
+    if (!sum.completed && !interrupted)
+        std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
+    return (sum.completed || interrupted) && !record_failed ? 0 : 1;
+}
+
+void print_sim_summary(const SimSummary& s, FILE* out) {
+    std::fprintf(
+        out,
+        "route         %s, %.3f m; driven %.3f m in %.1f s simulated (%.1f s wall, %.1fx)%s\n"
+        "frames        %llu (skipped %llu, no motion %llu, predicted %llu)\n"
+        "loop error    %.3f %% (thesis Eq. 6.1, gap = estimated vs true end: %.2f mm)\n"
+        "true end      %.2f mm from the start (the robot closed the loop on its estimate)\n"
+        "ATE           %.2f mm RMS over every pose\n"
+        "final yaw     %.2f deg error\n"
+        "frames/s      %.0f (thesis Eq. 6.2, decode + VO time)\n"
+        "realtime      %.2f %% (thesis Eq. 6.3: firmware time / simulated time)\n"
+        "ms/frame      decode %.3f, vo %.3f\n"
+        "%s",
+        s.route.c_str(), s.route_m, s.distance_m, s.sim_s, s.wall_s,
+        s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0,
+        s.interrupted ? " - interrupted"
+        : s.completed ? ""
+                      : " - NOT COMPLETED",
+        static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.skipped),
+        static_cast<unsigned long long>(s.invalid_motion),
+        static_cast<unsigned long long>(s.predicted), s.loop_error_pct, s.end_gap_mm, s.true_gap_mm,
+        s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
+        s.recorded_frames ? "" : "");
+    if (s.recorded_frames)
+        std::fprintf(out, "recorded      %llu frames (dropped: %llu samples)\n",
+                     static_cast<unsigned long long>(s.recorded_frames),
+                     static_cast<unsigned long long>(s.record_drops));
+}
+
+}  // namespace suelo

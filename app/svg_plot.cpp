@@ -1,0 +1,143 @@
+#include "app/svg_plot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace suelo {
+namespace {
+
+std::string escape(const std::string& s) {
+    std::string o;
+    for (char c : s) {
+        if (c == '<')
+            o += "&lt;";
+        else if (c == '>')
+            o += "&gt;";
+        else if (c == '&')
+            o += "&amp;";
+        else
+            o += c;
+    }
+    return o;
+}
+
+// Viridis-like ramp from dark blue (low) to yellow (high).
+std::string ramp(double t) {
+    t = std::clamp(t, 0.0, 1.0);
+    const double r = 68 + t * (253 - 68), g = 1 + t * (231 - 1),
+                 b = 84 + (1 - t) * 0 + t * (37 - 84);
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "#%02x%02x%02x", static_cast<int>(r), static_cast<int>(g),
+                  static_cast<int>(b));
+    return buf;
+}
+
+}  // namespace
+
+bool write_trajectory_svg(const std::string& path, const std::string& title,
+                          const std::vector<Series>& series) {
+    double minx = 1e300, maxx = -1e300, miny = 1e300, maxy = -1e300;
+    for (const auto& s : series)
+        for (const auto& p : s.points) {
+            minx = std::min(minx, p.x);
+            maxx = std::max(maxx, p.x);
+            miny = std::min(miny, p.y);
+            maxy = std::max(maxy, p.y);
+        }
+    if (minx > maxx) minx = maxx = miny = maxy = 0;
+    const double span = std::max({maxx - minx, maxy - miny, 1e-3});
+    const double size = 560, pad = 40, k = size / span;
+    FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) return false;
+    // Screen: right = -y (robot's right), up = +x (forward at start).
+    auto sx = [&](const XY& p) { return pad + (maxy - p.y) * k; };
+    auto sy = [&](const XY& p) { return pad + (maxx - p.x) * k; };
+    std::fprintf(f,
+                 "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
+                 "font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" "
+                 "height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"22\">%s</text>\n",
+                 size + 2 * pad, size + 2 * pad + 20 + 15.0 * series.size(), pad,
+                 escape(title).c_str());
+    int row = 0;
+    for (const auto& s : series) {
+        std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"",
+                     s.colour.c_str());
+        const size_t step = std::max<size_t>(1, s.points.size() / 4000);
+        for (size_t i = 0; i < s.points.size(); i += step)
+            std::fprintf(f, "%.1f,%.1f ", sx(s.points[i]), sy(s.points[i]));
+        std::fprintf(f, "\"/>\n");
+        const double ly = size + 2 * pad + 10 + 15 * row++;
+        std::fprintf(f,
+                     "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" "
+                     "stroke-width=\"3\"/><text x=\"%.0f\" y=\"%.0f\">%s</text>\n",
+                     pad, ly, pad + 25, ly, s.colour.c_str(), pad + 32, ly + 4,
+                     escape(s.label).c_str());
+    }
+    // Scale bar: a round length near a fifth of the span.
+    const double raw = span / 5, mag = std::pow(10.0, std::floor(std::log10(raw)));
+    const double bar = raw / mag >= 5 ? 5 * mag : raw / mag >= 2 ? 2 * mag : mag;
+    const double bx = size + pad - bar * k, by = size + 2 * pad - 12;
+    std::fprintf(f,
+                 "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"black\" "
+                 "stroke-width=\"2\"/><text x=\"%.1f\" y=\"%.1f\">%g mm</text>\n</svg>\n",
+                 bx, by, bx + bar * k, by, bx, by - 5, bar * 1e3);
+    return std::fclose(f) == 0;
+}
+
+bool write_surface_svg(const std::string& path, const std::string& title,
+                       const std::vector<double>& cost, int w, int h, int mx, int my, double sub_x,
+                       double sub_y) {
+    if (w <= 0 || h <= 0 || cost.size() != static_cast<size_t>(w) * h) return false;
+    const double lo = *std::min_element(cost.begin(), cost.end());
+    const double hi = *std::max_element(cost.begin(), cost.end());
+    const double range = hi > lo ? hi - lo : 1;
+    FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) return false;
+    const double cell = 360.0 / std::max(w, h), ox = 20, oy = 40;
+    std::fprintf(f,
+                 "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"900\" height=\"440\" "
+                 "font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" "
+                 "height=\"100%%\" fill=\"white\"/>\n<text x=\"20\" y=\"22\">%s</text>\n",
+                 escape(title).c_str());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            std::fprintf(f,
+                         "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" "
+                         "fill=\"%s\"/>\n",
+                         ox + x * cell, oy + y * cell, cell + 0.05, cell + 0.05,
+                         ramp((cost[static_cast<size_t>(y) * w + x] - lo) / range).c_str());
+    std::fprintf(f,
+                 "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.1f\" fill=\"none\" stroke=\"red\" "
+                 "stroke-width=\"2\"/>\n",
+                 ox + (mx + sub_x + 0.5) * cell, oy + (my + sub_y + 0.5) * cell,
+                 std::max(3.0, cell * 0.6));
+    // Isometric wireframe: rows and columns as polylines, height = cost.
+    const double ix = 600, iy = 300, ux = 150.0 / w, uy = 150.0 / h, hz = 200;
+    auto px = [&](int x, int y) { return ix + (x * ux - y * uy) * 0.9; };
+    auto py = [&](int x, int y) {
+        return iy + (x * ux + y * uy) * 0.45 -
+               hz * (cost[static_cast<size_t>(y) * w + x] - lo) / range;
+    };
+    for (int y = 0; y < h; ++y) {
+        std::fprintf(f, "<polyline fill=\"none\" stroke=\"#335\" stroke-width=\"0.6\" points=\"");
+        for (int x = 0; x < w; ++x)
+            std::fprintf(f, "%.1f,%.1f ", px(x, y), py(x, y));
+        std::fprintf(f, "\"/>\n");
+    }
+    for (int x = 0; x < w; ++x) {
+        std::fprintf(f, "<polyline fill=\"none\" stroke=\"#335\" stroke-width=\"0.6\" points=\"");
+        for (int y = 0; y < h; ++y)
+            std::fprintf(f, "%.1f,%.1f ", px(x, y), py(x, y));
+        std::fprintf(f, "\"/>\n");
+    }
+    std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"red\"/>\n", px(mx, my),
+                 py(mx, my));
+    std::fprintf(f,
+                 "<text x=\"20\" y=\"425\">cost %.0f .. %.0f; red: the aligner's optimum</text>\n"
+                 "</svg>\n",
+                 lo, hi);
+    return std::fclose(f) == 0;
+}
+
+}  // namespace suelo

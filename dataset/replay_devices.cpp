@@ -1,0 +1,107 @@
+#include "dataset/replay_devices.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace suelo::hal {
+
+ReplayCamera::ReplayCamera(const EurocDataset& ds, Clock& clock)
+    : ds_(ds), clock_(clock), buffer_(kMaxFrameBytes), faults_(ds.frames.size(), 0) {}
+
+int ReplayCamera::start() {
+    started_ = true;
+    return 0;
+}
+
+int ReplayCamera::stop() {
+    started_ = false;
+    return 0;
+}
+
+// Reads one frame file whole into the buffer. 0, or a negative errno /
+// kNotRegular / kTooBig.
+int ReplayCamera::read_frame(const std::string& path, size_t& len) {
+    // O_NONBLOCK: a FIFO (or a device) in place of a frame must not block
+    // the replay; only regular files are read.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) return -errno;
+    struct stat st {};
+    int r = ::fstat(fd, &st) < 0 ? -errno : S_ISREG(st.st_mode) ? 0 : kNotRegular;
+    len = 0;
+    while (r == 0 && len < buffer_.size()) {
+        const ssize_t n = ::read(fd, buffer_.data() + len, buffer_.size() - len);
+        if (n == 0) break;
+        if (n < 0 && errno != EINTR) r = -errno;
+        if (n > 0) len += static_cast<size_t>(n);
+    }
+    if (r == 0 && len == buffer_.size()) r = kTooBig;
+    ::close(fd);
+    return r;
+}
+
+const char* ReplayCamera::fault_name(int fault) {
+    if (fault == kNotRegular) return "not a regular file";
+    if (fault == kTooBig) return "larger than 4 MiB";
+    return std::strerror(-fault);
+}
+
+int ReplayCamera::dequeue(Frame& out, TimeNs timeout) {
+    if (!started_) return -EBADF;
+    if (lent_) return -EBUSY;  // one buffer: give it back first
+    if (next_ >= ds_.frames.size()) return -ENODATA;
+    const DatasetFrame& f = ds_.frames[next_];
+    if (f.t > clock_.now()) {
+        if (timeout <= 0) return -EAGAIN;
+        const TimeNs until = clock_.now() + timeout;
+        clock_.sleep_until(f.t < until ? f.t : until);
+        if (f.t > clock_.now()) return -EAGAIN;
+    }
+    ++next_;
+    size_t len = 0;
+    if (const int r = read_frame(f.path, len); r < 0) {
+        faults_[next_ - 1] = r;
+        ++faulty_;
+        std::snprintf(error_, sizeof error_, "%s: %s", f.path.c_str(), fault_name(r));
+        return -EIO;
+    }
+    out.data = buffer_.data();
+    out.bytes = len;
+    out.width = static_cast<uint16_t>(ds_.width);
+    out.height = static_cast<uint16_t>(ds_.height);
+    out.stride = 0;
+    // Recorded frames are JPEG (MJPEG as the camera sent it) or PNG.
+    static const uint8_t kPngSignature[4] = {0x89, 'P', 'N', 'G'};
+    out.format = len >= 4 && std::memcmp(buffer_.data(), kPngSignature, 4) == 0
+                     ? PixelFormat::kPng
+                     : PixelFormat::kMjpeg;
+    out.timestamp = f.t;
+    out.sequence = static_cast<uint32_t>(next_ - 1);
+    out.buffer_index = 0;
+    lent_ = true;
+    return 0;
+}
+
+int ReplayCamera::requeue(const Frame& frame) {
+    if (!lent_ || frame.buffer_index != 0) return -EINVAL;
+    lent_ = false;
+    return 0;
+}
+
+int ReplayImu::poll_mag(MagSample& out) {
+    if (next_mag_ >= ds_.mag.size() || ds_.mag[next_mag_].t > clock_.now()) return 0;
+    out = ds_.mag[next_mag_++];
+    return 1;
+}
+
+int ReplayImu::poll(ImuSample& out) {
+    if (next_ >= ds_.imu.size() || ds_.imu[next_].t > clock_.now()) return 0;
+    out = ds_.imu[next_++];
+    return 1;
+}
+
+}  // namespace suelo::hal

@@ -1,5 +1,0 @@
-#include "firmware/cli.h"
-
-int main(int argc, char** argv) {
-    return suelo::cli_main(argc, argv);
-}

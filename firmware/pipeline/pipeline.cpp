@@ -1,0 +1,325 @@
+#include "firmware/pipeline/pipeline.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "base/log.h"
+
+namespace suelo {
+
+bool write_tum_line(FILE* f, const fusion::PoseSample& p) {
+    const double v[7] = {p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw};
+    for (double x : v)
+        if (!std::isfinite(x)) return false;  // a NaN in a TUM file breaks every reader
+    std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", 1e-9 * static_cast<double>(p.t),
+                 p.x, p.y, p.z, p.qx, p.qy, p.qz, p.qw);
+    return true;
+}
+
+const char* calibration_state_name(CalibrationState s) {
+    switch (s) {
+        case CalibrationState::kNoImu:
+            return "no-imu";
+        case CalibrationState::kCollecting:
+            return "collecting";
+        case CalibrationState::kRefused:
+            return "refused-moving";
+        case CalibrationState::kDone:
+            break;
+    }
+    return "done";
+}
+
+Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall,
+                   hal::Camera& camera, hal::ImuSource* imu, PoseSink& sink)
+    : params_(params),
+      clock_(clock),
+      wall_(wall),
+      camera_(camera),
+      imu_(params.use_imu ? imu : nullptr),
+      sink_(sink),
+      decoder_(params.width, params.height, params.jpeg_fast_idct),
+      png_(params.width, params.height),
+      flat_(params.vo.camera, params.width, params.height, params.vignetting_exponent),
+      vo_(params.vo, params.width, params.height),
+      gyro_(params.calibration_samples, params.tilt_time_constant_s),
+      heading_(params.heading_fusion),
+      ahrs_(params.ahrs),
+      thesis_(params.thesis, params.calibration_samples) {}
+
+void Pipeline::add_loops(Scheduler& sched) {
+    const PipelineParams::Loops& l = params_.loops;
+    LoopSpec imu;
+    imu.name = "imu";
+    imu.period = l.imu_period;
+    imu.fifo_priority = l.imu_priority;
+    imu.cpu = l.imu_cpu;
+    sched.add(imu, imu_task_);
+    LoopSpec frame;
+    frame.name = "frame";
+    frame.kind = LoopKind::kEvent;
+    frame.period = 11 * hal::kNsPerMs;
+    frame.fifo_priority = l.frame_priority;
+    frame.cpu = l.frame_cpu;
+    sched.add(frame, frame_task_);
+    LoopSpec tick;
+    tick.name = "integrator";
+    tick.period = l.integrator_period;
+    tick.fifo_priority = l.integrator_priority;
+    sched.add(tick, tick_task_);
+    if (!params_.output_loop) return;
+    LoopSpec out;
+    out.name = "output";
+    out.period = 50 * hal::kNsPerMs;
+    out.fifo_priority = l.output_priority;
+    sched.add(out, output_task_);
+}
+
+bool Pipeline::ImuTask::run(hal::TimeNs) {
+    if (!p_.imu_) return true;
+    hal::ImuSample s;
+    while (p_.imu_->poll(s) > 0) {  // a full ring counts the drop
+        p_.imu_ring_.push(s);
+        p_.tick_imu_ring_.push(s);
+    }
+    hal::MagSample m;
+    while (p_.imu_->poll_mag(m) > 0) {
+        p_.mag_ring_.push(m);        // the thesis's chain on the integrator tick
+        p_.frame_mag_ring_.push(m);  // the AHRS in the frame loop
+    }
+    return true;
+}
+
+bool Pipeline::TickTask::run(hal::TimeNs deadline) {
+    hal::ImuSample s;
+    while (p_.tick_imu_ring_.pop(s))
+        p_.thesis_.add_imu(s);
+    hal::MagSample m;
+    while (p_.mag_ring_.pop(m))
+        p_.thesis_.add_mag(m);
+    p_.thesis_.tick(deadline);
+    if (p_.thesis_.started()) p_.attitude_ring_.push(p_.thesis_.attitude());
+    return true;
+}
+
+bool Pipeline::FrameTask::run(hal::TimeNs wait) {
+    bool any = false;
+    for (;;) {
+        hal::Frame f;
+        const int r = p_.camera_.dequeue(f, any ? 0 : wait);
+        if (r == -EAGAIN) break;
+        if (!any) got_frame_at_ = p_.clock_.now();
+        if (r == -ENODATA) {
+            p_.finished_.store(true);
+            break;
+        }
+        any = true;
+        if (r < 0) {
+            p_.skipped_.fetch_add(1, std::memory_order_relaxed);
+            std::snprintf(p_.skip_reason_, sizeof p_.skip_reason_, "camera: %s (%s)",
+                          std::strerror(-r), p_.camera_.last_error());
+            LOG_WARN_RL("frame", "frame skipped: %s", p_.skip_reason_);
+            continue;
+        }
+        p_.process_frame(f);
+        p_.camera_.requeue(f);
+    }
+    return any;
+}
+
+bool Pipeline::OutputTask::run(hal::TimeNs) {
+    fusion::PoseSample s;
+    while (p_.pose_ring_.pop(s))
+        p_.sink_.write(s);
+    return true;
+}
+
+void Pipeline::flush() {
+    fusion::PoseSample s;
+    while (pose_ring_.pop(s))
+        sink_.write(s);
+}
+
+bool Pipeline::raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const {
+    return f.width == params_.width && f.height == params_.height &&
+           f.stride >= static_cast<uint32_t>(params_.width * bytes_per_pixel) &&
+           f.bytes >= static_cast<size_t>(f.stride) * (f.height - 1) +
+                          static_cast<size_t>(params_.width * bytes_per_pixel);
+}
+
+void Pipeline::process_frame(const hal::Frame& f) {
+    // Gyro samples up to now (the IMU loop runs ahead of the frames).
+    // The attitude: the quaternion AHRS, started once the gyro is calibrated,
+    // with the magnetometer's newest reading when one came in.
+    hal::ImuSample s;
+    hal::MagSample mag;
+    bool have_mag = false;
+    while (imu_ring_.pop(s)) {
+        while (frame_mag_ring_.pop(mag))
+            have_mag = true;
+        gyro_.add(s.t, s.gyro, s.accel_valid ? s.accel : nullptr);
+        imu_samples_.fetch_add(1, std::memory_order_relaxed);
+        if (!gyro_.calibrated()) continue;
+        double corrected[3];
+        for (int i = 0; i < 3; ++i)
+            corrected[i] = s.accel[i] - gyro_.accel_offset()[i];
+        const double* acc = s.accel_valid ? corrected : nullptr;
+        if (!ahrs_.initialized()) {
+            if (acc) ahrs_.init(acc, have_mag ? mag.field : nullptr, gyro_.bias());
+        } else {
+            ahrs_.update(1e-9 * static_cast<double>(s.t - last_ahrs_t_), s.gyro, acc,
+                         have_mag ? mag.field : nullptr, gyro_.still());
+        }
+        last_ahrs_t_ = s.t;
+        have_mag = false;
+    }
+    mag_used_.store(ahrs_.mag_used(), std::memory_order_relaxed);
+    mag_rejected_.store(ahrs_.mag_rejected(), std::memory_order_relaxed);
+    calibration_.store(gyro_.calibrated()                 ? CalibrationState::kDone
+                       : gyro_.calibration_refusals() > 0 ? CalibrationState::kRefused
+                                                          : CalibrationState::kCollecting,
+                       std::memory_order_relaxed);
+    if (gyro_.calibration_refusals() != refusals_seen_) {
+        refusals_seen_ = gyro_.calibration_refusals();
+        LOG_WARN_RL("imu", "calibration refused, the robot is moving (%s): keep it still",
+                    gyro_.last_refusal());
+    }
+
+    const hal::TimeNs t0 = wall_.now();
+    // Straight into VO's next frame buffer: no copy between decode and VO.
+    uint8_t* grey = vo_.next_frame_buffer();
+    const vo::ImageView grey_view{grey, params_.width, params_.height, params_.width};
+    int r = 0;
+    const char* why = "unsupported pixel format";
+    if (f.format == hal::PixelFormat::kMjpeg) {
+        r = decoder_.decode(f.data, f.bytes, grey);
+        why = decoder_.last_error();
+    } else if (f.format == hal::PixelFormat::kPng) {
+        r = png_.decode(f.data, f.bytes, grey);
+        why = png_.last_error();
+    } else if (f.format == hal::PixelFormat::kGrey8 && raw_frame_ok(f, 1)) {
+        for (int y = 0; y < params_.height; ++y)
+            std::memcpy(grey + static_cast<size_t>(y) * params_.width,
+                        f.data + static_cast<size_t>(y) * f.stride, params_.width);
+    } else if (f.format == hal::PixelFormat::kYuyv && raw_frame_ok(f, 2)) {
+        for (int y = 0; y < params_.height; ++y) {  // Y0 U Y1 V: the luma is every other byte
+            const uint8_t* src = f.data + static_cast<size_t>(y) * f.stride;
+            uint8_t* dst = grey + static_cast<size_t>(y) * params_.width;
+            for (int x = 0; x < params_.width; ++x)
+                dst[x] = src[2 * x];
+        }
+    } else {
+        r = -EINVAL;
+        why = "wrong size, short payload or unsupported pixel format";
+    }
+    if (r == 0) flat_.apply(grey);
+    const hal::TimeNs t1 = wall_.now();
+    decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
+    if (r < 0) {
+        skipped_.fetch_add(1, std::memory_order_relaxed);
+        decode_failures_.fetch_add(1, std::memory_order_relaxed);
+        std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
+        SkippedFrame sk;
+        sk.sequence = f.sequence;
+        std::snprintf(sk.why, sizeof sk.why, "%.*s", static_cast<int>(sizeof sk.why - 1), why);
+        skipped_ring_.push(sk);
+        LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
+        return;
+    }
+
+    fusion::Attitude att;
+    while (attitude_ring_.pop(att)) {
+        thesis_att_ = att;
+        have_thesis_ = true;
+    }
+    fusion::BodyAngles angles;
+    const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
+    const bool have_delta = have_gyro && have_prev_yaw_;
+    const double gyro_dyaw = have_delta ? angles.z - prev_angles_.z : NAN;
+    // The time since the previous frame scales VO's motion model over a gap
+    // (a camera stall): VO searches the predicted shift, or stands it in.
+    const double dt =
+        have_prev_frame_ ? 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t) : NAN;
+    const vo::FrameMotion m = vo_.process(grey_view, gyro_dyaw, dt);
+    frames_.fetch_add(1, std::memory_order_relaxed);
+
+    if (have_prev_frame_) {
+        double dx = m.dx, dy = m.dy;
+        const bool valid = m.valid;
+        const bool has_gyro = !std::isnan(gyro_dyaw);
+        const bool moved = m.valid || m.predicted;
+        double dyaw = 0.0;
+        switch (params_.heading) {
+            case HeadingSource::kFused:
+                dyaw = heading_.step(dt, has_gyro, gyro_dyaw, m.valid, m.dyaw);
+                break;
+            case HeadingSource::kGyro:
+                dyaw = has_gyro ? gyro_dyaw : (moved ? m.dyaw : 0.0);
+                break;
+            case HeadingSource::kVision:
+                dyaw = moved ? m.dyaw : 0.0;
+                break;
+            case HeadingSource::kThesis:
+                dyaw = have_thesis_ ? thesis_att_.yaw - prev_thesis_yaw_ : 0.0;
+                break;
+        }
+        if (m.predicted) {
+            predicted_.fetch_add(1, std::memory_order_relaxed);  // dx, dy: the motion model
+        } else if (!m.valid) {
+            invalid_.fetch_add(1, std::memory_order_relaxed);
+            dx = dy = 0.0;
+        } else if (params_.tilt_compensation && have_delta) {
+            // Pitching nose-down by d (about +y) turns the camera backwards and
+            // the floor seems to move forward: the fit reads -h d of motion in
+            // x. Rolling by d about +x reads +h d in y.
+            const double h = params_.vo.camera.height_m;
+            dx += h * (angles.y - prev_angles_.y);
+            dy -= h * (angles.x - prev_angles_.x);
+        }
+        if (params_.vo.model == vo::MotionModel::kMean && !std::isnan(gyro_dyaw)) {
+            // Sec. 5.4: no translation while turning faster than the gate.
+            if (dt > 0 && std::fabs(gyro_dyaw / dt) * 180.0 / M_PI > params_.rotation_gate_dps) {
+                dx = dy = 0.0;
+                gated_.fetch_add(1, std::memory_order_relaxed);
+            }
+        }
+        pose_.apply(f.timestamp, dx, dy, dyaw, m.inliers, valid);
+    } else {
+        pose_.start(f.timestamp);
+    }
+    have_prev_frame_ = true;
+    prev_thesis_yaw_ = thesis_att_.yaw;
+    if (have_gyro) {
+        prev_angles_ = angles;
+        have_prev_yaw_ = true;
+    }
+    vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);
+    // Roll and pitch of the output attitude from the AHRS (absolute, against
+    // gravity); the frame-to-frame tilt changes above come from the gyro
+    // integrator, which interpolates to the exposure time.
+    if (ahrs_.initialized()) pose_.set_tilt(ahrs_.roll(), ahrs_.pitch());
+    pose_ring_.push(pose_.pose());
+}
+
+PipelineStats Pipeline::stats() const {
+    PipelineStats s;
+    s.frames = frames_.load();
+    s.skipped = skipped_.load();
+    s.decode_failures = decode_failures_.load();
+    s.invalid_motion = invalid_.load();
+    s.predicted = predicted_.load();
+    s.gated = gated_.load();
+    s.imu_samples = imu_samples_.load();
+    s.mag_used = mag_used_.load();
+    s.mag_rejected = mag_rejected_.load();
+    s.imu_dropped = imu_ring_.dropped();
+    s.pose_dropped = pose_ring_.dropped();
+    s.decode_ns = decode_ns_.load();
+    s.vo_ns = vo_ns_.load();
+    s.calibration = calibration();
+    return s;
+}
+
+}  // namespace suelo

@@ -1,0 +1,206 @@
+// The odometry pipeline as the scheduler runs it, the same on the robot,
+// in replay and in the simulator:
+//   IMU loop (periodic)   ImuSource -> imu ring
+//   frame loop (event)    Camera -> MJPEG decode -> VO (gyro yaw as the
+//                         prediction hint) -> heading + pose -> pose ring
+//   output loop (periodic) pose ring -> PoseSink (trajectory file, telemetry)
+// Loops talk only through the SPSC rings, so each may run on its own
+// thread. Everything is allocated in the constructor.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+
+#include "drivers/mjpeg_decoder.h"
+#include "drivers/png_decoder.h"
+#include "base/ring.h"
+#include "firmware/runtime/scheduler.h"
+#include "fusion/gyro_integrator.h"
+#include "fusion/heading_fusion.h"
+#include "fusion/mahony_ahrs.h"
+#include "fusion/planar_pose.h"
+#include "fusion/thesis_attitude.h"
+#include "hal/camera.h"
+#include "hal/imu_source.h"
+#include "vo/flat_field.h"
+#include "vo/visual_odometry.h"
+
+namespace suelo {
+
+enum class HeadingSource {
+    kFused,   // gyro and vision rotation (fusion/heading_fusion.h)
+    kVision,  // the SE(2) fit's rotation (no IMU needed)
+    kGyro,    // integrated gyro z alone
+    kThesis,  // the thesis's filter chain on the 100 ms tick (fusion/thesis_attitude.h)
+};
+
+struct PipelineParams {
+    vo::VoParams vo;
+    int width = 640, height = 480;
+    HeadingSource heading = HeadingSource::kFused;
+    fusion::HeadingFusionParams heading_fusion;
+    fusion::ThesisParams thesis;
+    fusion::AhrsParams ahrs;
+    bool use_imu = true;  // false: vision only, IMU samples ignored
+    int calibration_samples = 200;
+    double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
+    // Remove the floor shift that a tilt change of the chassis between two
+    // frames causes (height * d_tilt), using the gyro's x and y rates.
+    bool tilt_compensation = true;
+    double vignetting_exponent = 2.0;  // vo/flat_field.h; 0 = off
+    bool jpeg_fast_idct = false;       // drivers/mjpeg_decoder.h
+    double tilt_time_constant_s = 1.0;
+    // The loops' rates and real-time settings ([scheduler] in the config).
+    struct Loops {
+        hal::TimeNs imu_period = 10 * hal::kNsPerMs;
+        hal::TimeNs integrator_period = 100 * hal::kNsPerMs;  // thesis Sec. 5.1
+        int imu_priority = 80, frame_priority = 70, integrator_priority = 75;
+        int output_priority = 0;
+        int imu_cpu = -1, frame_cpu = -1;
+    } loops;
+    // The pipeline's own output loop (20 Hz) feeds the PoseSink; false when
+    // the caller drains the poses itself with flush() (firmware/robot.h).
+    bool output_loop = true;
+};
+
+class PoseSink {
+  public:
+    virtual ~PoseSink() = default;
+    virtual void write(const fusion::PoseSample& pose) = 0;
+};
+
+// One TUM line "t x y z qx qy qz qw" (s, m; 9 decimals), as every suelo
+// trajectory file has it. A pose with a non-finite value is not written
+// (returns false: the caller counts it).
+bool write_tum_line(FILE* f, const fusion::PoseSample& p);
+
+enum class CalibrationState : uint8_t {
+    kNoImu,       // vision only
+    kCollecting,  // gyro bias / accel offset: keep the robot still
+    kRefused,     // it moved during calibration: still trying
+    kDone,
+};
+const char* calibration_state_name(CalibrationState s);
+
+struct PipelineStats {
+    uint64_t frames = 0;           // frames that went through VO
+    uint64_t skipped = 0;          // unreadable or undecodable frames
+    uint64_t decode_failures = 0;  // of which undecodable (corrupt MJPEG, wrong size)
+    uint64_t invalid_motion = 0;   // frames whose motion could not be estimated
+    uint64_t predicted = 0;  // frames the motion model gave the pose instead (a stall, lost view)
+    uint64_t gated = 0;      // mean model: translation dropped while turning
+    uint64_t imu_samples = 0;
+    uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
+    uint64_t mag_rejected = 0;  // ...and ignored as disturbed
+    uint64_t imu_dropped = 0;
+    uint64_t pose_dropped = 0;
+    int64_t decode_ns = 0;  // wall time in the decoder
+    int64_t vo_ns = 0;      // wall time in VO + fusion
+    CalibrationState calibration = CalibrationState::kCollecting;
+};
+
+// A frame the pipeline could not decode: its sequence number and why. The
+// pipeline keeps the latest in a small ring for whoever can name them (the
+// replay maps sequence numbers to files); on the robot nobody reads it and
+// a full ring drops, so the frame path never waits or allocates.
+struct SkippedFrame {
+    uint32_t sequence = 0;
+    char why[120] = "";
+};
+
+class Pipeline {
+  public:
+    Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall, hal::Camera& camera,
+             hal::ImuSource* imu, PoseSink& sink);
+
+    // Adds the three loops to a scheduler (before it starts).
+    void add_loops(Scheduler& sched);
+    // True once the camera reported the end of its stream.
+    bool finished() const { return finished_.load(); }
+    // Writes out whatever poses are in the ring: after the loops stop, or
+    // from the caller's loop when output_loop is false (one consumer only).
+    void flush();
+    PipelineStats stats() const;
+    CalibrationState calibration() const {
+        return imu_ ? calibration_.load() : CalibrationState::kNoImu;
+    }
+    const drivers::MjpegDecoder& decoder() const { return decoder_; }
+    const char* last_skip_reason() const { return skip_reason_; }
+    // One consumer: the undecodable frames since the last call, oldest first.
+    bool pop_skipped(SkippedFrame& out) { return skipped_ring_.pop(out); }
+    uint64_t skipped_not_itemized() const { return skipped_ring_.dropped(); }
+
+  private:
+    struct ImuTask : LoopTask {
+        explicit ImuTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs) override;
+        Pipeline& p_;
+    };
+    struct FrameTask : LoopTask {
+        explicit FrameTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs wait) override;
+        hal::TimeNs event_time() const override { return got_frame_at_; }
+        Pipeline& p_;
+        hal::TimeNs got_frame_at_ = 0;
+    };
+    struct TickTask : LoopTask {
+        explicit TickTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs deadline) override;
+        Pipeline& p_;
+    };
+    struct OutputTask : LoopTask {
+        explicit OutputTask(Pipeline& p) : p_(p) {}
+        bool run(hal::TimeNs) override;
+        Pipeline& p_;
+    };
+
+    void process_frame(const hal::Frame& f);
+    bool raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const;
+
+    PipelineParams params_;
+    hal::Clock& clock_;
+    hal::Clock& wall_;
+    hal::Camera& camera_;
+    hal::ImuSource* imu_;
+    PoseSink& sink_;
+    drivers::MjpegDecoder decoder_;
+    drivers::PngDecoder png_;
+    vo::FlatField flat_;
+    vo::VisualOdometry vo_;
+    fusion::GyroIntegrator gyro_;
+    fusion::HeadingFusion heading_;
+    fusion::PlanarPose pose_;
+    SpscRing<hal::ImuSample, 512> imu_ring_;
+    SpscRing<hal::ImuSample, 512> tick_imu_ring_;  // IMU loop -> integrator tick
+    SpscRing<hal::MagSample, 128> mag_ring_;
+    SpscRing<hal::MagSample, 128> frame_mag_ring_;  // IMU loop -> frame loop (AHRS)
+    fusion::MahonyAhrs ahrs_;
+    hal::TimeNs last_ahrs_t_ = 0;
+    std::atomic<uint64_t> mag_used_{0}, mag_rejected_{0};
+    SpscRing<fusion::Attitude, 16> attitude_ring_;  // integrator tick -> frame loop
+    fusion::ThesisAttitude thesis_;
+    fusion::Attitude thesis_att_;
+    double prev_thesis_yaw_ = 0.0;
+    bool have_thesis_ = false;
+    SpscRing<fusion::PoseSample, 1024> pose_ring_;
+    ImuTask imu_task_{*this};
+    FrameTask frame_task_{*this};
+    TickTask tick_task_{*this};
+    OutputTask output_task_{*this};
+    std::atomic<bool> finished_{false};
+    bool have_prev_frame_ = false;
+    uint64_t refusals_seen_ = 0;
+    bool have_prev_yaw_ = false;
+    fusion::BodyAngles prev_angles_;
+    // Frame-loop counters (read by others through stats()).
+    std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0},
+        predicted_{0};
+    std::atomic<uint64_t> decode_failures_{0};
+    std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
+    std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};
+    char skip_reason_[256] = "";
+    SpscRing<SkippedFrame, 128> skipped_ring_;
+};
+
+}  // namespace suelo

@@ -1,0 +1,103 @@
+#include "firmware/robot/pipeline_config.h"
+
+#include <cmath>
+#include <cstring>
+
+namespace suelo {
+
+PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, int width,
+                               int height, bool use_imu) {
+    PipelineParams p;
+    p.width = width;
+    p.height = height;
+    p.vo.camera = camera;
+    p.vo.selector.patch = cfg.vo.patch_size;
+    p.vo.selector.area = cfg.vo.search_area;
+    p.vo.selector.sobel_threshold = cfg.vo.sobel_threshold;
+    p.vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
+    p.vo.selector.min_eigen = cfg.vo.min_eigen;
+    p.vo.selector.max_patches = cfg.vo.max_patches;
+    p.vo.forward_backward = cfg.vo.forward_backward;
+    p.vo.tracker.patch = cfg.vo.patch_size;
+    // The search area's slack, (n - m) / 2 at full resolution, searched at half.
+    p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
+    p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
+    p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
+    p.vignetting_exponent = cfg.camera.vignetting_exponent;
+    p.jpeg_fast_idct = cfg.camera.jpeg_fast_idct;
+    p.tilt_compensation = cfg.fusion.tilt_compensation;
+    p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
+    p.calibration_samples = cfg.imu.calibration_samples;
+    p.use_imu = use_imu;
+    p.heading = !p.use_imu                    ? HeadingSource::kVision
+                : cfg.fusion.mode == "thesis" ? HeadingSource::kThesis
+                : cfg.fusion.mode == "gyro"   ? HeadingSource::kGyro
+                : cfg.fusion.mode == "vision" ? HeadingSource::kVision
+                                              : HeadingSource::kFused;
+    p.heading_fusion.vision_weight = cfg.fusion.vision_weight;
+    p.thesis.pb1 = cfg.fusion.lowpass_accel_alpha;
+    p.thesis.pb2 = cfg.fusion.lowpass_mag_alpha;
+    p.thesis.pb3 = cfg.fusion.lowpass_gyro_alpha;
+    p.thesis.fc = cfg.fusion.complementary_alpha;
+    p.thesis.mag_offset[0] = cfg.imu.mag_offset_x;
+    p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
+    p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
+    p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
+    p.loops.imu_period = hal::kNsPerSec / cfg.scheduler.imu_rate_hz;
+    p.loops.integrator_period =
+        static_cast<hal::TimeNs>(cfg.scheduler.integrator_period_ms) * hal::kNsPerMs;
+    p.loops.imu_priority = cfg.scheduler.imu_priority;
+    p.loops.frame_priority = cfg.scheduler.frame_priority;
+    p.loops.integrator_priority = cfg.scheduler.integrator_priority;
+    p.loops.output_priority = cfg.scheduler.telemetry_priority;
+    p.loops.imu_cpu = cfg.scheduler.imu_cpu;
+    p.loops.frame_cpu = cfg.scheduler.frame_cpu;
+    return p;
+}
+
+drivers::DriveParams drive_params(const Config& cfg) {
+    const auto& c = cfg.motors;
+    drivers::DriveParams p;
+    p.wheel_base_m = c.wheel_base_m;
+    p.max_wheel_speed_mps = c.max_wheel_speed_mps;
+    p.max_speed_mps = c.max_speed_mps;
+    p.max_turn_rate_rps = c.max_turn_rate_dps * M_PI / 180.0;
+    p.accel_mps2 = c.accel_mps2;
+    p.angular_accel_rps2 = c.angular_accel_dps2 * M_PI / 180.0;
+    p.motion_fraction = c.motion_fraction;
+    p.min_duty = c.min_duty;
+    p.deadman = static_cast<hal::TimeNs>(c.deadman_ms) * hal::kNsPerMs;
+    return p;
+}
+
+int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal::UdpSocket>& out,
+                          std::string& error) {
+    out.reset();
+    const std::string& bind_text = cfg.telemetry.udp_bind;
+    if (cfg.telemetry.udp_peer.empty()) return 0;
+    hal::Endpoint local{}, peer{};
+    if (const int r = telemetry_endpoints(cfg, local, peer, error); r < 0) return r;
+    auto udp = std::make_unique<hal::UdpSocket>(sys);
+    if (const int r = udp->open(local, peer); r < 0) {
+        error = "telemetry.udp_bind " + bind_text + ": " + std::strerror(-r);
+        return r;
+    }
+    out = std::move(udp);
+    return 0;
+}
+
+RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width,
+                         int height) {
+    RobotParams rp;
+    rp.pipeline = pipeline_params(cfg, camera, width, height, true);
+    parse_stream_format(cfg.telemetry.udp_format, rp.telemetry.udp_format);
+    parse_stream_format(cfg.telemetry.serial_format, rp.telemetry.serial_format);
+    rp.telemetry.sysid = static_cast<uint8_t>(cfg.telemetry.system_id);
+    rp.telemetry.max_patches = cfg.vo.max_patches;
+    rp.telemetry_rate_hz = cfg.scheduler.telemetry_rate_hz;
+    rp.max_speed_mps = cfg.motors.max_speed_mps;
+    rp.max_turn_rate_rps = cfg.motors.max_turn_rate_dps * M_PI / 180.0;
+    return rp;
+}
+
+}  // namespace suelo
