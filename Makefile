@@ -4,6 +4,7 @@
 #   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON)
 #   make test       every test: host, ASan+UBSan, ARM under qemu-arm-static, and a
 #                   short, seeded run of each libFuzzer target (tests/fuzz/)
+#   make check-layers   fails on an #include that points up (README, Layout)
 #   make test-host | test-san | test-arm | test-fuzz    one part alone
 #                   (test-fuzz: a short, fixed run of each libFuzzer target)
 #   make fuzz       each fuzz target for FUZZ_SECONDS (60), then the committed corpus
@@ -21,7 +22,7 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find base vo fusion protocol hal drivers dataset firmware station app tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: demo deploy all host arm arm-main test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
+.PHONY: demo deploy all host arm arm-main check-layers test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
         bench-arm-budget setup format format-check clean
 .DEFAULT_GOAL := host
 
@@ -52,8 +53,11 @@ deploy: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@bash toolchain/deploy.sh "$(SDROOT)" build/armhf/suelo build/host/suelo
 
-test: test-host test-san test-arm test-fuzz
-	@echo "make test: host, sanitizer, ARM and fuzz test runs all passed"
+test: check-layers test-host test-san test-arm test-fuzz
+	@echo "make test: layers, host, sanitizer, ARM and fuzz test runs all passed"
+
+check-layers:
+	@bash toolchain/check_layers.sh
 
 # The deploy test installs the robot's binary: it is built first, once, as
 # a prerequisite of its own (with make -j the test runs go in parallel, and

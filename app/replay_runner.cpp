@@ -1,14 +1,14 @@
 #include "app/replay_runner.h"
 
-#include "firmware/robot/pipeline_config.h"
-
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 
-#include "firmware/pipeline/pipeline.h"
+#include "app/run_metrics.h"
 #include "app/svg_plot.h"
+#include "firmware/pipeline/pipeline.h"
+#include "firmware/robot/pipeline_config.h"
 #include "hal/linux/clock_linux.h"
 #include "dataset/euroc_dataset.h"
 #include "dataset/replay_devices.h"
@@ -138,17 +138,15 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
     sum.bad_rows = ds.skipped_rows;
     sum.wall_s = wall_s;
     sum.recording_s = 1e-9 * static_cast<double>(ds.frames.back().t - ds.frames.front().t);
-    sum.fps = sum.wall_s > 0 ? static_cast<double>(st.frames + st.skipped) / sum.wall_s : 0;
-    // Eq. 6.3's processing time: as fast as possible, the whole run is
-    // processing; in real time the loops wait for the data, so count the
-    // time spent decoding and in VO instead.
-    const double processing_s =
-        opt.realtime ? 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns) : sum.wall_s;
-    sum.realtime_ratio = sum.recording_s > 0 ? 100.0 * processing_s / sum.recording_s : 0;
-    const double n = st.frames + st.skipped > 0 ? static_cast<double>(st.frames + st.skipped) : 1;
-    sum.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / n;
-    sum.vo_ms =
-        st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+    // The processing time: as fast as possible, the whole run is processing;
+    // in real time the loops wait for the data, so count the time spent
+    // decoding and in VO instead.
+    const ThesisRates r = thesis_rates(st, opt.realtime ? frame_work_s(st) : sum.wall_s,
+                                       sum.recording_s);
+    sum.fps = r.fps;
+    sum.realtime_ratio = r.realtime_ratio;
+    sum.decode_ms = r.decode_ms;
+    sum.vo_ms = r.vo_ms;
 }
 
 }  // namespace

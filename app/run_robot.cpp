@@ -13,9 +13,8 @@
 #include <thread>
 
 #include "drivers/camera_watchdog.h"
-#include "drivers/chip_imu_source.h"
+#include "app/robot_devices.h"
 #include "drivers/differential_drive.h"
-#include "drivers/imu_chips.h"
 #include "drivers/l298n.h"
 #include "drivers/soft_pwm.h"
 #include "firmware/config/camera_config.h"
@@ -24,7 +23,6 @@
 #include "dataset/recorder.h"
 #include "base/ring.h"
 #include "firmware/robot/robot.h"
-#include "protocol/signing_key.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/gpio_gpiod.h"
 #include "hal/linux/i2c_linux.h"
@@ -38,7 +36,6 @@ namespace {
 
 constexpr int kFailure = 1;
 
-// Writes every pose as a TUM line.
 // Writes every pose as a TUM line from its own thread: the link loop only
 // pushes into a ring (a full ring drops and counts), file I/O never blocks it.
 class TumFile final : public PoseSink {
@@ -144,150 +141,118 @@ int motors_off_now(MotorHardware& m) {
     return r < 0 ? r : r2;
 }
 
-}  // namespace
-
-int run_robot(const Config& cfg, const RunOptions& opt) {
-    // Signals are taken synchronously by this thread (sigtimedwait below);
-    // blocked before any thread starts, so every loop thread inherits it.
-    sigset_t stop_signals;
-    sigemptyset(&stop_signals);
-    sigaddset(&stop_signals, SIGINT);
-    sigaddset(&stop_signals, SIGTERM);
-    sigaddset(&stop_signals, SIGHUP);
-    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-
-    hal::Sys& sys = hal::linux_sys();
-    hal::LinuxClock clock;
-
-    // Drive-command key first: a bad key file is a configuration error.
-    mavlink::SigningKey key;
-    const mavlink::SigningKey* key_ptr = nullptr;
-    if (!cfg.telemetry.signing_key_file.empty()) {
-        std::string error;
-        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
-            std::fprintf(stderr, "suelo run: telemetry.signing_key_file: %s\n", error.c_str());
-            return kFailure;
-        }
-        key_ptr = &key;
-    } else if (cfg.motors.enabled) {
-        LOG_WARN("run", "no telemetry.signing_key_file: drive commands will be refused");
+// The robot's devices on their Linux backends, opened in the order their
+// failures are reported: the IMU bus, the telemetry links, the motors (the
+// camera opens at start()).
+struct RobotHardware {
+    RobotHardware(const Config& cfg, hal::Sys& sys, hal::Clock& clock)
+        : bus(sys, cfg.imu.i2c_bus),
+          imu(bus, clock, cfg),
+          v4l2(sys, v4l2_settings(cfg), clock),
+          camera(v4l2, clock, watchdog_params(cfg)) {}
+    static hal::V4l2Settings v4l2_settings(const Config& cfg) {
+        hal::V4l2Settings vs;
+        vs.device = cfg.camera.device;
+        vs.width = cfg.camera.width;
+        vs.height = cfg.camera.height;
+        vs.fps = cfg.camera.fps;
+        vs.auto_exposure = cfg.camera.auto_exposure;
+        vs.exposure_us = cfg.camera.exposure_us;
+        vs.gain = cfg.camera.gain;
+        vs.buffers = cfg.camera.buffers;
+        return vs;
+    }
+    static drivers::WatchdogParams watchdog_params(const Config& cfg) {
+        drivers::WatchdogParams wp;
+        wp.timeout = static_cast<hal::TimeNs>(cfg.camera.watchdog_ms) * hal::kNsPerMs;
+        return wp;
     }
 
-    // IMU.
-    hal::LinuxI2cBus bus(sys, cfg.imu.i2c_bus);
-    if (const int r = bus.open(); r < 0) {
+    hal::LinuxI2cBus bus;
+    ImuChips imu;
+    hal::V4l2Camera v4l2;
+    drivers::CameraWatchdog camera;
+    std::unique_ptr<hal::UdpSocket> udp;
+    std::unique_ptr<hal::TermiosSerial> serial;
+    MotorHardware motors;
+};
+
+int open_hardware(const Config& cfg, hal::Sys& sys, hal::Clock& clock, RobotHardware& hw) {
+    if (const int r = hw.bus.open(); r < 0) {
         std::fprintf(stderr, "suelo run: imu.i2c_bus: %s: %s\n", cfg.imu.i2c_bus.c_str(),
                      std::strerror(-r));
-        return kFailure;
+        return r;
     }
-    drivers::L3gd20h gyro(bus, clock, static_cast<uint8_t>(cfg.imu.gyro_address));
-    drivers::Lsm303Accel accel(bus, clock, static_cast<uint8_t>(cfg.imu.accel_address));
-    drivers::Lsm303Mag mag(bus, clock, static_cast<uint8_t>(cfg.imu.mag_address));
-    drivers::ChipImuSource imu(gyro, accel, mag, clock);
-
-    // Camera.
-    hal::V4l2Settings vs;
-    vs.device = cfg.camera.device;
-    vs.width = cfg.camera.width;
-    vs.height = cfg.camera.height;
-    vs.fps = cfg.camera.fps;
-    vs.auto_exposure = cfg.camera.auto_exposure;
-    vs.exposure_us = cfg.camera.exposure_us;
-    vs.gain = cfg.camera.gain;
-    vs.buffers = cfg.camera.buffers;
-    hal::V4l2Camera v4l2(sys, vs, clock);
-    drivers::WatchdogParams wp;
-    wp.timeout = static_cast<hal::TimeNs>(cfg.camera.watchdog_ms) * hal::kNsPerMs;
-    drivers::CameraWatchdog camera(v4l2, clock, wp);
-
-    // Telemetry.
-    std::unique_ptr<hal::UdpSocket> udp;
-    if (std::string error; open_telemetry_socket(cfg, sys, udp, error) < 0) {
+    std::string error;
+    if (const int r = open_telemetry_socket(cfg, sys, hw.udp, error); r < 0) {
         std::fprintf(stderr, "suelo run: %s\n", error.c_str());
-        return kFailure;
+        return r;
     }
-    std::unique_ptr<hal::TermiosSerial> serial;
     if (!cfg.telemetry.serial_port.empty()) {
-        serial = std::make_unique<hal::TermiosSerial>(
+        hw.serial = std::make_unique<hal::TermiosSerial>(
             sys, cfg.telemetry.serial_port, static_cast<unsigned>(cfg.telemetry.serial_baud));
-        if (const int r = serial->open(); r < 0) {
+        if (const int r = hw.serial->open(); r < 0) {
             std::fprintf(stderr, "suelo run: telemetry.serial_port: %s: %s\n",
                          cfg.telemetry.serial_port.c_str(), std::strerror(-r));
-            return kFailure;
+            return r;
         }
     }
+    if (cfg.motors.enabled) return open_motors(cfg, sys, clock, hw.motors);
+    return 0;
+}
 
-    // Motors.
-    MotorHardware motors;
-    if (cfg.motors.enabled && open_motors(cfg, sys, clock, motors) < 0) return kFailure;
-
-    FILE* tum = nullptr;
-    if (opt.trajectory) {
-        tum = std::fopen(opt.trajectory, "w");
-        if (!tum) {
-            std::fprintf(stderr, "suelo run: %s: %s\n", opt.trajectory, std::strerror(errno));
-            return kFailure;
-        }
-        std::fprintf(tum, "# suelo run\n# t x y z qx qy qz qw\n");
+// --trajectory: the TUM file with its header, written by TumFile. 0, or -1
+// (reported).
+int open_trajectory(const RunOptions& opt, FILE*& tum) {
+    tum = nullptr;
+    if (!opt.trajectory) return 0;
+    tum = std::fopen(opt.trajectory, "w");
+    if (!tum) {
+        std::fprintf(stderr, "suelo run: %s: %s\n", opt.trajectory, std::strerror(errno));
+        return -1;
     }
-    TumFile tum_sink(tum);
+    std::fprintf(tum, "# suelo run\n# t x y z qx qy qz qw\n");
+    return 0;
+}
 
-    std::unique_ptr<Recorder> recorder;
-    hal::Camera* robot_camera = &camera;
-    hal::ImuSource* robot_imu = &imu;
-    if (opt.record) {
-        RecorderParams rec;
-        rec.dir = opt.record;
-        rec.width = cfg.camera.width;
-        rec.height = cfg.camera.height;
-        rec.fps = cfg.camera.fps;
-        rec.camera = camera_from_config(cfg);
-        recorder = std::make_unique<Recorder>(rec);
-        std::string error;
-        if (recorder->open(error) < 0) {
-            std::fprintf(stderr, "suelo record: --out %s\n", error.c_str());
-            tum_sink.close();
-            if (tum) std::fclose(tum);
-            return kFailure;
-        }
-        robot_camera = &recorder->camera(camera);
-        robot_imu = &recorder->imu(imu);
+// suelo record: the recorder, opened (refused when --out is not empty).
+std::unique_ptr<Recorder> open_recorder(const Config& cfg, const char* dir) {
+    RecorderParams rec;
+    rec.dir = dir;
+    rec.width = cfg.camera.width;
+    rec.height = cfg.camera.height;
+    rec.fps = cfg.camera.fps;
+    rec.camera = camera_from_config(cfg);
+    auto recorder = std::make_unique<Recorder>(rec);
+    std::string error;
+    if (recorder->open(error) < 0) {
+        std::fprintf(stderr, "suelo record: --out %s\n", error.c_str());
+        return nullptr;
     }
+    return recorder;
+}
 
-    const RobotParams rp =
-        robot_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height);
+RobotDevices robot_devices(RobotHardware& hw, Recorder* recorder, const mavlink::SigningKey* key,
+                           const hal::Clock& utc) {
     RobotDevices dev;
-    dev.camera = robot_camera;
-    dev.imu = robot_imu;
-    dev.udp = udp.get();
-    dev.serial = serial.get();
-    dev.drive = motors.drive.get();
-    dev.key = key_ptr;
-    for (auto& s : motors.soft)
+    dev.camera = recorder ? &recorder->camera(hw.camera) : static_cast<hal::Camera*>(&hw.camera);
+    dev.imu = recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
+    dev.udp = hw.udp.get();
+    dev.serial = hw.serial.get();
+    dev.drive = hw.motors.drive.get();
+    dev.key = key;
+    dev.utc = &utc;
+    for (auto& s : hw.motors.soft)
         if (s) dev.soft_pwms.push_back(s.get());
-    dev.watchdog = &camera;
-    dev.v4l2 = &v4l2;
-    dev.chips = &imu;
-    Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
+    dev.watchdog = &hw.camera;
+    dev.capture = &hw.v4l2;
+    dev.chips = &hw.imu.source;
+    return dev;
+}
 
-    if (const int r = camera.start(); r < 0) {
-        std::fprintf(stderr, "suelo run: camera.device: %s\n", camera.last_error());
-        robot.stop_motors();
-        tum_sink.close();
-        if (tum) std::fclose(tum);
-        return kFailure;
-    }
-    Scheduler sched(clock);
-    robot.add_loops(sched);
-    if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
-        std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
-        robot.stop_motors();
-        camera.stop();
-        tum_sink.close();
-        if (tum) std::fclose(tum);
-        return kFailure;
-    }
-    LOG_INFO("run", "running; SIGINT or SIGTERM stops (status every 10 s on stderr)");
+// Runs until a stop signal or --duration, the status on stderr every 10 s.
+void wait_for_stop(const sigset_t& stop_signals, const RunOptions& opt, hal::Clock& clock,
+                   const Robot& robot) {
     const hal::TimeNs t0 = clock.now();
     hal::TimeNs next_print = t0 + 10 * hal::kNsPerSec;
     int sig = 0;
@@ -303,35 +268,102 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         }
     }
     if (sig > 0) LOG_INFO("run", "%s: stopping", strsignal(sig));
-    sched.stop();
-    robot.stop_motors();  // before the lines are released
-    robot.flush();
-    camera.stop();
-    std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
-    sched.print_summary(stderr);
-    int rc = 0;
-    if (recorder) {
-        const int r = recorder->close();
-        const RecorderStats rs = recorder->stats();
-        std::fprintf(stderr,
-                     "suelo record: %s: %llu frames (%llu dropped), %llu IMU samples (%llu "
-                     "dropped), %llu magnetometer samples (%llu dropped), %llu write errors\n",
-                     opt.record, static_cast<unsigned long long>(rs.frames),
-                     static_cast<unsigned long long>(rs.frames_dropped),
-                     static_cast<unsigned long long>(rs.imu),
-                     static_cast<unsigned long long>(rs.imu_dropped),
-                     static_cast<unsigned long long>(rs.mag),
-                     static_cast<unsigned long long>(rs.mag_dropped),
-                     static_cast<unsigned long long>(rs.write_errors));
-        if (r < 0) rc = kFailure;
-    }
-    if (const uint64_t lost = tum_sink.close(); lost > 0)
+}
+
+// The recording's counts; 0, or -1 when it stopped on a failed write.
+int close_recorder(Recorder& recorder, const char* dir) {
+    const int r = recorder.close();
+    const RecorderStats rs = recorder.stats();
+    std::fprintf(stderr,
+                 "suelo record: %s: %llu frames (%llu dropped), %llu IMU samples (%llu "
+                 "dropped), %llu magnetometer samples (%llu dropped), %llu write errors\n",
+                 dir, static_cast<unsigned long long>(rs.frames),
+                 static_cast<unsigned long long>(rs.frames_dropped),
+                 static_cast<unsigned long long>(rs.imu),
+                 static_cast<unsigned long long>(rs.imu_dropped),
+                 static_cast<unsigned long long>(rs.mag),
+                 static_cast<unsigned long long>(rs.mag_dropped),
+                 static_cast<unsigned long long>(rs.write_errors));
+    return r < 0 ? -1 : 0;
+}
+
+// Stops the writer and closes the file; 0, or -1 when the file is incomplete.
+int close_trajectory(TumFile& sink, FILE* tum, const RunOptions& opt) {
+    if (const uint64_t lost = sink.close(); lost > 0)
         std::fprintf(stderr, "suelo run: %s: %llu poses dropped (the writer fell behind)\n",
                      opt.trajectory, static_cast<unsigned long long>(lost));
     if (tum && (std::fclose(tum) != 0)) {
         std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
+        return -1;
+    }
+    return 0;
+}
+
+}  // namespace
+
+int run_robot(const Config& cfg, const RunOptions& opt) {
+    // Signals are taken synchronously by this thread (sigtimedwait below);
+    // blocked before any thread starts, so every loop thread inherits it.
+    sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGHUP);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+    hal::Sys& sys = hal::linux_sys();
+    hal::LinuxClock clock;
+    hal::RealtimeClock utc;
+
+    // Drive-command key first: a bad key file is a configuration error.
+    mavlink::SigningKey key;
+    bool have_key = false;
+    if (load_drive_key(cfg, "suelo run", key, have_key) < 0) return kFailure;
+    if (!have_key && cfg.motors.enabled)
+        LOG_WARN("run", "no telemetry.signing_key_file: drive commands will be refused");
+
+    RobotHardware hw(cfg, sys, clock);
+    if (open_hardware(cfg, sys, clock, hw) < 0) return kFailure;
+    FILE* tum = nullptr;
+    if (open_trajectory(opt, tum) < 0) return kFailure;
+    TumFile tum_sink(tum);
+    std::unique_ptr<Recorder> recorder;
+    if (opt.record && !(recorder = open_recorder(cfg, opt.record))) {
+        close_trajectory(tum_sink, tum, opt);
         return kFailure;
     }
+
+    const RobotParams rp =
+        robot_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height);
+    const RobotDevices dev = robot_devices(hw, recorder.get(), have_key ? &key : nullptr, utc);
+    Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
+
+    if (const int r = hw.camera.start(); r < 0) {
+        std::fprintf(stderr, "suelo run: camera.device: %s\n", hw.camera.last_error());
+        robot.stop_motors();
+        close_trajectory(tum_sink, tum, opt);
+        return kFailure;
+    }
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
+        std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
+        robot.stop_motors();
+        hw.camera.stop();
+        close_trajectory(tum_sink, tum, opt);
+        return kFailure;
+    }
+    LOG_INFO("run", "running; SIGINT or SIGTERM stops (status every 10 s on stderr)");
+    wait_for_stop(stop_signals, opt, clock, robot);
+    sched.stop();
+    robot.stop_motors();  // before the lines are released
+    robot.flush();
+    hw.camera.stop();
+    std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
+    sched.print_summary(stderr);
+    int rc = 0;
+    if (recorder && close_recorder(*recorder, opt.record) < 0) rc = kFailure;
+    if (close_trajectory(tum_sink, tum, opt) < 0) return kFailure;
     return rc;
 }
 

@@ -11,9 +11,9 @@
 #include <memory>
 #include <vector>
 
-#include "drivers/chip_imu_source.h"
+#include "app/robot_devices.h"
+#include "app/run_metrics.h"
 #include "drivers/differential_drive.h"
-#include "drivers/imu_chips.h"
 #include "drivers/l298n.h"
 #include "firmware/config/camera_config.h"
 #include "base/log.h"
@@ -21,7 +21,6 @@
 #include "dataset/recorder.h"
 #include "firmware/robot/robot.h"
 #include "firmware/robot/route_follower.h"
-#include "protocol/signing_key.h"
 #include "app/svg_plot.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/linux/clock_linux.h"
@@ -122,43 +121,23 @@ fusion::PoseSample truth_pose(const sim::FrameTruth& t) {
     return p;
 }
 
-}  // namespace
-
-int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
-    StopSignals stop_signals;  // first: before any thread
-    Route route;
-    std::string error;
-    const bool drive_route = opt.route != "none";
-    if (drive_route && !load_route(opt.route, route, error)) {
-        std::fprintf(stderr, "suelo sim: --route %s\n", error.c_str());
-        return 1;
-    }
-    sum.route = drive_route ? route.name : "none";
-    sum.route_m = drive_route ? route.length() : 0.0;
-
-    // The floor.
-    sim::FloorRaster floor;
-    if (!cfg.sim.texture.empty()) {
-        floor = sim::FloorRaster::from_png(cfg.sim.texture, cfg.sim.texel_mm * 1e-3, error);
-        if (floor.empty()) {
-            std::fprintf(stderr, "suelo sim: sim.texture: %s\n", error.c_str());
-            return 1;
-        }
-    } else {
+// The floor the camera sees: sim.texture, or the procedural one.
+bool load_floor(const Config& cfg, sim::FloorRaster& floor) {
+    if (cfg.sim.texture.empty()) {
         const int n = cfg.sim.texture_size;  // a power of two (validate_config)
         floor = sim::FloorRaster::procedural(
             sim::FloorTexture(static_cast<uint32_t>(cfg.sim.seed), cfg.sim.feature_mm * 1e-3), n,
             cfg.sim.texel_mm * 1e-3);
+        return true;
     }
+    std::string error;
+    floor = sim::FloorRaster::from_png(cfg.sim.texture, cfg.sim.texel_mm * 1e-3, error);
+    if (!floor.empty()) return true;
+    std::fprintf(stderr, "suelo sim: sim.texture: %s\n", error.c_str());
+    return false;
+}
 
-    // Clocks: simulated (inline scheduler, as fast as it goes) or real.
-    const hal::TimeNs t0 = hal::kNsPerSec;
-    hal::LinuxClock wall;
-    hal::FakeClock sim_clock(t0);
-    hal::OffsetClock real_clock(wall, t0);
-    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : sim_clock;
-
-    // The simulated hardware.
+sim::WorldParams world_params(const Config& cfg) {
     sim::WorldParams wp;
     wp.wheel_base_m = cfg.motors.wheel_base_m;
     wp.max_wheel_speed_mps = cfg.motors.max_wheel_speed_mps;
@@ -167,7 +146,10 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     wp.right_scale = cfg.sim.right_wheel_scale;
     wp.slip = cfg.sim.wheel_slip;
     wp.seed = static_cast<uint32_t>(cfg.sim.seed) * 7 + 1;
-    sim::SimWorld world(wp, t0);
+    return wp;
+}
+
+sim::CameraParams camera_params(const Config& cfg) {
     sim::CameraParams cp;
     cp.width = cfg.camera.width;
     cp.height = cfg.camera.height;
@@ -182,101 +164,91 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     cp.mjpeg = cfg.sim.mjpeg;
     cp.jpeg_quality = cfg.sim.jpeg_quality;
     cp.seed = static_cast<uint32_t>(cfg.sim.seed) * 13 + 3;
-    sim::SimCamera camera(cp, world, floor, clock, t0 + 5 * hal::kNsPerMs);
+    return cp;
+}
+
+sim::ImuParams imu_params(const Config& cfg) {
     sim::ImuParams ip;
     ip.gyro_address = static_cast<uint8_t>(cfg.imu.gyro_address);
     ip.accel_address = static_cast<uint8_t>(cfg.imu.accel_address);
     ip.mag_address = static_cast<uint8_t>(cfg.imu.mag_address);
     ip.seed = static_cast<uint32_t>(cfg.sim.seed) * 17 + 5;
-    sim::SimImuBus bus(ip, world, clock);
-    drivers::L3gd20h gyro(bus, clock, ip.gyro_address);
-    drivers::Lsm303Accel accel(bus, clock, ip.accel_address);
-    drivers::Lsm303Mag mag(bus, clock, ip.mag_address);
-    drivers::ChipImuSource imu(gyro, accel, mag, clock);
-    sim::SimLine in1(world, clock, 0), in2(world, clock, 1), in3(world, clock, 2),
-        in4(world, clock, 3);
-    sim::SimPwm ena(world, clock, 0), enb(world, clock, 1);
-    drivers::L298nMotor left(in1, in2, ena, false), right(in3, in4, enb, false);
+    return ip;
+}
+
+// The simulated robot: its body, camera and IMU chips (read by the real
+// drivers), and the L298N lines the real motor drivers write.
+struct SimHardware {
+    SimHardware(const Config& cfg, const sim::FloorRaster& floor, hal::Clock& clock, hal::TimeNs t0)
+        : cp(camera_params(cfg)),
+          world(world_params(cfg), t0),
+          camera(cp, world, floor, clock, t0 + 5 * hal::kNsPerMs),
+          bus(imu_params(cfg), world, clock),
+          imu(bus, clock, cfg),
+          in1(world, clock, 0),
+          in2(world, clock, 1),
+          in3(world, clock, 2),
+          in4(world, clock, 3),
+          ena(world, clock, 0),
+          enb(world, clock, 1),
+          left(in1, in2, ena, false),
+          right(in3, in4, enb, false) {}
+    const sim::CameraParams cp;
+    sim::SimWorld world;
+    sim::SimCamera camera;
+    sim::SimImuBus bus;
+    ImuChips imu;
+    sim::SimLine in1, in2, in3, in4;
+    sim::SimPwm ena, enb;
+    drivers::L298nMotor left, right;
+    std::unique_ptr<drivers::DifferentialDrive> drive;
+};
+
+bool init_drive(const Config& cfg, SimHardware& hw) {
     const uint32_t period = static_cast<uint32_t>(1000000000LL / cfg.motors.pwm_frequency_hz);
-    if (left.init(period) < 0 || right.init(period) < 0) {
+    if (hw.left.init(period) < 0 || hw.right.init(period) < 0) {
         std::fprintf(stderr, "suelo sim: motors: PWM setup failed\n");
-        return 1;
+        return false;
     }
-    const drivers::DriveParams dp = drive_params(cfg);
-    drivers::DifferentialDrive drive(left, right, dp);
+    hw.drive = std::make_unique<drivers::DifferentialDrive>(hw.left, hw.right, drive_params(cfg));
+    return true;
+}
 
-    // Telemetry as on the robot (UDP), and optionally stdout.
-    std::unique_ptr<hal::UdpSocket> udp;
-    if (open_telemetry_socket(cfg, hal::linux_sys(), udp, error) < 0) {
-        std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
-        return 1;
+std::unique_ptr<Recorder> open_recorder(const SimOptions& opt, const sim::CameraParams& cp) {
+    RecorderParams rec;
+    rec.dir = opt.record;
+    rec.width = cp.width;
+    rec.height = cp.height;
+    rec.fps = cp.fps;
+    rec.camera = cp.geometry;
+    rec.lossless = !opt.realtime;  // simulated time: nothing is late, nothing dropped
+    auto recorder = std::make_unique<Recorder>(rec);
+    std::string error;
+    if (recorder->open(error) < 0) {
+        std::fprintf(stderr, "suelo sim: --record %s\n", error.c_str());
+        return nullptr;
     }
-    StdoutStream out_stream;
+    return recorder;
+}
 
-    FollowerParams fp;
-    fp.speed_mps = cfg.sim.route_speed_mps;
-    fp.turn_rate_rps = cfg.sim.route_turn_rate_dps * M_PI / 180.0;
-    RouteFollower follower(route, fp);
-
-    RobotParams rp = robot_params(cfg, cp.geometry, cp.width, cp.height);
-    rp.telemetry.serial_format = StreamFormat::kText;  // the "serial port" is stdout here
-    RobotDevices dev;
-    dev.camera = &camera;
-    dev.imu = &imu;
-    dev.udp = udp.get();
-    dev.serial = opt.stream_stdout ? &out_stream : nullptr;
-    dev.drive = &drive;
-    dev.chips = &imu;
-    dev.follower = drive_route ? &follower : nullptr;
-    mavlink::SigningKey key;
-    if (!cfg.telemetry.signing_key_file.empty()) {
-        if (load_signing_key(cfg.telemetry.signing_key_file, key, error) < 0) {
-            std::fprintf(stderr, "suelo sim: telemetry.signing_key_file: %s\n", error.c_str());
-            return 1;
-        }
-        dev.key = &key;
-    }
-    std::unique_ptr<Recorder> recorder;
-    if (!opt.record.empty()) {
-        RecorderParams rec;
-        rec.dir = opt.record;
-        rec.width = cp.width;
-        rec.height = cp.height;
-        rec.fps = cp.fps;
-        rec.camera = cp.geometry;
-        rec.lossless = !opt.realtime;  // simulated time: nothing is late, nothing dropped
-        recorder = std::make_unique<Recorder>(rec);
-        if (recorder->open(error) < 0) {
-            std::fprintf(stderr, "suelo sim: --record %s\n", error.c_str());
-            return 1;
-        }
-        dev.camera = &recorder->camera(camera);
-        dev.imu = &recorder->imu(imu);
-    }
-    Collect collect;
-    Robot robot(rp, clock, wall, dev, &collect);
-    Scheduler sched(clock);
-    robot.add_loops(sched);
-    camera.start();
-
-    // Long enough for the route at the follower's speeds, three times over.
-    const double expected_s =
-        3.0 + sum.route_m / fp.speed_mps + (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
-    const double limit_s = opt.duration_s > 0 ? opt.duration_s : 3.0 * expected_s + 10.0;
-    const hal::TimeNs end = t0 + static_cast<hal::TimeNs>(limit_s * 1e9);
-    if (!opt.quiet)
-        std::fprintf(stderr, "suelo sim: route %s (%.3f m, %zu waypoints), %s clock\n",
-                     sum.route.c_str(), sum.route_m, route.points.size(),
-                     opt.realtime ? "real" : "simulated");
+// Runs the loops until the route is done (and settled), the time limit, or
+// a stop signal, on the simulated clock or on threads on the real one.
+// 0, or a negative errno when the loops cannot start (reported).
+struct SimRun {
+    const SimOptions& opt;
+    const Route& route;
+    bool drive_route;
+    hal::Clock& clock;
+    hal::Clock& wall;
+    hal::TimeNs t0, end;
+    const Robot& robot;
+    const RouteFollower& follower;
+    sim::SimWorld& world;
+    StopSignals& stop_signals;
     bool interrupted = false;
-    auto signalled = [&] {
-        if (stop_signals.taken()) interrupted = true;
-        return interrupted;
-    };
-    const hal::TimeNs wall0 = wall.now();
-    hal::TimeNs next_progress = t0 + 5 * hal::kNsPerSec;
-    hal::TimeNs done_at = 0;
-    auto progress = [&] {
+    hal::TimeNs next_progress = 0, done_at = 0;
+
+    void progress() {
         const hal::TimeNs now = clock.now();
         if (opt.quiet || now < next_progress) return;
         next_progress += 5 * hal::kNsPerSec;
@@ -284,58 +256,43 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
                      1e-9 * double(now - t0),
                      std::min(follower.next_index() + 1, route.points.size()), route.points.size(),
                      world.distance());
-    };
-    auto finished = [&] {
+    }
+    bool finished() {
         const hal::TimeNs now = clock.now();
-        if (now >= end || signalled()) return true;
+        if (now >= end) return true;
+        if (stop_signals.taken()) interrupted = true;
+        if (interrupted) return true;
         if (opt.duration_s > 0 || !drive_route) return false;
         if (robot.route_done() && done_at == 0) done_at = now;
         return done_at != 0 && now - done_at > 300 * hal::kNsPerMs;  // let it settle
-    };
-    if (opt.realtime) {
-        if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
+    }
+    int run(Scheduler& sched, bool lock_memory) {
+        next_progress = t0 + 5 * hal::kNsPerSec;
+        if (!opt.realtime) {
+            while (!finished()) {
+                sched.run_until(clock.now() + 50 * hal::kNsPerMs);
+                progress();
+            }
+            return 0;
+        }
+        if (const int r = sched.start(lock_memory); r < 0) {
             std::fprintf(stderr, "suelo sim: cannot start the loops: %s\n", std::strerror(-r));
-            return 1;
+            return r;
         }
         while (!finished()) {
             wall.sleep_until(wall.now() + 50 * hal::kNsPerMs);
             progress();
         }
         sched.stop();
-    } else {
-        while (!finished()) {
-            sched.run_until(clock.now() + 50 * hal::kNsPerMs);
-            progress();
-        }
+        return 0;
     }
-    if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
-    robot.stop_motors();
-    robot.flush();
-    // A recording that stopped early (a full disk) has said why; the run's
-    // metrics and files are still written, and the exit status says so.
-    bool record_failed = false;
-    if (recorder) {
-        record_failed = recorder->close() < 0;
-        const RecorderStats rs = recorder->stats();
-        sum.recorded_frames = rs.frames;
-        sum.record_drops = rs.frames_dropped + rs.imu_dropped + rs.mag_dropped;
-        if (record_failed)
-            std::fprintf(stderr, "suelo sim: --record %s: incomplete, %llu frames recorded (%s)\n",
-                         opt.record.c_str(), static_cast<unsigned long long>(rs.frames),
-                         rs.stopped ? "stopped at the first failed write" : "write error");
-    }
-    sum.wall_s = 1e-9 * double(wall.now() - wall0);
-    sum.sim_s = 1e-9 * double(clock.now() - t0);
-    sum.completed = !interrupted && (!drive_route || opt.duration_s > 0 || robot.route_done());
-    sum.interrupted = interrupted;
-    sum.distance_m = world.distance();
+};
 
-    // Truth at the estimate's times (every pose is a rendered frame's).
-    std::vector<fusion::PoseSample> truth;
-    truth.reserve(camera.truth().size());
-    for (const auto& t : camera.truth())
-        truth.push_back(truth_pose(t));
-    const auto& est = collect.poses;
+// Eq. 6.1, the ATE and the final heading error of the estimate against the
+// truth at the same times (every pose is a rendered frame's).
+void score_against_truth(const std::vector<fusion::PoseSample>& est,
+                         const std::vector<fusion::PoseSample>& truth, SimSummary& sum) {
+    if (est.empty() || truth.empty()) return;
     double se = 0;
     size_t j = 0, matched = 0;
     for (const auto& p : est) {
@@ -345,53 +302,171 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         se += (p.x - truth[j].x) * (p.x - truth[j].x) + (p.y - truth[j].y) * (p.y - truth[j].y);
         ++matched;
     }
-    const PipelineStats ps = robot.pipeline().stats();
+    const auto& e = est.back();
+    const auto& t = truth.back();
+    sum.ate_mm = matched ? 1e3 * std::sqrt(se / matched) : 0;
+    sum.end_gap_mm = 1e3 * std::hypot(e.x - t.x, e.y - t.y);
+    sum.true_gap_mm = 1e3 * std::hypot(t.x, t.y);
+    const double D = sum.distance_m;
+    sum.loop_error_pct = D > 0 ? 100.0 - 100.0 * D / (D + 1e-3 * sum.end_gap_mm) : 0;
+    sum.yaw_error_deg = std::fabs(std::remainder(e.yaw - t.yaw, 2 * M_PI)) * 180.0 / M_PI;
+}
+
+void fill_pipeline_summary(const PipelineStats& ps, SimSummary& sum) {
     sum.frames = ps.frames;
     sum.skipped = ps.skipped;
     sum.invalid_motion = ps.invalid_motion;
     sum.predicted = ps.predicted;
-    if (!est.empty() && !truth.empty()) {
-        const auto& e = est.back();
-        const auto& t = truth.back();
-        sum.ate_mm = matched ? 1e3 * std::sqrt(se / matched) : 0;
-        sum.end_gap_mm = 1e3 * std::hypot(e.x - t.x, e.y - t.y);
-        sum.true_gap_mm = 1e3 * std::hypot(t.x, t.y);
-        const double D = sum.distance_m;
-        sum.loop_error_pct = D > 0 ? 100.0 - 100.0 * D / (D + 1e-3 * sum.end_gap_mm) : 0;
-        sum.yaw_error_deg = std::fabs(std::remainder(e.yaw - t.yaw, 2 * M_PI)) * 180.0 / M_PI;
+    // The firmware's own time (decode + VO): the rest is the simulator's.
+    const ThesisRates r = thesis_rates(ps, frame_work_s(ps), sum.sim_s);
+    sum.fps = r.fps;
+    sum.realtime_ratio = r.realtime_ratio;
+    sum.decode_ms = r.decode_ms;
+    sum.vo_ms = r.vo_ms;
+}
+
+// The recording's end; false when it stopped early (a full disk: said why).
+bool close_recorder(Recorder& recorder, const SimOptions& opt, SimSummary& sum) {
+    const bool failed = recorder.close() < 0;
+    const RecorderStats rs = recorder.stats();
+    sum.recorded_frames = rs.frames;
+    sum.record_drops = rs.frames_dropped + rs.imu_dropped + rs.mag_dropped;
+    if (failed)
+        std::fprintf(stderr, "suelo sim: --record %s: incomplete, %llu frames recorded (%s)\n",
+                     opt.record.c_str(), static_cast<unsigned long long>(rs.frames),
+                     rs.stopped ? "stopped at the first failed write" : "write error");
+    return !failed;
+}
+
+bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route,
+                bool drive_route, const std::vector<fusion::PoseSample>& truth,
+                const std::vector<fusion::PoseSample>& est) {
+    std::vector<Series> series;
+    Series r{"route", "#bbbbbb", {{0, 0}}};
+    for (const auto& w : route.points)
+        r.points.push_back(XY{w.x, w.y});
+    if (drive_route) series.push_back(r);
+    Series t{"truth", "#222222", {}}, e{"estimate", "#d62728", {}};
+    for (const auto& p : truth)
+        t.points.push_back(XY{p.x, p.y});
+    for (const auto& p : est)
+        e.points.push_back(XY{p.x, p.y});
+    series.push_back(t);
+    series.push_back(e);
+    if (write_trajectory_svg(opt.plot, "suelo sim: " + sum.route, series)) return true;
+    std::fprintf(stderr, "suelo sim: %s: cannot write the plot\n", opt.plot.c_str());
+    return false;
+}
+
+}  // namespace
+
+int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
+    StopSignals stop_signals;  // first: before any thread
+    Route route;
+    std::string error;
+    const bool drive_route = opt.route != "none";
+    if (drive_route && !load_route(opt.route, route, error)) {
+        std::fprintf(stderr, "suelo sim: --route %s\n", error.c_str());
+        return 1;
     }
-    const double fw_s = 1e-9 * double(ps.decode_ns + ps.vo_ns);
-    sum.fps = fw_s > 0 ? ps.frames / fw_s : 0;
-    sum.realtime_ratio = sum.sim_s > 0 ? 100.0 * fw_s / sum.sim_s : 0;
-    sum.decode_ms = ps.frames ? 1e3 * 1e-9 * double(ps.decode_ns) / ps.frames : 0;
-    sum.vo_ms = ps.frames ? 1e3 * 1e-9 * double(ps.vo_ns) / ps.frames : 0;
+    sum.route = drive_route ? route.name : "none";
+    sum.route_m = drive_route ? route.length() : 0.0;
+    sim::FloorRaster floor;
+    if (!load_floor(cfg, floor)) return 1;
+
+    // Clocks: simulated (inline scheduler, as fast as it goes) or real.
+    const hal::TimeNs t0 = hal::kNsPerSec;
+    hal::LinuxClock wall;
+    hal::RealtimeClock utc;
+    hal::FakeClock sim_clock(t0);
+    hal::OffsetClock real_clock(wall, t0);
+    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : sim_clock;
+
+    SimHardware hw(cfg, floor, clock, t0);
+    if (!init_drive(cfg, hw)) return 1;
+    // Telemetry as on the robot (UDP), and optionally stdout.
+    std::unique_ptr<hal::UdpSocket> udp;
+    if (open_telemetry_socket(cfg, hal::linux_sys(), udp, error) < 0) {
+        std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
+        return 1;
+    }
+    StdoutStream out_stream;
+    FollowerParams fp;
+    fp.speed_mps = cfg.sim.route_speed_mps;
+    fp.turn_rate_rps = cfg.sim.route_turn_rate_dps * M_PI / 180.0;
+    RouteFollower follower(route, fp);
+
+    RobotParams rp = robot_params(cfg, hw.cp.geometry, hw.cp.width, hw.cp.height);
+    rp.telemetry.serial_format = StreamFormat::kText;  // the "serial port" is stdout here
+    RobotDevices dev;
+    dev.camera = &hw.camera;
+    dev.imu = &hw.imu.source;
+    dev.udp = udp.get();
+    dev.serial = opt.stream_stdout ? &out_stream : nullptr;
+    dev.drive = hw.drive.get();
+    dev.utc = &utc;
+    dev.chips = &hw.imu.source;
+    dev.follower = drive_route ? &follower : nullptr;
+    mavlink::SigningKey key;
+    bool have_key = false;
+    if (load_drive_key(cfg, "suelo sim", key, have_key) < 0) return 1;
+    if (have_key) dev.key = &key;
+    std::unique_ptr<Recorder> recorder;
+    if (!opt.record.empty()) {
+        if (!(recorder = open_recorder(opt, hw.cp))) return 1;
+        dev.camera = &recorder->camera(hw.camera);
+        dev.imu = &recorder->imu(hw.imu.source);
+    }
+    Collect collect;
+    Robot robot(rp, clock, wall, dev, &collect);
+    Scheduler sched(clock);
+    robot.add_loops(sched);
+    if (const int r = hw.camera.start(); r < 0) {
+        std::fprintf(stderr, "suelo sim: the camera: %s\n", std::strerror(-r));
+        return 1;
+    }
+
+    // Long enough for the route at the follower's speeds, three times over.
+    const double expected_s =
+        3.0 + sum.route_m / fp.speed_mps + (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
+    const double limit_s = opt.duration_s > 0 ? opt.duration_s : 3.0 * expected_s + 10.0;
+    if (!opt.quiet)
+        std::fprintf(stderr, "suelo sim: route %s (%.3f m, %zu waypoints), %s clock\n",
+                     sum.route.c_str(), sum.route_m, route.points.size(),
+                     opt.realtime ? "real" : "simulated");
+    const hal::TimeNs wall0 = wall.now();
+    SimRun run{opt, route, drive_route, clock, wall, t0,
+               t0 + static_cast<hal::TimeNs>(limit_s * 1e9), robot, follower, hw.world,
+               stop_signals};
+    if (run.run(sched, cfg.scheduler.lock_memory) < 0) return 1;
+    const bool interrupted = run.interrupted;
+    if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
+    robot.stop_motors();
+    robot.flush();
+    const bool record_ok = !recorder || close_recorder(*recorder, opt, sum);
+    sum.wall_s = 1e-9 * double(wall.now() - wall0);
+    sum.sim_s = 1e-9 * double(clock.now() - t0);
+    sum.completed = !interrupted && (!drive_route || opt.duration_s > 0 || robot.route_done());
+    sum.interrupted = interrupted;
+    sum.distance_m = hw.world.distance();
+
+    std::vector<fusion::PoseSample> truth;
+    truth.reserve(hw.camera.truth().size());
+    for (const auto& t : hw.camera.truth())
+        truth.push_back(truth_pose(t));
+    const auto& est = collect.poses;
+    score_against_truth(est, truth, sum);
+    fill_pipeline_summary(robot.pipeline().stats(), sum);
 
     // The loops' timing means something on the real clock only.
     if (!opt.quiet && opt.realtime)
         std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
     if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return 1;
     if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return 1;
-    if (!opt.plot.empty()) {
-        std::vector<Series> series;
-        Series r{"route", "#bbbbbb", {{0, 0}}};
-        for (const auto& w : route.points)
-            r.points.push_back(XY{w.x, w.y});
-        if (drive_route) series.push_back(r);
-        Series t{"truth", "#222222", {}}, e{"estimate", "#d62728", {}};
-        for (const auto& p : truth)
-            t.points.push_back(XY{p.x, p.y});
-        for (const auto& p : est)
-            e.points.push_back(XY{p.x, p.y});
-        series.push_back(t);
-        series.push_back(e);
-        if (!write_trajectory_svg(opt.plot, "suelo sim: " + sum.route, series)) {
-            std::fprintf(stderr, "suelo sim: %s: cannot write the plot\n", opt.plot.c_str());
-            return 1;
-        }
-    }
+    if (!opt.plot.empty() && !write_plot(opt, sum, route, drive_route, truth, est)) return 1;
     if (!sum.completed && !interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
-    return (sum.completed || interrupted) && !record_failed ? 0 : 1;
+    return (sum.completed || interrupted) && record_ok ? 0 : 1;
 }
 
 void print_sim_summary(const SimSummary& s, FILE* out) {

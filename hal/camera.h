@@ -23,6 +23,23 @@ struct Frame {
     int buffer_index = -1;  // the driver's buffer, for requeue()
 };
 
+// The capture counters a camera backend keeps (V4L2 on the robot), for the
+// status line; the robot sees them through this, not through the backend.
+struct CaptureStats {
+    uint64_t frames = 0;         // frames handed out
+    uint64_t dropped = 0;        // sequence gaps
+    uint64_t error_buffers = 0;  // buffers flagged as errors or empty payloads
+    uint64_t io_errors = 0;      // failed dequeue/requeue/poll
+    uint64_t opens = 0;          // successful start()s
+    uint64_t restamped = 0;      // frames stamped at dequeue (kernel stamp not monotonic)
+};
+
+class CaptureCounters {
+  public:
+    virtual ~CaptureCounters() = default;
+    virtual CaptureStats stats() const = 0;
+};
+
 class Camera {
   public:
     virtual ~Camera() = default;

@@ -276,6 +276,8 @@ static void test_stream_rates_hold_to_the_configuration(void**) {
         RobotDevices dev;
         dev.camera = &camera;
         dev.udp = &net.a();
+        hal::RealtimeClock utc;
+        dev.utc = &utc;
         Robot robot(params, clock, clock, dev);
         Scheduler sched(clock);
         robot.add_loops(sched);

@@ -168,7 +168,7 @@ bool load_config_string(const std::string& text, const std::string& name, Config
 bool validate_config(const Config& cfg, std::vector<ConfigError>& errors);
 
 // telemetry.udp_peer and udp_bind as endpoints: 0, or -EINVAL with `error`
-// naming the key. What open_telemetry_socket() and validate_config() use.
+// naming the key. What open_telemetry_socket() (app/robot_devices.h) and validate_config() use.
 int telemetry_endpoints(const Config& cfg, hal::Endpoint& local, hal::Endpoint& peer,
                         std::string& error);
 

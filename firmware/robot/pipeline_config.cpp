@@ -70,22 +70,6 @@ drivers::DriveParams drive_params(const Config& cfg) {
     return p;
 }
 
-int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal::UdpSocket>& out,
-                          std::string& error) {
-    out.reset();
-    const std::string& bind_text = cfg.telemetry.udp_bind;
-    if (cfg.telemetry.udp_peer.empty()) return 0;
-    hal::Endpoint local{}, peer{};
-    if (const int r = telemetry_endpoints(cfg, local, peer, error); r < 0) return r;
-    auto udp = std::make_unique<hal::UdpSocket>(sys);
-    if (const int r = udp->open(local, peer); r < 0) {
-        error = "telemetry.udp_bind " + bind_text + ": " + std::strerror(-r);
-        return r;
-    }
-    out = std::move(udp);
-    return 0;
-}
-
 RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width,
                          int height) {
     RobotParams rp;

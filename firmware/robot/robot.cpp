@@ -1,6 +1,7 @@
 #include "firmware/robot/robot.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cstdio>
 #include <cstring>
 
@@ -47,9 +48,10 @@ Robot::Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall,
       extra_sink_(extra_sink),
       pipeline_(without_output_loop(params.pipeline), clock, wall, *dev.camera, dev.imu, sink_),
       telemetry_(params.telemetry, dev.udp, dev.serial) {
+    assert(!dev_.udp || dev_.utc);  // the command link's window needs the UTC clock
     if (dev_.udp)
         commands_.emplace(*dev_.udp, dev_.key, params.telemetry.sysid, params.max_speed_mps,
-                          params.max_turn_rate_rps, dev_.utc ? *dev_.utc : realtime_);
+                          params.max_turn_rate_rps, *dev_.utc);
     for (drivers::SoftPwm* p : dev_.soft_pwms)
         pwm_tasks_.push_back(std::make_unique<SoftPwmTask>(*p, clock));
 }
@@ -201,8 +203,8 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
           static_cast<unsigned long long>(h.device_errors),
           static_cast<unsigned long long>(h.reopens));
     }
-    if (dev_.v4l2) {
-        const hal::V4l2Stats v = dev_.v4l2->stats();
+    if (dev_.capture) {
+        const hal::CaptureStats v = dev_.capture->stats();
         a(" cam_drops=%llu cam_bad=%llu cam_io=%llu cam_restamped=%llu",
           static_cast<unsigned long long>(v.dropped),
           static_cast<unsigned long long>(v.error_buffers),

@@ -24,8 +24,6 @@
 #include "firmware/robot/route_follower.h"
 #include "firmware/runtime/scheduler.h"
 #include "firmware/link/telemetry.h"
-#include "hal/linux/clock_linux.h"
-#include "hal/linux/v4l2_camera.h"
 
 namespace suelo {
 
@@ -37,7 +35,8 @@ struct RobotDevices {
     drivers::DifferentialDrive* drive = nullptr;
     const mavlink::SigningKey* key = nullptr;  // null: drive commands disabled
     // The robot's UTC clock (ns since 1970) for the command timestamps'
-    // window (CommandPolicy); null: CLOCK_REALTIME.
+    // window (CommandPolicy); required with udp (hal::RealtimeClock on the
+    // robot and in the simulator).
     const hal::Clock* utc = nullptr;
     std::vector<drivers::SoftPwm*> soft_pwms;
     // Drives a route on the pose estimate once the IMU is calibrated; a
@@ -45,7 +44,7 @@ struct RobotDevices {
     RouteFollower* follower = nullptr;
     // For the status message only.
     const drivers::CameraWatchdog* watchdog = nullptr;
-    const hal::V4l2Camera* v4l2 = nullptr;
+    const hal::CaptureCounters* capture = nullptr;
     const drivers::ChipImuSource* chips = nullptr;
 };
 
@@ -112,7 +111,6 @@ class Robot {
     hal::Clock& clock_;
     RobotDevices dev_;
     PoseSink* extra_sink_;
-    hal::RealtimeClock realtime_;  // dev.utc when none is given
     Sink sink_{*this};
     Pipeline pipeline_;
     Telemetry telemetry_;

@@ -41,16 +41,11 @@ struct V4l2Settings {
     int buffers = 6;             // requested; fewer than 4 granted is an error
 };
 
-struct V4l2Stats {
-    uint64_t frames = 0;         // frames handed out
-    uint64_t dropped = 0;        // sequence gaps
-    uint64_t error_buffers = 0;  // V4L2_BUF_FLAG_ERROR or empty payloads
-    uint64_t io_errors = 0;      // failed DQBUF/QBUF/poll
-    uint64_t opens = 0;          // successful start()s
-    uint64_t restamped = 0;      // frames stamped at dequeue (kernel stamp not monotonic)
-};
+// error_buffers: V4L2_BUF_FLAG_ERROR or empty payloads; io_errors: failed
+// DQBUF/QBUF/poll.
+using V4l2Stats = CaptureStats;
 
-class V4l2Camera final : public Camera {
+class V4l2Camera final : public Camera, public CaptureCounters {
   public:
     // clock: the monotonic clock the firmware runs on (for frames whose
     // kernel timestamp is not monotonic).
@@ -70,7 +65,7 @@ class V4l2Camera final : public Camera {
     int frame_rate() const { return fps_; }  // as granted by the driver, 0 if unknown
     int buffer_count() const { return nbuf_; }
     // Safe to call from another thread (the status message).
-    V4l2Stats stats() const;
+    V4l2Stats stats() const override;
 
   private:
     static constexpr int kMaxBuffers = 16;

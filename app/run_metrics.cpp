@@ -1,0 +1,19 @@
+#include "app/run_metrics.h"
+
+namespace suelo {
+
+double frame_work_s(const PipelineStats& st) {
+    return 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns);
+}
+
+ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double covered_s) {
+    ThesisRates r;
+    const double handled = static_cast<double>(st.frames + st.skipped);
+    r.fps = processing_s > 0 ? handled / processing_s : 0;
+    r.realtime_ratio = covered_s > 0 ? 100.0 * processing_s / covered_s : 0;
+    r.decode_ms = 1e-6 * static_cast<double>(st.decode_ns) / (handled > 0 ? handled : 1);
+    r.vo_ms = st.frames ? 1e-6 * static_cast<double>(st.vo_ns) / static_cast<double>(st.frames) : 0;
+    return r;
+}
+
+}  // namespace suelo

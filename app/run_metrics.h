@@ -1,0 +1,26 @@
+// The thesis's run metrics, computed one way for `suelo replay` and
+// `suelo sim`: Eq. 6.2 (frames per second of processing) and Eq. 6.3
+// (processing time over the time recorded or simulated), with the decode and
+// VO time per frame.
+#pragma once
+
+#include "firmware/pipeline/pipeline.h"
+
+namespace suelo {
+
+struct ThesisRates {
+    double fps = 0;             // Eq. 6.2: frames handled (decoded or skipped) / processing_s
+    double realtime_ratio = 0;  // Eq. 6.3: 100 x processing_s / covered_s
+    double decode_ms = 0;       // per frame handled
+    double vo_ms = 0;           // per frame through VO
+};
+
+// processing_s: the time the firmware spent on the frames (the whole run
+// when it goes as fast as it can, or decode + VO); covered_s: the time the
+// frames span (recorded or simulated).
+ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double covered_s);
+
+// decode + VO time, s.
+double frame_work_s(const PipelineStats& st);
+
+}  // namespace suelo
