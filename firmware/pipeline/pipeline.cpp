@@ -47,7 +47,13 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
       gyro_(params.calibration_samples, params.tilt_time_constant_s),
       heading_(params.heading_fusion),
       ahrs_(params.ahrs),
-      thesis_(params.thesis, params.calibration_samples) {}
+      thesis_(params.thesis, params.calibration_samples) {
+    step_params_.heading = params.heading;
+    step_params_.tilt_compensation = params.tilt_compensation;
+    step_params_.camera_height_m = params.vo.camera.height_m;
+    step_params_.rotation_gate = params.vo.model == vo::MotionModel::kMean;
+    step_params_.rotation_gate_dps = params.rotation_gate_dps;
+}
 
 void Pipeline::add_loops(Scheduler& sched) {
     const PipelineParams::Loops& l = params_.loops;
@@ -149,10 +155,10 @@ bool Pipeline::raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const {
                           static_cast<size_t>(params_.width * bytes_per_pixel);
 }
 
-void Pipeline::process_frame(const hal::Frame& f) {
-    // Gyro samples up to now (the IMU loop runs ahead of the frames).
-    // The attitude: the quaternion AHRS, started once the gyro is calibrated,
-    // with the magnetometer's newest reading when one came in.
+// Gyro samples up to now (the IMU loop runs ahead of the frames) into the
+// integrator, and the attitude: the quaternion AHRS, started once the gyro
+// is calibrated, with the magnetometer's newest reading when one came in.
+void Pipeline::take_imu_samples() {
     hal::ImuSample s;
     hal::MagSample mag;
     bool have_mag = false;
@@ -186,49 +192,55 @@ void Pipeline::process_frame(const hal::Frame& f) {
         LOG_WARN_RL("imu", "calibration refused, the robot is moving (%s): keep it still",
                     gyro_.last_refusal());
     }
+}
 
-    const hal::TimeNs t0 = wall_.now();
-    // Straight into VO's next frame buffer: no copy between decode and VO.
-    uint8_t* grey = vo_.next_frame_buffer();
-    const vo::ImageView grey_view{grey, params_.width, params_.height, params_.width};
-    int r = 0;
-    const char* why = "unsupported pixel format";
+// The frame as grey pixels into `grey` (params_.width x height, packed): 0,
+// or a negative errno with `why` set.
+int Pipeline::decode_frame(const hal::Frame& f, uint8_t* grey, const char*& why) {
     if (f.format == hal::PixelFormat::kMjpeg) {
-        r = decoder_.decode(f.data, f.bytes, grey);
+        const int r = decoder_.decode(f.data, f.bytes, grey);
         why = decoder_.last_error();
-    } else if (f.format == hal::PixelFormat::kPng) {
-        r = png_.decode(f.data, f.bytes, grey);
+        return r;
+    }
+    if (f.format == hal::PixelFormat::kPng) {
+        const int r = png_.decode(f.data, f.bytes, grey);
         why = png_.last_error();
-    } else if (f.format == hal::PixelFormat::kGrey8 && raw_frame_ok(f, 1)) {
+        return r;
+    }
+    why = "unsupported pixel format";
+    if (f.format == hal::PixelFormat::kGrey8 && raw_frame_ok(f, 1)) {
         for (int y = 0; y < params_.height; ++y)
             std::memcpy(grey + static_cast<size_t>(y) * params_.width,
                         f.data + static_cast<size_t>(y) * f.stride, params_.width);
-    } else if (f.format == hal::PixelFormat::kYuyv && raw_frame_ok(f, 2)) {
+        return 0;
+    }
+    if (f.format == hal::PixelFormat::kYuyv && raw_frame_ok(f, 2)) {
         for (int y = 0; y < params_.height; ++y) {  // Y0 U Y1 V: the luma is every other byte
             const uint8_t* src = f.data + static_cast<size_t>(y) * f.stride;
             uint8_t* dst = grey + static_cast<size_t>(y) * params_.width;
             for (int x = 0; x < params_.width; ++x)
                 dst[x] = src[2 * x];
         }
-    } else {
-        r = -EINVAL;
-        why = "wrong size, short payload or unsupported pixel format";
+        return 0;
     }
-    if (r == 0) flat_.apply(grey);
-    const hal::TimeNs t1 = wall_.now();
-    decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
-    if (r < 0) {
-        skipped_.fetch_add(1, std::memory_order_relaxed);
-        decode_failures_.fetch_add(1, std::memory_order_relaxed);
-        std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
-        SkippedFrame sk;
-        sk.sequence = f.sequence;
-        std::snprintf(sk.why, sizeof sk.why, "%.*s", static_cast<int>(sizeof sk.why - 1), why);
-        skipped_ring_.push(sk);
-        LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
-        return;
-    }
+    why = "wrong size, short payload or unsupported pixel format";
+    return -EINVAL;
+}
 
+void Pipeline::skip_undecodable(const hal::Frame& f, const char* why) {
+    skipped_.fetch_add(1, std::memory_order_relaxed);
+    decode_failures_.fetch_add(1, std::memory_order_relaxed);
+    std::snprintf(skip_reason_, sizeof skip_reason_, "frame %u: %s", f.sequence, why);
+    SkippedFrame sk;
+    sk.sequence = f.sequence;
+    std::snprintf(sk.why, sizeof sk.why, "%.*s", static_cast<int>(sizeof sk.why - 1), why);
+    skipped_ring_.push(sk);
+    LOG_WARN_RL("frame", "frame %u skipped: %s", f.sequence, why);
+}
+
+// VO on the decoded frame, then the pose: the increment from vision and the
+// IMU (fusion/frame_step.h) composed onto the planar pose.
+void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey) {
     fusion::Attitude att;
     while (attitude_ring_.pop(att)) {
         thesis_att_ = att;
@@ -236,56 +248,34 @@ void Pipeline::process_frame(const hal::Frame& f) {
     }
     fusion::BodyAngles angles;
     const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
-    const bool have_delta = have_gyro && have_prev_yaw_;
-    const double gyro_dyaw = have_delta ? angles.z - prev_angles_.z : NAN;
+    fusion::InertialStep in;
+    in.have_angles = have_gyro && have_prev_yaw_;
+    in.gyro_dyaw = in.have_angles ? angles.z - prev_angles_.z : NAN;
     // The time since the previous frame scales VO's motion model over a gap
     // (a camera stall): VO searches the predicted shift, or stands it in.
-    const double dt =
-        have_prev_frame_ ? 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t) : NAN;
-    const vo::FrameMotion m = vo_.process(grey_view, gyro_dyaw, dt);
+    in.dt = have_prev_frame_ ? 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t) : NAN;
+    const vo::FrameMotion m = vo_.process(grey, in.gyro_dyaw, in.dt);
     frames_.fetch_add(1, std::memory_order_relaxed);
 
     if (have_prev_frame_) {
-        double dx = m.dx, dy = m.dy;
-        const bool valid = m.valid;
-        const bool has_gyro = !std::isnan(gyro_dyaw);
-        const bool moved = m.valid || m.predicted;
-        double dyaw = 0.0;
-        switch (params_.heading) {
-            case HeadingSource::kFused:
-                dyaw = heading_.step(dt, has_gyro, gyro_dyaw, m.valid, m.dyaw);
-                break;
-            case HeadingSource::kGyro:
-                dyaw = has_gyro ? gyro_dyaw : (moved ? m.dyaw : 0.0);
-                break;
-            case HeadingSource::kVision:
-                dyaw = moved ? m.dyaw : 0.0;
-                break;
-            case HeadingSource::kThesis:
-                dyaw = have_thesis_ ? thesis_att_.yaw - prev_thesis_yaw_ : 0.0;
-                break;
-        }
-        if (m.predicted) {
-            predicted_.fetch_add(1, std::memory_order_relaxed);  // dx, dy: the motion model
-        } else if (!m.valid) {
+        in.angles = angles;
+        in.prev_angles = prev_angles_;
+        in.have_thesis = have_thesis_;
+        in.thesis_yaw = thesis_att_.yaw;
+        in.prev_thesis_yaw = prev_thesis_yaw_;
+        fusion::VisionStep v;
+        v.dx = m.dx;
+        v.dy = m.dy;
+        v.dyaw = m.dyaw;
+        v.valid = m.valid;
+        v.predicted = m.predicted;
+        const fusion::FrameStep step = fusion::frame_step(step_params_, heading_, v, in);
+        if (m.predicted)
+            predicted_.fetch_add(1, std::memory_order_relaxed);
+        else if (!m.valid)
             invalid_.fetch_add(1, std::memory_order_relaxed);
-            dx = dy = 0.0;
-        } else if (params_.tilt_compensation && have_delta) {
-            // Pitching nose-down by d (about +y) turns the camera backwards and
-            // the floor seems to move forward: the fit reads -h d of motion in
-            // x. Rolling by d about +x reads +h d in y.
-            const double h = params_.vo.camera.height_m;
-            dx += h * (angles.y - prev_angles_.y);
-            dy -= h * (angles.x - prev_angles_.x);
-        }
-        if (params_.vo.model == vo::MotionModel::kMean && !std::isnan(gyro_dyaw)) {
-            // Sec. 5.4: no translation while turning faster than the gate.
-            if (dt > 0 && std::fabs(gyro_dyaw / dt) * 180.0 / M_PI > params_.rotation_gate_dps) {
-                dx = dy = 0.0;
-                gated_.fetch_add(1, std::memory_order_relaxed);
-            }
-        }
-        pose_.apply(f.timestamp, dx, dy, dyaw, m.inliers, valid);
+        if (step.gated) gated_.fetch_add(1, std::memory_order_relaxed);
+        pose_.apply(f.timestamp, step.dx, step.dy, step.dyaw, m.inliers, m.valid);
     } else {
         pose_.start(f.timestamp);
     }
@@ -295,6 +285,23 @@ void Pipeline::process_frame(const hal::Frame& f) {
         prev_angles_ = angles;
         have_prev_yaw_ = true;
     }
+}
+
+void Pipeline::process_frame(const hal::Frame& f) {
+    take_imu_samples();
+    const hal::TimeNs t0 = wall_.now();
+    // Straight into VO's next frame buffer: no copy between decode and VO.
+    uint8_t* grey = vo_.next_frame_buffer();
+    const char* why = "";
+    const int r = decode_frame(f, grey, why);
+    if (r == 0) flat_.apply(grey);
+    const hal::TimeNs t1 = wall_.now();
+    decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);
+    if (r < 0) {
+        skip_undecodable(f, why);
+        return;
+    }
+    track_and_compose(f, vo::ImageView{grey, params_.width, params_.height, params_.width});
     vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);
     // Roll and pitch of the output attitude from the AHRS (absolute, against
     // gravity); the frame-to-frame tilt changes above come from the gyro

@@ -16,6 +16,7 @@
 #include "drivers/png_decoder.h"
 #include "base/ring.h"
 #include "firmware/runtime/scheduler.h"
+#include "fusion/frame_step.h"
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
 #include "fusion/mahony_ahrs.h"
@@ -28,12 +29,7 @@
 
 namespace suelo {
 
-enum class HeadingSource {
-    kFused,   // gyro and vision rotation (fusion/heading_fusion.h)
-    kVision,  // the SE(2) fit's rotation (no IMU needed)
-    kGyro,    // integrated gyro z alone
-    kThesis,  // the thesis's filter chain on the 100 ms tick (fusion/thesis_attitude.h)
-};
+using fusion::HeadingSource;  // fusion/frame_step.h
 
 struct PipelineParams {
     vo::VoParams vo;
@@ -156,6 +152,10 @@ class Pipeline {
     };
 
     void process_frame(const hal::Frame& f);
+    void take_imu_samples();
+    int decode_frame(const hal::Frame& f, uint8_t* grey, const char*& why);
+    void skip_undecodable(const hal::Frame& f, const char* why);
+    void track_and_compose(const hal::Frame& f, const vo::ImageView& grey);
     bool raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const;
 
     PipelineParams params_;
@@ -170,6 +170,7 @@ class Pipeline {
     vo::VisualOdometry vo_;
     fusion::GyroIntegrator gyro_;
     fusion::HeadingFusion heading_;
+    fusion::FrameStepParams step_params_;
     fusion::PlanarPose pose_;
     SpscRing<hal::ImuSample, 512> imu_ring_;
     SpscRing<hal::ImuSample, 512> tick_imu_ring_;  // IMU loop -> integrator tick
