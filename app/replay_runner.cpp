@@ -128,6 +128,49 @@ bool write_plot(const ReplayOptions& opt, const hal::EurocDataset& ds,
     return false;
 }
 
+// The loops over the whole recording, with the progress by tenths.
+struct ReplayRun {
+    const ReplayOptions& opt;
+    const hal::EurocDataset& ds;
+    Pipeline& pipeline;
+    hal::ReplayCamera& camera;
+    SkipLog& skips;
+    int last_decile = 0;
+
+    void progress() {
+        skips.drain(pipeline);
+        const int decile = static_cast<int>(10 * camera.next_index() / ds.frames.size());
+        if (!opt.quiet && decile > last_decile) {
+            last_decile = decile;
+            std::fprintf(stderr, "suelo replay: %3d%% (%zu/%zu frames)\n", decile * 10,
+                         camera.next_index(), ds.frames.size());
+        }
+    }
+    // On the inline scheduler and the replay clock, as fast as it goes.
+    template <typename NextImu>
+    void inline_until(Scheduler& sched, hal::ReplayClock& clock, hal::TimeNs end,
+                      NextImu next_imu) {
+        while (!pipeline.finished() && clock.now() <= end) {
+            cross_gap(clock, ds, camera.next_index(), next_imu());
+            sched.run_until(clock.now() + 100 * hal::kNsPerMs);
+            progress();
+        }
+    }
+    // On threads, paced by the recording. 0, or a negative errno (reported).
+    int on_threads(Scheduler& sched, hal::Clock& wall, bool lock_memory) {
+        if (const int r = sched.start(lock_memory); r < 0) {
+            std::fprintf(stderr, "suelo replay: cannot start the loops: %s\n", std::strerror(-r));
+            return r;
+        }
+        while (!pipeline.finished()) {
+            wall.sleep_until(wall.now() + 200 * hal::kNsPerMs);
+            progress();
+        }
+        sched.stop();
+        return 0;
+    }
+};
+
 void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const PipelineStats& st,
                   double wall_s, ReplaySummary& sum) {
     sum.frames_in_dataset = ds.frames.size();
@@ -184,35 +227,23 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     Pipeline pipeline(params, clock, wall, camera, &imu, writer);
     Scheduler sched(clock);
     pipeline.add_loops(sched);
-    camera.start();
+    if (const int r = camera.start(); r < 0) {
+        std::fprintf(stderr, "suelo replay: %s: %s\n", opt.dataset.c_str(), std::strerror(-r));
+        std::fclose(out);
+        return 1;
+    }
 
     SkipLog skips;
     const hal::TimeNs wall0 = wall.now();
-    int last_decile = 0;
-    auto progress = [&] {
-        const int decile = static_cast<int>(10 * camera.next_index() / ds.frames.size());
-        if (!opt.quiet && decile > last_decile) {
-            last_decile = decile;
-            std::fprintf(stderr, "suelo replay: %3d%% (%zu/%zu frames)\n", decile * 10,
-                         camera.next_index(), ds.frames.size());
-        }
-    };
+    ReplayRun run{opt, ds, pipeline, camera, skips};
     if (opt.realtime) {
-        sched.start(cfg.scheduler.lock_memory);
-        while (!pipeline.finished()) {
-            wall.sleep_until(wall.now() + 200 * hal::kNsPerMs);
-            skips.drain(pipeline);
-            progress();
+        if (run.on_threads(sched, wall, cfg.scheduler.lock_memory) < 0) {
+            std::fclose(out);
+            return 1;
         }
-        sched.stop();
     } else {
-        while (!pipeline.finished() && clock.now() <= end + hal::kNsPerSec) {
-            cross_gap(replay_clock, ds, camera.next_index(),
-                      params.use_imu ? imu.next_index() : ds.imu.size());
-            sched.run_until(clock.now() + 100 * hal::kNsPerMs);
-            skips.drain(pipeline);
-            progress();
-        }
+        run.inline_until(sched, replay_clock, end + hal::kNsPerSec,
+                         [&] { return params.use_imu ? imu.next_index() : ds.imu.size(); });
     }
     pipeline.flush();
     camera.stop();

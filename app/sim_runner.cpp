@@ -121,6 +121,32 @@ fusion::PoseSample truth_pose(const sim::FrameTruth& t) {
     return p;
 }
 
+bool load_sim_route(const SimOptions& opt, Route& route, SimSummary& sum) {
+    const bool drive_route = opt.route != "none";
+    std::string error;
+    if (drive_route && !load_route(opt.route, route, error)) {
+        std::fprintf(stderr, "suelo sim: --route %s\n", error.c_str());
+        return false;
+    }
+    sum.route = drive_route ? route.name : "none";
+    sum.route_m = drive_route ? route.length() : 0.0;
+    return true;
+}
+
+// Simulated (inline scheduler, as fast as it goes) or real time; the wall
+// clock measures the run, the UTC clock dates the drive commands.
+struct SimClocks {
+    SimClocks(bool realtime, hal::TimeNs t0)
+        : sim(t0),
+          real(wall, t0),
+          clock(realtime ? static_cast<hal::Clock&>(real) : static_cast<hal::Clock&>(sim)) {}
+    hal::LinuxClock wall;
+    hal::RealtimeClock utc;
+    hal::FakeClock sim;
+    hal::OffsetClock real;
+    hal::Clock& clock;
+};
+
 // The floor the camera sees: sim.texture, or the procedural one.
 bool load_floor(const Config& cfg, sim::FloorRaster& floor) {
     if (cfg.sim.texture.empty()) {
@@ -203,6 +229,37 @@ struct SimHardware {
     drivers::L298nMotor left, right;
     std::unique_ptr<drivers::DifferentialDrive> drive;
 };
+
+RobotDevices sim_devices(SimHardware& hw, Recorder* recorder, hal::Datagram* udp,
+                         const hal::Clock& utc) {
+    RobotDevices dev;
+    dev.camera = recorder ? &recorder->camera(hw.camera) : static_cast<hal::Camera*>(&hw.camera);
+    dev.imu = recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
+    dev.udp = udp;
+    dev.drive = hw.drive.get();
+    dev.utc = &utc;
+    dev.chips = &hw.imu.source;
+    return dev;
+}
+
+// Every pose is a rendered frame's.
+std::vector<fusion::PoseSample> truth_poses(const sim::SimCamera& camera) {
+    std::vector<fusion::PoseSample> truth;
+    truth.reserve(camera.truth().size());
+    for (const auto& t : camera.truth())
+        truth.push_back(truth_pose(t));
+    return truth;
+}
+
+// --duration, or long enough for the route at the follower's speeds, three
+// times over.
+double time_limit_s(const SimOptions& opt, const Route& route, double route_m,
+                    const FollowerParams& fp) {
+    if (opt.duration_s > 0) return opt.duration_s;
+    const double expected_s =
+        3.0 + route_m / fp.speed_mps + (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
+    return 3.0 * expected_s + 10.0;
+}
 
 bool init_drive(const Config& cfg, SimHardware& hw) {
     const uint32_t period = static_cast<uint32_t>(1000000000LL / cfg.motors.pwm_frequency_hz);
@@ -358,29 +415,29 @@ bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route
     return false;
 }
 
+// --trajectory, --truth and --plot.
+bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& route,
+                 bool drive_route, const std::vector<fusion::PoseSample>& truth,
+                 const std::vector<fusion::PoseSample>& est) {
+    if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return false;
+    if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return false;
+    return opt.plot.empty() || write_plot(opt, sum, route, drive_route, truth, est);
+}
+
 }  // namespace
 
 int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     StopSignals stop_signals;  // first: before any thread
     Route route;
-    std::string error;
     const bool drive_route = opt.route != "none";
-    if (drive_route && !load_route(opt.route, route, error)) {
-        std::fprintf(stderr, "suelo sim: --route %s\n", error.c_str());
-        return 1;
-    }
-    sum.route = drive_route ? route.name : "none";
-    sum.route_m = drive_route ? route.length() : 0.0;
+    if (!load_sim_route(opt, route, sum)) return 1;
     sim::FloorRaster floor;
     if (!load_floor(cfg, floor)) return 1;
-
-    // Clocks: simulated (inline scheduler, as fast as it goes) or real.
     const hal::TimeNs t0 = hal::kNsPerSec;
-    hal::LinuxClock wall;
-    hal::RealtimeClock utc;
-    hal::FakeClock sim_clock(t0);
-    hal::OffsetClock real_clock(wall, t0);
-    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : sim_clock;
+    SimClocks clocks(opt.realtime, t0);
+    hal::Clock& clock = clocks.clock;
+    hal::LinuxClock& wall = clocks.wall;
+    std::string error;
 
     SimHardware hw(cfg, floor, clock, t0);
     if (!init_drive(cfg, hw)) return 1;
@@ -398,25 +455,15 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
 
     RobotParams rp = robot_params(cfg, hw.cp.geometry, hw.cp.width, hw.cp.height);
     rp.telemetry.serial_format = StreamFormat::kText;  // the "serial port" is stdout here
-    RobotDevices dev;
-    dev.camera = &hw.camera;
-    dev.imu = &hw.imu.source;
-    dev.udp = udp.get();
-    dev.serial = opt.stream_stdout ? &out_stream : nullptr;
-    dev.drive = hw.drive.get();
-    dev.utc = &utc;
-    dev.chips = &hw.imu.source;
-    dev.follower = drive_route ? &follower : nullptr;
     mavlink::SigningKey key;
     bool have_key = false;
     if (load_drive_key(cfg, "suelo sim", key, have_key) < 0) return 1;
-    if (have_key) dev.key = &key;
     std::unique_ptr<Recorder> recorder;
-    if (!opt.record.empty()) {
-        if (!(recorder = open_recorder(opt, hw.cp))) return 1;
-        dev.camera = &recorder->camera(hw.camera);
-        dev.imu = &recorder->imu(hw.imu.source);
-    }
+    if (!opt.record.empty() && !(recorder = open_recorder(opt, hw.cp))) return 1;
+    RobotDevices dev = sim_devices(hw, recorder.get(), udp.get(), clocks.utc);
+    dev.serial = opt.stream_stdout ? &out_stream : nullptr;
+    dev.follower = drive_route ? &follower : nullptr;
+    dev.key = have_key ? &key : nullptr;
     Collect collect;
     Robot robot(rp, clock, wall, dev, &collect);
     Scheduler sched(clock);
@@ -426,10 +473,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         return 1;
     }
 
-    // Long enough for the route at the follower's speeds, three times over.
-    const double expected_s =
-        3.0 + sum.route_m / fp.speed_mps + (route.points.size() + 1) * M_PI / fp.turn_rate_rps;
-    const double limit_s = opt.duration_s > 0 ? opt.duration_s : 3.0 * expected_s + 10.0;
+    const double limit_s = time_limit_s(opt, route, sum.route_m, fp);
     if (!opt.quiet)
         std::fprintf(stderr, "suelo sim: route %s (%.3f m, %zu waypoints), %s clock\n",
                      sum.route.c_str(), sum.route_m, route.points.size(),
@@ -450,10 +494,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     sum.interrupted = interrupted;
     sum.distance_m = hw.world.distance();
 
-    std::vector<fusion::PoseSample> truth;
-    truth.reserve(hw.camera.truth().size());
-    for (const auto& t : hw.camera.truth())
-        truth.push_back(truth_pose(t));
+    const std::vector<fusion::PoseSample> truth = truth_poses(hw.camera);
     const auto& est = collect.poses;
     score_against_truth(est, truth, sum);
     fill_pipeline_summary(robot.pipeline().stats(), sum);
@@ -461,9 +502,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     // The loops' timing means something on the real clock only.
     if (!opt.quiet && opt.realtime)
         std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
-    if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return 1;
-    if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return 1;
-    if (!opt.plot.empty() && !write_plot(opt, sum, route, drive_route, truth, est)) return 1;
+    if (!write_files(opt, sum, route, drive_route, truth, est)) return 1;
     if (!sum.completed && !interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
     return (sum.completed || interrupted) && record_ok ? 0 : 1;
