@@ -49,144 +49,177 @@ int FakeV4l2Device::ioctl(unsigned long request, void* arg) {
 
 int FakeV4l2Device::handle(unsigned long request, void* arg) {
     switch (request) {
-        case VIDIOC_QUERYCAP: {
-            auto* c = static_cast<v4l2_capability*>(arg);
-            std::memset(c, 0, sizeof *c);
-            std::strcpy(reinterpret_cast<char*>(c->driver), "uvcvideo");
-            std::strcpy(reinterpret_cast<char*>(c->card), "Fake OV7251");
-            c->device_caps = V4L2_CAP_VIDEO_CAPTURE | (opt_.streaming_cap ? V4L2_CAP_STREAMING : 0);
-            c->capabilities = c->device_caps | V4L2_CAP_DEVICE_CAPS;
-            return 0;
-        }
-        case VIDIOC_ENUM_FMT: {
-            auto* d = static_cast<v4l2_fmtdesc*>(arg);
-            if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || d->index >= opt_.formats.size())
-                return -EINVAL;
-            d->pixelformat = opt_.formats[d->index];
-            return 0;
-        }
+        case VIDIOC_QUERYCAP:
+            return query_cap(arg);
+        case VIDIOC_ENUM_FMT:
+            return enum_format(arg);
         case VIDIOC_S_FMT:
-        case VIDIOC_G_FMT: {
-            auto* fmt = static_cast<v4l2_format*>(arg);
-            if (fmt->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
-            if (request == VIDIOC_S_FMT) {
-                if (streaming_ || !buffers_.empty()) return -EBUSY;
-                const uint32_t want = fmt->fmt.pix.pixelformat;
-                // Like uvcvideo: an unknown format becomes the first one, the
-                // size the nearest the device has (here: at most the maximum).
-                pixelformat_ =
-                    std::find(opt_.formats.begin(), opt_.formats.end(), want) != opt_.formats.end()
-                        ? want
-                        : opt_.formats[0];
-                width_ = std::min(fmt->fmt.pix.width, opt_.max_width);
-                height_ = std::min(fmt->fmt.pix.height, opt_.max_height);
-            }
-            v4l2_pix_format& p = fmt->fmt.pix;
-            p.pixelformat = pixelformat_;
-            p.width = width_;
-            p.height = height_;
-            p.field = V4L2_FIELD_NONE;
-            p.bytesperline = pixelformat_ == V4L2_PIX_FMT_MJPEG
-                                 ? 0
-                                 : width_ * (pixelformat_ == V4L2_PIX_FMT_YUYV ? 2 : 1);
-            p.sizeimage = frame_size(pixelformat_, width_, height_);
-            return 0;
-        }
-        case VIDIOC_S_PARM: {
-            auto* p = static_cast<v4l2_streamparm*>(arg);
-            if (p->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
-            v4l2_captureparm& c = p->parm.capture;
-            if (opt_.can_set_fps) {
-                const v4l2_fract t = c.timeperframe;
-                if (t.numerator && t.denominator)
-                    fps_ = std::min(opt_.max_fps, t.denominator / t.numerator);
-                c.capability = V4L2_CAP_TIMEPERFRAME;
-            } else {
-                c.capability = 0;
-            }
-            c.timeperframe.numerator = 1;
-            c.timeperframe.denominator = fps_;
-            return 0;
-        }
-        case VIDIOC_S_CTRL: {
-            auto* c = static_cast<v4l2_control*>(arg);
-            if (std::find(opt_.controls.begin(), opt_.controls.end(), c->id) == opt_.controls.end())
-                return -EINVAL;
-            control_values_[c->id] = c->value;
-            return 0;
-        }
-        case VIDIOC_REQBUFS: {
-            auto* r = static_cast<v4l2_requestbuffers*>(arg);
-            if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP)
-                return -EINVAL;
-            if (streaming_) return -EBUSY;
-            free_buffers();
-            r->count = std::min(r->count, opt_.max_buffers);
-            const uint32_t size =
-                (frame_size(pixelformat_, width_, height_) + kPageSize - 1) / kPageSize * kPageSize;
-            buffers_.resize(r->count);
-            for (auto& b : buffers_)
-                b.memory.assign(size, 0);
-            return 0;
-        }
-        case VIDIOC_QUERYBUF: {
-            auto* b = static_cast<v4l2_buffer*>(arg);
-            if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->index >= buffers_.size())
-                return -EINVAL;
-            b->length = static_cast<uint32_t>(buffers_[b->index].memory.size());
-            b->m.offset = b->index * b->length;
-            return 0;
-        }
-        case VIDIOC_QBUF: {
-            auto* b = static_cast<v4l2_buffer*>(arg);
-            if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP ||
-                b->index >= buffers_.size())
-                return -EINVAL;
-            Buffer& buf = buffers_[b->index];
-            if (buf.state != State::kUser) return -EINVAL;  // already queued
-            buf.state = State::kQueued;
-            queue_.push_back(b->index);
-            return 0;
-        }
-        case VIDIOC_DQBUF: {
-            auto* b = static_cast<v4l2_buffer*>(arg);
-            if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP)
-                return -EINVAL;
-            if (!streaming_) return -EINVAL;
-            if (done_.empty()) return -EAGAIN;  // opened O_NONBLOCK
-            const uint32_t i = done_.front();
-            done_.pop_front();
-            Buffer& buf = buffers_[i];
-            buf.state = State::kUser;
-            b->index = i;
-            b->bytesused = buf.bytesused;
-            b->sequence = buf.sequence;
-            b->flags = buf.flags | opt_.timestamp_flags;
-            b->length = static_cast<uint32_t>(buf.memory.size());
-            b->timestamp.tv_sec = static_cast<time_t>(buf.timestamp / kNsPerSec);
-            b->timestamp.tv_usec = static_cast<suseconds_t>(buf.timestamp % kNsPerSec / kNsPerUs);
-            return 0;
-        }
-        case VIDIOC_STREAMON: {
-            if (*static_cast<int*>(arg) != V4L2_BUF_TYPE_VIDEO_CAPTURE || buffers_.empty())
-                return -EINVAL;
-            if (!streaming_) sequence_ = 0;
-            streaming_ = true;
-            return 0;
-        }
-        case VIDIOC_STREAMOFF: {
-            if (*static_cast<int*>(arg) != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
-            // Every buffer goes back to the application, filled or not.
-            streaming_ = false;
-            queue_.clear();
-            done_.clear();
-            for (auto& b : buffers_)
-                b.state = State::kUser;
-            return 0;
-        }
+        case VIDIOC_G_FMT:
+            return format(request, arg);
+        case VIDIOC_S_PARM:
+            return set_param(arg);
+        case VIDIOC_S_CTRL:
+            return set_control(arg);
+        case VIDIOC_REQBUFS:
+            return request_buffers(arg);
+        case VIDIOC_QUERYBUF:
+            return query_buffer(arg);
+        case VIDIOC_QBUF:
+            return queue_buffer(arg);
+        case VIDIOC_DQBUF:
+            return dequeue_buffer(arg);
+        case VIDIOC_STREAMON:
+            return stream_on(arg);
+        case VIDIOC_STREAMOFF:
+            return stream_off(arg);
         default:
             return -ENOTTY;
     }
+}
+
+int FakeV4l2Device::query_cap(void* arg) {
+    auto* c = static_cast<v4l2_capability*>(arg);
+    std::memset(c, 0, sizeof *c);
+    std::strcpy(reinterpret_cast<char*>(c->driver), "uvcvideo");
+    std::strcpy(reinterpret_cast<char*>(c->card), "Fake OV7251");
+    c->device_caps = V4L2_CAP_VIDEO_CAPTURE | (opt_.streaming_cap ? V4L2_CAP_STREAMING : 0);
+    c->capabilities = c->device_caps | V4L2_CAP_DEVICE_CAPS;
+    return 0;
+}
+
+int FakeV4l2Device::enum_format(void* arg) {
+    auto* d = static_cast<v4l2_fmtdesc*>(arg);
+    if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || d->index >= opt_.formats.size())
+        return -EINVAL;
+    d->pixelformat = opt_.formats[d->index];
+    return 0;
+}
+
+int FakeV4l2Device::format(unsigned long request, void* arg) {
+    auto* fmt = static_cast<v4l2_format*>(arg);
+    if (fmt->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
+    if (request == VIDIOC_S_FMT) {
+        if (streaming_ || !buffers_.empty()) return -EBUSY;
+        const uint32_t want = fmt->fmt.pix.pixelformat;
+        // Like uvcvideo: an unknown format becomes the first one, the
+        // size the nearest the device has (here: at most the maximum).
+        pixelformat_ =
+            std::find(opt_.formats.begin(), opt_.formats.end(), want) != opt_.formats.end()
+                ? want
+                : opt_.formats[0];
+        width_ = std::min(fmt->fmt.pix.width, opt_.max_width);
+        height_ = std::min(fmt->fmt.pix.height, opt_.max_height);
+    }
+    v4l2_pix_format& p = fmt->fmt.pix;
+    p.pixelformat = pixelformat_;
+    p.width = width_;
+    p.height = height_;
+    p.field = V4L2_FIELD_NONE;
+    p.bytesperline = pixelformat_ == V4L2_PIX_FMT_MJPEG
+                         ? 0
+                         : width_ * (pixelformat_ == V4L2_PIX_FMT_YUYV ? 2 : 1);
+    p.sizeimage = frame_size(pixelformat_, width_, height_);
+    return 0;
+}
+
+int FakeV4l2Device::set_param(void* arg) {
+    auto* p = static_cast<v4l2_streamparm*>(arg);
+    if (p->type != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
+    v4l2_captureparm& c = p->parm.capture;
+    if (opt_.can_set_fps) {
+        const v4l2_fract t = c.timeperframe;
+        if (t.numerator && t.denominator)
+            fps_ = std::min(opt_.max_fps, t.denominator / t.numerator);
+        c.capability = V4L2_CAP_TIMEPERFRAME;
+    } else {
+        c.capability = 0;
+    }
+    c.timeperframe.numerator = 1;
+    c.timeperframe.denominator = fps_;
+    return 0;
+}
+
+int FakeV4l2Device::set_control(void* arg) {
+    auto* c = static_cast<v4l2_control*>(arg);
+    if (std::find(opt_.controls.begin(), opt_.controls.end(), c->id) == opt_.controls.end())
+        return -EINVAL;
+    control_values_[c->id] = c->value;
+    return 0;
+}
+
+int FakeV4l2Device::request_buffers(void* arg) {
+    auto* r = static_cast<v4l2_requestbuffers*>(arg);
+    if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP)
+        return -EINVAL;
+    if (streaming_) return -EBUSY;
+    free_buffers();
+    r->count = std::min(r->count, opt_.max_buffers);
+    const uint32_t size =
+        (frame_size(pixelformat_, width_, height_) + kPageSize - 1) / kPageSize * kPageSize;
+    buffers_.resize(r->count);
+    for (auto& b : buffers_)
+        b.memory.assign(size, 0);
+    return 0;
+}
+
+int FakeV4l2Device::query_buffer(void* arg) {
+    auto* b = static_cast<v4l2_buffer*>(arg);
+    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->index >= buffers_.size())
+        return -EINVAL;
+    b->length = static_cast<uint32_t>(buffers_[b->index].memory.size());
+    b->m.offset = b->index * b->length;
+    return 0;
+}
+
+int FakeV4l2Device::queue_buffer(void* arg) {
+    auto* b = static_cast<v4l2_buffer*>(arg);
+    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP ||
+        b->index >= buffers_.size())
+        return -EINVAL;
+    Buffer& buf = buffers_[b->index];
+    if (buf.state != State::kUser) return -EINVAL;  // already queued
+    buf.state = State::kQueued;
+    queue_.push_back(b->index);
+    return 0;
+}
+
+int FakeV4l2Device::dequeue_buffer(void* arg) {
+    auto* b = static_cast<v4l2_buffer*>(arg);
+    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP)
+        return -EINVAL;
+    if (!streaming_) return -EINVAL;
+    if (done_.empty()) return -EAGAIN;  // opened O_NONBLOCK
+    const uint32_t i = done_.front();
+    done_.pop_front();
+    Buffer& buf = buffers_[i];
+    buf.state = State::kUser;
+    b->index = i;
+    b->bytesused = buf.bytesused;
+    b->sequence = buf.sequence;
+    b->flags = buf.flags | opt_.timestamp_flags;
+    b->length = static_cast<uint32_t>(buf.memory.size());
+    b->timestamp.tv_sec = static_cast<time_t>(buf.timestamp / kNsPerSec);
+    b->timestamp.tv_usec = static_cast<suseconds_t>(buf.timestamp % kNsPerSec / kNsPerUs);
+    return 0;
+}
+
+int FakeV4l2Device::stream_on(void* arg) {
+    if (*static_cast<int*>(arg) != V4L2_BUF_TYPE_VIDEO_CAPTURE || buffers_.empty())
+        return -EINVAL;
+    if (!streaming_) sequence_ = 0;
+    streaming_ = true;
+    return 0;
+}
+
+int FakeV4l2Device::stream_off(void* arg) {
+    if (*static_cast<int*>(arg) != V4L2_BUF_TYPE_VIDEO_CAPTURE) return -EINVAL;
+    // Every buffer goes back to the application, filled or not.
+    streaming_ = false;
+    queue_.clear();
+    done_.clear();
+    for (auto& b : buffers_)
+        b.state = State::kUser;
+    return 0;
 }
 
 void FakeV4l2Device::free_buffers() {

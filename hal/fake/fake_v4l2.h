@@ -66,6 +66,18 @@ class FakeV4l2Device final : public FakeNode {
         TimeNs timestamp = 0;
     };
     int handle(unsigned long request, void* arg);
+    // One ioctl each (handle() dispatches).
+    int query_cap(void* arg);
+    int enum_format(void* arg);
+    int format(unsigned long request, void* arg);
+    int set_param(void* arg);
+    int set_control(void* arg);
+    int request_buffers(void* arg);
+    int query_buffer(void* arg);
+    int queue_buffer(void* arg);
+    int dequeue_buffer(void* arg);
+    int stream_on(void* arg);
+    int stream_off(void* arg);
     void free_buffers();
 
     Options opt_;
