@@ -22,6 +22,7 @@
 #include "firmware/robot/robot.h"
 #include "firmware/robot/route_follower.h"
 #include "app/svg_plot.h"
+#include "base/rotation.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/sys.h"
@@ -116,8 +117,9 @@ fusion::PoseSample truth_pose(const sim::FrameTruth& t) {
     p.x = t.x;
     p.y = t.y;
     p.yaw = t.yaw;
-    p.qz = std::sin(0.5 * t.yaw);
-    p.qw = std::cos(0.5 * t.yaw);
+    const Quaternion q = quaternion_from_yaw(t.yaw);
+    p.qz = q.z;
+    p.qw = q.w;
     return p;
 }
 

@@ -1,5 +1,7 @@
 #include "dataset/euroc_dataset.h"
 
+#include "base/rotation.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -403,8 +405,7 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
             g.x = v[0];
             g.y = v[1];
             g.z = v[2];
-            g.yaw =
-                std::atan2(2 * (v[3] * v[6] + v[4] * v[5]), 1 - 2 * (v[5] * v[5] + v[6] * v[6]));
+            g.yaw = yaw_of(Quaternion{v[3], v[4], v[5], v[6]});
             ds.groundtruth.push_back(g);
             return std::string();
         });

@@ -1,5 +1,7 @@
 #include "fusion/mahony_ahrs.h"
 
+#include "base/rotation.h"
+
 #include <cmath>
 
 namespace suelo::fusion {
@@ -125,15 +127,8 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
         c /= n;
 }
 
-double MahonyAhrs::roll() const {
-    return std::atan2(2 * (q_[0] * q_[1] + q_[2] * q_[3]), 1 - 2 * (q_[1] * q_[1] + q_[2] * q_[2]));
-}
-double MahonyAhrs::pitch() const {
-    const double s = 2 * (q_[0] * q_[2] - q_[3] * q_[1]);
-    return std::asin(s > 1 ? 1 : (s < -1 ? -1 : s));
-}
-double MahonyAhrs::yaw() const {
-    return std::atan2(2 * (q_[0] * q_[3] + q_[1] * q_[2]), 1 - 2 * (q_[2] * q_[2] + q_[3] * q_[3]));
-}
+double MahonyAhrs::roll() const { return roll_of(Quaternion{q_[0], q_[1], q_[2], q_[3]}); }
+double MahonyAhrs::pitch() const { return pitch_of(Quaternion{q_[0], q_[1], q_[2], q_[3]}); }
+double MahonyAhrs::yaw() const { return yaw_of(Quaternion{q_[0], q_[1], q_[2], q_[3]}); }
 
 }  // namespace suelo::fusion

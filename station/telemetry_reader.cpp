@@ -1,5 +1,7 @@
 #include "station/telemetry_reader.h"
 
+#include "base/rotation.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -67,11 +69,10 @@ void TelemetryReader::frame(const mavlink::Frame& f, hal::TimeNs now) {
         p.qx = f32(24);
         p.qy = f32(28);
         p.qz = f32(32);
-        p.roll = kRadToDeg *
-                 std::atan2(2 * (p.qw * p.qx + p.qy * p.qz), 1 - 2 * (p.qx * p.qx + p.qy * p.qy));
-        p.pitch = kRadToDeg * std::asin(std::clamp(2 * (p.qw * p.qy - p.qz * p.qx), -1.0, 1.0));
-        p.yaw = kRadToDeg *
-                std::atan2(2 * (p.qw * p.qz + p.qx * p.qy), 1 - 2 * (p.qy * p.qy + p.qz * p.qz));
+        const Quaternion q{p.qw, p.qx, p.qy, p.qz};
+        p.roll = kRadToDeg * roll_of(q);
+        p.pitch = kRadToDeg * pitch_of(q);
+        p.yaw = kRadToDeg * yaw_of(q);
         p.quality = static_cast<int8_t>(f.payload[232]);
         emit_pose(p, true, now);
     } else if (f.msgid == 253) {  // STATUSTEXT: the chunks of one line share an id
@@ -99,12 +100,12 @@ void TelemetryReader::line(const std::string& text, hal::TimeNs now) {
         if (std::sscanf(text.c_str(), "P %lf %lf %lf %lf %lf %lf %lf %d", &p.t, &p.x, &p.y, &p.z,
                         &p.roll, &p.pitch, &p.yaw, &p.quality) != 8)
             return;
-        const double r = p.roll / kRadToDeg / 2, pi = p.pitch / kRadToDeg / 2,
-                     y = p.yaw / kRadToDeg / 2;
-        p.qw = std::cos(r) * std::cos(pi) * std::cos(y) + std::sin(r) * std::sin(pi) * std::sin(y);
-        p.qx = std::sin(r) * std::cos(pi) * std::cos(y) - std::cos(r) * std::sin(pi) * std::sin(y);
-        p.qy = std::cos(r) * std::sin(pi) * std::cos(y) + std::sin(r) * std::cos(pi) * std::sin(y);
-        p.qz = std::cos(r) * std::cos(pi) * std::sin(y) - std::sin(r) * std::sin(pi) * std::cos(y);
+        const Quaternion q = quaternion_from_euler(p.roll / kRadToDeg, p.pitch / kRadToDeg,
+                                                   p.yaw / kRadToDeg);
+        p.qw = q.w;
+        p.qx = q.x;
+        p.qy = q.y;
+        p.qz = q.z;
         emit_pose(p, false, now);
     } else if (text.rfind("S ", 0) == 0) {
         // With both formats on, the status also comes as STATUSTEXT: take that.

@@ -8,6 +8,7 @@
 
 #include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
+#include "base/se2.h"
 #include "tests/support/render.h"
 #include "vo/visual_odometry.h"
 
@@ -44,9 +45,7 @@ Pose2 drive(vo::MotionModel model, int frames, Pose2& truth, int& invalid) {
             if (!m.valid) {
                 ++invalid;
             } else {
-                est.x += std::cos(est.yaw) * m.dx - std::sin(est.yaw) * m.dy;
-                est.y += std::sin(est.yaw) * m.dx + std::cos(est.yaw) * m.dy;
-                est.yaw += m.dyaw;
+                compose_se2(est.x, est.y, est.yaw, m.dx, m.dy, m.dyaw);
             }
         }
         truth.x += std::cos(truth.yaw) * step;
@@ -105,9 +104,7 @@ double drive_through_a_stall(int gap, bool timed, int& predicted) {
         const vo::FrameMotion m = odo.process(img.view(), NAN, timed ? since * period : NAN);
         since = 0;
         predicted += m.predicted;
-        est.x += std::cos(est.yaw) * m.dx - std::sin(est.yaw) * m.dy;
-        est.y += std::sin(est.yaw) * m.dx + std::cos(est.yaw) * m.dy;
-        est.yaw += m.dyaw;
+        compose_se2(est.x, est.y, est.yaw, m.dx, m.dy, m.dyaw);
         truth.x += std::cos(truth.yaw) * step;
         truth.y += std::sin(truth.yaw) * step;
     }

@@ -1,5 +1,7 @@
 #include "firmware/link/telemetry.h"
 
+#include "base/rotation.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -13,8 +15,9 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr auto kRelaxed = std::memory_order_relaxed;
 
 void roll_pitch(const fusion::PoseSample& p, double& roll, double& pitch) {
-    roll = std::atan2(2.0 * (p.qw * p.qx + p.qy * p.qz), 1.0 - 2.0 * (p.qx * p.qx + p.qy * p.qy));
-    pitch = std::asin(std::clamp(2.0 * (p.qw * p.qy - p.qz * p.qx), -1.0, 1.0));
+    const Quaternion q{p.qw, p.qx, p.qy, p.qz};
+    roll = roll_of(q);
+    pitch = pitch_of(q);
 }
 
 }  // namespace
