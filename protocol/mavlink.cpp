@@ -3,6 +3,7 @@
 #include <nettle/sha2.h>
 
 #include <cstring>
+#include <initializer_list>
 
 namespace suelo::mavlink {
 namespace {
@@ -33,6 +34,20 @@ void put_f32(uint8_t* p, float f) {
 }
 int16_t get_i16(const uint8_t* p) {
     return static_cast<int16_t>(p[0] | (p[1] << 8));
+}
+uint16_t get_u16(const uint8_t* p) {
+    return static_cast<uint16_t>(p[0] | (p[1] << 8));
+}
+uint64_t get_u64(const uint8_t* p) {
+    uint64_t v = 0;
+    for (int i = 0; i < 8; ++i)
+        v |= static_cast<uint64_t>(p[i]) << (8 * i);
+    return v;
+}
+float get_f32(const uint8_t* p) {
+    float f;
+    std::memcpy(&f, p, 4);
+    return f;
 }
 
 // SHA-256(secret, header, payload, crc, link id, timestamp), first 6 bytes.
@@ -147,6 +162,35 @@ size_t encode_odometry(const Odometry& o, uint8_t* p) {
     p[k++] = o.estimator_type;                 // extension
     p[k++] = static_cast<uint8_t>(o.quality);  // extension
     return k;
+}
+
+void decode_odometry(const uint8_t* p, Odometry& o) {
+    o.time_usec = get_u64(p);
+    size_t k = 8;
+    for (float* f : {&o.x, &o.y, &o.z})
+        *f = get_f32(p + (k += 4) - 4);
+    for (float& f : o.q)
+        f = get_f32(p + (k += 4) - 4);
+    for (float* f : {&o.vx, &o.vy, &o.vz, &o.rollspeed, &o.pitchspeed, &o.yawspeed})
+        *f = get_f32(p + (k += 4) - 4);
+    for (float& f : o.pose_covariance)
+        f = get_f32(p + (k += 4) - 4);
+    for (float& f : o.velocity_covariance)
+        f = get_f32(p + (k += 4) - 4);
+    o.frame_id = p[k++];
+    o.child_frame_id = p[k++];
+    o.reset_counter = p[k++];
+    o.estimator_type = p[k++];
+    o.quality = static_cast<int8_t>(p[k++]);
+}
+
+void decode_statustext(const uint8_t* p, StatusText& s) {
+    s.severity = p[0];
+    s.len = strnlen(reinterpret_cast<const char*>(p + 1), kStatusTextLen);
+    std::memcpy(s.text, p + 1, s.len);
+    s.text[s.len] = '\0';
+    s.id = get_u16(p + 51);
+    s.chunk_seq = p[53];
 }
 
 bool decode_manual_control(const uint8_t* p, size_t len, ManualControl& m) {

@@ -19,6 +19,15 @@ constexpr size_t kMaxPayload = 255;
 constexpr size_t kMaxFrame = kHeaderLen + kMaxPayload + 2 + kSignatureLen;
 constexpr uint8_t kIncompatSigned = 0x01;
 
+// The messages suelo knows, by id, and the component ids it uses.
+constexpr uint32_t kMsgHeartbeat = 0;
+constexpr uint32_t kMsgManualControl = 69;
+constexpr uint32_t kMsgStatusText = 253;
+constexpr uint32_t kMsgOdometry = 331;
+constexpr uint8_t kCompVisualInertialOdometry = 197;  // MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY
+constexpr uint8_t kCompMissionPlanner = 190;          // the station's drive commands
+constexpr uint8_t kSysGroundStation = 255;
+
 uint16_t crc_accumulate(uint8_t byte, uint16_t crc);
 uint16_t crc_x25(const uint8_t* data, size_t len, uint16_t crc = 0xffff);
 
@@ -69,6 +78,8 @@ struct Odometry {
     int8_t quality = -1;         // 0..100, -1 unknown
 };
 size_t encode_odometry(const Odometry& o, uint8_t* payload);  // returns 233
+// Payload (zero-extended to its full length, 233) -> message.
+void decode_odometry(const uint8_t* payload, Odometry& out);
 
 // STATUSTEXT: up to 50 characters per message; longer texts go out in
 // chunks that share `id` and count up in chunk_seq (MAVLink 2 extension).
@@ -76,6 +87,15 @@ constexpr size_t kStatusTextLen = 50;
 constexpr uint8_t kSeverityInfo = 6, kSeverityWarning = 4, kSeverityError = 3;
 size_t encode_statustext(uint8_t severity, const char* text, size_t len, uint16_t id,
                          uint8_t chunk_seq, uint8_t* payload);  // returns 54
+struct StatusText {
+    uint8_t severity = 0;
+    char text[kStatusTextLen + 1] = {};  // NUL-terminated
+    size_t len = 0;                      // < kStatusTextLen: the last chunk of a text
+    uint16_t id = 0;                     // 0: a text of one chunk
+    uint8_t chunk_seq = 0;
+};
+// Payload (zero-extended to its full length, 54) -> message.
+void decode_statustext(const uint8_t* payload, StatusText& out);
 
 struct ManualControl {
     int16_t x = 0, y = 0, z = 0, r = 0;

@@ -24,7 +24,8 @@ bool RobotAddress::datagram(const hal::Endpoint& from, const uint8_t* data, size
 bool RobotAddress::from_robot(const uint8_t* data, size_t len) {
     bool robot = false;
     parser_.datagram(data, len, [&](const mavlink::Frame& f) {
-        robot |= f.sysid == sysid_ && f.compid == 197 && (f.msgid == 0 || f.msgid == 331);
+        robot |= f.sysid == sysid_ && f.compid == mavlink::kCompVisualInertialOdometry &&
+                 (f.msgid == mavlink::kMsgHeartbeat || f.msgid == mavlink::kMsgOdometry);
     });
     return robot;
 }

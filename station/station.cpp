@@ -367,7 +367,8 @@ void Station::send_command() {
     // Signing timestamps must grow on every frame (the robot rejects replays).
     last_ts_ = std::max(last_ts_ + 1, mavlink::signing_timestamp(unix_us()));
     uint8_t frame[mavlink::kMaxFrame];
-    const size_t n = mavlink::pack(frame, sizeof frame, cmd_seq_++, 255, 190, 69, payload, 11,
+    const size_t n = mavlink::pack(frame, sizeof frame, cmd_seq_++, mavlink::kSysGroundStation,
+                                   mavlink::kCompMissionPlanner, mavlink::kMsgManualControl, payload, 11,
                                    &key_, 1, last_ts_);
     if (udp_.send(frame, n) == static_cast<ssize_t>(n)) {
         ++commands_sent_;

@@ -49,45 +49,39 @@ void TelemetryReader::serial(const uint8_t* data, size_t len, hal::TimeNs now) {
 }
 
 void TelemetryReader::frame(const mavlink::Frame& f, hal::TimeNs now) {
-    auto f32 = [&](int off) {
-        float v;
-        std::memcpy(&v, f.payload + off, 4);
-        return static_cast<double>(v);
-    };
-    if (f.msgid == 0) {
+    if (f.msgid == mavlink::kMsgHeartbeat) {
         sink_.heartbeat();
-    } else if (f.msgid == 331) {  // ODOMETRY
-        uint64_t us = 0;
-        for (int i = 0; i < 8; ++i)
-            us |= static_cast<uint64_t>(f.payload[i]) << (8 * i);
+    } else if (f.msgid == mavlink::kMsgOdometry) {
+        mavlink::Odometry o;
+        mavlink::decode_odometry(f.payload, o);
         Pose p;
-        p.t = 1e-6 * static_cast<double>(us);
-        p.x = f32(8);
-        p.y = f32(12);
-        p.z = f32(16);
-        p.qw = f32(20);
-        p.qx = f32(24);
-        p.qy = f32(28);
-        p.qz = f32(32);
+        p.t = 1e-6 * static_cast<double>(o.time_usec);
+        p.x = o.x;
+        p.y = o.y;
+        p.z = o.z;
+        p.qw = o.q[0];
+        p.qx = o.q[1];
+        p.qy = o.q[2];
+        p.qz = o.q[3];
         const Quaternion q{p.qw, p.qx, p.qy, p.qz};
         p.roll = kRadToDeg * roll_of(q);
         p.pitch = kRadToDeg * pitch_of(q);
         p.yaw = kRadToDeg * yaw_of(q);
-        p.quality = static_cast<int8_t>(f.payload[232]);
+        p.quality = o.quality;
         emit_pose(p, true, now);
-    } else if (f.msgid == 253) {  // STATUSTEXT: the chunks of one line share an id
-        const char* text = reinterpret_cast<const char*>(f.payload + 1);
-        const size_t n = strnlen(text, mavlink::kStatusTextLen);
-        const uint16_t id = static_cast<uint16_t>(f.payload[51] | (f.payload[52] << 8));
-        if (id == 0) {
-            emit_status(std::string(text, n));
+    } else if (f.msgid == mavlink::kMsgStatusText) {
+        // The chunks of one line share an id.
+        mavlink::StatusText st;
+        mavlink::decode_statustext(f.payload, st);
+        if (st.id == 0) {
+            emit_status(std::string(st.text, st.len));
             return;
         }
-        if (f.payload[53] == 0) chunks_[id].clear();
-        chunks_[id].append(text, n);
-        if (n < mavlink::kStatusTextLen) {  // a short chunk ends the line
-            emit_status(chunks_[id]);
-            chunks_.erase(id);
+        if (st.chunk_seq == 0) chunks_[st.id].clear();
+        chunks_[st.id].append(st.text, st.len);
+        if (st.len < mavlink::kStatusTextLen) {  // a short chunk ends the line
+            emit_status(chunks_[st.id]);
+            chunks_.erase(st.id);
         }
         while (chunks_.size() > 8)  // lost ends of lines do not pile up
             chunks_.erase(chunks_.begin());

@@ -310,10 +310,75 @@ static void test_node_mavlink_decodes_the_telemetry_stream(void**) {
     assert_true(contains(out, "\"text\":\"eed two chunks\",\"id\":1,\"chunkSeq\":1"));
 }
 
+// The station reads ODOMETRY and STATUSTEXT through these decoders: every
+// field must come back from the wire as it went out.
+static void test_decoders_invert_the_encoders(void**) {
+    Odometry o;
+    o.time_usec = 0x0102030405060708ull;
+    o.x = 1.5f;
+    o.y = -2.25f;
+    o.z = 0.125f;
+    o.q[0] = 0.5f;
+    o.q[1] = -0.5f;
+    o.q[2] = 0.25f;
+    o.q[3] = -0.75f;
+    o.vx = 3;
+    o.vy = 4;
+    o.vz = 5;
+    o.rollspeed = 6;
+    o.pitchspeed = 7;
+    o.yawspeed = -8;
+    for (int i = 0; i < 21; ++i) {
+        o.pose_covariance[i] = static_cast<float>(i);
+        o.velocity_covariance[i] = static_cast<float>(-i);
+    }
+    o.frame_id = 20;
+    o.child_frame_id = 12;
+    o.reset_counter = 9;
+    o.estimator_type = 4;
+    o.quality = -7;
+    uint8_t payload[kMaxPayload] = {};
+    assert_int_equal(encode_odometry(o, payload), 233);
+    Odometry d;
+    decode_odometry(payload, d);
+    assert_true(d.time_usec == o.time_usec);
+    assert_true(d.x == o.x && d.y == o.y && d.z == o.z);
+    for (int i = 0; i < 4; ++i)
+        assert_true(d.q[i] == o.q[i]);
+    assert_true(d.vx == 3 && d.vy == 4 && d.vz == 5);
+    assert_true(d.rollspeed == 6 && d.pitchspeed == 7 && d.yawspeed == -8);
+    for (int i = 0; i < 21; ++i)
+        assert_true(d.pose_covariance[i] == i && d.velocity_covariance[i] == -i);
+    assert_int_equal(d.frame_id, 20);
+    assert_int_equal(d.child_frame_id, 12);
+    assert_int_equal(d.reset_counter, 9);
+    assert_int_equal(d.estimator_type, 4);
+    assert_int_equal(d.quality, -7);
+
+    uint8_t st[kMaxPayload] = {};
+    const char text[] = "t=1.0 imu=100.0Hz frames=12";
+    assert_int_equal(encode_statustext(kSeverityWarning, text, sizeof text - 1, 0x1234, 3, st),
+                     54);
+    StatusText s;
+    decode_statustext(st, s);
+    assert_int_equal(s.severity, kSeverityWarning);
+    assert_string_equal(s.text, text);
+    assert_int_equal(s.len, sizeof text - 1);
+    assert_int_equal(s.id, 0x1234);
+    assert_int_equal(s.chunk_seq, 3);
+    // A full chunk has no terminator on the wire.
+    const std::string full(kStatusTextLen + 5, 'x');
+    encode_statustext(kSeverityInfo, full.data(), full.size(), 1, 0, st);
+    decode_statustext(st, s);
+    assert_int_equal(s.len, kStatusTextLen);
+    assert_int_equal(std::strlen(s.text), kStatusTextLen);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_pack_and_parse_round_trip),
+        cmocka_unit_test(test_decoders_invert_the_encoders),
         cmocka_unit_test(test_signed_frames_and_rejections),
         cmocka_unit_test(test_randomized_streams_never_confuse_the_parser),
         cmocka_unit_test(test_node_mavlink_decodes_every_field),

@@ -27,7 +27,7 @@ uint64_t CommandLink::utc_timestamp() const {
 bool CommandLink::prefilter(void* self, uint32_t msgid, const uint8_t* payload, uint8_t len) {
     CommandLink& l = *static_cast<CommandLink*>(self);
     if (!l.key_) return true;  // counted as disabled below, whatever it is
-    if (msgid != 69) {
+    if (msgid != mavlink::kMsgManualControl) {
         ++l.ignored_;
         return false;
     }

@@ -130,7 +130,7 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         o.reset_counter = reset_counter_;
         o.quality = static_cast<int8_t>(quality);
         uint8_t payload[mavlink::kMaxPayload] = {};
-        send_mavlink(mavlink_, 331, payload, mavlink::encode_odometry(o, payload));
+        send_mavlink(mavlink_, mavlink::kMsgOdometry, payload, mavlink::encode_odometry(o, payload));
     }
     if (text_.any()) {
         char line[160];
@@ -147,7 +147,7 @@ void Telemetry::heartbeat(bool healthy) {
     h.system_status = healthy ? 4 : 5;  // MAV_STATE_ACTIVE / MAV_STATE_CRITICAL
     uint8_t payload[mavlink::kMaxPayload] = {};
     const size_t len = mavlink::encode_heartbeat(h, payload);
-    send_mavlink(mavlink_, 0, payload, len);
+    send_mavlink(mavlink_, mavlink::kMsgHeartbeat, payload, len);
     stats_.heartbeats.fetch_add(1, kRelaxed);
 }
 
@@ -162,7 +162,7 @@ void Telemetry::status(const char* line, uint8_t severity) {
             const size_t n = mavlink::encode_statustext(
                 severity, line + off, std::min(mavlink::kStatusTextLen, len - off), status_id_,
                 static_cast<uint8_t>(chunk), payload);
-            send_mavlink(mavlink_, 253, payload, n);
+            send_mavlink(mavlink_, mavlink::kMsgStatusText, payload, n);
         }
     }
     if (text_.any()) {

@@ -31,7 +31,7 @@ struct TelemetryParams {
     StreamFormat udp_format = StreamFormat::kBoth;
     StreamFormat serial_format = StreamFormat::kText;
     uint8_t sysid = 1;
-    uint8_t compid = 197;  // MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY
+    uint8_t compid = mavlink::kCompVisualInertialOdometry;
     int max_patches = 64;  // quality = 100 * agreeing patches / max_patches
 };
 

@@ -100,7 +100,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     FUZZ_CHECK(increasing(t));
     t.clear();
-    for (const hal::ImuSample& s : ds.imu) {
+    for (const ImuSample& s : ds.imu) {
         t.push_back(s.t);
         for (int i = 0; i < 3; ++i)
             FUZZ_CHECK(std::isfinite(s.gyro[i]) && std::isfinite(s.accel[i]));
@@ -108,7 +108,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     FUZZ_CHECK(increasing(t));
     t.clear();
-    for (const hal::MagSample& m : ds.mag) {
+    for (const MagSample& m : ds.mag) {
         t.push_back(m.t);
         for (double v : m.field)
             FUZZ_CHECK(std::isfinite(v));
