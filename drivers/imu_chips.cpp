@@ -29,19 +29,27 @@ uint8_t r(lsm303_mag::Register x) {
 // burst read never mixes two samples).
 const RegisterSetting kGyroInit[] = {
     // 100 Hz (DR = 00 with LOW_ODR = 0), normal mode, all axes.
-    {r(l3gd20h::Register::kLowOdr), 0x00, 0x01},
-    {r(l3gd20h::Register::kCtrl1), l3gd20h::kCtrl1PowerOn | l3gd20h::kCtrl1AllAxes, 0xf0},
-    {r(l3gd20h::Register::kCtrl4), l3gd20h::kCtrl4Bdu | l3gd20h::kCtrl4Fs2000, 0x50},
+    {r(l3gd20h::Register::kLowOdr), 0x00, l3gd20h::kLowOdrEnable},
+    {r(l3gd20h::Register::kCtrl1), l3gd20h::kCtrl1PowerOn | l3gd20h::kCtrl1AllAxes,
+     l3gd20h::kCtrl1Dr | l3gd20h::kCtrl1Bw},
+    {r(l3gd20h::Register::kCtrl4), l3gd20h::kCtrl4Bdu | l3gd20h::kCtrl4Fs2000,
+     l3gd20h::kCtrl4Ble | (l3gd20h::kCtrl4Fs & ~l3gd20h::kCtrl4Fs2000)},
 };
 const RegisterSetting kAccelInit[] = {
-    {r(lsm303_accel::Register::kCtrlReg1), lsm303_accel::kCtrlReg1_100HzAllAxes, 0xa8},
+    {r(lsm303_accel::Register::kCtrlReg1), lsm303_accel::kCtrlReg1_100HzAllAxes,
+     (lsm303_accel::kCtrlReg1Odr & ~lsm303_accel::kCtrlReg1Odr100Hz) |
+         lsm303_accel::kCtrlReg1LowPower},
     {r(lsm303_accel::Register::kCtrlReg4),
-     lsm303_accel::kCtrlReg4Bdu | lsm303_accel::kCtrlReg4HighRes, 0x70},
+     lsm303_accel::kCtrlReg4Bdu | lsm303_accel::kCtrlReg4HighRes,
+     lsm303_accel::kCtrlReg4Ble | lsm303_accel::kCtrlReg4Fs},
 };
 const RegisterSetting kMagInit[] = {
-    {r(lsm303_mag::Register::kCraRegM), lsm303_mag::kCra30Hz, 0x8b},
-    {r(lsm303_mag::Register::kCrbRegM), lsm303_mag::kCrbGain1_3, 0xdf},
-    {r(lsm303_mag::Register::kMrRegM), lsm303_mag::kMrContinuous, 0x03},
+    {r(lsm303_mag::Register::kCraRegM), lsm303_mag::kCra30Hz,
+     lsm303_mag::kCraTempEnable | (lsm303_mag::kCraDo & ~lsm303_mag::kCraDo30Hz) |
+         lsm303_mag::kCraReserved},
+    {r(lsm303_mag::Register::kCrbRegM), lsm303_mag::kCrbGain1_3,
+     (lsm303_mag::kCrbGain & ~lsm303_mag::kCrbGain1_3) | lsm303_mag::kCrbReserved},
+    {r(lsm303_mag::Register::kMrRegM), lsm303_mag::kMrContinuous, lsm303_mag::kMrMode},
 };
 
 constexpr hal::TimeNs kGyroPeriod = 10 * hal::kNsPerMs;
@@ -95,10 +103,15 @@ Lsm303Accel::Lsm303Accel(hal::I2cBus& bus, hal::Clock& clock, uint8_t address)
                kAccelPeriod, true) {}
 
 int Lsm303Accel::check_identity() {
-    // The accelerometer has no WHO_AM_I; its control register answers with a
-    // plausible value (power-on default 0x07) or we are talking to nothing.
+    // The accelerometer has no WHO_AM_I. CTRL_REG1_A holds a data rate: its
+    // power-on default (0x07), ours (0x57) or another one; a device that
+    // reads back a rate the chip does not have (0xff: nothing drives the
+    // bus) is not this chip.
     uint8_t v = 0;
-    return read_regs(r(lsm303_accel::Register::kCtrlReg1), &v, 1);
+    const int res = read_regs(r(lsm303_accel::Register::kCtrlReg1), &v, 1);
+    if (res < 0) return res;
+    const int odr = (v & lsm303_accel::kCtrlReg1Odr) >> lsm303_accel::kCtrlReg1OdrShift;
+    return odr <= lsm303_accel::kCtrlReg1OdrMaxValid ? 0 : -ENODEV;
 }
 
 int Lsm303Accel::request_reset() {
@@ -127,7 +140,7 @@ int Lsm303Mag::check_identity() {
 
 int Lsm303Mag::request_reset() {
     // No reboot bit: put it to sleep; CONFIGURE sets it up from scratch.
-    return write_reg(r(lsm303_mag::Register::kMrRegM), 0x03);
+    return write_reg(r(lsm303_mag::Register::kMrRegM), lsm303_mag::kMrSleep);
 }
 
 int Lsm303Mag::read_raw(uint8_t* raw) {

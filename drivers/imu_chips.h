@@ -6,7 +6,9 @@
 
 #include <cstdint>
 
-#include "drivers/st_registers.h"
+#include "drivers/l3gd20h_registers.h"
+#include "drivers/lsm303_accel_registers.h"
+#include "drivers/lsm303_mag_registers.h"
 #include "drivers/st_sensor.h"
 
 namespace suelo::drivers {

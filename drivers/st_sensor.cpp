@@ -35,7 +35,7 @@ StSensor::StSensor(hal::I2cBus& bus, hal::Clock& clock, uint8_t address,
       auto_increment_bit_(auto_increment_bit) {}
 
 int StSensor::read_regs(uint8_t reg, uint8_t* out, size_t n) {
-    const uint8_t sub = (n > 1 && auto_increment_bit_) ? (reg | hal::kStAutoIncrement) : reg;
+    const uint8_t sub = (n > 1 && auto_increment_bit_) ? (reg | kAutoIncrement) : reg;
     return hal::i2c_read_registers(bus_, address_, sub, out, n);
 }
 

@@ -90,6 +90,9 @@ class StSensor {
     const size_t table_len_;
     const hal::TimeNs period_;
     const bool auto_increment_bit_;
+    // ST chips step the register pointer across a burst when bit 7 of the
+    // sub-address is set.
+    static constexpr uint8_t kAutoIncrement = 0x80;
     SensorHealth health_;
     hal::TimeNs deadline_ = 0;
     hal::TimeNs last_data_ = 0;

@@ -26,9 +26,6 @@ class I2cBus {
     virtual I2cStats stats() const = 0;
 };
 
-// ST sensors set bit 7 of the sub-address to auto-increment across registers.
-constexpr uint8_t kStAutoIncrement = 0x80;
-
 int i2c_read_registers(I2cBus& bus, uint8_t address, uint8_t reg, uint8_t* out, size_t n);
 int i2c_write_register(I2cBus& bus, uint8_t address, uint8_t reg, uint8_t value);
 

@@ -154,6 +154,28 @@ static void test_wrong_chip_is_refused_and_retried(void**) {
     assert_int_equal(gyro.who_am_i(), 0xd4);
 }
 
+// The accelerometer has no WHO_AM_I: a device that acknowledges but reads
+// back a CTRL_REG1_A no LSM303DLHC can hold (0xff: no data rate) is refused,
+// and nothing is written to it; the chip's power-on value is accepted.
+static void test_accel_identity_is_checked(void**) {
+    hal::FakeClock clock;
+    hal::FakeI2cBus bus;
+    sim::Lsm303AccelEmulator emu;
+    emu.set_reg(0x20, 0xff);
+    bus.attach(0x19, emu);
+    Lsm303Accel accel(bus, clock);
+    Vec3Sample s;
+    assert_int_equal(accel.poll(s), 0);
+    assert_int_equal(static_cast<int>(accel.state()), static_cast<int>(SensorState::kFailed));
+    assert_int_equal(accel.health().identity_failures, 1);
+    assert_true(emu.writes.empty());  // nothing written to a chip we do not know
+    emu.set_reg(0x20, 0x07);  // power-on default
+    clock.advance(2 * kNsPerSec);
+    auto feed = [](sim::Lsm303AccelEmulator& e) { e.sample(0.0, 0.0, 1.0); };
+    assert_true(poll_until_sample(accel, emu, clock, feed, s, 100));
+    assert_int_equal(accel.health().identity_failures, 1);
+}
+
 static void test_nacks_are_counted_and_reset_the_chip(void**) {
     hal::FakeClock clock;
     hal::FakeI2cBus bus;
@@ -323,6 +345,7 @@ int main() {
         cmocka_unit_test(test_gyro_init_sequence_and_samples),
         cmocka_unit_test(test_accel_and_mag_init_sequences),
         cmocka_unit_test(test_wrong_chip_is_refused_and_retried),
+        cmocka_unit_test(test_accel_identity_is_checked),
         cmocka_unit_test(test_nacks_are_counted_and_reset_the_chip),
         cmocka_unit_test(test_stuck_data_resets_the_chip),
         cmocka_unit_test(test_brown_out_is_noticed_and_reconfigured),

@@ -6,7 +6,7 @@ namespace suelo::hal {
 
 int RegisterFileDevice::handle(const uint8_t* tx, size_t tx_len, uint8_t* rx, size_t rx_len) {
     if (tx_len > 0) {
-        increment_ = always_increment_ || (tx[0] & kStAutoIncrement) != 0;
+        increment_ = always_increment_ || (tx[0] & RegisterFileDevice::kAutoIncrement) != 0;
         pointer_ = static_cast<uint8_t>(tx[0] & 0x7f);
         for (size_t i = 1; i < tx_len; ++i) {
             if (fail_[pointer_]) return fail_[pointer_];

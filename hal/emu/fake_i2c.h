@@ -15,6 +15,9 @@ namespace suelo::hal {
 
 class RegisterFileDevice {
   public:
+    // Bit 7 of the sub-address: step the register pointer across a burst.
+    static constexpr uint8_t kAutoIncrement = 0x80;
+
     RegisterFileDevice() { regs_.fill(0); }
     virtual ~RegisterFileDevice() = default;
 
