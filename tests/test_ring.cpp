@@ -1,3 +1,4 @@
+#include <cstdint>
 #include <thread>
 
 #include "base/ring.h"
@@ -68,7 +69,7 @@ static void test_two_thread_stress(void**) {
         }
     });
     uint64_t expected = 0;
-    uint64_t bad = 0;
+    uint64_t bad = 0, seq_sum = 0, last = UINT64_MAX;
     while (expected < kCount) {
         Sample s{};
         if (!ring.pop(s)) {
@@ -76,11 +77,18 @@ static void test_two_thread_stress(void**) {
             continue;
         }
         if (s.seq != expected || s.check != s.seq * 0x9E3779B97F4A7C15ull) ++bad;
+        seq_sum += s.seq;
+        last = s.seq;
         ++expected;
     }
     producer.join();
     assert_int_equal(bad, 0);
-    assert_int_equal(expected, kCount);
+    // What arrived, not how often the loop ran: every sequence number once
+    // (their sum), ending with the last one, and nothing after it.
+    assert_true(seq_sum == kCount * (kCount - 1) / 2);
+    assert_true(last == kCount - 1);
+    Sample extra{};
+    assert_false(ring.pop(extra));
     assert_true(ring.empty());
     // Refused pushes were retried, so drops only count the retries.
     assert_int_equal(ring.pushed(), kCount);

@@ -4,6 +4,7 @@
 // it; the newer kernels are also checked against a naive formula written out
 // in the test, which holds the scalar references to account on every host.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -13,6 +14,17 @@
 #include "vo/kernels.h"
 
 using namespace suelo::vo;
+
+// Naive SAD, written out independently of the kernels.
+static uint32_t naive_sad(const uint8_t* a, int as, const uint8_t* b, int bs, int w, int h) {
+    uint32_t s = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const int d = a[y * as + x] - b[y * bs + x];
+            s += static_cast<uint32_t>(d < 0 ? -d : d);
+        }
+    return s;
+}
 
 static void test_sad_matches_scalar(void**) {
     std::mt19937 rng(42);
@@ -29,14 +41,15 @@ static void test_sad_matches_scalar(void**) {
             for (int off = 0; off < 3; ++off) {
                 const uint8_t* pa = a.data() + off * 201 + 3;
                 const uint8_t* pb = b.data() + off * 199 + 5;
-                assert_int_equal(sad(pa, 200, pb, 200, w, h), sad_scalar(pa, 200, pb, 200, w, h));
+                const uint32_t want = naive_sad(pa, 200, pb, 200, w, h);
+                assert_int_equal(sad_scalar(pa, 200, pb, 200, w, h), want);
+                assert_int_equal(sad(pa, 200, pb, 200, w, h), want);
                 ++cases;
             }
             assert_int_equal(sad(zeros.data(), 200, full.data(), 200, w, h),
                              static_cast<uint32_t>(255 * w * h));
         }
     }
-    assert_int_equal(cases, 8 * 6 * 3);
     std::printf("# sad: %s path checked on %d cases\n", have_neon() ? "NEON" : "scalar", cases);
 }
 
@@ -55,17 +68,6 @@ static void test_sad_window_matches_brute_force(void**) {
         for (int dx = -r; dx <= r; ++dx)
             assert_int_equal(out[(dy + r) * (2 * r + 1) + dx + r],
                              sad_scalar(tmpl.data(), 32, origin + dy * 128 + dx, 128, 32, 32));
-}
-
-// Naive SAD, written out independently of the kernels.
-static uint32_t naive_sad(const uint8_t* a, int as, const uint8_t* b, int bs, int w, int h) {
-    uint32_t s = 0;
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const int d = a[y * as + x] - b[y * bs + x];
-            s += static_cast<uint32_t>(d < 0 ? -d : d);
-        }
-    return s;
 }
 
 static void test_sad_odd_widths(void**) {
@@ -143,6 +145,11 @@ static void test_downsample_matches_scalar(void**) {
         downsample2(v, d1.data(), w / 2);
         downsample2_scalar(v, d2.data(), w / 2);
         assert_memory_equal(d1.data(), d2.data(), d1.size());
+        for (int y = 0; y < h / 2; ++y)  // the rounded mean of each 2 x 2 block
+            for (int x = 0; x < w / 2; ++x) {
+                const uint8_t* q = src.data() + 2 * y * w + 2 * x;
+                assert_int_equal(d2[y * (w / 2) + x], (q[0] + q[1] + q[w] + q[w + 1] + 2) >> 2);
+            }
         // Rounding: (1 + 2 + 3 + 4 + 2) >> 2 = 3.
         const uint8_t q[4] = {1, 2, 3, 4};
         uint8_t o = 0;
@@ -166,8 +173,13 @@ static void test_gain_matches_scalar(void**) {
     b = a;
     const uint8_t first = a[0];
     apply_gain(a.data(), g.data(), n);
+    const std::vector<uint8_t> before = b;
     apply_gain_scalar(b.data(), g.data(), n);
     assert_memory_equal(a.data(), b.data(), n);
+    for (int i = 0; i < n; ++i) {  // Q8 gain, rounded, saturated
+        const long v = std::lround(before[i] * (g[i] / 256.0) + 1e-9);
+        assert_int_equal(b[i], v > 255 ? 255 : v);
+    }
     assert_int_equal(a[0], first);  // gain 1.0 leaves the pixel alone
     assert_int_equal(a[1], 255);
 }
@@ -176,7 +188,6 @@ static void test_lk_row_matches_scalar(void**) {
     std::mt19937 rng(9);
     std::vector<uint8_t> c0(40), c1(40), t(40);
     std::vector<int16_t> gx(40), gy(40);
-    int cases = 0;
     for (int trial = 0; trial < 200; ++trial) {
         for (int i = 0; i < 40; ++i) {
             c0[i] = static_cast<uint8_t>(rng());
@@ -197,9 +208,21 @@ static void test_lk_row_matches_scalar(void**) {
         int32_t a[4] = {1, 2, 3, 4}, b[4] = {1, 2, 3, 4};
         lk_row(c0.data(), c1.data(), t.data(), gx.data(), gy.data(), n, fx, fy, a);
         lk_row_scalar(c0.data(), c1.data(), t.data(), gx.data(), gy.data(), n, fx, fy, b);
-        for (int k = 0; k < 4; ++k)
+        int64_t naive[4] = {1, 2, 3, 4};  // the formula of kernels.h, in 64 bits
+        for (int x = 0; x < n; ++x) {
+            const int64_t h0 = c0[x] * (256 - fx) + c0[x + 1] * fx;
+            const int64_t h1 = c1[x] * (256 - fx) + c1[x + 1] * fx;
+            const int64_t s = (h0 * (256 - fy) + h1 * fy + 128) >> 8;
+            const int64_t e = s - 256 * t[x];
+            naive[0] += gx[x] * e;
+            naive[1] += gy[x] * e;
+            naive[2] += s;
+            naive[3] += e < 0 ? -e : e;
+        }
+        for (int k = 0; k < 4; ++k) {
             assert_int_equal(a[k], b[k]);
-        ++cases;
+            assert_int_equal(b[k], naive[k]);
+        }
     }
     // A known value: fx = fy = 0 samples c0 exactly; e = 256 (c0 - t).
     int32_t o[4] = {0, 0, 0, 0};
@@ -208,7 +231,6 @@ static void test_lk_row_matches_scalar(void**) {
     lk_row(p0, z, tt, g, g, 8, 0, 0, o);
     assert_int_equal(o[0], 256 * (10 + 20 + 30 + 40 + 50 + 60 + 70 + 80));
     assert_int_equal(o[2], 256 * 360);
-    assert_int_equal(cases, 200);
 }
 
 static void fill_random(std::mt19937& rng, std::vector<uint8_t>& v) {
@@ -297,6 +319,56 @@ static void test_lk_patch_matches_scalar_and_formula(void**) {
     }
 }
 
+// The Lucas-Kanade step's Jacobian, numerically (after Basalt's patch
+// tests): on an analytic image, the template gradients are twice the
+// image's derivative, and the sums the iteration solves with change with a
+// sub-pixel shift d of the sampled image as 128 H d (H = the gradients'
+// Gauss-Newton matrix, gradients x2, intensities Q8), which is what makes
+// H^-1 b / 128 the shift.
+static double surface(double x, double y) {
+    return 128 + 90 * std::sin(0.21 * x + 0.05 * y) * std::cos(0.17 * y - 0.04 * x);
+}
+static double surface_dx(double x, double y) {
+    return 90 * (0.21 * std::cos(0.21 * x + 0.05 * y) * std::cos(0.17 * y - 0.04 * x) +
+                 0.04 * std::sin(0.21 * x + 0.05 * y) * std::sin(0.17 * y - 0.04 * x));
+}
+static double surface_dy(double x, double y) {
+    return 90 * (0.05 * std::cos(0.21 * x + 0.05 * y) * std::cos(0.17 * y - 0.04 * x) -
+                 0.17 * std::sin(0.21 * x + 0.05 * y) * std::sin(0.17 * y - 0.04 * x));
+}
+
+static void test_lk_jacobian_matches_numeric(void**) {
+    const int stride = 96, m = 32, ox = 20, oy = 20;
+    std::vector<uint8_t> img(stride * 96);
+    for (int y = 0; y < 96; ++y)
+        for (int x = 0; x < stride; ++x)
+            img[y * stride + x] = static_cast<uint8_t>(std::lround(surface(x, y)));
+    const uint8_t* p = img.data() + oy * stride + ox;
+    std::vector<int16_t> gx(m * m), gy(m * m);
+    int64_t h[6];
+    lk_gradients(p, stride, m, gx.data(), gy.data(), h);
+    for (int y = 0; y < m; ++y)
+        for (int x = 0; x < m; ++x) {
+            // Quantization (+-0.5 on each side) and the central difference's
+            // truncation (k^2/6 of the slope) bound the difference.
+            assert_true(std::fabs(gx[y * m + x] - 2 * surface_dx(ox + x, oy + y)) < 1.5);
+            assert_true(std::fabs(gy[y * m + x] - 2 * surface_dy(ox + x, oy + y)) < 1.5);
+        }
+    int64_t b0[4], bx[4], by[4];
+    const int step = 16;  // 1/16 px
+    lk_patch(p, stride, p, stride, gx.data(), gy.data(), m, 0, 0, b0);
+    lk_patch(p, stride, p, stride, gx.data(), gy.data(), m, step, 0, bx);
+    lk_patch(p, stride, p, stride, gx.data(), gy.data(), m, 0, step, by);
+    assert_true(b0[0] == 0 && b0[1] == 0);  // no shift, no error
+    const double d = step / 256.0, scale = 128.0 * static_cast<double>(h[0] + h[2]);
+    const double jac[2][2] = {{(bx[0] - b0[0]) / d, (by[0] - b0[0]) / d},
+                              {(bx[1] - b0[1]) / d, (by[1] - b0[1]) / d}};
+    const double want[2][2] = {{128.0 * h[0], 128.0 * h[1]}, {128.0 * h[1], 128.0 * h[2]}};
+    for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 2; ++c)
+            assert_true(std::fabs(jac[r][c] - want[r][c]) < 0.05 * scale);
+}
+
 static void test_sobel_stats_match_scalar_and_formula(void**) {
     std::mt19937 rng(19);
     const int stride = 140;
@@ -349,6 +421,7 @@ int main() {
         cmocka_unit_test(test_lk_gradients_match_scalar_and_formula),
         cmocka_unit_test(test_lk_patch_matches_scalar_and_formula),
         cmocka_unit_test(test_sobel_stats_match_scalar_and_formula),
+        cmocka_unit_test(test_lk_jacobian_matches_numeric),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

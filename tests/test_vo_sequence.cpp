@@ -79,7 +79,11 @@ static void test_mean_model_misses_the_turn(void**) {
     int invalid = 0;
     const Pose2 est = drive(vo::MotionModel::kMean, 40, truth, invalid);
     assert_int_equal(invalid, 0);
-    assert_true(est.yaw == 0.2);  // no rotation from vision in the thesis's model
+    // The thesis's model measures no rotation (the turn is missed below),
+    // but the distance driven it does measure, from the mean shift.
+    const double dist = 39 * 4e-4, measured = std::hypot(est.x, est.y);
+    std::printf("# mean model: %.3f of %.3f mm measured\n", measured * 1e3, dist * 1e3);
+    assert_true(std::fabs(measured - dist) < 0.01 * dist);
     assert_true(std::fabs(est.yaw - truth.yaw) > 10 * M_PI / 180.0);
 }
 

@@ -129,8 +129,7 @@ bool Pipeline::FrameTask::run(hal::TimeNs wait) {
             LOG_WARN_RL("frame", "frame skipped: %s", p_.skip_reason_);
             continue;
         }
-        p_.process_frame(f);
-        p_.camera_.requeue(f);
+        p_.process_frame(f);  // gives the buffer back once decoded
     }
     return any;
 }
@@ -294,6 +293,10 @@ void Pipeline::process_frame(const hal::Frame& f) {
     uint8_t* grey = vo_.next_frame_buffer();
     const char* why = "";
     const int r = decode_frame(f, grey, why);
+    // The driver's buffer is free once decoded: back to the queue before VO.
+    if (const int rq = camera_.requeue(f); rq < 0)
+        LOG_WARN_RL("frame", "frame %u: requeue failed: %s (%s)", f.sequence, std::strerror(-rq),
+                    camera_.last_error());
     if (r == 0) flat_.apply(grey);
     const hal::TimeNs t1 = wall_.now();
     decode_ns_.fetch_add(t1 - t0, std::memory_order_relaxed);

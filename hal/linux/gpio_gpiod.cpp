@@ -20,9 +20,7 @@ int GpiodOutput::open(const std::string& chip, unsigned offset, bool initial,
     name_ = chip + ":" + std::to_string(offset);
     chip_ = gpiod_chip_open_lookup(chip.c_str());
     if (!chip_) {
-        const int err = errno ? -errno : -ENODEV;
-        LOG_ERROR("gpio", "%s: cannot open chip: %s", name_.c_str(), std::strerror(-err));
-        return err;
+        return errno ? -errno : -ENODEV;  // the caller reports it, with its key
     }
     line_ = gpiod_chip_get_line(chip_, offset);
     if (!line_) {

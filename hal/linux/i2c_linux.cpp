@@ -29,10 +29,7 @@ LinuxI2cBus::~LinuxI2cBus() {
 int LinuxI2cBus::open() {
     if (fd_ >= 0) return 0;
     const int fd = sys_.open(path_.c_str(), O_RDWR);
-    if (fd < 0) {
-        LOG_ERROR("i2c", "%s: open failed: %s", path_.c_str(), std::strerror(-fd));
-        return fd;
-    }
+    if (fd < 0) return fd;  // the caller reports it, with its key
     unsigned long funcs = 0;
     int r = sys_.ioctl(fd, I2C_FUNCS, &funcs);
     if (r < 0) {

@@ -47,10 +47,7 @@ int TermiosSerial::open() {
         return -EINVAL;
     }
     const int fd = sys_.open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (fd < 0) {
-        LOG_ERROR("serial", "%s: open failed: %s", path_.c_str(), std::strerror(-fd));
-        return fd;
-    }
+    if (fd < 0) return fd;  // the caller reports it, with its key
     termios t{};
     int r = sys_.tcgetattr(fd, &t);
     if (r == 0) {

@@ -32,14 +32,10 @@ UdpSocket::~UdpSocket() {
 int UdpSocket::open(const Endpoint& local, const Endpoint& peer) {
     if (fd_ >= 0) return -EBUSY;
     const int fd = sys_.socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-    if (fd < 0) {
-        LOG_ERROR("udp", "socket failed: %s", std::strerror(-fd));
-        return fd;
-    }
+    if (fd < 0) return fd;  // the caller reports it, with its key
     sockaddr_in sa = to_sockaddr(local);
     int r = sys_.bind(fd, reinterpret_cast<const sockaddr*>(&sa), sizeof sa);
     if (r < 0) {
-        LOG_ERROR("udp", "bind to port %u failed: %s", local.port, std::strerror(-r));
         sys_.close(fd);
         return r;
     }
