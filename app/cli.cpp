@@ -88,31 +88,33 @@ struct CommonOptions {
     std::vector<const char*> positional;
 };
 
+// Every command's options; `allowed` (per command) says which it takes.
+const option kCommonOptions[] = {
+    {"help", no_argument, nullptr, 'h'},
+    {"config", required_argument, nullptr, 'c'},
+    {"print", no_argument, nullptr, 'p'},
+    {"save", no_argument, nullptr, 'p'},
+    {"realtime", no_argument, nullptr, 'r'},
+    {"vision-only", no_argument, nullptr, 'v'},
+    {"trajectory", required_argument, nullptr, 't'},
+    {"route", required_argument, nullptr, 'R'},
+    {"plot", required_argument, nullptr, 'P'},
+    {"frame", required_argument, nullptr, 'F'},
+    {"patch", required_argument, nullptr, 'X'},
+    {"out", required_argument, nullptr, 'o'},
+    {"duration", required_argument, nullptr, 'D'},
+    {"truth", required_argument, nullptr, 'T'},
+    {"record", required_argument, nullptr, 'W'},
+    {"stdout", no_argument, nullptr, 'S'},
+    {nullptr, 0, nullptr, 0},
+};
+
 int parse_options(int argc, char** argv, const Command& c, const char* allowed, CommonOptions& o) {
-    static const option kLong[] = {
-        {"help", no_argument, nullptr, 'h'},
-        {"config", required_argument, nullptr, 'c'},
-        {"print", no_argument, nullptr, 'p'},
-        {"save", no_argument, nullptr, 'p'},
-        {"realtime", no_argument, nullptr, 'r'},
-        {"vision-only", no_argument, nullptr, 'v'},
-        {"trajectory", required_argument, nullptr, 't'},
-        {"route", required_argument, nullptr, 'R'},
-        {"plot", required_argument, nullptr, 'P'},
-        {"frame", required_argument, nullptr, 'F'},
-        {"patch", required_argument, nullptr, 'X'},
-        {"out", required_argument, nullptr, 'o'},
-        {"duration", required_argument, nullptr, 'D'},
-        {"truth", required_argument, nullptr, 'T'},
-        {"record", required_argument, nullptr, 'W'},
-        {"stdout", no_argument, nullptr, 'S'},
-        {nullptr, 0, nullptr, 0},
-    };
     optind = 1;
     opterr = 0;
     for (;;) {
         int idx = 0;
-        const int ch = getopt_long(argc, argv, ":hc:", kLong, &idx);
+        const int ch = getopt_long(argc, argv, ":hc:", kCommonOptions, &idx);
         if (ch == -1) break;
         if (ch == 'h') {
             print_help(c);

@@ -98,95 +98,111 @@ int StSensor::step(uint8_t* raw, hal::TimeNs& t) {
             configure_attempts_ = 0;
             health_.state = SensorState::kReset;
             [[fallthrough]];
-        case SensorState::kReset: {
-            ++health_.resets;
-            const int id = check_identity();
-            if (id < 0) {
-                if (id == -ENODEV)
-                    ++health_.identity_failures;
-                else
-                    ++health_.bus_errors;
-                health_.state = SensorState::kFailed;
-                deadline_ = now + kRetryAfterFailure;
-                return 0;
-            }
-            if (request_reset() < 0) {
-                ++health_.bus_errors;
-                health_.state = SensorState::kFailed;
-                deadline_ = now + kRetryAfterFailure;
-                return 0;
-            }
-            health_.state = SensorState::kWaitForReset;
-            deadline_ = now + kResetWait;
+        case SensorState::kReset:
+            step_reset(now);
             return 0;
-        }
         case SensorState::kWaitForReset:
             if (now < deadline_) return 0;
             health_.state = SensorState::kConfigure;
             [[fallthrough]];
-        case SensorState::kConfigure: {
-            const int r = configure();
-            if (r < 0) {
-                ++health_.configure_failures;
-                if (++configure_attempts_ >= kMaxConfigureAttempts) {
-                    LOG_ERROR_RL("imu", "0x%02x: cannot configure (%s); retrying in 1 s", address_,
-                                 std::strerror(-r));
-                    health_.state = SensorState::kFailed;
-                    deadline_ = now + kRetryAfterFailure;
-                } else {
-                    health_.state = SensorState::kReset;
-                }
-                return 0;
-            }
-            configure_attempts_ = 0;
-            consecutive_errors_ = 0;
-            last_data_ = now;
-            health_.state = SensorState::kRead;
+        case SensorState::kConfigure:
+            step_configure(now);
             return 0;
-        }
-        case SensorState::kRead: {
-            const int r = read_raw(raw);
-            if (r < 0) {
-                fault(r);
-                return 0;
-            }
-            // Re-check one configuration register per cycle.
-            if (table_len_ > 0) {
-                const RegisterSetting& s = table_[check_index_];
-                check_index_ = (check_index_ + 1) % table_len_;
-                uint8_t v = 0;
-                const int c = read_regs(s.reg, &v, 1);
-                if (c < 0) {
-                    fault(c);
-                    return 0;
-                }
-                if ((v & s.set_bits) != s.set_bits || (v & s.clear_bits) != 0) {
-                    ++health_.config_mismatches;
-                    LOG_WARN_RL("imu",
-                                "0x%02x: register 0x%02x is 0x%02x: chip was reset, "
-                                "configuring again",
-                                address_, s.reg, v);
-                    health_.state = SensorState::kConfigure;
-                    return 0;
-                }
-            }
-            if (r == 0) {
-                if (now - last_data_ > 10 * period_) {
-                    ++health_.stuck;
-                    LOG_WARN_RL("imu", "0x%02x: no new data for %lld ms: resetting", address_,
-                                static_cast<long long>((now - last_data_) / hal::kNsPerMs));
-                    health_.state = SensorState::kReset;
-                }
-                return 0;
-            }
-            consecutive_errors_ = 0;
-            last_data_ = now;
-            t = now;  // timestamped where it is taken
-            ++health_.samples;
-            return 1;
-        }
+        case SensorState::kRead:
+            return step_read(raw, t, now);
     }
     return 0;
+}
+
+// RESET: is it the chip we drive? Then reboot it and wait.
+void StSensor::step_reset(hal::TimeNs now) {
+    ++health_.resets;
+    const int id = check_identity();
+    if (id < 0) {
+        if (id == -ENODEV)
+            ++health_.identity_failures;
+        else
+            ++health_.bus_errors;
+        health_.state = SensorState::kFailed;
+        deadline_ = now + kRetryAfterFailure;
+        return;
+    }
+    if (request_reset() < 0) {
+        ++health_.bus_errors;
+        health_.state = SensorState::kFailed;
+        deadline_ = now + kRetryAfterFailure;
+        return;
+    }
+    health_.state = SensorState::kWaitForReset;
+    deadline_ = now + kResetWait;
+}
+
+// CONFIGURE: the table, verified; a few attempts, then the back-off.
+void StSensor::step_configure(hal::TimeNs now) {
+    const int r = configure();
+    if (r < 0) {
+        ++health_.configure_failures;
+        if (++configure_attempts_ >= kMaxConfigureAttempts) {
+            LOG_ERROR_RL("imu", "0x%02x: cannot configure (%s); retrying in 1 s", address_,
+                         std::strerror(-r));
+            health_.state = SensorState::kFailed;
+            deadline_ = now + kRetryAfterFailure;
+        } else {
+            health_.state = SensorState::kReset;
+        }
+        return;
+    }
+    configure_attempts_ = 0;
+    consecutive_errors_ = 0;
+    last_data_ = now;
+    health_.state = SensorState::kRead;
+}
+
+// One configuration register per cycle, read back: false (and CONFIGURE
+// next) when the chip has lost it (a brown-out reset it), or on a fault.
+bool StSensor::configuration_holds() {
+    if (table_len_ == 0) return true;
+    const RegisterSetting& s = table_[check_index_];
+    check_index_ = (check_index_ + 1) % table_len_;
+    uint8_t v = 0;
+    const int c = read_regs(s.reg, &v, 1);
+    if (c < 0) {
+        fault(c);
+        return false;
+    }
+    if ((v & s.set_bits) != s.set_bits || (v & s.clear_bits) != 0) {
+        ++health_.config_mismatches;
+        LOG_WARN_RL("imu", "0x%02x: register 0x%02x is 0x%02x: chip was reset, configuring again",
+                    address_, s.reg, v);
+        health_.state = SensorState::kConfigure;
+        return false;
+    }
+    return true;
+}
+
+// READ: a sample when there is a new one; no new data for ten periods
+// resets the chip.
+int StSensor::step_read(uint8_t* raw, hal::TimeNs& t, hal::TimeNs now) {
+    const int r = read_raw(raw);
+    if (r < 0) {
+        fault(r);
+        return 0;
+    }
+    if (!configuration_holds()) return 0;
+    if (r == 0) {
+        if (now - last_data_ > 10 * period_) {
+            ++health_.stuck;
+            LOG_WARN_RL("imu", "0x%02x: no new data for %lld ms: resetting", address_,
+                        static_cast<long long>((now - last_data_) / hal::kNsPerMs));
+            health_.state = SensorState::kReset;
+        }
+        return 0;
+    }
+    consecutive_errors_ = 0;
+    last_data_ = now;
+    t = now;  // timestamped where it is taken
+    ++health_.samples;
+    return 1;
 }
 
 }  // namespace suelo::drivers

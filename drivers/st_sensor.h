@@ -83,6 +83,10 @@ class StSensor {
 
   private:
     int configure();
+    void step_reset(hal::TimeNs now);
+    void step_configure(hal::TimeNs now);
+    bool configuration_holds();
+    int step_read(uint8_t* raw, hal::TimeNs& t, hal::TimeNs now);
     void fault(int err);
 
     const uint8_t address_;

@@ -68,6 +68,9 @@ class Station final : private TelemetryReader::Sink {
     static int ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len);
 
   private:
+    int open_links();
+    int open_records();
+    int start_server();
     struct HttpSession {
         size_t sent;
         bool page;
@@ -141,6 +144,12 @@ Station::~Station() {
 }
 
 int Station::start() {
+    if (open_links() != 0 || open_records() != 0) return 1;
+    return start_server();
+}
+
+// The robot's stream (UDP, serial) and the drive key. 0, or 1 (reported).
+int Station::open_links() {
     hal::Endpoint local{};
     if (hal::parse_bind_endpoint(opt_.listen.c_str(), local) != 0) {
         std::fprintf(stderr, "suelo station: --listen '%s' is not ipv4:port\n",
@@ -178,6 +187,11 @@ int Station::start() {
         }
         have_key_ = true;
     }
+    return 0;
+}
+
+// --record-tum and --record-status. 0, or 1 (reported).
+int Station::open_records() {
     if (!opt_.record_tum.empty()) {
         tum_ = std::fopen(opt_.record_tum.c_str(), "w");
         if (!tum_) {
@@ -195,7 +209,11 @@ int Station::start() {
             return 1;
         }
     }
+    return 0;
+}
 
+// The page and its WebSocket (libwebsockets), and the 10 ms tick. 0, or 1.
+int Station::start_server() {
     hal::Endpoint http{};
     if (hal::parse_bind_endpoint(opt_.http.c_str(), http) != 0) {
         std::fprintf(stderr, "suelo station: --http '%s' is not ipv4:port\n", opt_.http.c_str());
