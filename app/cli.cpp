@@ -10,18 +10,18 @@
 #include <string>
 #include <vector>
 
-#include "firmware/config/config.h"
 #include "app/error_surface.h"
-#include "base/log.h"
 #include "app/replay_runner.h"
 #include "app/run_robot.h"
-#include "protocol/signing_key.h"
 #include "app/sim_runner.h"
+#include "base/log.h"
+#include "firmware/config/config.h"
+#include "protocol/signing_key.h"
 #ifdef SUELO_HAVE_STATION
 #include "station/station.h"
 #endif
-#include "fusion/mag_calibration.h"
 #include "dataset/euroc_dataset.h"
+#include "fusion/mag_calibration.h"
 
 namespace suelo {
 namespace {

@@ -6,9 +6,9 @@
 #include <cstring>
 #include <vector>
 
-#include "drivers/mjpeg_decoder.h"
 #include "app/svg_plot.h"
 #include "dataset/euroc_dataset.h"
+#include "drivers/mjpeg_decoder.h"
 #include "vo/flat_field.h"
 #include "vo/kernels.h"
 #include "vo/patch_selector.h"

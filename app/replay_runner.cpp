@@ -7,11 +7,11 @@
 
 #include "app/run_metrics.h"
 #include "app/svg_plot.h"
+#include "dataset/euroc_dataset.h"
+#include "dataset/replay_devices.h"
 #include "firmware/pipeline/pipeline.h"
 #include "firmware/robot/pipeline_config.h"
 #include "hal/linux/clock_linux.h"
-#include "dataset/euroc_dataset.h"
-#include "dataset/replay_devices.h"
 
 namespace suelo {
 namespace {
@@ -184,8 +184,8 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
     // The processing time: as fast as possible, the whole run is processing;
     // in real time the loops wait for the data, so count the time spent
     // decoding and in VO instead.
-    const ThesisRates r = thesis_rates(st, opt.realtime ? frame_work_s(st) : sum.wall_s,
-                                       sum.recording_s);
+    const ThesisRates r =
+        thesis_rates(st, opt.realtime ? frame_work_s(st) : sum.wall_s, sum.recording_s);
     sum.fps = r.fps;
     sum.realtime_ratio = r.realtime_ratio;
     sum.decode_ms = r.decode_ms;

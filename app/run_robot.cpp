@@ -12,16 +12,16 @@
 #include <memory>
 #include <thread>
 
-#include "drivers/camera_watchdog.h"
 #include "app/robot_devices.h"
+#include "base/log.h"
+#include "base/ring.h"
+#include "dataset/recorder.h"
+#include "drivers/camera_watchdog.h"
 #include "drivers/differential_drive.h"
 #include "drivers/l298n.h"
 #include "drivers/soft_pwm.h"
 #include "firmware/config/camera_config.h"
-#include "base/log.h"
 #include "firmware/robot/pipeline_config.h"
-#include "dataset/recorder.h"
-#include "base/ring.h"
 #include "firmware/robot/robot.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/gpio_gpiod.h"
@@ -236,7 +236,8 @@ RobotDevices robot_devices(RobotHardware& hw, Recorder* recorder, const mavlink:
                            const hal::Clock& utc) {
     RobotDevices dev;
     dev.camera = recorder ? &recorder->camera(hw.camera) : static_cast<hal::Camera*>(&hw.camera);
-    dev.imu = recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
+    dev.imu =
+        recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
     dev.udp = hw.udp.get();
     dev.serial = hw.serial.get();
     dev.drive = hw.motors.drive.get();
@@ -274,16 +275,15 @@ void wait_for_stop(const sigset_t& stop_signals, const RunOptions& opt, hal::Clo
 int close_recorder(Recorder& recorder, const char* dir) {
     const int r = recorder.close();
     const RecorderStats rs = recorder.stats();
-    std::fprintf(stderr,
-                 "suelo record: %s: %llu frames (%llu dropped), %llu IMU samples (%llu "
-                 "dropped), %llu magnetometer samples (%llu dropped), %llu write errors\n",
-                 dir, static_cast<unsigned long long>(rs.frames),
-                 static_cast<unsigned long long>(rs.frames_dropped),
-                 static_cast<unsigned long long>(rs.imu),
-                 static_cast<unsigned long long>(rs.imu_dropped),
-                 static_cast<unsigned long long>(rs.mag),
-                 static_cast<unsigned long long>(rs.mag_dropped),
-                 static_cast<unsigned long long>(rs.write_errors));
+    std::fprintf(
+        stderr,
+        "suelo record: %s: %llu frames (%llu dropped), %llu IMU samples (%llu "
+        "dropped), %llu magnetometer samples (%llu dropped), %llu write errors\n",
+        dir, static_cast<unsigned long long>(rs.frames),
+        static_cast<unsigned long long>(rs.frames_dropped), static_cast<unsigned long long>(rs.imu),
+        static_cast<unsigned long long>(rs.imu_dropped), static_cast<unsigned long long>(rs.mag),
+        static_cast<unsigned long long>(rs.mag_dropped),
+        static_cast<unsigned long long>(rs.write_errors));
     return r < 0 ? -1 : 0;
 }
 

@@ -13,21 +13,21 @@
 
 #include "app/robot_devices.h"
 #include "app/run_metrics.h"
+#include "app/svg_plot.h"
+#include "base/log.h"
+#include "base/rotation.h"
+#include "dataset/recorder.h"
+#include "dataset/replay_devices.h"
 #include "drivers/differential_drive.h"
 #include "drivers/l298n.h"
 #include "firmware/config/camera_config.h"
-#include "base/log.h"
 #include "firmware/robot/pipeline_config.h"
-#include "dataset/recorder.h"
 #include "firmware/robot/robot.h"
 #include "firmware/robot/route_follower.h"
-#include "app/svg_plot.h"
-#include "base/rotation.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
-#include "dataset/replay_devices.h"
 #include "hal/sim/floor_texture.h"
 #include "hal/sim/sim_camera.h"
 #include "hal/sim/sim_imu.h"
@@ -236,7 +236,8 @@ RobotDevices sim_devices(SimHardware& hw, Recorder* recorder, hal::Datagram* udp
                          const hal::Clock& utc) {
     RobotDevices dev;
     dev.camera = recorder ? &recorder->camera(hw.camera) : static_cast<hal::Camera*>(&hw.camera);
-    dev.imu = recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
+    dev.imu =
+        recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
     dev.udp = udp;
     dev.drive = hw.drive.get();
     dev.utc = &utc;
@@ -397,8 +398,8 @@ bool close_recorder(Recorder& recorder, const SimOptions& opt, SimSummary& sum) 
     return !failed;
 }
 
-bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route,
-                bool drive_route, const std::vector<fusion::PoseSample>& truth,
+bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route, bool drive_route,
+                const std::vector<fusion::PoseSample>& truth,
                 const std::vector<fusion::PoseSample>& est) {
     std::vector<Series> series;
     Series r{"route", "#bbbbbb", {{0, 0}}};
@@ -418,8 +419,8 @@ bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route
 }
 
 // --trajectory, --truth and --plot.
-bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& route,
-                 bool drive_route, const std::vector<fusion::PoseSample>& truth,
+bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& route, bool drive_route,
+                 const std::vector<fusion::PoseSample>& truth,
                  const std::vector<fusion::PoseSample>& est) {
     if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return false;
     if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return false;
@@ -481,8 +482,16 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
                      sum.route.c_str(), sum.route_m, route.points.size(),
                      opt.realtime ? "real" : "simulated");
     const hal::TimeNs wall0 = wall.now();
-    SimRun run{opt, route, drive_route, clock, wall, t0,
-               t0 + static_cast<hal::TimeNs>(limit_s * 1e9), robot, follower, hw.world,
+    SimRun run{opt,
+               route,
+               drive_route,
+               clock,
+               wall,
+               t0,
+               t0 + static_cast<hal::TimeNs>(limit_s * 1e9),
+               robot,
+               follower,
+               hw.world,
                stop_signals};
     if (run.run(sched, cfg.scheduler.lock_memory) < 0) return 1;
     const bool interrupted = run.interrupted;

@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
     std::vector<vo::Image> frames(40, vo::Image(640, 480));
     sim::Pose2 pose;
     for (auto& f : frames) {
-        sim::render_view(tex, pose, cam, f.data(), f.width(), f.height(), static_cast<size_t>(f.width()));
+        sim::render_view(tex, pose, cam, f.data(), f.width(), f.height(),
+                         static_cast<size_t>(f.width()));
         pose.x += 1.5e-4 * std::cos(pose.yaw);
         pose.y += 1.5e-4 * std::sin(pose.yaw);
         pose.yaw += 0.002;

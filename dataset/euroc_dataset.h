@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "hal/clock.h"
-#include "base/imu_sample.h"
 #include "base/camera_model.h"
+#include "base/imu_sample.h"
+#include "hal/clock.h"
 
 namespace suelo::hal {
 

@@ -26,11 +26,11 @@
 #include <thread>
 #include <vector>
 
-#include "dataset/record_files.h"
+#include "base/camera_model.h"
 #include "base/ring.h"
+#include "dataset/record_files.h"
 #include "hal/camera.h"
 #include "hal/imu_source.h"
-#include "base/camera_model.h"
 
 namespace suelo {
 

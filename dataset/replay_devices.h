@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "hal/camera.h"
-#include "hal/imu_source.h"
-#include "hal/clock.h"
 #include "dataset/euroc_dataset.h"
+#include "hal/camera.h"
+#include "hal/clock.h"
+#include "hal/imu_source.h"
 
 namespace suelo::hal {
 

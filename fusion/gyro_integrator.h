@@ -21,8 +21,8 @@
 #include <array>
 #include <cstdint>
 
-#include "fusion/rest_detector.h"
 #include "base/time.h"
+#include "fusion/rest_detector.h"
 
 namespace suelo::fusion {
 

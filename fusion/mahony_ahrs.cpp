@@ -127,8 +127,14 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
         c /= n;
 }
 
-double MahonyAhrs::roll() const { return roll_of(Quaternion{q_[0], q_[1], q_[2], q_[3]}); }
-double MahonyAhrs::pitch() const { return pitch_of(Quaternion{q_[0], q_[1], q_[2], q_[3]}); }
-double MahonyAhrs::yaw() const { return yaw_of(Quaternion{q_[0], q_[1], q_[2], q_[3]}); }
+double MahonyAhrs::roll() const {
+    return roll_of(Quaternion{q_[0], q_[1], q_[2], q_[3]});
+}
+double MahonyAhrs::pitch() const {
+    return pitch_of(Quaternion{q_[0], q_[1], q_[2], q_[3]});
+}
+double MahonyAhrs::yaw() const {
+    return yaw_of(Quaternion{q_[0], q_[1], q_[2], q_[3]});
+}
 
 }  // namespace suelo::fusion

@@ -14,8 +14,8 @@
 // Pure computation.
 #pragma once
 
-#include "base/time.h"
 #include "base/imu_sample.h"
+#include "base/time.h"
 
 namespace suelo::fusion {
 

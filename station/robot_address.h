@@ -18,8 +18,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "protocol/mavlink.h"
 #include "hal/datagram.h"
+#include "protocol/mavlink.h"
 
 namespace suelo::station {
 

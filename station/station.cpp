@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "protocol/mavlink.h"
-#include "protocol/signing_key.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/serial_termios.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
+#include "protocol/mavlink.h"
+#include "protocol/signing_key.h"
 #include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 
@@ -386,8 +386,8 @@ void Station::send_command() {
     last_ts_ = std::max(last_ts_ + 1, mavlink::signing_timestamp(unix_us()));
     uint8_t frame[mavlink::kMaxFrame];
     const size_t n = mavlink::pack(frame, sizeof frame, cmd_seq_++, mavlink::kSysGroundStation,
-                                   mavlink::kCompMissionPlanner, mavlink::kMsgManualControl, payload, 11,
-                                   &key_, 1, last_ts_);
+                                   mavlink::kCompMissionPlanner, mavlink::kMsgManualControl,
+                                   payload, 11, &key_, 1, last_ts_);
     if (udp_.send(frame, n) == static_cast<ssize_t>(n)) {
         ++commands_sent_;
         command_problem_.clear();

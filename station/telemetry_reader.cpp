@@ -94,8 +94,8 @@ void TelemetryReader::line(const std::string& text, hal::TimeNs now) {
         if (std::sscanf(text.c_str(), "P %lf %lf %lf %lf %lf %lf %lf %d", &p.t, &p.x, &p.y, &p.z,
                         &p.roll, &p.pitch, &p.yaw, &p.quality) != 8)
             return;
-        const Quaternion q = quaternion_from_euler(p.roll / kRadToDeg, p.pitch / kRadToDeg,
-                                                   p.yaw / kRadToDeg);
+        const Quaternion q =
+            quaternion_from_euler(p.roll / kRadToDeg, p.pitch / kRadToDeg, p.yaw / kRadToDeg);
         p.qw = q.w;
         p.qx = q.x;
         p.qy = q.y;

@@ -12,8 +12,8 @@
 #include <map>
 #include <string>
 
-#include "protocol/mavlink.h"
 #include "hal/clock.h"
+#include "protocol/mavlink.h"
 
 namespace suelo::station {
 

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "firmware/link/command_link.h"
-#include "protocol/signing_key.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/fake/loopback_datagram.h"
+#include "protocol/signing_key.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"

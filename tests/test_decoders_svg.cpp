@@ -38,9 +38,9 @@ std::vector<uint8_t> encode_jpeg(const std::vector<uint8_t>& img, int quality) {
     tjhandle tj = tjInitCompress();
     unsigned char* jpeg = nullptr;
     unsigned long size = 0;
-    assert_int_equal(tjCompress2(tj, img.data(), kW, kW, kH, TJPF_GRAY, &jpeg, &size, TJSAMP_GRAY,
-                                 quality, 0),
-                     0);
+    assert_int_equal(
+        tjCompress2(tj, img.data(), kW, kW, kH, TJPF_GRAY, &jpeg, &size, TJSAMP_GRAY, quality, 0),
+        0);
     std::vector<uint8_t> out(jpeg, jpeg + size);
     tjFree(jpeg);
     tjDestroy(tj);
@@ -169,11 +169,12 @@ static void test_surface_svg(void**) {
     assert_true(write_surface_svg(path, "surface", cost, 5, 3, 2, 1, 0.25, -0.25));
     const std::string svg = slurp(path);
     size_t cells = 0;
-    for (size_t at = svg.find("<rect x="); at != std::string::npos; at = svg.find("<rect x=", at + 1))
+    for (size_t at = svg.find("<rect x="); at != std::string::npos;
+         at = svg.find("<rect x=", at + 1))
         ++cells;
-    assert_int_equal(cells, 15);                 // one per cost, the heat map
-    assert_true(test::contains(svg, "#4401"));   // the lowest cost: the ramp's dark end
-    assert_true(test::contains(svg, "#fde7"));   // the highest: its yellow end
+    assert_int_equal(cells, 15);                  // one per cost, the heat map
+    assert_true(test::contains(svg, "#4401"));    // the lowest cost: the ramp's dark end
+    assert_true(test::contains(svg, "#fde7"));    // the highest: its yellow end
     assert_true(test::contains(svg, "<circle"));  // the marked optimum
     assert_false(write_surface_svg(path, "bad", cost, 4, 3, 0, 0, 0, 0));  // size mismatch
 }

@@ -2,8 +2,8 @@
 // behave like the things they stand for.
 #include <cerrno>
 
-#include "hal/fake/byte_pipe.h"
 #include "hal/emu/fake_clock.h"
+#include "hal/fake/byte_pipe.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/support/cmocka.h"

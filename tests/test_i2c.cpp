@@ -20,7 +20,8 @@ static void test_register_file_auto_increment(void**) {
     bus.attach(0x6b, chip);
     uint8_t out[6] = {};
     // With bit 7 the pointer steps through six output registers...
-    assert_int_equal(i2c_read_registers(bus, 0x6b, 0x28 | RegisterFileDevice::kAutoIncrement, out, 6), 0);
+    assert_int_equal(
+        i2c_read_registers(bus, 0x6b, 0x28 | RegisterFileDevice::kAutoIncrement, out, 6), 0);
     for (int i = 0; i < 6; ++i)
         assert_int_equal(out[i], (0x28 + i) * 3);
     // ...without it an ST chip re-reads the same register.

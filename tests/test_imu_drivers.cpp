@@ -6,9 +6,9 @@
 #include <utility>
 #include <vector>
 
+#include "base/ring.h"
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
-#include "base/ring.h"
 #include "firmware/runtime/scheduler.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/emu/fake_i2c.h"
@@ -169,7 +169,7 @@ static void test_accel_identity_is_checked(void**) {
     assert_int_equal(static_cast<int>(accel.state()), static_cast<int>(SensorState::kFailed));
     assert_int_equal(accel.health().identity_failures, 1);
     assert_true(emu.writes.empty());  // nothing written to a chip we do not know
-    emu.set_reg(0x20, 0x07);  // power-on default
+    emu.set_reg(0x20, 0x07);          // power-on default
     clock.advance(2 * kNsPerSec);
     auto feed = [](sim::Lsm303AccelEmulator& e) { e.sample(0.0, 0.0, 1.0); };
     assert_true(poll_until_sample(accel, emu, clock, feed, s, 100));

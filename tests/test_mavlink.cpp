@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "base/time.h"
-#include "protocol/mavlink.h"
 #include "firmware/link/telemetry.h"
+#include "protocol/mavlink.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"
@@ -357,8 +357,7 @@ static void test_decoders_invert_the_encoders(void**) {
 
     uint8_t st[kMaxPayload] = {};
     const char text[] = "t=1.0 imu=100.0Hz frames=12";
-    assert_int_equal(encode_statustext(kSeverityWarning, text, sizeof text - 1, 0x1234, 3, st),
-                     54);
+    assert_int_equal(encode_statustext(kSeverityWarning, text, sizeof text - 1, 0x1234, 3, st), 54);
     StatusText s;
     decode_statustext(st, s);
     assert_int_equal(s.severity, kSeverityWarning);

@@ -3,10 +3,10 @@
 // ring is made at start-up.
 #include <cstdlib>
 
-#include "firmware/pipeline/pipeline.h"
-#include "hal/linux/clock_linux.h"
 #include "dataset/euroc_dataset.h"
 #include "dataset/replay_devices.h"
+#include "firmware/pipeline/pipeline.h"
+#include "hal/linux/clock_linux.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"

@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
-#include "dataset/record_files.h"
-#include "dataset/recorder.h"
 #include "app/replay_runner.h"
 #include "dataset/euroc_dataset.h"
+#include "dataset/record_files.h"
+#include "dataset/recorder.h"
 #include "dataset/replay_devices.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"

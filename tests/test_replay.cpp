@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "drivers/png_decoder.h"
 #include "app/replay_runner.h"
 #include "dataset/euroc_dataset.h"
+#include "drivers/png_decoder.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/pipeline/pipeline.h"
 #include "app/replay_runner.h"
 #include "dataset/euroc_dataset.h"
+#include "firmware/pipeline/pipeline.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"

@@ -9,17 +9,17 @@
 #include <string>
 #include <vector>
 
+#include "dataset/euroc_dataset.h"
+#include "dataset/replay_devices.h"
 #include "firmware/config/camera_config.h"
 #include "firmware/config/config.h"
+#include "firmware/link/telemetry.h"
 #include "firmware/robot/pipeline_config.h"
 #include "firmware/robot/robot.h"
-#include "firmware/link/telemetry.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
 #include "hal/linux/clock_linux.h"
-#include "dataset/euroc_dataset.h"
-#include "dataset/replay_devices.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"

@@ -7,13 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "app/replay_runner.h"
+#include "app/sim_runner.h"
+#include "dataset/recorder.h"
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
 #include "firmware/config/config.h"
-#include "dataset/recorder.h"
-#include "app/replay_runner.h"
 #include "firmware/robot/route_follower.h"
-#include "app/sim_runner.h"
 #include "hal/emu/fake_clock.h"
 #include "hal/sim/floor_texture.h"
 #include "hal/sim/sim_camera.h"

@@ -6,9 +6,9 @@
 #include <cstdlib>
 #include <vector>
 
+#include "base/se2.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
-#include "base/se2.h"
 #include "tests/support/render.h"
 #include "vo/visual_odometry.h"
 

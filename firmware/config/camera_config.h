@@ -2,8 +2,8 @@
 // dataset's sensor.yaml instead).
 #pragma once
 
-#include "firmware/config/config.h"
 #include "base/camera_model.h"
+#include "firmware/config/config.h"
 
 namespace suelo {
 

@@ -11,11 +11,11 @@
 #include <atomic>
 #include <cstdint>
 
-#include "drivers/differential_drive.h"
-#include "protocol/mavlink.h"
 #include "base/ring.h"
+#include "drivers/differential_drive.h"
 #include "hal/clock.h"
 #include "hal/datagram.h"
+#include "protocol/mavlink.h"
 
 namespace suelo {
 

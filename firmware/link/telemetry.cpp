@@ -130,7 +130,8 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         o.reset_counter = reset_counter_;
         o.quality = static_cast<int8_t>(quality);
         uint8_t payload[mavlink::kMaxPayload] = {};
-        send_mavlink(mavlink_, mavlink::kMsgOdometry, payload, mavlink::encode_odometry(o, payload));
+        send_mavlink(mavlink_, mavlink::kMsgOdometry, payload,
+                     mavlink::encode_odometry(o, payload));
     }
     if (text_.any()) {
         char line[160];

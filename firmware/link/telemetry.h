@@ -17,10 +17,10 @@
 #include <cstdint>
 #include <string>
 
-#include "protocol/mavlink.h"
 #include "fusion/planar_pose.h"
 #include "hal/byte_stream.h"
 #include "hal/datagram.h"
+#include "protocol/mavlink.h"
 
 namespace suelo {
 

@@ -12,9 +12,9 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "base/ring.h"
 #include "drivers/mjpeg_decoder.h"
 #include "drivers/png_decoder.h"
-#include "base/ring.h"
 #include "firmware/runtime/scheduler.h"
 #include "fusion/frame_step.h"
 #include "fusion/gyro_integrator.h"

@@ -70,8 +70,7 @@ drivers::DriveParams drive_params(const Config& cfg) {
     return p;
 }
 
-RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width,
-                         int height) {
+RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width, int height) {
     RobotParams rp;
     rp.pipeline = pipeline_params(cfg, camera, width, height, true);
     parse_stream_format(cfg.telemetry.udp_format, rp.telemetry.udp_format);

@@ -6,11 +6,11 @@
 #include <memory>
 #include <string>
 
+#include "base/camera_model.h"
 #include "drivers/differential_drive.h"
 #include "firmware/config/config.h"
 #include "firmware/pipeline/pipeline.h"
 #include "firmware/robot/robot.h"
-#include "base/camera_model.h"
 
 namespace suelo {
 
@@ -18,8 +18,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
                                int height, bool use_imu);
 
 // Everything the Robot (suelo run, suelo sim) needs besides its devices.
-RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width,
-                         int height);
+RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width, int height);
 
 // The drive's limits, ramps and deadman from [motors].
 drivers::DriveParams drive_params(const Config& cfg);

@@ -14,16 +14,16 @@
 #include <string>
 #include <vector>
 
+#include "base/ring.h"
 #include "drivers/camera_watchdog.h"
 #include "drivers/chip_imu_source.h"
 #include "drivers/differential_drive.h"
 #include "drivers/soft_pwm.h"
 #include "firmware/link/command_link.h"
+#include "firmware/link/telemetry.h"
 #include "firmware/pipeline/pipeline.h"
-#include "base/ring.h"
 #include "firmware/robot/route_follower.h"
 #include "firmware/runtime/scheduler.h"
-#include "firmware/link/telemetry.h"
 
 namespace suelo {
 

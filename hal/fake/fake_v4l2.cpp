@@ -89,8 +89,7 @@ int FakeV4l2Device::query_cap(void* arg) {
 
 int FakeV4l2Device::enum_format(void* arg) {
     auto* d = static_cast<v4l2_fmtdesc*>(arg);
-    if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || d->index >= opt_.formats.size())
-        return -EINVAL;
+    if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || d->index >= opt_.formats.size()) return -EINVAL;
     d->pixelformat = opt_.formats[d->index];
     return 0;
 }
@@ -149,8 +148,7 @@ int FakeV4l2Device::set_control(void* arg) {
 
 int FakeV4l2Device::request_buffers(void* arg) {
     auto* r = static_cast<v4l2_requestbuffers*>(arg);
-    if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP)
-        return -EINVAL;
+    if (r->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || r->memory != V4L2_MEMORY_MMAP) return -EINVAL;
     if (streaming_) return -EBUSY;
     free_buffers();
     r->count = std::min(r->count, opt_.max_buffers);
@@ -164,8 +162,7 @@ int FakeV4l2Device::request_buffers(void* arg) {
 
 int FakeV4l2Device::query_buffer(void* arg) {
     auto* b = static_cast<v4l2_buffer*>(arg);
-    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->index >= buffers_.size())
-        return -EINVAL;
+    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->index >= buffers_.size()) return -EINVAL;
     b->length = static_cast<uint32_t>(buffers_[b->index].memory.size());
     b->m.offset = b->index * b->length;
     return 0;
@@ -185,8 +182,7 @@ int FakeV4l2Device::queue_buffer(void* arg) {
 
 int FakeV4l2Device::dequeue_buffer(void* arg) {
     auto* b = static_cast<v4l2_buffer*>(arg);
-    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP)
-        return -EINVAL;
+    if (b->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || b->memory != V4L2_MEMORY_MMAP) return -EINVAL;
     if (!streaming_) return -EINVAL;
     if (done_.empty()) return -EAGAIN;  // opened O_NONBLOCK
     const uint32_t i = done_.front();
@@ -204,8 +200,7 @@ int FakeV4l2Device::dequeue_buffer(void* arg) {
 }
 
 int FakeV4l2Device::stream_on(void* arg) {
-    if (*static_cast<int*>(arg) != V4L2_BUF_TYPE_VIDEO_CAPTURE || buffers_.empty())
-        return -EINVAL;
+    if (*static_cast<int*>(arg) != V4L2_BUF_TYPE_VIDEO_CAPTURE || buffers_.empty()) return -EINVAL;
     if (!streaming_) sequence_ = 0;
     streaming_ = true;
     return 0;

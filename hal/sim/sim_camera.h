@@ -10,10 +10,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/camera_model.h"
 #include "hal/camera.h"
 #include "hal/sim/floor_texture.h"
 #include "hal/sim/sim_world.h"
-#include "base/camera_model.h"
 
 namespace suelo::sim {
 

@@ -17,10 +17,10 @@
 #include <vector>
 
 #include "firmware/config/config.h"
-#include "protocol/mavlink.h"
 #include "firmware/link/telemetry.h"
 #include "hal/fake/byte_pipe.h"
 #include "hal/fake/loopback_datagram.h"
+#include "protocol/mavlink.h"
 #include "tests/fuzz/fuzz_support.h"
 
 using namespace suelo;
