@@ -66,8 +66,8 @@ const Rule kRules[] = {
     {"motion_estimator", "motion fit", false},
     {"suelo::pixel_to_floor", "motion fit", true},
     {"suelo::floor_to_pixel", "motion fit", true},
-    {"suelo::vo::undistort", "motion fit", true},
-    {"suelo::vo::distort", "motion fit", true},
+    {"suelo::undistort", "motion fit", true},  // base/camera_model
+    {"suelo::distort", "motion fit", true},
     {"suelo::vo::compose", "", true},
     {"suelo::vo::inverse", "", true},
     {"predict_shift", "prediction", false},
@@ -78,6 +78,7 @@ const Rule kRules[] = {
     {"Pipeline::ImuTask", "imu + loops", false},
     {"Pipeline::TickTask", "imu + loops", false},
     {"Pipeline::OutputTask", "output", false},
+    {"Pipeline::", "pipeline glue", false},  // process_frame's steps
     {"write_tum_line", "output", false},
     {"Telemetry", "output", false},
     {"Sink", "output", false},
