@@ -83,6 +83,10 @@ class StSensor {
 
   private:
     int configure();
+    void step_reset(hal::TimeNs now);
+    void step_configure(hal::TimeNs now);
+    bool configuration_holds();
+    int step_read(uint8_t* raw, hal::TimeNs& t, hal::TimeNs now);
     void fault(int err);
 
     const uint8_t address_;
@@ -90,6 +94,9 @@ class StSensor {
     const size_t table_len_;
     const hal::TimeNs period_;
     const bool auto_increment_bit_;
+    // ST chips step the register pointer across a burst when bit 7 of the
+    // sub-address is set.
+    static constexpr uint8_t kAutoIncrement = 0x80;
     SensorHealth health_;
     hal::TimeNs deadline_ = 0;
     hal::TimeNs last_data_ = 0;

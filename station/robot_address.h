@@ -18,8 +18,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "firmware/mavlink.h"
 #include "hal/datagram.h"
+#include "protocol/mavlink.h"
 
 namespace suelo::station {
 

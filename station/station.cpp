@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "firmware/mavlink.h"
-#include "firmware/signing_key.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/serial_termios.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
+#include "protocol/mavlink.h"
+#include "protocol/signing_key.h"
 #include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 
@@ -68,6 +68,9 @@ class Station final : private TelemetryReader::Sink {
     static int ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len);
 
   private:
+    int open_links();
+    int open_records();
+    int start_server();
     struct HttpSession {
         size_t sent;
         bool page;
@@ -141,6 +144,12 @@ Station::~Station() {
 }
 
 int Station::start() {
+    if (open_links() != 0 || open_records() != 0) return 1;
+    return start_server();
+}
+
+// The robot's stream (UDP, serial) and the drive key. 0, or 1 (reported).
+int Station::open_links() {
     hal::Endpoint local{};
     if (hal::parse_bind_endpoint(opt_.listen.c_str(), local) != 0) {
         std::fprintf(stderr, "suelo station: --listen '%s' is not ipv4:port\n",
@@ -178,6 +187,11 @@ int Station::start() {
         }
         have_key_ = true;
     }
+    return 0;
+}
+
+// --record-tum and --record-status. 0, or 1 (reported).
+int Station::open_records() {
     if (!opt_.record_tum.empty()) {
         tum_ = std::fopen(opt_.record_tum.c_str(), "w");
         if (!tum_) {
@@ -195,7 +209,11 @@ int Station::start() {
             return 1;
         }
     }
+    return 0;
+}
 
+// The page and its WebSocket (libwebsockets), and the 10 ms tick. 0, or 1.
+int Station::start_server() {
     hal::Endpoint http{};
     if (hal::parse_bind_endpoint(opt_.http.c_str(), http) != 0) {
         std::fprintf(stderr, "suelo station: --http '%s' is not ipv4:port\n", opt_.http.c_str());
@@ -367,8 +385,9 @@ void Station::send_command() {
     // Signing timestamps must grow on every frame (the robot rejects replays).
     last_ts_ = std::max(last_ts_ + 1, mavlink::signing_timestamp(unix_us()));
     uint8_t frame[mavlink::kMaxFrame];
-    const size_t n = mavlink::pack(frame, sizeof frame, cmd_seq_++, 255, 190, 69, payload, 11,
-                                   &key_, 1, last_ts_);
+    const size_t n = mavlink::pack(frame, sizeof frame, cmd_seq_++, mavlink::kSysGroundStation,
+                                   mavlink::kCompMissionPlanner, mavlink::kMsgManualControl,
+                                   payload, 11, &key_, 1, last_ts_);
     if (udp_.send(frame, n) == static_cast<ssize_t>(n)) {
         ++commands_sent_;
         command_problem_.clear();

@@ -1,5 +1,7 @@
 #include "station/telemetry_reader.h"
 
+#include "base/rotation.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -47,46 +49,39 @@ void TelemetryReader::serial(const uint8_t* data, size_t len, hal::TimeNs now) {
 }
 
 void TelemetryReader::frame(const mavlink::Frame& f, hal::TimeNs now) {
-    auto f32 = [&](int off) {
-        float v;
-        std::memcpy(&v, f.payload + off, 4);
-        return static_cast<double>(v);
-    };
-    if (f.msgid == 0) {
+    if (f.msgid == mavlink::kMsgHeartbeat) {
         sink_.heartbeat();
-    } else if (f.msgid == 331) {  // ODOMETRY
-        uint64_t us = 0;
-        for (int i = 0; i < 8; ++i)
-            us |= static_cast<uint64_t>(f.payload[i]) << (8 * i);
+    } else if (f.msgid == mavlink::kMsgOdometry) {
+        mavlink::Odometry o;
+        mavlink::decode_odometry(f.payload, o);
         Pose p;
-        p.t = 1e-6 * static_cast<double>(us);
-        p.x = f32(8);
-        p.y = f32(12);
-        p.z = f32(16);
-        p.qw = f32(20);
-        p.qx = f32(24);
-        p.qy = f32(28);
-        p.qz = f32(32);
-        p.roll = kRadToDeg *
-                 std::atan2(2 * (p.qw * p.qx + p.qy * p.qz), 1 - 2 * (p.qx * p.qx + p.qy * p.qy));
-        p.pitch = kRadToDeg * std::asin(std::clamp(2 * (p.qw * p.qy - p.qz * p.qx), -1.0, 1.0));
-        p.yaw = kRadToDeg *
-                std::atan2(2 * (p.qw * p.qz + p.qx * p.qy), 1 - 2 * (p.qy * p.qy + p.qz * p.qz));
-        p.quality = static_cast<int8_t>(f.payload[232]);
+        p.t = 1e-6 * static_cast<double>(o.time_usec);
+        p.x = o.x;
+        p.y = o.y;
+        p.z = o.z;
+        p.qw = o.q[0];
+        p.qx = o.q[1];
+        p.qy = o.q[2];
+        p.qz = o.q[3];
+        const Quaternion q{p.qw, p.qx, p.qy, p.qz};
+        p.roll = kRadToDeg * roll_of(q);
+        p.pitch = kRadToDeg * pitch_of(q);
+        p.yaw = kRadToDeg * yaw_of(q);
+        p.quality = o.quality;
         emit_pose(p, true, now);
-    } else if (f.msgid == 253) {  // STATUSTEXT: the chunks of one line share an id
-        const char* text = reinterpret_cast<const char*>(f.payload + 1);
-        const size_t n = strnlen(text, mavlink::kStatusTextLen);
-        const uint16_t id = static_cast<uint16_t>(f.payload[51] | (f.payload[52] << 8));
-        if (id == 0) {
-            emit_status(std::string(text, n));
+    } else if (f.msgid == mavlink::kMsgStatusText) {
+        // The chunks of one line share an id.
+        mavlink::StatusText st;
+        mavlink::decode_statustext(f.payload, st);
+        if (st.id == 0) {
+            emit_status(std::string(st.text, st.len));
             return;
         }
-        if (f.payload[53] == 0) chunks_[id].clear();
-        chunks_[id].append(text, n);
-        if (n < mavlink::kStatusTextLen) {  // a short chunk ends the line
-            emit_status(chunks_[id]);
-            chunks_.erase(id);
+        if (st.chunk_seq == 0) chunks_[st.id].clear();
+        chunks_[st.id].append(st.text, st.len);
+        if (st.len < mavlink::kStatusTextLen) {  // a short chunk ends the line
+            emit_status(chunks_[st.id]);
+            chunks_.erase(st.id);
         }
         while (chunks_.size() > 8)  // lost ends of lines do not pile up
             chunks_.erase(chunks_.begin());
@@ -99,12 +94,12 @@ void TelemetryReader::line(const std::string& text, hal::TimeNs now) {
         if (std::sscanf(text.c_str(), "P %lf %lf %lf %lf %lf %lf %lf %d", &p.t, &p.x, &p.y, &p.z,
                         &p.roll, &p.pitch, &p.yaw, &p.quality) != 8)
             return;
-        const double r = p.roll / kRadToDeg / 2, pi = p.pitch / kRadToDeg / 2,
-                     y = p.yaw / kRadToDeg / 2;
-        p.qw = std::cos(r) * std::cos(pi) * std::cos(y) + std::sin(r) * std::sin(pi) * std::sin(y);
-        p.qx = std::sin(r) * std::cos(pi) * std::cos(y) - std::cos(r) * std::sin(pi) * std::sin(y);
-        p.qy = std::cos(r) * std::sin(pi) * std::cos(y) + std::sin(r) * std::cos(pi) * std::sin(y);
-        p.qz = std::cos(r) * std::cos(pi) * std::sin(y) - std::sin(r) * std::sin(pi) * std::cos(y);
+        const Quaternion q =
+            quaternion_from_euler(p.roll / kRadToDeg, p.pitch / kRadToDeg, p.yaw / kRadToDeg);
+        p.qw = q.w;
+        p.qx = q.x;
+        p.qy = q.y;
+        p.qz = q.z;
         emit_pose(p, false, now);
     } else if (text.rfind("S ", 0) == 0) {
         // With both formats on, the status also comes as STATUSTEXT: take that.

@@ -9,17 +9,17 @@
 #include <string>
 #include <vector>
 
-#include "firmware/camera_config.h"
-#include "firmware/config.h"
-#include "firmware/pipeline_config.h"
-#include "firmware/robot.h"
-#include "firmware/telemetry.h"
-#include "hal/fake/fake_clock.h"
+#include "dataset/euroc_dataset.h"
+#include "dataset/replay_devices.h"
+#include "firmware/config/camera_config.h"
+#include "firmware/config/config.h"
+#include "firmware/link/telemetry.h"
+#include "firmware/robot/pipeline_config.h"
+#include "firmware/robot/robot.h"
+#include "hal/emu/fake_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
 #include "hal/linux/clock_linux.h"
-#include "hal/replay/euroc_dataset.h"
-#include "hal/replay/replay_devices.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
@@ -276,6 +276,8 @@ static void test_stream_rates_hold_to_the_configuration(void**) {
         RobotDevices dev;
         dev.camera = &camera;
         dev.udp = &net.a();
+        hal::RealtimeClock utc;
+        dev.utc = &utc;
         Robot robot(params, clock, clock, dev);
         Scheduler sched(clock);
         robot.add_loops(sched);

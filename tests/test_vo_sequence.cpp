@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "base/se2.h"
 #include "tests/support/alloc_counter.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/render.h"
@@ -44,9 +45,7 @@ Pose2 drive(vo::MotionModel model, int frames, Pose2& truth, int& invalid) {
             if (!m.valid) {
                 ++invalid;
             } else {
-                est.x += std::cos(est.yaw) * m.dx - std::sin(est.yaw) * m.dy;
-                est.y += std::sin(est.yaw) * m.dx + std::cos(est.yaw) * m.dy;
-                est.yaw += m.dyaw;
+                compose_se2(est.x, est.y, est.yaw, m.dx, m.dy, m.dyaw);
             }
         }
         truth.x += std::cos(truth.yaw) * step;
@@ -80,7 +79,11 @@ static void test_mean_model_misses_the_turn(void**) {
     int invalid = 0;
     const Pose2 est = drive(vo::MotionModel::kMean, 40, truth, invalid);
     assert_int_equal(invalid, 0);
-    assert_true(est.yaw == 0.2);  // no rotation from vision in the thesis's model
+    // The thesis's model measures no rotation (the turn is missed below),
+    // but the distance driven it does measure, from the mean shift.
+    const double dist = 39 * 4e-4, measured = std::hypot(est.x, est.y);
+    std::printf("# mean model: %.3f of %.3f mm measured\n", measured * 1e3, dist * 1e3);
+    assert_true(std::fabs(measured - dist) < 0.01 * dist);
     assert_true(std::fabs(est.yaw - truth.yaw) > 10 * M_PI / 180.0);
 }
 
@@ -105,9 +108,7 @@ double drive_through_a_stall(int gap, bool timed, int& predicted) {
         const vo::FrameMotion m = odo.process(img.view(), NAN, timed ? since * period : NAN);
         since = 0;
         predicted += m.predicted;
-        est.x += std::cos(est.yaw) * m.dx - std::sin(est.yaw) * m.dy;
-        est.y += std::sin(est.yaw) * m.dx + std::cos(est.yaw) * m.dy;
-        est.yaw += m.dyaw;
+        compose_se2(est.x, est.y, est.yaw, m.dx, m.dy, m.dyaw);
         truth.x += std::cos(truth.yaw) * step;
         truth.y += std::sin(truth.yaw) * step;
     }

@@ -1,0 +1,26 @@
+// Parameters from the configuration, shared by suelo run, sim and replay:
+// the pipeline's (for a camera from the config or from a recording), the
+// robot's and the drive's (app/robot_devices.h opens the devices).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "base/camera_model.h"
+#include "drivers/differential_drive.h"
+#include "firmware/config/config.h"
+#include "firmware/pipeline/pipeline.h"
+#include "firmware/robot/robot.h"
+
+namespace suelo {
+
+PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, int width,
+                               int height, bool use_imu);
+
+// Everything the Robot (suelo run, suelo sim) needs besides its devices.
+RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width, int height);
+
+// The drive's limits, ramps and deadman from [motors].
+drivers::DriveParams drive_params(const Config& cfg);
+
+}  // namespace suelo
