@@ -11,7 +11,10 @@ double heading_increment(const FrameStepParams& p, HeadingFusion& heading, const
     const bool moved = v.valid || v.predicted;
     switch (p.heading) {
         case HeadingSource::kFused:
-            return heading.step(imu.dt, has_gyro, imu.gyro_dyaw, v.valid, v.dyaw);
+            // Over a gap in the frames (a camera stall) the gyro's rotation
+            // is good to hundredths of a degree and the wide search's match
+            // is not: the heading takes the gyro's alone.
+            return heading.step(imu.dt, has_gyro, imu.gyro_dyaw, v.valid && !v.after_gap, v.dyaw);
         case HeadingSource::kGyro:
             return has_gyro ? imu.gyro_dyaw : (moved ? v.dyaw : 0.0);
         case HeadingSource::kVision:

@@ -33,6 +33,7 @@ struct VisionStep {
     double dx = 0, dy = 0, dyaw = 0;  // m, m, rad
     bool valid = false;               // a measured motion
     bool predicted = false;           // the motion model stood in (a stall)
+    bool after_gap = false;           // measured across a gap in the frames (wide search)
 };
 
 // The IMU's view of the same interval.

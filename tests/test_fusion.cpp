@@ -6,6 +6,7 @@
 #include <cstring>
 #include <random>
 
+#include "fusion/frame_step.h"
 #include "fusion/gyro_integrator.h"
 #include "fusion/heading_fusion.h"
 #include "fusion/mag_calibration.h"
@@ -374,6 +375,30 @@ static void test_ahrs_zero_rate_update_at_rest(void**) {
     assert_true(std::fabs(ahrs.bias()[2] - 0.8 * kDeg) < 0.01 * kDeg);
 }
 
+// A frame measured across a camera stall: the fused heading takes the
+// gyro's rotation over the gap, not the wide search's (issue 12.4); an
+// ordinary frame still blends in the vision's.
+static void test_heading_over_a_gap_is_the_gyro(void**) {
+    fusion::FrameStepParams p;
+    fusion::HeadingFusion heading{fusion::HeadingFusionParams{}};
+    fusion::InertialStep imu;
+    imu.dt = 0.3;
+    imu.gyro_dyaw = 0.15;  // 8.6 deg over the gap
+    fusion::VisionStep v;
+    v.valid = true;
+    v.after_gap = true;
+    v.dyaw = 0.16;  // the wide search's reading, off by 0.6 deg
+    const fusion::FrameStep gap = fusion::frame_step(p, heading, v, imu);
+    assert_true(std::fabs(gap.dyaw - 0.15) < 1e-12);
+    assert_true(heading.bias() == 0.0);  // nor does it teach the bias anything
+    v.after_gap = false;
+    imu.dt = 1.0 / 90;
+    imu.gyro_dyaw = 0.005;
+    v.dyaw = 0.006;
+    const fusion::FrameStep normal = fusion::frame_step(p, heading, v, imu);
+    assert_true(normal.dyaw > 0.0052 && normal.dyaw < 0.006);  // 0.6 of vision's, 0.4 of the gyro's
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_still_robot_bias_and_no_heading_drift),
@@ -388,6 +413,7 @@ int main() {
         cmocka_unit_test(test_ahrs_ignores_a_disturbed_magnetometer),
         cmocka_unit_test(test_ahrs_saturated_gyro_is_counted_and_recovered),
         cmocka_unit_test(test_ahrs_zero_rate_update_at_rest),
+        cmocka_unit_test(test_heading_over_a_gap_is_the_gyro),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -268,6 +268,7 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         v.dyaw = m.dyaw;
         v.valid = m.valid;
         v.predicted = m.predicted;
+        v.after_gap = m.after_gap;
         const fusion::FrameStep step = fusion::frame_step(step_params_, heading_, v, in);
         if (m.predicted)
             predicted_.fetch_add(1, std::memory_order_relaxed);
