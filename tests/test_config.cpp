@@ -36,8 +36,8 @@ static void test_defaults_are_valid_and_from_the_thesis(void**) {
     std::vector<ConfigError> errors;
     assert_true(validate_config(cfg, errors));
     assert_int_equal(errors.size(), 0);
-    assert_int_equal(cfg.vo.patch_size, 32);             // Table 6.2
-    assert_int_equal(cfg.vo.search_area, 60);            // Table 6.2
+    assert_int_equal(cfg.vo.patch_size, 24);   // suelo's (Table 6.2: 32, in-patch rotation)
+    assert_int_equal(cfg.vo.search_area, 52);  // the same +/-14 px search as Table 6.2's 60
     assert_true(cfg.fusion.lowpass_accel_alpha == 0.9);  // Table 5.1 PB1
     assert_true(cfg.fusion.lowpass_gyro_alpha == 0.6);   // Table 5.1 PB3
     assert_true(cfg.fusion.complementary_alpha == 0.8);  // Table 5.1 FC
@@ -74,7 +74,7 @@ static void test_valid_file_sets_values(void**) {
     assert_false(cfg.scheduler.lock_memory);
     assert_true(cfg.camera.height_above_floor_m == 0.035);
     assert_string_equal(cfg.telemetry.serial_port.c_str(), "/dev/ttyS1");
-    assert_int_equal(cfg.vo.search_area, 60);  // untouched keys keep defaults
+    assert_int_equal(cfg.vo.search_area, 52);  // untouched keys keep defaults
 }
 
 static void test_every_error_is_reported_with_its_line(void**) {
@@ -110,7 +110,7 @@ static void test_every_error_is_reported_with_its_line(void**) {
         assert_string_equal(errors[i].str().c_str(), expect[i].c_str());
     // Valid lines still applied, invalid ones did not change anything.
     assert_int_equal(cfg.vo.patch_size, 32);
-    assert_int_equal(cfg.vo.search_area, 60);
+    assert_int_equal(cfg.vo.search_area, 52);
 }
 
 static void test_syntax_error_and_key_outside_section(void**) {

@@ -49,8 +49,8 @@ struct Config {
     } camera;
     struct Vo {
         std::string motion_model = "se2";
-        int patch_size = 32;
-        int search_area = 60;
+        int patch_size = 24;
+        int search_area = 52;
         int sobel_threshold = 8;
         int min_edge_pixels = 16;
         double min_eigen = 50.0;
