@@ -125,12 +125,17 @@ static void test_sad_window_matches_scalar(void**) {
 static void test_sad_window_reads_only_the_window(void**) {
     // The window flush against the end of the buffer: the kernel must not
     // load a byte past it (ASan sees the heap buffer's end).
-    const int w = 16, r = 3, side = 2 * r + 1, stride = w + 2 * r;
-    std::vector<uint8_t> img(static_cast<size_t>(stride) * (w + 2 * r), 7), tmpl(w * w, 9);
-    std::vector<uint32_t> out(side * side);
-    sad_window(tmpl.data(), w, img.data() + r * stride + r, stride, w, w, r, out.data());
-    for (uint32_t v : out)
-        assert_int_equal(v, 2u * w * w);
+    // Widths that are not a multiple of 8 end on the row's last 8 columns.
+    for (int w : {12, 16, 20, 24})
+        for (int r : {1, 2, 3, 7}) {
+            const int side = 2 * r + 1, stride = w + 2 * r;
+            std::vector<uint8_t> img(static_cast<size_t>(stride) * (w + 2 * r), 7),
+                tmpl(w * w, 9);
+            std::vector<uint32_t> out(side * side);
+            sad_window(tmpl.data(), w, img.data() + r * stride + r, stride, w, w, r, out.data());
+            for (uint32_t v : out)
+                assert_int_equal(v, 2u * w * w);
+        }
 }
 
 static void test_downsample_matches_scalar(void**) {

@@ -434,17 +434,32 @@ inline void sad8_offsets(uint16x8_t* acc, uint8x8_t t, uint8x8_t a, uint8x8_t b,
                          std::index_sequence<K...>) {
     ((acc[K] = vabal_u8(acc[K], t, shifted8<K>(a, b))), ...);
 }
+// The same with the lanes outside `mask` left out (a row's last columns).
+template <size_t... K>
+inline void sad8_masked_offsets(uint16x8_t* acc, uint8x8_t t, uint8x8_t a, uint8x8_t b,
+                                uint8x8_t mask, std::index_sequence<K...>) {
+    ((acc[K] = vaddw_u8(acc[K], vand_u8(vabd_u8(t, shifted8<K>(a, b)), mask))), ...);
+}
 
 // Adds to out[k] the SAD of the w x h template against the block at
 // img + k, for the N offsets k = 0..N-1 (N <= 8), from one pass over the
 // template: per row the image bytes [0, w + N - 1) come in as 16-byte loads
 // at x and at x + N - 1 (never past the last byte needed), and the offsets
-// are byte extractions of them. 16 rows at most per pass keep every
-// 16-bit lane below 16 * 8 * 255 for w <= 64.
+// are byte extractions of them; a width that is not a multiple of 8 ends
+// with the row's last 8 columns, the ones already counted masked out. 16
+// rows at most per pass keep every 16-bit lane below 16 * 9 * 255 for
+// w <= 64.
 template <int N>
 void sad_offsets(const uint8_t* t, int ts, const uint8_t* img, int is, int w, int h,
                  uint32_t* out) {
     const int w16 = w & ~15, w8 = w & ~7;
+    // Lanes 8 - (w - w8) .. 7 of the last 8 columns are the new ones.
+    static const uint8_t kMasks[8][8] = {
+        {0, 0, 0, 0, 0, 0, 0, 0},          {0, 0, 0, 0, 0, 0, 0, 255},
+        {0, 0, 0, 0, 0, 0, 255, 255},      {0, 0, 0, 0, 0, 255, 255, 255},
+        {0, 0, 0, 0, 255, 255, 255, 255},  {0, 0, 0, 255, 255, 255, 255, 255},
+        {0, 0, 255, 255, 255, 255, 255, 255}, {0, 255, 255, 255, 255, 255, 255, 255}};
+    const uint8x8_t tail_mask = vld1_u8(kMasks[w - w8]);
     for (int y0 = 0; y0 < h; y0 += 16) {
         const int y1 = y0 + 16 < h ? y0 + 16 : h;
         uint16x8_t acc[N];
@@ -472,13 +487,26 @@ void sad_offsets(const uint8_t* t, int ts, const uint8_t* img, int is, int w, in
                 }
                 sad8_offsets(acc, vld1_u8(tr + x), a, b, std::make_index_sequence<N>{});
             }
+            if (w8 < w && w >= 8) {
+                // The last w - w8 columns: the 8 columns ending at w (never
+                // a byte past the row), the ones already counted masked out.
+                const int xe = w - 8;
+                const uint8x8_t ae = vld1_u8(ir + xe);
+                uint8x8_t be = ae;
+                if constexpr (N > 1) {
+                    const uint8x8_t far = vld1_u8(ir + xe + N - 1);
+                    be = vext_u8(far, far, 9 - N);
+                }
+                sad8_masked_offsets(acc, vld1_u8(tr + xe), ae, be, tail_mask,
+                                    std::make_index_sequence<N>{});
+            }
         }
         for (int k = 0; k < N; ++k) {
             const uint64x2_t s = vpaddlq_u32(vpaddlq_u16(acc[k]));
             out[k] += static_cast<uint32_t>(vgetq_lane_u64(s, 0) + vgetq_lane_u64(s, 1));
         }
     }
-    if (w8 < w)
+    if (w8 < w && w < 8)
         for (int k = 0; k < N; ++k)
             out[k] += sad_scalar(t + w8, ts, img + k + w8, is, w - w8, h);
 }
