@@ -51,7 +51,8 @@ const uint8_t* at(const std::vector<uint8_t>& v, int x, int y) {
 }
 
 // The tracker's calls: the coarse search (16 x 16 on the half-resolution
-// level, +/-3), the fine search (32 x 32, +/-1), the backward check (+/-2).
+// level, +/-3), the fine search (32 x 32, +/-1), the backward check (+/-2),
+// for the thesis's 32 px patches and the default 24 px ones.
 template <int W, int R, bool Fast>
 __attribute__((noinline)) void window(Data& d, int i) {
     uint32_t out[(2 * 7 + 1) * (2 * 7 + 1)];
@@ -121,6 +122,9 @@ const Kernel kKernels[] = {
     {"sad_window 32x32 r1 (fine)", window<32, 1, true>, window<32, 1, false>},
     {"sad_window 32x32 r2 (backward)", window<32, 2, true>, window<32, 2, false>},
     {"sad_window 16x16 r7 (wide)", window<16, 7, true>, window<16, 7, false>},
+    {"sad_window 12x12 r3 (coarse, 24 px patch)", window<12, 3, true>, window<12, 3, false>},
+    {"sad_window 24x24 r1 (fine, 24 px patch)", window<24, 1, true>, window<24, 1, false>},
+    {"sad_window 12x12 r2 (backward, 24 px patch)", window<12, 2, true>, window<12, 2, false>},
     {"sad 32x32", single_sad<true>, single_sad<false>},
     {"lk_gradients 32x32", gradients<true>, gradients<false>},
     {"lk_patch 32x32 (one iteration)", patch_iteration<true>, patch_iteration<false>},

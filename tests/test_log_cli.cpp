@@ -104,7 +104,7 @@ static void test_cli_config_print_and_errors(void**) {
     auto r = run_suelo("config --print");
     assert_int_equal(r.exit_code, 0);
     assert_true(contains(r.output, "[vo]\n"));
-    assert_true(contains(r.output, "patch_size = 32\n"));
+    assert_true(contains(r.output, "patch_size = 24\n"));
     assert_true(contains(r.output, "Table 5.1: PB3 = 0.6"));
     test::TempDir dir;
     dir.write("bad.conf", "[vo]\npatch_size = 500\n[imu]\nwho = 1\n");
