@@ -51,7 +51,14 @@ run() {
     line != "" { if (sec != cur) { print sec; cur = sec } print line }' > "$cfg"
   log=${cfg%.ini}.log
   if ! "$bin" sim --route "$route" --config "$cfg" > "$log" 2>&1; then
-    printf "%-30s %-32s %s\n" "$name" "$mag" "sim failed: $(tail -1 "$log")"
+    if grep -q "NOT COMPLETED" "$log"; then
+      # The route follower (driving on the estimate) gave up, not the
+      # odometry: say so, with what the odometry measured meanwhile.
+      printf "%-30s %-32s %s\n" "$name" "$mag" \
+        "route not completed by the follower; $(awk '/^ATE/ {print "ATE " $2 " mm"}' "$log") over $(awk '/^route/ {print $6}' "$log") m driven"
+    else
+      printf "%-30s %-32s %s\n" "$name" "$mag" "sim failed: $(tail -1 "$log")"
+    fi
     holds=0
     return
   fi
