@@ -511,10 +511,13 @@ void sad_offsets(const uint8_t* t, int ts, const uint8_t* img, int is, int w, in
             out[k] += sad_scalar(t + w8, ts, img + k + w8, is, w - w8, h);
 }
 
-// The same for a template exactly W = 16 or 32 wide, known at compile time:
-// the row unrolls, and the accumulators stay in registers.
+// The same for a template exactly W = 12, 16, 24 or 32 wide, known at
+// compile time: the row unrolls, and the accumulators stay in registers.
 template <int N, int W>
 void sad_offsets_fixed(const uint8_t* t, int ts, const uint8_t* img, int is, int h, uint32_t* out) {
+    static_assert(W % 8 == 0 || W % 8 == 4, "16-byte blocks, then an 8- or a masked 4-column one");
+    constexpr int W16 = W & ~15;
+    const uint8x8_t mask4 = vcreate_u8(0xffffffff00000000ull);  // lanes 4..7
     for (int y0 = 0; y0 < h; y0 += 16) {
         const int y1 = y0 + 16 < h ? y0 + 16 : h;
         uint16x8_t acc[N];
@@ -523,7 +526,7 @@ void sad_offsets_fixed(const uint8_t* t, int ts, const uint8_t* img, int is, int
         const uint8_t* tr = t + static_cast<long>(y0) * ts;
         const uint8_t* ir = img + static_cast<long>(y0) * is;
         for (int y = y0; y < y1; ++y, tr += ts, ir += is) {
-            for (int x = 0; x < W; x += 16) {
+            for (int x = 0; x < W16; x += 16) {
                 const uint8x16_t a = vld1q_u8(ir + x);
                 uint8x16_t b = a;
                 if constexpr (N > 1) {
@@ -531,6 +534,27 @@ void sad_offsets_fixed(const uint8_t* t, int ts, const uint8_t* img, int is, int
                     b = vextq_u8(far, far, 17 - N);
                 }
                 sad16_offsets(acc, vld1q_u8(tr + x), a, b, std::make_index_sequence<N>{});
+            }
+            if constexpr (W - W16 >= 8) {
+                const uint8x8_t a = vld1_u8(ir + W16);
+                uint8x8_t b = a;
+                if constexpr (N > 1) {
+                    const uint8x8_t far = vld1_u8(ir + W16 + N - 1);
+                    b = vext_u8(far, far, 9 - N);
+                }
+                sad8_offsets(acc, vld1_u8(tr + W16), a, b, std::make_index_sequence<N>{});
+            }
+            if constexpr (W % 8 == 4) {
+                // The last 4 columns: the 8 ending at W, the first 4 masked.
+                constexpr int xe = W - 8;
+                const uint8x8_t a = vld1_u8(ir + xe);
+                uint8x8_t b = a;
+                if constexpr (N > 1) {
+                    const uint8x8_t far = vld1_u8(ir + xe + N - 1);
+                    b = vext_u8(far, far, 9 - N);
+                }
+                sad8_masked_offsets(acc, vld1_u8(tr + xe), a, b, mask4,
+                                    std::make_index_sequence<N>{});
             }
         }
         for (int k = 0; k < N; ++k) {
@@ -543,7 +567,9 @@ void sad_offsets_fixed(const uint8_t* t, int ts, const uint8_t* img, int is, int
 template <int N>
 void sad_offsets_w(const uint8_t* t, int ts, const uint8_t* img, int is, int w, int h,
                    uint32_t* out) {
+    if (w == 12) return sad_offsets_fixed<N, 12>(t, ts, img, is, h, out);
     if (w == 16) return sad_offsets_fixed<N, 16>(t, ts, img, is, h, out);
+    if (w == 24) return sad_offsets_fixed<N, 24>(t, ts, img, is, h, out);
     if (w == 32) return sad_offsets_fixed<N, 32>(t, ts, img, is, h, out);
     sad_offsets<N>(t, ts, img, is, w, h, out);
 }

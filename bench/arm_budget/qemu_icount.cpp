@@ -56,6 +56,7 @@ const Rule kRules[] = {
     {"score_patch", "selection", false},
     {"sobel_stats", "selection", false},
     {"suelo::vo::sad", "", true},
+    {"::sad_offsets", "", true},  // sad_window's passes, when not inlined
     {"check_backward", "fb check", false},
     {"track_patch", "search", false},
     {"lk_row", "lucas-kanade", false},
