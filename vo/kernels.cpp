@@ -514,7 +514,9 @@ void sad_offsets(const uint8_t* t, int ts, const uint8_t* img, int is, int w, in
 // The same for a template exactly W = 12, 16, 24 or 32 wide, known at
 // compile time: the row unrolls, and the accumulators stay in registers.
 template <int N, int W>
-void sad_offsets_fixed(const uint8_t* t, int ts, const uint8_t* img, int is, int h, uint32_t* out) {
+__attribute__((always_inline)) inline void sad_offsets_fixed(const uint8_t* t, int ts,
+                                                             const uint8_t* img, int is, int h,
+                                                             uint32_t* out) {
     static_assert(W % 8 == 0 || W % 8 == 4, "16-byte blocks, then an 8- or a masked 4-column one");
     constexpr int W16 = W & ~15;
     const uint8x8_t mask4 = vcreate_u8(0xffffffff00000000ull);  // lanes 4..7
