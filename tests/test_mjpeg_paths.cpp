@@ -34,11 +34,10 @@ std::vector<uint8_t> encode(const std::vector<uint8_t>& grey, int subsamp) {
     std::vector<uint8_t> rgb(grey.size() * 3);
     for (size_t i = 0; i < grey.size(); ++i)
         rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = grey[i];
-    const int r = subsamp == TJSAMP_GRAY
-                      ? tjCompress2(h, grey.data(), kW, kW, kH, TJPF_GRAY, &buf, &size, subsamp,
-                                    90, 0)
-                      : tjCompress2(h, rgb.data(), kW, 3 * kW, kH, TJPF_RGB, &buf, &size, subsamp,
-                                    90, 0);
+    const int r =
+        subsamp == TJSAMP_GRAY
+            ? tjCompress2(h, grey.data(), kW, kW, kH, TJPF_GRAY, &buf, &size, subsamp, 90, 0)
+            : tjCompress2(h, rgb.data(), kW, 3 * kW, kH, TJPF_RGB, &buf, &size, subsamp, 90, 0);
     std::vector<uint8_t> out;
     if (r == 0) out.assign(buf, buf + size);
     tjFree(buf);

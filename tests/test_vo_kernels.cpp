@@ -129,8 +129,7 @@ static void test_sad_window_reads_only_the_window(void**) {
     for (int w : {12, 16, 20, 24})
         for (int r : {1, 2, 3, 7}) {
             const int side = 2 * r + 1, stride = w + 2 * r;
-            std::vector<uint8_t> img(static_cast<size_t>(stride) * (w + 2 * r), 7),
-                tmpl(w * w, 9);
+            std::vector<uint8_t> img(static_cast<size_t>(stride) * (w + 2 * r), 7), tmpl(w * w, 9);
             std::vector<uint32_t> out(side * side);
             sad_window(tmpl.data(), w, img.data() + r * stride + r, stride, w, w, r, out.data());
             for (uint32_t v : out)

@@ -454,11 +454,14 @@ void sad_offsets(const uint8_t* t, int ts, const uint8_t* img, int is, int w, in
                  uint32_t* out) {
     const int w16 = w & ~15, w8 = w & ~7;
     // Lanes 8 - (w - w8) .. 7 of the last 8 columns are the new ones.
-    static const uint8_t kMasks[8][8] = {
-        {0, 0, 0, 0, 0, 0, 0, 0},          {0, 0, 0, 0, 0, 0, 0, 255},
-        {0, 0, 0, 0, 0, 0, 255, 255},      {0, 0, 0, 0, 0, 255, 255, 255},
-        {0, 0, 0, 0, 255, 255, 255, 255},  {0, 0, 0, 255, 255, 255, 255, 255},
-        {0, 0, 255, 255, 255, 255, 255, 255}, {0, 255, 255, 255, 255, 255, 255, 255}};
+    static const uint8_t kMasks[8][8] = {{0, 0, 0, 0, 0, 0, 0, 0},
+                                         {0, 0, 0, 0, 0, 0, 0, 255},
+                                         {0, 0, 0, 0, 0, 0, 255, 255},
+                                         {0, 0, 0, 0, 0, 255, 255, 255},
+                                         {0, 0, 0, 0, 255, 255, 255, 255},
+                                         {0, 0, 0, 255, 255, 255, 255, 255},
+                                         {0, 0, 255, 255, 255, 255, 255, 255},
+                                         {0, 255, 255, 255, 255, 255, 255, 255}};
     const uint8x8_t tail_mask = vld1_u8(kMasks[w - w8]);
     for (int y0 = 0; y0 < h; y0 += 16) {
         const int y1 = y0 + 16 < h ? y0 + 16 : h;
@@ -636,8 +639,12 @@ uint32_t block_sum(const uint8_t* p, int stride, int w, int h) {
 
 void add_offset(const uint8_t* src, int stride, int w, int h, int offset, uint8_t* dst) {
     const int w16 = w & ~15;
-    const uint8x16_t up = vdupq_n_u8(static_cast<uint8_t>(offset > 255 ? 255 : offset > 0 ? offset : 0));
-    const uint8x16_t down = vdupq_n_u8(static_cast<uint8_t>(offset < -255 ? 255 : offset < 0 ? -offset : 0));
+    const uint8x16_t up = vdupq_n_u8(static_cast<uint8_t>(offset > 255 ? 255
+                                                          : offset > 0 ? offset
+                                                                       : 0));
+    const uint8x16_t down = vdupq_n_u8(static_cast<uint8_t>(offset < -255 ? 255
+                                                            : offset < 0  ? -offset
+                                                                          : 0));
     for (int y = 0; y < h; ++y) {
         const uint8_t* r = src + static_cast<long>(y) * stride;
         uint8_t* d = dst + y * w;

@@ -221,7 +221,8 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
         if (fine[i] < fine[fb]) fb = i;
     const int dx1 = dx0 + fb % 3 - 1, dy1 = dy0 + fb / 3 - 1;
     // Step 3: sub-pixel.
-    out = refine(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations, tmpl, tp0);
+    out =
+        refine(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations, tmpl, tp0);
     out.brightness = brightness;
     out.best_sad = fine[fb];
     out.coarse_at_edge = at_edge;

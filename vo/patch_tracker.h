@@ -94,7 +94,6 @@ bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& p
 // estimate); the template is shifted by it, so that the residual measures
 // the difference in texture, not the light.
 Track refine_lk(const ImageView& prev, const ImageView& cur, int x, int y, int m, int start_dx,
-                int start_dy, int iterations, const LkTemplate* tmpl = nullptr,
-                int brightness = 0);
+                int start_dy, int iterations, const LkTemplate* tmpl = nullptr, int brightness = 0);
 
 }  // namespace suelo::vo

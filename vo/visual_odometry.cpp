@@ -89,10 +89,10 @@ int VisualOdometry::brightness_step(int from, int to, int i) const {
     if (std::fabs(gain - 1.0) < params_.min_light_step) return 0;
     const int m = params_.selector.patch;
     const Patch& p = sets_[from].patches[i];
-    const double mean = lk_template_ok_[i]
-                            ? static_cast<double>(lk_templates_[i].sums[5]) / (m * m)
-                            : block_sum(level0_[from].view().row(p.y) + p.x, level0_[from].width(),
-                                        m, m) / static_cast<double>(m * m);
+    const double mean = lk_template_ok_[i] ? static_cast<double>(lk_templates_[i].sums[5]) / (m * m)
+                                           : block_sum(level0_[from].view().row(p.y) + p.x,
+                                                       level0_[from].width(), m, m) /
+                                                 static_cast<double>(m * m);
     return static_cast<int>(std::lround(mean * (gain - 1.0)));
 }
 
@@ -160,7 +160,8 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     }
     if (m.valid && !trusted && velocity_known_ && !std::isnan(dyaw_hint) &&
         std::fabs(increment.yaw - dyaw_hint) >
-            params_.gap_yaw_tolerance_rad + params_.gap_yaw_tolerance_fraction * std::fabs(dyaw_hint)) {
+            params_.gap_yaw_tolerance_rad +
+                params_.gap_yaw_tolerance_fraction * std::fabs(dyaw_hint)) {
         // Across a gap the wide search can lock onto the wrong period of a
         // repetitive floor; the gyro's rotation over the gap is good to a few
         // hundredths of a degree. A match that disagrees with it is refused

@@ -75,7 +75,7 @@ class VisualOdometry {
     const std::array<Track, kMaxPatches>& tracks() const { return tracks_; }
     uint64_t keyframes() const { return keyframes_; }
     uint64_t fallbacks() const { return fallbacks_; }
-    uint64_t predicted() const { return predicted_; }  // frames given the prediction
+    uint64_t predicted() const { return predicted_; }      // frames given the prediction
     uint64_t gap_rejects() const { return gap_rejects_; }  // post-gap matches the gyro refuted
     void reset() { have_key_ = false; }
 

@@ -40,7 +40,8 @@ SimCamera::SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& 
             const double yn = (vv - p.geometry.cy) / p.geometry.fy;
             gain_[i] =
                 static_cast<float>(std::pow(1.0 + xn * xn + yn * yn, -p.vignetting_exponent));
-            if (p.shadow < 1.0 && v >= p.height - p.shadow_px) gain_[i] *= static_cast<float>(p.shadow);
+            if (p.shadow < 1.0 && v >= p.height - p.shadow_px)
+                gain_[i] *= static_cast<float>(p.shadow);
         }
     }
     if (p.specular > 0.0) {
@@ -103,8 +104,10 @@ void SimCamera::render(hal::TimeNs t) {
     const double te = 1e-9 * static_cast<double>(t);
     float light = 1.0f, offset = 0.0f;
     light_at(1e-9 * static_cast<double>(t - first_), light, offset);
-    const float exposure = static_cast<float>(
-        (1.0 + p_.exposure_drift * std::sin(2 * M_PI * te / p_.exposure_period_s)) / subs) * light;
+    const float exposure =
+        static_cast<float>(
+            (1.0 + p_.exposure_drift * std::sin(2 * M_PI * te / p_.exposure_period_s)) / subs) *
+        light;
     // Contrast around mid-grey: the floor's 128 stays 128.
     const float contrast = static_cast<float>(p_.contrast);
     const float grey_mid = 128.0f * subs * (1.0f - contrast);

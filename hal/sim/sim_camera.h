@@ -97,7 +97,7 @@ class SimCamera final : public hal::Camera {
     bool started_ = false;
     uint32_t sequence_ = 0;
     std::vector<float> floor_x_, floor_y_, gain_;  // per pixel: body-frame floor point, vignetting
-    std::vector<float> fixed_;                      // per pixel: image-fixed light (specular), grey levels
+    std::vector<float> fixed_;  // per pixel: image-fixed light (specular), grey levels
     std::vector<float> accum_;
     std::vector<uint8_t> grey_;
     std::vector<uint8_t> jpeg_;
