@@ -441,6 +441,18 @@ inline void sad8_masked_offsets(uint16x8_t* acc, uint8x8_t t, uint8x8_t a, uint8
     ((acc[K] = vaddw_u8(acc[K], vand_u8(vabd_u8(t, shifted8<K>(a, b)), mask))), ...);
 }
 
+// The image bytes of an 8-column block at ir for N offsets: a = [0, 8),
+// b = [8, 8 + N - 1) in its first lanes, loaded without a byte past N + 7.
+template <int N>
+inline void image8(const uint8_t* ir, uint8x8_t& a, uint8x8_t& b) {
+    a = vld1_u8(ir);
+    b = a;
+    if constexpr (N > 1) {
+        const uint8x8_t far = vld1_u8(ir + N - 1);
+        b = vext_u8(far, far, 9 - N);  // lane 0 = byte 8
+    }
+}
+
 // Adds to out[k] the SAD of the w x h template against the block at
 // img + k, for the N offsets k = 0..N-1 (N <= 8), from one pass over the
 // template: per row the image bytes [0, w + N - 1) come in as 16-byte loads
@@ -482,24 +494,16 @@ void sad_offsets(const uint8_t* t, int ts, const uint8_t* img, int is, int w, in
                 sad16_offsets(acc, vld1q_u8(tr + x), a, b, std::make_index_sequence<N>{});
             }
             if (x < w8) {
-                const uint8x8_t a = vld1_u8(ir + x);
-                uint8x8_t b = a;
-                if constexpr (N > 1) {
-                    const uint8x8_t far = vld1_u8(ir + x + N - 1);
-                    b = vext_u8(far, far, 9 - N);  // lane 0 = byte x + 8
-                }
+                uint8x8_t a, b;
+                image8<N>(ir + x, a, b);
                 sad8_offsets(acc, vld1_u8(tr + x), a, b, std::make_index_sequence<N>{});
             }
             if (w8 < w && w >= 8) {
                 // The last w - w8 columns: the 8 columns ending at w (never
                 // a byte past the row), the ones already counted masked out.
                 const int xe = w - 8;
-                const uint8x8_t ae = vld1_u8(ir + xe);
-                uint8x8_t be = ae;
-                if constexpr (N > 1) {
-                    const uint8x8_t far = vld1_u8(ir + xe + N - 1);
-                    be = vext_u8(far, far, 9 - N);
-                }
+                uint8x8_t ae, be;
+                image8<N>(ir + xe, ae, be);
                 sad8_masked_offsets(acc, vld1_u8(tr + xe), ae, be, tail_mask,
                                     std::make_index_sequence<N>{});
             }
@@ -541,23 +545,15 @@ __attribute__((always_inline)) inline void sad_offsets_fixed(const uint8_t* t, i
                 sad16_offsets(acc, vld1q_u8(tr + x), a, b, std::make_index_sequence<N>{});
             }
             if constexpr (W - W16 >= 8) {
-                const uint8x8_t a = vld1_u8(ir + W16);
-                uint8x8_t b = a;
-                if constexpr (N > 1) {
-                    const uint8x8_t far = vld1_u8(ir + W16 + N - 1);
-                    b = vext_u8(far, far, 9 - N);
-                }
+                uint8x8_t a, b;
+                image8<N>(ir + W16, a, b);
                 sad8_offsets(acc, vld1_u8(tr + W16), a, b, std::make_index_sequence<N>{});
             }
             if constexpr (W % 8 == 4) {
                 // The last 4 columns: the 8 ending at W, the first 4 masked.
                 constexpr int xe = W - 8;
-                const uint8x8_t a = vld1_u8(ir + xe);
-                uint8x8_t b = a;
-                if constexpr (N > 1) {
-                    const uint8x8_t far = vld1_u8(ir + xe + N - 1);
-                    b = vext_u8(far, far, 9 - N);
-                }
+                uint8x8_t a, b;
+                image8<N>(ir + xe, a, b);
                 sad8_masked_offsets(acc, vld1_u8(tr + xe), a, b, mask4,
                                     std::make_index_sequence<N>{});
             }
