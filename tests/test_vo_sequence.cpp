@@ -207,6 +207,40 @@ static void test_prediction_stands_in_when_tracking_fails(void**) {
     assert_true(b.dx == 0.0 && b.dy == 0.0);
 }
 
+static void test_keyframes_follow_the_patches_that_track(void**) {
+    // The rule: against the most inliers the keyframe has had.
+    const vo::VoParams p = params();
+    assert_false(vo::needs_keyframe(p, 2.0, 0.0, 22, 22));  // 22 of 64 selected, all tracking
+    assert_true(vo::needs_keyframe(p, 2.0, 0.0, 12, 22));   // lost nearly half of them
+    assert_true(vo::needs_keyframe(p, 10.5, 0.0, 22, 22));  // moved too far
+    assert_true(vo::needs_keyframe(p, 0.0, 0.06, 22, 22));  // turned past 3 deg
+    // In a sequence: the right half of the view is new noise in every frame
+    // (the patches chosen there never track again), the left half a floor
+    // moving 1 px a frame. About half the selected patches are inliers, the
+    // frames should still be measured against a keyframe per 10 px, not
+    // chained frame to frame.
+    vo::VisualOdometry odo(p, 320, 240);
+    test::FloorTexture tex(23);
+    vo::Image img(320, 240);
+    Pose2 truth{0.0, 0.0, 0.0};
+    uint32_t r = 12345;
+    int valid = 0;
+    for (int k = 0; k < 30; ++k) {
+        test::render_view(tex, truth, p.camera, img);
+        for (int y = 0; y < 240; ++y)
+            for (int x = 160; x < 320; ++x) {
+                r = r * 1664525u + 1013904223u;
+                img.row(y)[x] = static_cast<uint8_t>(64 + (r >> 25));
+            }
+        valid += odo.process(img.view(), NAN).valid;
+        truth.x += 1e-4;
+    }
+    std::printf("# 30 frames, half the view untrackable: %llu keyframes, %d measured\n",
+                static_cast<unsigned long long>(odo.keyframes()), valid);
+    assert_int_equal(valid, 29);
+    assert_true(odo.keyframes() <= 5);
+}
+
 static void test_no_allocation_per_frame(void**) {
     vo::VisualOdometry odo(params(), 320, 240);  // allocates here, once
     test::FloorTexture tex(23);
@@ -229,6 +263,7 @@ int main() {
         cmocka_unit_test(test_a_camera_stall_is_bridged),
         cmocka_unit_test(test_the_gyro_refutes_a_match_across_a_gap),
         cmocka_unit_test(test_prediction_stands_in_when_tracking_fails),
+        cmocka_unit_test(test_keyframes_follow_the_patches_that_track),
         cmocka_unit_test(test_no_allocation_per_frame),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

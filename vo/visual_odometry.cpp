@@ -96,6 +96,16 @@ int VisualOdometry::brightness_step(int from, int to, int i) const {
     return static_cast<int>(std::lround(mean * (gain - 1.0)));
 }
 
+bool needs_keyframe(const VoParams& p, double shift_px, double yaw_rad, int inliers,
+                    int key_inliers) {
+    // Inliers are counted against the most the keyframe has tracked, not
+    // against the patches it selected: on a weak floor a third of them may
+    // never track, and re-keying every frame would chain frame to frame,
+    // an alignment error added per frame instead of per keyframe.
+    return shift_px > p.rekey_shift_px || std::fabs(yaw_rad) > p.rekey_yaw_deg * M_PI / 180.0 ||
+           inliers < p.rekey_inlier_fraction * key_inliers;
+}
+
 void VisualOdometry::make_keyframe(int index) {
     select_patches(level0_[index].view(), params_.selector, margin_, sets_[index]);
     const int m = params_.tracker.patch;
@@ -108,6 +118,7 @@ void VisualOdometry::make_keyframe(int index) {
     }
     key_ = index;
     key_to_prev_ = Se2{};
+    key_inliers_ = 0;
     ++keyframes_;
 }
 
@@ -183,10 +194,8 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     prev_ = cur;
     const double shift_px =
         std::hypot(key_to_cur.x, key_to_cur.y) / params_.camera.metres_per_pixel();
-    const int patches = sets_[key_].count;
-    if (shift_px > params_.rekey_shift_px ||
-        std::fabs(key_to_cur.yaw) > params_.rekey_yaw_deg * M_PI / 180.0 ||
-        m.inliers < params_.rekey_inlier_fraction * patches)
+    key_inliers_ = std::max(key_inliers_, m.inliers);
+    if (needs_keyframe(params_, shift_px, key_to_cur.yaw, m.inliers, key_inliers_))
         make_keyframe(cur);
     return out;
 }

@@ -26,10 +26,10 @@ struct VoParams {
     TrackerParams tracker;
     CameraGeometry camera;
     MotionModel model = MotionModel::kSe2;
-    bool predict = true;           // predict each patch's shift from the motion so far
-    double rekey_shift_px = 10.0;  // new keyframe past this image shift...
-    double rekey_yaw_deg = 3.0;    // ...or this rotation from the keyframe
-    double rekey_inlier_fraction = 0.6;
+    bool predict = true;                 // predict each patch's shift from the motion so far
+    double rekey_shift_px = 10.0;        // new keyframe past this image shift...
+    double rekey_yaw_deg = 3.0;          // ...or this rotation from the keyframe
+    double rekey_inlier_fraction = 0.6;  // of the keyframe's best inlier count
     int min_inliers = 6;
     bool forward_backward = true;  // check_backward() on every track
     // A gap in the frames (a USB camera stalls for 0.15-0.3 s) is bridged by
@@ -46,6 +46,13 @@ struct VoParams {
     // than this fraction (the ratio of the frames' mean grey levels).
     double min_light_step = 0.05;
 };
+
+// Whether a frame just measured against the keyframe becomes the next
+// keyframe: it moved (shift_px) or turned (yaw_rad) too far from it, or
+// it kept fewer than rekey_inlier_fraction of the most inliers
+// (key_inliers) a frame has had against this keyframe.
+bool needs_keyframe(const VoParams& p, double shift_px, double yaw_rad, int inliers,
+                    int key_inliers);
 
 // A planar rigid motion: translation in the earlier body frame, then yaw.
 struct Se2 {
@@ -106,6 +113,7 @@ class VisualOdometry {
     std::vector<int16_t> lk_gradients_;
     std::array<Track, kMaxPatches> tracks_;
     int key_ = 0, prev_ = 0;
+    int key_inliers_ = 0;  // the most inliers a frame has had against the keyframe
     bool have_key_ = false;
     Se2 key_to_prev_;           // robot motion from the keyframe to the previous frame
     Se2 velocity_;              // last per-frame increment...

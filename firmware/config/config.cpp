@@ -133,6 +133,13 @@ const std::vector<ConfigKey> kKeys = {
      "deg/s", "mean mode: no translation integrated above this yaw rate.",
      "thesis Sec. 5.4: 3 deg/s"},
 
+    {"vo", "rekey_shift_px", KeyType::kDouble, FIELD(vo.rekey_shift_px), 1.0, 200.0, nullptr, "px",
+     "A new keyframe once the view has moved this far from the keyframe.",
+     "suelo: 10 (the error grows per keyframe)"},
+    {"vo", "rekey_yaw_deg", KeyType::kDouble, FIELD(vo.rekey_yaw_deg), 0.1, 45.0, nullptr, "deg",
+     "A new keyframe once the view has turned this far (translation-only patches).",
+     "suelo: 3 (README: in-patch rotation)"},
+
     {"imu", "i2c_bus", KeyType::kString, FIELD(imu.i2c_bus), 0, 0, nullptr, "path",
      "i2c-dev bus of the IMU.", "suelo"},
     {"imu", "gyro_address", KeyType::kInt, FIELD(imu.gyro_address), 0x03, 0x77, "hex", "",
@@ -283,6 +290,12 @@ const std::vector<ConfigKey> kKeys = {
      "glossy floors"},
     {"sim", "shadow", KeyType::kDouble, FIELD(sim.shadow), 0.0, 1.0, nullptr, "",
      "The chassis shadow: the bottom 90 rows darkened to this fraction (1: none).", "suelo"},
+    {"sim", "relief_mm", KeyType::kDouble, FIELD(sim.relief_mm), 0.0, 10.0, nullptr, "mm",
+     "Floor bumps of +-this height (each patch sees its own scale; 0: flat).", "suelo"},
+    {"sim", "relief_wavelength_mm", KeyType::kDouble, FIELD(sim.relief_wavelength_mm), 1.0, 1000.0,
+     nullptr, "mm", "Distance from bump to bump of the floor relief.", "suelo"},
+    {"sim", "tile_mm", KeyType::kDouble, FIELD(sim.tile_mm), 0.0, 1000.0, nullptr, "mm",
+     "The floor texture repeats every this many mm (tiles, a woven carpet; 0: never).", "suelo"},
     {"sim", "wheel_slip", KeyType::kDouble, FIELD(sim.wheel_slip), 0.0, 0.5, nullptr, "",
      "Relative wheel-speed noise (1 s correlation).", "suelo"},
     {"sim", "left_wheel_scale", KeyType::kDouble, FIELD(sim.left_wheel_scale), 0.5, 1.5, nullptr,
@@ -624,6 +637,9 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
     if ((n & (n - 1)) != 0)
         errors.push_back(ConfigError{"config", 0, "sim.texture_size",
                                      std::to_string(n) + " is not a power of two"});
+    if (cfg.sim.tile_mm > 0.0 && cfg.sim.tile_mm < 4.0 * cfg.sim.texel_mm)
+        errors.push_back(ConfigError{"config", 0, "sim.tile_mm",
+                                     "a tile must be at least 4 texels (sim.texel_mm) wide"});
     static const int kBauds[] = {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600};
     bool baud_ok = false;
     for (int b : kBauds)

@@ -57,6 +57,8 @@ struct Config {
         int max_patches = 64;
         bool forward_backward = true;
         double rotation_gate_dps = 3.0;
+        double rekey_shift_px = 10.0;
+        double rekey_yaw_deg = 3.0;
     } vo;
     struct Imu {
         std::string i2c_bus = "/dev/i2c-1";
@@ -118,6 +120,9 @@ struct Config {
         double drop_rate = 0.0;
         double specular = 0.0;
         double shadow = 1.0;
+        double relief_mm = 0.0;
+        double relief_wavelength_mm = 15.0;
+        double tile_mm = 0.0;
         double wheel_slip = 0.02;
         double left_wheel_scale = 1.015;
         double right_wheel_scale = 0.990;

@@ -18,6 +18,8 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.vo.selector.min_eigen = cfg.vo.min_eigen;
     p.vo.selector.max_patches = cfg.vo.max_patches;
     p.vo.forward_backward = cfg.vo.forward_backward;
+    p.vo.rekey_shift_px = cfg.vo.rekey_shift_px;
+    p.vo.rekey_yaw_deg = cfg.vo.rekey_yaw_deg;
     p.vo.tracker.patch = cfg.vo.patch_size;
     // The search area's slack, (n - m) / 2 at full resolution, searched at half.
     p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
