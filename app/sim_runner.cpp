@@ -149,20 +149,25 @@ struct SimClocks {
     hal::Clock& clock;
 };
 
-// The floor the camera sees: sim.texture, or the procedural one.
+// The floor the camera sees: sim.texture, or the procedural one; laid as
+// tiles of sim.tile_mm when set.
 bool load_floor(const Config& cfg, sim::FloorRaster& floor) {
     if (cfg.sim.texture.empty()) {
         const int n = cfg.sim.texture_size;  // a power of two (validate_config)
         floor = sim::FloorRaster::procedural(
             sim::FloorTexture(static_cast<uint32_t>(cfg.sim.seed), cfg.sim.feature_mm * 1e-3), n,
             cfg.sim.texel_mm * 1e-3);
-        return true;
+    } else {
+        std::string error;
+        floor = sim::FloorRaster::from_png(cfg.sim.texture, cfg.sim.texel_mm * 1e-3, error);
+        if (floor.empty()) {
+            std::fprintf(stderr, "suelo sim: sim.texture: %s\n", error.c_str());
+            return false;
+        }
     }
-    std::string error;
-    floor = sim::FloorRaster::from_png(cfg.sim.texture, cfg.sim.texel_mm * 1e-3, error);
-    if (!floor.empty()) return true;
-    std::fprintf(stderr, "suelo sim: sim.texture: %s\n", error.c_str());
-    return false;
+    if (cfg.sim.tile_mm > 0.0)
+        floor = floor.tiled(static_cast<int>(std::lround(cfg.sim.tile_mm / cfg.sim.texel_mm)));
+    return true;
 }
 
 sim::WorldParams world_params(const Config& cfg) {
@@ -197,6 +202,8 @@ sim::CameraParams camera_params(const Config& cfg) {
     cp.drop_rate = cfg.sim.drop_rate;
     cp.specular = cfg.sim.specular;
     cp.shadow = cfg.sim.shadow;
+    cp.relief_m = cfg.sim.relief_mm * 1e-3;
+    cp.relief_wavelength_m = cfg.sim.relief_wavelength_mm * 1e-3;
     cp.mjpeg = cfg.sim.mjpeg;
     cp.jpeg_quality = cfg.sim.jpeg_quality;
     cp.seed = static_cast<uint32_t>(cfg.sim.seed) * 13 + 3;

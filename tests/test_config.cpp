@@ -241,6 +241,12 @@ static void test_what_the_programs_refuse_the_check_refuses(void**) {
     assert_false(validate_config(cfg, errors));
     assert_string_equal(errors[0].str().c_str(),
                         "config: sim.texture_size: 1000 is not a power of two");
+    cfg.sim.texture_size = 4096;
+    cfg.sim.tile_mm = 0.3;  // three 0.1 mm texels
+    errors.clear();
+    assert_false(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].key.c_str(), "sim.tile_mm");
 }
 
 static void test_missing_file(void**) {

@@ -199,6 +199,62 @@ static void test_camera_frames(void**) {
     assert_int_equal(f.data[1], 0xd8);
 }
 
+static void test_floor_tiles_and_relief(void**) {
+    const FloorRaster floor = FloorRaster::procedural(FloorTexture(3, 0.0004), 256, 0.0001);
+    const FloorRaster tiles = floor.tiled(40);  // 4 mm tiles
+    double tile_diff = 0, floor_diff = 0;
+    for (int i = 0; i < 200; ++i) {
+        const float x = 0.0001f * (3 + i % 17) + 0.00003f, y = 0.0001f * (5 + i / 17);
+        tile_diff = std::fmax(tile_diff, std::fabs(tiles.at(x, y) - tiles.at(x + 0.004f, y)));
+        tile_diff = std::fmax(tile_diff, std::fabs(tiles.at(x, y) - tiles.at(x, y + 0.008f)));
+        floor_diff = std::fmax(floor_diff, std::fabs(floor.at(x, y) - floor.at(x + 0.004f, y)));
+        assert_float_equal(tiles.at(x, y), floor.at(x, y), 1e-3);  // the first tile is the floor
+    }
+    assert_true(tile_diff < 0.02);  // periodic
+    assert_true(floor_diff > 20);   // the floor itself is not
+    // Relief: within +-1.5 mm, using its range, smooth at the texel scale.
+    const FloorRelief relief(7, 0.0015, 0.015);
+    assert_true(FloorRelief().flat());
+    float lo = 1, hi = -1, step = 0;
+    for (int i = 0; i < 10000; ++i) {
+        const float x = 0.0005f * (i % 100), y = 0.0005f * (i / 100);
+        const float h = relief.height_at(x, y);
+        lo = std::fmin(lo, h);
+        hi = std::fmax(hi, h);
+        step = std::fmax(step, std::fabs(relief.height_at(x + 0.0001f, y) - h));
+    }
+    assert_true(lo >= -0.0015f && hi <= 0.0015f);
+    assert_true(lo < -0.0008f && hi > 0.0008f);
+    assert_true(step < 0.0001f);  // < 0.1 mm per 0.1 mm texel
+    // The camera sees it: the same pose renders another picture over bumps.
+    hal::FakeClock clock(hal::kNsPerSec);
+    SimWorld world(ideal(), clock.now());
+    CameraParams p;
+    p.width = 160;
+    p.height = 120;
+    p.geometry.fx = p.geometry.fy = 105;
+    p.geometry.cx = 79.5;
+    p.geometry.cy = 59.5;
+    p.geometry.height_m = 0.055;
+    p.mjpeg = false;
+    p.noise = 0;
+    p.exposure_drift = 0;
+    const FloorRaster big = FloorRaster::procedural(FloorTexture(3, 0.0004), 1024, 0.0001);
+    CameraParams pr = p;
+    pr.relief_m = 0.0015;
+    SimCamera flat(p, world, big, clock, clock.now()), bumpy(pr, world, big, clock, clock.now());
+    assert_int_equal(flat.start(), 0);
+    assert_int_equal(bumpy.start(), 0);
+    hal::Frame a, b;
+    assert_int_equal(flat.dequeue(a, 0), 0);
+    std::vector<uint8_t> first(a.data, a.data + a.bytes);
+    assert_int_equal(bumpy.dequeue(b, 0), 0);
+    int differ = 0;
+    for (size_t i = 0; i < b.bytes; ++i)
+        differ += std::abs(int(first[i]) - int(b.data[i])) > 2;
+    assert_true(differ > 1000);  // of 19200 pixels
+}
+
 static void test_routes(void**) {
     Route r;
     std::string error;
@@ -353,6 +409,7 @@ int main() {
         cmocka_unit_test(test_world_follows_the_bridge_inputs),
         cmocka_unit_test(test_imu_emulators_through_the_real_drivers),
         cmocka_unit_test(test_camera_frames),
+        cmocka_unit_test(test_floor_tiles_and_relief),
         cmocka_unit_test(test_routes),
         cmocka_unit_test(test_sim_drives_a_circuit_on_its_estimate),
         cmocka_unit_test(test_recorder_never_blocks_and_refuses_to_overwrite),

@@ -37,6 +37,10 @@ rows=(
   "dropped frames|10 %|[sim] drop_rate = 0.1"
   "exposure blur|6 ms, 45 deg/s turns|[sim] exposure_us = 6000; route_turn_rate_dps = 45"
   "sensor noise|4 grey levels RMS|[sim] noise = 4"
+  "floor relief|+-1.5 mm bumps, 15 mm apart|[sim] relief_mm = 1.5; relief_wavelength_mm = 15"
+  "floor relief|+-3 mm bumps, 30 mm apart|[sim] relief_mm = 3; relief_wavelength_mm = 30"
+  "tiles|20 mm period|[sim] tile_mm = 20"
+  "tiles|10 mm period|[sim] tile_mm = 10"
 )
 
 # run NAME MAGNITUDE SETTINGS: one row of the table; sets $holds.

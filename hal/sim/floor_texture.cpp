@@ -98,4 +98,36 @@ float FloorRaster::at(float X, float Y) const {
     return a + (b - a) * ty;
 }
 
+FloorRaster FloorRaster::tiled(int period) const {
+    FloorRaster r = *this;
+    if (period <= 0 || period >= size_) return r;
+    for (int y = 0; y < size_; ++y)
+        for (int x = 0; x < size_; ++x)
+            r.texels_[static_cast<size_t>(y) * size_ + x] =
+                texels_[static_cast<size_t>(y % period) * size_ + x % period];
+    return r;
+}
+
+FloorRelief::FloorRelief(uint32_t seed, double amplitude_m, double wavelength_m)
+    : seed_(seed),
+      amplitude_(static_cast<float>(amplitude_m)),
+      inv_cell_(wavelength_m > 0 ? static_cast<float>(2.0 / wavelength_m) : 0.0f) {
+    if (inv_cell_ == 0.0f) amplitude_ = 0.0f;
+}
+
+float FloorRelief::height_at(float X, float Y) const {
+    if (flat()) return 0.0f;
+    const float x = X * inv_cell_, y = Y * inv_cell_;
+    const float fx = std::floor(x), fy = std::floor(y);
+    const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy);
+    const float tx = static_cast<float>(smooth(x - fx)), ty = static_cast<float>(smooth(y - fy));
+    // Node heights uniform in [-1, 1].
+    auto v = [&](int32_t a, int32_t b) {
+        return static_cast<float>(hash(a, b, seed_ ^ 0x5eedu) & 0xffff) / 32767.5f - 1.0f;
+    };
+    const float a = v(ix, iy) + (v(ix + 1, iy) - v(ix, iy)) * tx;
+    const float b = v(ix, iy + 1) + (v(ix + 1, iy + 1) - v(ix, iy + 1)) * tx;
+    return amplitude_ * (a + (b - a) * ty);
+}
+
 }  // namespace suelo::sim

@@ -37,6 +37,11 @@ class FloorRaster {
     double texel_m() const { return texel_; }
     // Bilinear grey level at floor point (X, Y) in metres (wraps around).
     float at(float X, float Y) const;
+    // The same floor laid as tiles: the top-left period x period texels
+    // repeated without mirroring (laminate, tiles, a woven carpet's period).
+    // The raster's own wrap leaves one seam when period does not divide its
+    // size. period >= size: unchanged.
+    FloorRaster tiled(int period) const;
 
   private:
     int size_ = 0;
@@ -44,6 +49,24 @@ class FloorRaster {
     double texel_ = 0;
     float inv_texel_ = 0;
     std::vector<uint8_t> texels_;
+};
+
+// Floor relief: smooth random bumps of at most +-amplitude, a bump and a dip
+// per wavelength (value noise on a lattice of wavelength / 2 with smoothstep
+// between the nodes). A bump brings the floor closer to the camera: each
+// patch sees its own scale (+-3 % for +-1.5 mm at 55 mm). Deterministic.
+class FloorRelief {
+  public:
+    FloorRelief() = default;  // a flat floor
+    FloorRelief(uint32_t seed, double amplitude_m, double wavelength_m);
+    bool flat() const { return amplitude_ == 0.0f; }
+    // Height of the floor above its plane at (X, Y), metres.
+    float height_at(float X, float Y) const;
+
+  private:
+    uint32_t seed_ = 0;
+    float amplitude_ = 0.0f;
+    float inv_cell_ = 0.0f;
 };
 
 }  // namespace suelo::sim

@@ -15,6 +15,7 @@ SimCamera::SimCamera(const CameraParams& p, SimWorld& world, const FloorRaster& 
     : p_(p),
       world_(world),
       floor_(floor),
+      relief_(p.seed * 7 + 1, p.relief_m, p.relief_wavelength_m),
       clock_(clock),
       next_(first_frame),
       first_(first_frame),
@@ -92,14 +93,7 @@ void SimCamera::render(hal::TimeNs t) {
     std::fill(accum_.begin(), accum_.end(), 0.0f);
     for (int k = 0; k < subs; ++k) {
         const hal::TimeNs tk = subs == 1 ? t : t - exp_ns / 2 + exp_ns * (2 * k + 1) / (2 * subs);
-        const BodyState s = subs == 1 ? mid : world_.at(tk);
-        const float c = static_cast<float>(std::cos(s.yaw)),
-                    sn = static_cast<float>(std::sin(s.yaw));
-        const float x0 = static_cast<float>(s.x), y0 = static_cast<float>(s.y);
-        for (size_t i = 0; i < n; ++i) {
-            const float bx = floor_x_[i], by = floor_y_[i];
-            accum_[i] += floor_.at(x0 + c * bx - sn * by, y0 + sn * bx + c * by);
-        }
+        sample_floor(subs == 1 ? mid : world_.at(tk));
     }
     const double te = 1e-9 * static_cast<double>(t);
     float light = 1.0f, offset = 0.0f;
@@ -130,6 +124,32 @@ void SimCamera::render(hal::TimeNs t) {
     }
     rng_ = r;
     truth_.push_back(FrameTruth{t, mid.x, mid.y, mid.yaw});
+}
+
+void SimCamera::sample_floor(const BodyState& s) {
+    const float c = static_cast<float>(std::cos(s.yaw)), sn = static_cast<float>(std::sin(s.yaw));
+    const float x0 = static_cast<float>(s.x), y0 = static_cast<float>(s.y);
+    const size_t n = accum_.size();
+    if (relief_.flat()) {
+        for (size_t i = 0; i < n; ++i) {
+            const float bx = floor_x_[i], by = floor_y_[i];
+            accum_[i] += floor_.at(x0 + c * bx - sn * by, y0 + sn * bx + c * by);
+        }
+        return;
+    }
+    // The ray meets a floor raised by h closer to the camera: the flat
+    // floor's point, pulled towards the camera's nadir by (H - h) / H (one
+    // fixed-point step: the height where the flat floor is hit).
+    const float tx = static_cast<float>(p_.geometry.t_bc[0]),
+                ty = static_cast<float>(p_.geometry.t_bc[1]);
+    const float inv_h = static_cast<float>(1.0 / p_.geometry.height_m);
+    for (size_t i = 0; i < n; ++i) {
+        const float bx = floor_x_[i], by = floor_y_[i];
+        const float h = relief_.height_at(x0 + c * bx - sn * by, y0 + sn * bx + c * by);
+        const float k = 1.0f - h * inv_h;
+        const float rx = tx + k * (bx - tx), ry = ty + k * (by - ty);
+        accum_[i] += floor_.at(x0 + c * rx - sn * ry, y0 + sn * rx + c * ry);
+    }
 }
 
 void SimCamera::light_at(double t_s, float& gain, float& offset) const {

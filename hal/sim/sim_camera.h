@@ -50,6 +50,9 @@ struct CameraParams {
     double specular_x = 420.0, specular_y = 160.0, specular_px = 40.0;
     double shadow = 1.0;
     int shadow_px = 90;
+    // Floor relief: bumps of +-relief_m, relief_wavelength_m apart (0: flat).
+    double relief_m = 0.0;
+    double relief_wavelength_m = 0.015;
 };
 
 // The true pose of one rendered frame.
@@ -83,10 +86,13 @@ class SimCamera final : public hal::Camera {
     bool in_stall(hal::TimeNs t) const;
     bool dropped();  // drop_rate's draw for the next frame
     void light_at(double t_s, float& gain, float& offset) const;
+    // One sub-frame's floor, added to accum_: the view from s.
+    void sample_floor(const BodyState& s);
 
     CameraParams p_;
     SimWorld& world_;
     const FloorRaster& floor_;
+    FloorRelief relief_;
     hal::Clock& clock_;
     hal::TimeNs next_;
     hal::TimeNs first_;  // the first frame's time (stalls count from it)
