@@ -178,6 +178,7 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
     sum.skipped = st.skipped;
     sum.invalid_motion = st.invalid_motion;
     sum.predicted = st.predicted;
+    sum.degraded = vo_degraded(st);
     sum.bad_rows = ds.skipped_rows;
     sum.wall_s = wall_s;
     sum.recording_s = 1e-9 * static_cast<double>(ds.frames.back().t - ds.frames.front().t);
@@ -306,6 +307,7 @@ void print_replay_summary(const ReplaySummary& s, FILE* out) {
                  static_cast<unsigned long long>(s.predicted),
                  static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
                  s.realtime_ratio, s.decode_ms, s.vo_ms);
+    print_vo_degraded(s.degraded, out);
     print_skipped_files(s, out);
 }
 

@@ -3,6 +3,8 @@
 // output, bit for bit), or in real time on threads.
 #pragma once
 
+#include "app/run_metrics.h"
+
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -32,6 +34,7 @@ struct ReplaySummary {
     uint64_t skipped = 0;
     uint64_t invalid_motion = 0;
     uint64_t predicted = 0;  // poses from the motion model (a stall, a lost view)
+    VoDegraded degraded;
     uint64_t bad_rows = 0;
     uint64_t nonfinite_poses = 0;  // estimates with a NaN or inf, left out of the TUM file
     std::vector<SkippedFiles> skipped_files;  // per reason, first seen first

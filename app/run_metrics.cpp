@@ -16,4 +16,17 @@ ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double co
     return r;
 }
 
+VoDegraded vo_degraded(const PipelineStats& st) {
+    return VoDegraded{st.after_gap, st.low_texture, st.light_steps};
+}
+
+void print_vo_degraded(const VoDegraded& d, FILE* out) {
+    std::fprintf(out,
+                 "degraded      %llu frames measured across a stall, %llu on low texture, %llu "
+                 "across a light step\n",
+                 static_cast<unsigned long long>(d.after_gap),
+                 static_cast<unsigned long long>(d.low_texture),
+                 static_cast<unsigned long long>(d.light_steps));
+}
+
 }  // namespace suelo

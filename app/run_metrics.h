@@ -4,6 +4,8 @@
 // VO time per frame.
 #pragma once
 
+#include <cstdio>
+
 #include "firmware/pipeline/pipeline.h"
 
 namespace suelo {
@@ -22,5 +24,13 @@ ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double co
 
 // decode + VO time, s.
 double frame_work_s(const PipelineStats& st);
+
+// The frames whose estimate degraded, and why (the status line's vo=).
+struct VoDegraded {
+    uint64_t after_gap = 0, low_texture = 0, light_steps = 0;
+};
+VoDegraded vo_degraded(const PipelineStats& st);
+// "degraded      ..." for the replay and sim summaries.
+void print_vo_degraded(const VoDegraded& d, FILE* out);
 
 }  // namespace suelo

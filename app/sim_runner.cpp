@@ -392,6 +392,7 @@ void fill_pipeline_summary(const PipelineStats& ps, SimSummary& sum) {
     sum.skipped = ps.skipped;
     sum.invalid_motion = ps.invalid_motion;
     sum.predicted = ps.predicted;
+    sum.degraded = vo_degraded(ps);
     // The firmware's own time (decode + VO): the rest is the simulator's.
     const ThesisRates r = thesis_rates(ps, frame_work_s(ps), sum.sim_s);
     sum.fps = r.fps;
@@ -557,6 +558,7 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         static_cast<unsigned long long>(s.predicted), s.loop_error_pct, s.end_gap_mm, s.true_gap_mm,
         s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
         s.recorded_frames ? "" : "");
+    print_vo_degraded(s.degraded, out);
     if (s.recorded_frames)
         std::fprintf(out, "recorded      %llu frames (dropped: %llu samples)\n",
                      static_cast<unsigned long long>(s.recorded_frames),

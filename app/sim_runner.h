@@ -7,6 +7,8 @@
 // At the end: the thesis's metrics against the simulator's truth.
 #pragma once
 
+#include "app/run_metrics.h"
+
 #include <cstdio>
 #include <string>
 
@@ -35,6 +37,7 @@ struct SimSummary {
     double sim_s = 0;          // simulated time
     double wall_s = 0;
     uint64_t frames = 0, skipped = 0, invalid_motion = 0, predicted = 0;
+    VoDegraded degraded;
     double loop_error_pct = 0;  // thesis Eq. 6.1 (see print_sim_summary)
     double end_gap_mm = 0;      // |estimated end - true end|
     double true_gap_mm = 0;     // |true end - start|

@@ -7,8 +7,10 @@
 
 namespace suelo::fusion {
 
-void PlanarPose::apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid) {
+void PlanarPose::apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid,
+                       uint8_t flags) {
     pose_.t = t;
+    pose_.flags = flags;
     pose_.inliers = inliers;
     pose_.valid_increment = valid;
     if (!valid) ++invalid_;

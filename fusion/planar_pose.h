@@ -11,6 +11,16 @@
 
 namespace suelo::fusion {
 
+// Why a pose is less than a measured one (PoseSample::flags), for the
+// status line and ODOMETRY's quality.
+enum PoseFlag : uint8_t {
+    kPoseLost = 1,        // no motion measured and nothing stood in
+    kPosePredicted = 2,   // the motion model bridged a stall or a lost view
+    kPoseAfterGap = 4,    // measured across a gap in the frames (a stall)
+    kPoseLowTexture = 8,  // measured with few inliers
+    kPoseLightStep = 16,  // measured across a light step
+};
+
 struct PoseSample {
     TimeNs t = 0;
     double x = 0, y = 0, z = 0;  // metres, world
@@ -18,6 +28,7 @@ struct PoseSample {
     double qx = 0, qy = 0, qz = 0, qw = 1;
     int inliers = 0;
     bool valid_increment = false;
+    uint8_t flags = 0;  // PoseFlag bits of the last increment
 };
 
 class PlanarPose {
@@ -26,7 +37,8 @@ class PlanarPose {
     void start(TimeNs t) { pose_.t = t; }
     // Applies one frame's increment: translation (dx, dy) in the previous
     // body frame and the heading change dyaw (an exact SE(2) composition).
-    void apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid);
+    void apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid,
+               uint8_t flags = 0);
     // Roll and pitch of the chassis (rad, from the tilt filter) for the
     // pose's rotation R = Rz(yaw) Ry(pitch) Rx(roll), thesis Eq. 5.45. The
     // translation stays in the floor plane.

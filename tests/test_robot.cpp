@@ -169,6 +169,7 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     assert_true(test::contains(station.last_status_line, "imu=100.0Hz"));
     assert_true(test::contains(station.last_status_line, "link=50.0Hz"));
     assert_true(test::contains(station.last_status_line, "cmd=signed"));
+    assert_true(test::contains(station.last_status_line, " vo=ok "));  // a clean floor
     assert_true(test::contains(station.status_text, "frames="));
     // Truth at 2 s: 1.5 s at 3 cm/s = 4.5 cm.
     assert_float_equal(station.last_x, 0.045, 0.003);

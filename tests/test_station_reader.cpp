@@ -107,6 +107,36 @@ static void test_mavlink_text_and_both_give_each_pose_once(void**) {
     }
 }
 
+static void test_quality_says_lost_and_bridged(void**) {
+    // ODOMETRY.quality and the text line: a measured pose its inliers'
+    // share, a pose the motion model bridged (a stall) 1, a lost frame -1.
+    for (StreamFormat f : {StreamFormat::kMavlink, StreamFormat::kText}) {
+        Wire wire;
+        TelemetryParams tp;
+        tp.udp_format = f;
+        Telemetry tel(tp, &wire, nullptr);
+        fusion::PoseSample p = robot_pose(0);
+        tel.pose(p);
+        p = robot_pose(1);
+        p.valid_increment = false;
+        p.flags = fusion::kPosePredicted;
+        tel.pose(p);
+        p = robot_pose(2);
+        p.valid_increment = false;
+        p.flags = fusion::kPoseLost;
+        tel.pose(p);
+        Seen seen;
+        TelemetryReader reader(seen);
+        hal::TimeNs now = 0;
+        for (const auto& d : wire.datagrams)
+            reader.datagram(d.data(), d.size(), now += 10 * hal::kNsPerMs);
+        assert_int_equal(seen.poses.size(), 3);
+        assert_int_equal(seen.poses[0].quality, 50);
+        assert_int_equal(seen.poses[1].quality, 1);
+        assert_int_equal(seen.poses[2].quality, -1);
+    }
+}
+
 static void test_serial_bytes_in_any_chunks(void**) {
     for (StreamFormat f : {StreamFormat::kMavlink, StreamFormat::kText, StreamFormat::kBoth}) {
         Wire wire;
@@ -229,6 +259,7 @@ static void test_spoofed_datagrams_do_not_redirect_commands(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_mavlink_text_and_both_give_each_pose_once),
+        cmocka_unit_test(test_quality_says_lost_and_bridged),
         cmocka_unit_test(test_serial_bytes_in_any_chunks),
         cmocka_unit_test(test_bad_input_is_dropped),
         cmocka_unit_test(test_a_nan_time_is_dropped),

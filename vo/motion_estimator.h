@@ -33,6 +33,7 @@ struct FrameMotion {
     // more than 2.5 frame intervals), with the wide search: the gyro's
     // rotation over the gap is the better one.
     bool after_gap = false;
+    bool light_step = false;  // the templates followed a light step (VoParams::min_light_step)
 };
 
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int patch_size,

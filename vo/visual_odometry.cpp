@@ -50,11 +50,12 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
     const Pyramid a{level0_[from].view(), level1_[from].view()};
     const Pyramid b{level0_[to].view(), level1_[to].view()};
     const PatchSet& ps = sets_[from];
+    const double gain = light_gain(from, to);
     for (int i = 0; i < ps.count; ++i) {
         double du = 0, dv = 0;
         if (params_.predict) predict_shift(ps.patches[i], predicted, du, dv);
         const LkTemplate* tmpl = lk_template_ok_[i] ? &lk_templates_[i] : nullptr;
-        const int light = brightness_step(from, to, i);
+        const int light = brightness_step(from, i, gain);
         if (trusted) {
             tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow, tmpl, light);
             if (tracks_[i].status == TrackStatus::kOk && !tracks_[i].coarse_at_edge) continue;
@@ -75,18 +76,23 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
     FrameMotion m = estimate_motion(ps.patches.data(), tracks_.data(), ps.count,
                                     params_.selector.patch, params_.camera, params_.model);
     if (m.inliers < params_.min_inliers) m.valid = false;
+    m.light_step = gain != 1.0;
     return m;
 }
 
-int VisualOdometry::brightness_step(int from, int to, int i) const {
-    if (light_[from] == 0) return 0;
+double VisualOdometry::light_gain(int from, int to) const {
+    if (light_[from] == 0) return 1.0;
     // Below a few per cent the whole-frame ratio says more about the view
     // changing (bright newsprint entering the frame) than about the light,
     // and plain SAD with the mean-normalized Lucas-Kanade absorbs it: only
     // a real step (a light switched, exposure jumped) shifts the templates,
     // so that bright patches are not clipped at 255 for nothing.
     const double gain = static_cast<double>(light_[to]) / static_cast<double>(light_[from]);
-    if (std::fabs(gain - 1.0) < params_.min_light_step) return 0;
+    return std::fabs(gain - 1.0) < params_.min_light_step ? 1.0 : gain;
+}
+
+int VisualOdometry::brightness_step(int from, int i, double gain) const {
+    if (gain == 1.0) return 0;
     const int m = params_.selector.patch;
     const Patch& p = sets_[from].patches[i];
     const double mean = lk_template_ok_[i] ? static_cast<double>(lk_templates_[i].sums[5]) / (m * m)

@@ -93,8 +93,11 @@ class VisualOdometry {
     // search window is tried first.
     FrameMotion track(int from, int to, const Se2& predicted, bool trusted);
     void make_keyframe(int index);
-    // Grey levels patch i of the keyframe `from` is brighter by in frame `to`.
-    int brightness_step(int from, int to, int i) const;
+    // The light step from frame `from` to `to` (their light ratio), 1 when
+    // it is too small to be one.
+    double light_gain(int from, int to) const;
+    // Grey levels patch i of the keyframe `from` is brighter by under that gain.
+    int brightness_step(int from, int i, double gain) const;
     FrameMotion lost(int cur, const FrameMotion& m, const Se2& step, double dt);
 
     VoParams params_;

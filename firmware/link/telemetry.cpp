@@ -101,9 +101,13 @@ void Telemetry::deliver(const Route& to, const uint8_t* bytes, size_t len) {
 }
 
 void Telemetry::pose(const fusion::PoseSample& p) {
+    // MAVLink's ODOMETRY.quality: 1..100, -1 failed. A pose the motion
+    // model bridged (a stall) is the worst that is still a pose: 1; a frame
+    // no motion was found for: -1. Measured: the inliers' share, at least 1.
     const int quality = p.valid_increment
-                            ? std::clamp(100 * p.inliers / std::max(1, params_.max_patches), 0, 100)
-                            : 0;
+                            ? std::clamp(100 * p.inliers / std::max(1, params_.max_patches), 1, 100)
+                        : (p.flags & fusion::kPosePredicted) ? 1
+                                                             : -1;
     if (mavlink_.any()) {
         constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
         mavlink::Odometry o;

@@ -275,7 +275,11 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         else if (!m.valid)
             invalid_.fetch_add(1, std::memory_order_relaxed);
         if (step.gated) gated_.fetch_add(1, std::memory_order_relaxed);
-        pose_.apply(f.timestamp, step.dx, step.dy, step.dyaw, m.inliers, m.valid);
+        const uint8_t flags = pose_flags(m);
+        if (flags & fusion::kPoseAfterGap) after_gap_.fetch_add(1, std::memory_order_relaxed);
+        if (flags & fusion::kPoseLowTexture) low_texture_.fetch_add(1, std::memory_order_relaxed);
+        if (flags & fusion::kPoseLightStep) light_steps_.fetch_add(1, std::memory_order_relaxed);
+        pose_.apply(f.timestamp, step.dx, step.dy, step.dyaw, m.inliers, m.valid, flags);
     } else {
         pose_.start(f.timestamp);
     }
@@ -285,6 +289,16 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         prev_angles_ = angles;
         have_prev_yaw_ = true;
     }
+}
+
+uint8_t Pipeline::pose_flags(const vo::FrameMotion& m) const {
+    uint8_t flags = 0;
+    if (m.predicted) flags |= fusion::kPosePredicted;
+    if (!m.valid && !m.predicted) flags |= fusion::kPoseLost;
+    if (m.valid && m.after_gap) flags |= fusion::kPoseAfterGap;
+    if (m.valid && m.inliers < params_.low_texture_inliers) flags |= fusion::kPoseLowTexture;
+    if (m.valid && m.light_step) flags |= fusion::kPoseLightStep;
+    return flags;
 }
 
 void Pipeline::process_frame(const hal::Frame& f) {
@@ -322,6 +336,9 @@ PipelineStats Pipeline::stats() const {
     s.invalid_motion = invalid_.load();
     s.predicted = predicted_.load();
     s.gated = gated_.load();
+    s.after_gap = after_gap_.load();
+    s.low_texture = low_texture_.load();
+    s.light_steps = light_steps_.load();
     s.imu_samples = imu_samples_.load();
     s.mag_used = mag_used_.load();
     s.mag_rejected = mag_rejected_.load();

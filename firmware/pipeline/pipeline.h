@@ -47,6 +47,8 @@ struct PipelineParams {
     double vignetting_exponent = 2.0;  // vo/flat_field.h; 0 = off
     bool jpeg_fast_idct = false;       // drivers/mjpeg_decoder.h
     double tilt_time_constant_s = 1.0;
+    // A measured frame with fewer inliers than this is flagged low texture.
+    int low_texture_inliers = 12;
     // The loops' rates and real-time settings ([scheduler] in the config).
     struct Loops {
         hal::TimeNs imu_period = 10 * hal::kNsPerMs;
@@ -84,8 +86,11 @@ struct PipelineStats {
     uint64_t skipped = 0;          // unreadable or undecodable frames
     uint64_t decode_failures = 0;  // of which undecodable (corrupt MJPEG, wrong size)
     uint64_t invalid_motion = 0;   // frames whose motion could not be estimated
-    uint64_t predicted = 0;  // frames the motion model gave the pose instead (a stall, lost view)
-    uint64_t gated = 0;      // mean model: translation dropped while turning
+    uint64_t predicted = 0;    // frames the motion model gave the pose instead (a stall, lost view)
+    uint64_t gated = 0;        // mean model: translation dropped while turning
+    uint64_t after_gap = 0;    // measured across a gap in the frames (a stall)
+    uint64_t low_texture = 0;  // measured with fewer than low_texture_inliers
+    uint64_t light_steps = 0;  // measured across a light step
     uint64_t imu_samples = 0;
     uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
     uint64_t mag_rejected = 0;  // ...and ignored as disturbed
@@ -128,6 +133,8 @@ class Pipeline {
     uint64_t skipped_not_itemized() const { return skipped_ring_.dropped(); }
 
   private:
+    // Why this frame's pose is less than a measured one (fusion::PoseFlag).
+    uint8_t pose_flags(const vo::FrameMotion& m) const;
     struct ImuTask : LoopTask {
         explicit ImuTask(Pipeline& p) : p_(p) {}
         bool run(hal::TimeNs) override;
@@ -196,7 +203,7 @@ class Pipeline {
     fusion::BodyAngles prev_angles_;
     // Frame-loop counters (read by others through stats()).
     std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0},
-        predicted_{0};
+        predicted_{0}, after_gap_{0}, low_texture_{0}, light_steps_{0};
     std::atomic<uint64_t> decode_failures_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};

@@ -167,6 +167,32 @@ std::string Robot::status_line() const {
     return line;
 }
 
+namespace {
+
+// vo=ok, or why the estimate degraded since `before` (the last status, or
+// the start): the frames lost, bridged over a stall or measured across one,
+// measured on low texture or across a light step, with their counts.
+void append_vo_quality(Appender& a, const PipelineStats& now, const PipelineStats& before) {
+    const struct {
+        const char* name;
+        uint64_t n;
+    } why[] = {
+        {"lost", now.invalid_motion - before.invalid_motion},
+        {"stall", (now.predicted - before.predicted) + (now.after_gap - before.after_gap)},
+        {"low_texture", now.low_texture - before.low_texture},
+        {"light_step", now.light_steps - before.light_steps},
+    };
+    const char* sep = " vo=";
+    for (const auto& w : why) {
+        if (w.n == 0) continue;
+        a("%s%s/%llu", sep, w.name, static_cast<unsigned long long>(w.n));
+        sep = ",";
+    }
+    if (*sep == ' ') a(" vo=ok");
+}
+
+}  // namespace
+
 size_t Robot::format_status(char* out, size_t cap, bool live) const {
     Appender a{out, cap};
     const hal::TimeNs now = clock_.now();
@@ -191,6 +217,8 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
         if (live) last_status_t_ = now;
     }
     const PipelineStats p = pipeline_.stats();
+    append_vo_quality(a, p, live ? last_vo_ : PipelineStats{});
+    if (live) last_vo_ = p;
     a(" frames=%llu skipped=%llu decode_fail=%llu invalid=%llu predicted=%llu calib=%s",
       static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.skipped),
       static_cast<unsigned long long>(p.decode_failures),

@@ -129,6 +129,7 @@ class Robot {
     // For rates over the last status period (link loop only).
     mutable uint64_t last_activations_[16] = {};
     mutable hal::TimeNs last_status_t_ = 0;
+    mutable PipelineStats last_vo_;  // the counters at the last live status
 };
 
 }  // namespace suelo
