@@ -205,6 +205,43 @@ static void test_outliers_are_rejected(void**) {
     assert_true(std::fabs(fm.dyaw) < 1e-9);
 }
 
+static void test_relief_stretch_does_not_turn_the_fit(void**) {
+    // Each patch on its own bump (+-1.5 mm at 40 mm: scale +-4 %): driving
+    // 20 px forward with a small turn, the flat-floor model reads each
+    // patch's translation stretched by its own scale. The rotation is common
+    // to all: the fit must not take the stretch for a turn.
+    const CameraGeometry cam = camera();
+    const double yaw = 0.05 * M_PI / 180.0, tx = 20 * cam.height_m / cam.fx;
+    Patch patches[24];
+    Track tracks[24];
+    uint32_t r = 99;
+    for (int i = 0; i < 24; ++i) {
+        patches[i].x = 10 + (i % 6) * 50;
+        patches[i].y = 10 + (i / 6) * 55;
+        r = r * 1664525u + 1013904223u;
+        const double k = 1.0 + 0.04 * ((r >> 8) / 8388608.0 - 1.0);  // (H - h) / H
+        const double u = patches[i].x + 15.5, v = patches[i].y + 15.5;
+        double X = 0, Y = 0, u2 = 0, v2 = 0;
+        assert_true(pixel_to_floor(cam, u, v, X, Y));
+        // The true point k P, moved by the robot (t, then yaw), seen flat.
+        const double px = k * X - tx, py = k * Y;
+        const double qx = std::cos(yaw) * px + std::sin(yaw) * py;
+        const double qy = -std::sin(yaw) * px + std::cos(yaw) * py;
+        assert_true(floor_to_pixel(cam, qx / k, qy / k, u2, v2));
+        tracks[i].status = TrackStatus::kOk;
+        r = r * 1664525u + 1013904223u;
+        tracks[i].dx = u2 - u + 0.02 * ((r >> 8) / 8388608.0 - 1.0);  // +-0.02 px noise
+        tracks[i].dy = v2 - v;
+    }
+    const FrameMotion fm = estimate_motion(patches, tracks, 24, 32, cam, MotionModel::kSe2);
+    std::printf("# relief: yaw %.4f deg (true %.4f), x %.4f mm (true %.4f)\n", fm.dyaw * 180 / M_PI,
+                yaw * 180 / M_PI, fm.dx * 1e3, tx * 1e3);
+    assert_true(fm.valid);
+    assert_true(fm.inliers >= 20);
+    assert_true(std::fabs(fm.dyaw - yaw) < 0.004 * M_PI / 180.0);
+    assert_true(std::fabs(fm.dx - tx) < 0.02 * tx);
+}
+
 static void test_distortion_round_trip_and_motion(void**) {
     CameraGeometry cam;
     cam.fx = cam.fy = 420;
@@ -319,6 +356,7 @@ int main() {
         cmocka_unit_test(test_brightness_change_does_not_bias_alignment),
         cmocka_unit_test(test_large_motion_needs_the_prediction),
         cmocka_unit_test(test_outliers_are_rejected),
+        cmocka_unit_test(test_relief_stretch_does_not_turn_the_fit),
         cmocka_unit_test(test_distortion_round_trip_and_motion),
         cmocka_unit_test(test_camera_model_mapping),
         cmocka_unit_test(test_forward_backward_check),

@@ -55,6 +55,83 @@ double residual(const Rigid& r, const Pair& p) {
     return std::sqrt(ex * ex + ey * ey);
 }
 
+// Solves h x = g (3 x 3, symmetric positive definite) by Cramer's rule.
+bool solve3(const double h[3][3], const double g[3], double x[3]) {
+    auto det = [](const double m[3][3]) {
+        return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+               m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    };
+    const double d = det(h);
+    if (!(std::fabs(d) > 1e-300)) return false;
+    for (int col = 0; col < 3; ++col) {
+        double m[3][3];
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+                m[a][b] = b == col ? g[a] : h[a][b];
+        x[col] = det(m) / d;
+    }
+    return true;
+}
+
+// Floor relief: a patch on a bump is closer to the camera, and the flat
+// floor model reads its points scaled by H / (H - h). The rotation is the
+// same for every patch, the translation is not: q = A p + b (1 + e_i), a
+// per-patch stretch along b. What of the residuals lies along b beyond what
+// lies across it is that stretch; the fit is done again with the residuals
+// along b weighted down by it (Gauss-Newton on phi, b, two steps). On a flat
+// floor both shares are alike and the rigid fit stands.
+void refit_for_relief(const Pair* p, const bool* use, int n, Rigid& r) {
+    const double blen = std::hypot(r.bx, r.by);
+    if (blen <= 0) return;
+    const double ux = r.bx / blen, uy = r.by / blen;
+    double along = 0, across = 0;
+    int k = 0;
+    for (int i = 0; i < n; ++i) {
+        if (!use[i]) continue;
+        const double ex = r.c * p[i].px - r.s * p[i].py + r.bx - p[i].qx;
+        const double ey = r.s * p[i].px + r.c * p[i].py + r.by - p[i].qy;
+        const double a = ex * ux + ey * uy, c = -ex * uy + ey * ux;
+        along += a * a;
+        across += c * c;
+        ++k;
+    }
+    if (k < 12 || across <= 0 || along < 4.0 * across) return;
+    // Weights across 1, along across / along (the stretch's share).
+    const double wa = across / along;
+    double phi = std::atan2(r.s, r.c);
+    for (int step = 0; step < 2; ++step) {
+        const double c = std::cos(phi), sn = std::sin(phi);
+        double h[3][3] = {}, g[3] = {};
+        for (int i = 0; i < n; ++i) {
+            if (!use[i]) continue;
+            const double ex = c * p[i].px - sn * p[i].py + r.bx - p[i].qx;
+            const double ey = sn * p[i].px + c * p[i].py + r.by - p[i].qy;
+            const double jx = -sn * p[i].px - c * p[i].py, jy = c * p[i].px - sn * p[i].py;
+            // W = I - (1 - wa) u u^T; J = [j, I]: rows x and y of d e / d(phi, bx, by).
+            const double J[2][3] = {{jx, 1, 0}, {jy, 0, 1}};
+            const double W[2][2] = {{1 - (1 - wa) * ux * ux, -(1 - wa) * ux * uy},
+                                    {-(1 - wa) * ux * uy, 1 - (1 - wa) * uy * uy}};
+            const double e[2] = {ex, ey};
+            for (int a = 0; a < 3; ++a)
+                for (int rr = 0; rr < 2; ++rr)
+                    for (int cc = 0; cc < 2; ++cc) {
+                        const double w = J[rr][a] * W[rr][cc];
+                        g[a] += w * e[cc];
+                        for (int b = 0; b < 3; ++b)
+                            h[a][b] += w * J[cc][b];
+                    }
+        }
+        double d[3];
+        if (!solve3(h, g, d)) return;
+        phi -= d[0];
+        r.bx -= d[1];
+        r.by -= d[2];
+    }
+    r.c = std::cos(phi);
+    r.s = std::sin(phi);
+}
+
 }  // namespace
 
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int m,
@@ -121,6 +198,7 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
         r = fit(pairs.data(), use.data(), k);
         if (!changed) break;
     }
+    refit_for_relief(pairs.data(), use.data(), k, r);
     double rr = 0;
     int inl = 0;
     for (int i = 0; i < k; ++i) {
