@@ -255,6 +255,25 @@ static void test_floor_tiles_and_relief(void**) {
     assert_true(differ > 1000);  // of 19200 pixels
 }
 
+static void test_follower_steers_back_from_far_off_the_side(void**) {
+    // Overshooting a fast turn can leave the robot centimetres off the next
+    // side, aimed along it: it must drive back onto it, not stand still
+    // between "turn in place" and "too far off".
+    Route r;
+    r.points = {{0.20, 0.0}, {0.0, 0.0}};
+    FollowerParams fp;
+    fp.speed_mps = 0.2;
+    RouteFollower follower(r, fp);
+    for (double off : {0.001, 0.008, 0.03}) {
+        fusion::PoseSample pose;
+        pose.x = 0.05;
+        pose.y = off;  // left of the side, heading along it
+        const drivers::DriveCommand c = follower.update(pose);
+        assert_true(c.v > 0.0);
+        assert_true(c.omega < 0.0);  // back to the right, onto the side
+    }
+}
+
 static void test_routes(void**) {
     Route r;
     std::string error;
@@ -411,6 +430,7 @@ int main() {
         cmocka_unit_test(test_camera_frames),
         cmocka_unit_test(test_floor_tiles_and_relief),
         cmocka_unit_test(test_routes),
+        cmocka_unit_test(test_follower_steers_back_from_far_off_the_side),
         cmocka_unit_test(test_sim_drives_a_circuit_on_its_estimate),
         cmocka_unit_test(test_recorder_never_blocks_and_refuses_to_overwrite),
         cmocka_unit_test(test_sim_recording_replays_to_the_same_trajectory),

@@ -139,9 +139,12 @@ drivers::DriveCommand RouteFollower::update(const fusion::PoseSample& pose) {
         if (!turn_towards(side)) return cmd;
         phase_ = Phase::kDrive;
     }
-    // Driving along the side: steer back onto it (look-ahead 1 cm), slower
-    // over the last slow_down_m.
-    const double target = side - std::atan2(cross, 0.01);
+    // Driving along the side: steer back onto it (look-ahead 1 cm, or twice
+    // the distance off it: the correction stays under 27 deg, so that being
+    // off the side never sends the robot back to turn in place, where it is
+    // already aimed along the side, for ever), slower over the last
+    // slow_down_m.
+    const double target = side - std::atan2(cross, std::max(0.01, 2.0 * std::fabs(cross)));
     const double err = wrap(target - pose.yaw);
     if (std::fabs(err) > 0.5) {  // far off: turn in place again
         phase_ = Phase::kTurn;
