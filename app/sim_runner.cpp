@@ -387,6 +387,21 @@ void score_against_truth(const std::vector<fusion::PoseSample>& est,
     sum.yaw_error_deg = std::fabs(std::remainder(e.yaw - t.yaw, 2 * M_PI)) * 180.0 / M_PI;
 }
 
+// The fastest speed and turn rate of the truth, each over >= 50 ms.
+void peak_rates(const std::vector<fusion::PoseSample>& truth, SimSummary& sum) {
+    for (size_t i = 0, j = 0; i < truth.size(); ++i) {
+        while (j < i && truth[i].t - truth[j + 1].t >= 50 * hal::kNsPerMs)
+            ++j;
+        const double dt = 1e-9 * static_cast<double>(truth[i].t - truth[j].t);
+        if (dt < 0.05) continue;
+        const double v = std::hypot(truth[i].x - truth[j].x, truth[i].y - truth[j].y) / dt;
+        const double w =
+            std::fabs(std::remainder(truth[i].yaw - truth[j].yaw, 2 * M_PI)) * 180.0 / M_PI / dt;
+        sum.peak_speed_mps = std::max(sum.peak_speed_mps, v);
+        sum.peak_turn_dps = std::max(sum.peak_turn_dps, w);
+    }
+}
+
 void fill_pipeline_summary(const PipelineStats& ps, SimSummary& sum) {
     sum.frames = ps.frames;
     sum.skipped = ps.skipped;
@@ -524,6 +539,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     const std::vector<fusion::PoseSample> truth = truth_poses(hw.camera);
     const auto& est = collect.poses;
     score_against_truth(est, truth, sum);
+    peak_rates(truth, sum);
     fill_pipeline_summary(robot.pipeline().stats(), sum);
 
     // The loops' timing means something on the real clock only.
@@ -558,6 +574,8 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         static_cast<unsigned long long>(s.predicted), s.loop_error_pct, s.end_gap_mm, s.true_gap_mm,
         s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
         s.recorded_frames ? "" : "");
+    std::fprintf(out, "peak          %.3f m/s, %.0f deg/s (truth, over 50 ms)\n", s.peak_speed_mps,
+                 s.peak_turn_dps);
     print_vo_degraded(s.degraded, out);
     if (s.recorded_frames)
         std::fprintf(out, "recorded      %llu frames (dropped: %llu samples)\n",

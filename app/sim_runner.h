@@ -43,6 +43,8 @@ struct SimSummary {
     double true_gap_mm = 0;     // |true end - start|
     double ate_mm = 0;          // RMS position error over every pose
     double yaw_error_deg = 0;   // final
+    double peak_speed_mps = 0;  // the fastest the robot went (truth, over 50 ms)...
+    double peak_turn_dps = 0;   // ...and turned
     double fps = 0;             // thesis Eq. 6.2: frames per second of firmware time
     double realtime_ratio = 0;  // thesis Eq. 6.3: firmware time / simulated time, %
     double decode_ms = 0, vo_ms = 0;

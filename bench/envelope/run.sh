@@ -14,7 +14,7 @@ set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 route=${1:-square}
-bin=build/host/suelo
+bin=${SUELO_BIN:-build/host/suelo}  # SUELO_BIN: another build to measure
 [ -x "$bin" ] || { echo "envelope: $bin missing (make envelope builds it)" >&2; exit 1; }
 out=build/envelope
 mkdir -p "$out"
@@ -45,7 +45,7 @@ rows=(
 
 # run NAME MAGNITUDE SETTINGS: one row of the table; sets $holds.
 run() {
-  local name=$1 mag=$2 settings=$3 cfg log
+  local name=$1 mag=$2 settings=$3 cfg
   cfg=$out/$(echo "$name $mag" | tr -c 'A-Za-z0-9' '_').ini
   # No UDP: the bench must not collide with a station or robot on this host.
   { printf '[telemetry]\nudp_bind =\nudp_peer =\n'
@@ -89,12 +89,16 @@ for r in "${rows[@]}"; do
 done
 
 echo
-echo "== speed envelope (turn rate 400 deg/s per m/s, at most 360; exposure 2 ms)"
+echo "== speed envelope (turn rate 400 deg/s per m/s, at most 360; exposure 2 ms; the"
+echo "   motors' limits raised to match, reaching the speed in 0.25 s; 'peak' is what the"
+echo "   robot really reached on the 25 cm sides)"
 header
 fastest=none
 for v in 0.1 0.2 0.35 0.5 0.7 1.0; do
-  w=$(awk -v v="$v" 'BEGIN { w = 400 * v; if (w > 360) w = 360; printf "%.0f", w }')
-  run "speed" "$v m/s, $w deg/s" "[sim] route_speed_mps = $v; route_turn_rate_dps = $w"
+  read -r w wheel acc wacc < <(awk -v v="$v" 'BEGIN { w = 400 * v; if (w > 360) w = 360;
+    printf "%.0f %.3f %.2f %.0f\n", w, 1.2 * (v + w * 3.14159 / 180 * 0.06), 4 * v, 4 * w }')
+  run "speed" "$v m/s, $w deg/s" "[sim] route_speed_mps = $v; route_turn_rate_dps = $w; [motors] max_speed_mps = $v; max_turn_rate_dps = $w; max_wheel_speed_mps = $wheel; accel_mps2 = $acc; angular_accel_dps2 = $wacc"
+  echo "    peak: $(awk '/^peak/ {print $2, $3, $4, $5}' "$log")"
   [ "$holds" = 1 ] && fastest="$v m/s" || break
 done
 echo "fastest speed at which tracking holds: $fastest"
