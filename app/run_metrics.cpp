@@ -17,16 +17,16 @@ ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double co
 }
 
 VoDegraded vo_degraded(const PipelineStats& st) {
-    return VoDegraded{st.after_gap, st.low_texture, st.light_steps};
+    return VoDegraded{st.after_gap, st.low_texture, st.light_steps, st.masked_cells};
 }
 
 void print_vo_degraded(const VoDegraded& d, FILE* out) {
     std::fprintf(out,
                  "degraded      %llu frames measured across a stall, %llu on low texture, %llu "
-                 "across a light step\n",
+                 "across a light step; %d image cells masked (an image-fixed pattern)\n",
                  static_cast<unsigned long long>(d.after_gap),
                  static_cast<unsigned long long>(d.low_texture),
-                 static_cast<unsigned long long>(d.light_steps));
+                 static_cast<unsigned long long>(d.light_steps), d.masked_cells);
 }
 
 }  // namespace suelo

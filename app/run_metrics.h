@@ -28,6 +28,7 @@ double frame_work_s(const PipelineStats& st);
 // The frames whose estimate degraded, and why (the status line's vo=).
 struct VoDegraded {
     uint64_t after_gap = 0, low_texture = 0, light_steps = 0;
+    int masked_cells = 0;  // at the end
 };
 VoDegraded vo_degraded(const PipelineStats& st);
 // "degraded      ..." for the replay and sim summaries.

@@ -23,7 +23,8 @@ Patch score_patch(const ImageView& img, int x0, int y0, int m, int delta) {
     return p;
 }
 
-void select_patches(const ImageView& img, const SelectorParams& prm, int margin, PatchSet& out) {
+void select_patches(const ImageView& img, const SelectorParams& prm, int margin, PatchSet& out,
+                    const FixedPatternMap* fixed) {
     out.count = 0;
     out.areas = 0;
     const int n = prm.area, m = prm.patch;
@@ -38,6 +39,7 @@ void select_patches(const ImageView& img, const SelectorParams& prm, int margin,
         for (int c = 0; c < cols; ++c) {
             ++out.areas;
             const int x = ox + c * n + (n - m) / 2, y = oy + r * n + (n - m) / 2;
+            if (fixed && fixed->excluded(x - 4, y - 4, x + m + 4, y + m + 4)) continue;
             const Patch p = score_patch(img, x, y, m, prm.sobel_threshold);
             if (p.edge_pixels <= prm.min_edge_pixels) continue;  // Eq. 5.16
             if (p.min_eigen < prm.min_eigen) continue;

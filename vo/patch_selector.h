@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 
+#include "vo/fixed_pattern.h"
 #include "vo/image.h"
 
 namespace suelo::vo {
@@ -45,6 +46,8 @@ Patch score_patch(const ImageView& img, int x, int y, int m, int sobel_threshold
 
 // Selects patches over the whole image, best min_eigen first. A border of
 // `margin` pixels is left free (the tracker searches around each patch).
-void select_patches(const ImageView& img, const SelectorParams& p, int margin, PatchSet& out);
+// `fixed`: no patch where an image-fixed pattern sits (nullptr: anywhere).
+void select_patches(const ImageView& img, const SelectorParams& p, int margin, PatchSet& out,
+                    const FixedPatternMap* fixed = nullptr);
 
 }  // namespace suelo::vo

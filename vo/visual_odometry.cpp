@@ -17,7 +17,8 @@ Se2 inverse(const Se2& a) {
     return Se2{-(c * a.x + s * a.y), -(-s * a.x + c * a.y), -a.yaw};
 }
 
-VisualOdometry::VisualOdometry(const VoParams& params, int width, int height) : params_(params) {
+VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
+    : params_(params), fixed_(params.fixed_pattern, width / 2, height / 2) {
     params_.tracker.patch = params_.selector.patch;
     // Keep room for the full search around every patch.
     margin_ = 2 * params_.tracker.coarse_radius + 4;
@@ -113,7 +114,7 @@ bool needs_keyframe(const VoParams& p, double shift_px, double yaw_rad, int inli
 }
 
 void VisualOdometry::make_keyframe(int index) {
-    select_patches(level0_[index].view(), params_.selector, margin_, sets_[index]);
+    select_patches(level0_[index].view(), params_.selector, margin_, sets_[index], &fixed_);
     const int m = params_.tracker.patch;
     const size_t m2 = static_cast<size_t>(m) * m;
     const PatchSet& ps = sets_[index];
@@ -143,7 +144,11 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
             std::memcpy(l0.row(y), frame.row(y), l0.width());
     downsample2(l0.view(), level1_[cur].data(), level1_[cur].width());
     const ImageView l1 = level1_[cur].view();
-    light_[cur] = block_sum(l1.data, 4 * l1.stride, l1.width, l1.height / 4);  // every 4th row
+    // The light (every 4th row) and, from a moving floor, the fixed pattern.
+    const double moved_px =
+        velocity_known_ ? std::hypot(velocity_.x, velocity_.y) / params_.camera.metres_per_pixel()
+                        : 0.0;
+    light_[cur] = fixed_.update(l1, moved_px);
 
     if (!have_key_) {
         make_keyframe(cur);

@@ -45,6 +45,7 @@ struct VoParams {
     // The templates follow a light step between keyframe and frame larger
     // than this fraction (the ratio of the frames' mean grey levels).
     double min_light_step = 0.05;
+    FixedPatternParams fixed_pattern;  // no patches on what stays put in the image
 };
 
 // Whether a frame just measured against the keyframe becomes the next
@@ -84,6 +85,7 @@ class VisualOdometry {
     uint64_t fallbacks() const { return fallbacks_; }
     uint64_t predicted() const { return predicted_; }      // frames given the prediction
     uint64_t gap_rejects() const { return gap_rejects_; }  // post-gap matches the gyro refuted
+    const FixedPatternMap& fixed_pattern() const { return fixed_; }
     void reset() { have_key_ = false; }
 
   private:
@@ -108,6 +110,7 @@ class VisualOdometry {
     // keyframe and a frame, their ratio is the light step (room light,
     // exposure, flicker: all multiply the flat-field corrected picture).
     std::array<uint64_t, 3> light_{};
+    FixedPatternMap fixed_;
     std::array<PatchSet, 3> sets_;
     // The keyframe's Lucas-Kanade templates (one per patch of sets_[key_]),
     // made with the keyframe; their gradients live in lk_gradients_.

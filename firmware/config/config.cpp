@@ -140,6 +140,11 @@ const std::vector<ConfigKey> kKeys = {
      "A new keyframe once the view has turned this far (translation-only patches).",
      "suelo: 3 (README: in-patch rotation)"},
 
+    {"vo", "fixed_pattern_mask", KeyType::kBool, FIELD(vo.fixed_pattern_mask), 0, 0, nullptr, "",
+     "No patches where something stays put in the image while the floor moves (an LED "
+     "reflection, the chassis shadow): learned over 11 s of motion.",
+     "suelo (vo/fixed_pattern.h)"},
+
     {"imu", "i2c_bus", KeyType::kString, FIELD(imu.i2c_bus), 0, 0, nullptr, "path",
      "i2c-dev bus of the IMU.", "suelo"},
     {"imu", "gyro_address", KeyType::kInt, FIELD(imu.gyro_address), 0x03, 0x77, "hex", "",

@@ -59,6 +59,7 @@ struct Config {
         double rotation_gate_dps = 3.0;
         double rekey_shift_px = 10.0;
         double rekey_yaw_deg = 3.0;
+        bool fixed_pattern_mask = true;
     } vo;
     struct Imu {
         std::string i2c_bus = "/dev/i2c-1";

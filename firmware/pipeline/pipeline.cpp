@@ -255,6 +255,7 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
     in.dt = have_prev_frame_ ? 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t) : NAN;
     const vo::FrameMotion m = vo_.process(grey, in.gyro_dyaw, in.dt);
     frames_.fetch_add(1, std::memory_order_relaxed);
+    masked_cells_.store(vo_.fixed_pattern().flagged(), std::memory_order_relaxed);
 
     if (have_prev_frame_) {
         in.angles = angles;
@@ -339,6 +340,7 @@ PipelineStats Pipeline::stats() const {
     s.after_gap = after_gap_.load();
     s.low_texture = low_texture_.load();
     s.light_steps = light_steps_.load();
+    s.masked_cells = masked_cells_.load();
     s.imu_samples = imu_samples_.load();
     s.mag_used = mag_used_.load();
     s.mag_rejected = mag_rejected_.load();

@@ -20,6 +20,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.vo.forward_backward = cfg.vo.forward_backward;
     p.vo.rekey_shift_px = cfg.vo.rekey_shift_px;
     p.vo.rekey_yaw_deg = cfg.vo.rekey_yaw_deg;
+    p.vo.fixed_pattern.enabled = cfg.vo.fixed_pattern_mask;
     p.vo.tracker.patch = cfg.vo.patch_size;
     // The search area's slack, (n - m) / 2 at full resolution, searched at half.
     p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;

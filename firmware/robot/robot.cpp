@@ -189,6 +189,7 @@ void append_vo_quality(Appender& a, const PipelineStats& now, const PipelineStat
         sep = ",";
     }
     if (*sep == ' ') a(" vo=ok");
+    a(" vo_masked=%d", now.masked_cells);
 }
 
 }  // namespace

@@ -1,0 +1,109 @@
+// The fixed-pattern map (vo/fixed_pattern.h): what stays put in the image
+// while the floor moves is flagged, a floor stripe along the direction of
+// travel is not, and the selector puts no patch on a flagged cell.
+#include <cmath>
+#include <vector>
+
+#include "tests/support/cmocka.h"
+#include "tests/support/render.h"
+#include "vo/fixed_pattern.h"
+#include "vo/kernels.h"
+#include "vo/patch_selector.h"
+
+using namespace suelo;
+using namespace suelo::vo;
+
+namespace {
+
+constexpr int kW = 320, kH = 240;  // level 1 of a 640 x 480 camera
+
+CameraGeometry camera() {
+    CameraGeometry c;
+    c.fx = c.fy = 200.0;
+    c.cx = (kW - 1) / 2.0;
+    c.cy = (kH - 1) / 2.0;
+    c.height_m = 0.04;  // 0.2 mm per pixel
+    return c;
+}
+
+// Frame k of a floor driven forward 2 px a frame (image up), with a bright
+// reflection at level-1 pixel (240, 60) and a stripe along the columns
+// 64..79 that moves with the floor (constant down its column).
+void frame(const test::FloorTexture& tex, int k, Image& img) {
+    test::render_view(tex, test::Pose2{k * 4e-4, 0.0, 0.0}, camera(), img);
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            const double d2 = (x - 240.0) * (x - 240.0) + (y - 60.0) * (y - 60.0);
+            double g = img.row(y)[x] + 70.0 * std::exp(-d2 / (2 * 12.0 * 12.0));
+            if (x >= 64 && x < 80) g *= 0.5;
+            img.row(y)[x] = static_cast<uint8_t>(std::lround(std::fmin(255.0, g)));
+        }
+}
+
+}  // namespace
+
+static void test_reflection_flagged_stripe_not_and_no_patch_there(void**) {
+    FixedPatternParams p;
+    p.frames = 128;
+    FixedPatternMap map(p, kW, kH);
+    const test::FloorTexture tex(5, 0.0005);
+    Image img(kW, kH);
+    for (int k = 0; k < 260; ++k) {
+        frame(tex, k, img);
+        // The light sum is the frame's every 4th row, whatever the map does.
+        const uint64_t light = map.update(img.view(), k < 40 ? 0.0 : 2.0);
+        assert_int_equal(light, block_sum(img.data(), 4 * kW, kW, kH / 4));
+        assert_true(map.ready() == (k >= 40 + 127));  // a still floor teaches nothing
+    }
+    assert_true(map.ready());
+    assert_int_equal(map.cols(), 20);
+    assert_int_equal(map.rows(), 15);
+    // The reflection's cells (240, 60) / 16 = column 15, row 3...
+    assert_true(map.flag(15, 3));
+    assert_true(map.flag(14, 3) || map.flag(15, 4));
+    // ...and nothing else: not the stripe (cell column 4), not the floor.
+    int far = 0;
+    for (int r = 0; r < map.rows(); ++r)
+        for (int c = 0; c < map.cols(); ++c)
+            far += map.flag(c, r) && (std::abs(c - 15) > 2 || std::abs(r - 3) > 2);
+    assert_int_equal(far, 0);
+    assert_true(map.flagged() >= 2 && map.flagged() <= 12);
+    // Full-resolution rectangles: the reflection's, and one far from it.
+    assert_true(map.excluded(470, 110, 500, 140));
+    assert_false(map.excluded(100, 300, 140, 340));
+
+    // The selector puts no patch on a flagged cell of the full-resolution
+    // frame of the same floor.
+    CameraGeometry c0 = camera();
+    c0.fx = c0.fy = 400.0;
+    c0.cx = 319.5;
+    c0.cy = 239.5;
+    Image full(640, 480);
+    test::render_view(tex, test::Pose2{}, c0, full);
+    SelectorParams sp;
+    sp.patch = 24;
+    sp.area = 52;
+    sp.min_eigen = 10.0;
+    sp.max_patches = kMaxPatches;
+    PatchSet with, without;
+    select_patches(full.view(), sp, 16, without);
+    select_patches(full.view(), sp, 16, with, &map);
+    assert_true(without.count > with.count);
+    for (int i = 0; i < with.count; ++i) {
+        const Patch& q = with.patches[i];
+        assert_false(map.excluded(q.x - 4, q.y - 4, q.x + 28, q.y + 28));
+    }
+    bool dropped_one = false;
+    for (int i = 0; i < without.count; ++i) {
+        const Patch& q = without.patches[i];
+        dropped_one |= map.excluded(q.x - 4, q.y - 4, q.x + 28, q.y + 28);
+    }
+    assert_true(dropped_one);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_reflection_flagged_stripe_not_and_no_patch_there),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

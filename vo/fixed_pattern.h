@@ -1,0 +1,62 @@
+// What stays put in the image while the floor moves: a specular LED
+// reflection, the chassis shadow, a smudge on the lens. Averaged over many
+// frames of a moving floor, the texture blurs to its mean grey and what is
+// left is what belongs to the image, not to the floor. The map keeps that
+// long-term average per cell of the half-resolution image (from every 4th
+// row, as the light measure does) and flags the cells that stand out from
+// the picture's overall average; the selector puts no patch on them, since
+// an image-fixed pattern pulls a patch's alignment towards zero motion.
+// Allocated at construction; update() allocates nothing.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vo/image.h"
+
+namespace suelo::vo {
+
+struct FixedPatternParams {
+    bool enabled = true;
+    int cell = 16;              // half-resolution pixels per cell side
+    int frames = 1024;          // frames of motion the average spans (11 s at 90 fps; a power of 2)
+    double min_px = 0.25;       // a frame moved at least this much (full-res px) counts
+    double threshold = 0.12;    // a cell this far from the average (fraction) is flagged...
+    double max_flagged = 0.35;  // ...unless more than this share would be: then none
+};
+
+class FixedPatternMap {
+  public:
+    // level1_width x level1_height: the half-resolution image.
+    FixedPatternMap(const FixedPatternParams& p, int level1_width, int level1_height);
+
+    // The sum of every 4th row of the half-resolution image `l1` (the frame's
+    // light, see VisualOdometry), computed per cell on the way; `moved`: the
+    // image moved this many full-res pixels since the previous frame (the
+    // average learns only from a moving floor).
+    uint64_t update(const ImageView& l1, double moved_px);
+
+    // Whether the map has seen enough motion to say anything.
+    bool ready() const { return learned_ >= frames_; }
+    // Whether the full-resolution rectangle [x0, x1) x [y0, y1) touches a
+    // flagged cell (false until ready()).
+    bool excluded(int x0, int y0, int x1, int y1) const;
+    int flagged() const { return flagged_; }  // cells flagged now
+    int cols() const { return cols_; }
+    int rows() const { return rows_; }
+    bool flag(int c, int r) const { return flags_[static_cast<size_t>(r) * cols_ + c] != 0; }
+
+  private:
+    void reflag();
+
+    FixedPatternParams p_;
+    int cols_, rows_;
+    std::vector<uint32_t> sums_;    // this frame, per cell
+    std::vector<int64_t> average_;  // per cell, Q16 grey-level sums
+    std::vector<uint8_t> flags_;
+    int shift_ = 0, frames_ = 1;  // frames_ = 2^shift_ <= p.frames
+    int64_t learned_ = 0;         // frames of motion seen
+    int flagged_ = 0;
+};
+
+}  // namespace suelo::vo
