@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "base/log.h"
+#include "drivers/image_file.h"
 
 namespace suelo {
 namespace {
@@ -203,10 +204,14 @@ void Recorder::offer_frame(const hal::Frame& f) {
     }
     uint8_t* dst = slots_.data() + static_cast<size_t>(slot) * slot_bytes_;
     using Kind = FrameMeta::Kind;
-    FrameMeta m{slot, f.timestamp, 0,
-                f.format == hal::PixelFormat::kMjpeg ? Kind::kJpeg
-                : f.format == hal::PixelFormat::kPng ? Kind::kPng
-                                                     : Kind::kRawLuma};
+    Kind kind = Kind::kRawLuma;
+    if (f.format == hal::PixelFormat::kMjpeg)
+        kind = Kind::kJpeg;
+    else if (f.format == hal::PixelFormat::kImageFile)
+        kind = drivers::image_file_kind(f.data, f.bytes) == drivers::ImageFileKind::kPng
+                   ? Kind::kPng
+                   : Kind::kJpeg;
+    FrameMeta m{slot, f.timestamp, 0, kind};
     if (m.kind != Kind::kRawLuma) {
         m.bytes = std::min(f.bytes, slot_bytes_);
         std::memcpy(dst, f.data, m.bytes);

@@ -86,8 +86,9 @@ class Recorder {
         int slot;
         hal::TimeNs t;
         size_t bytes;
-        // The camera's MJPEG or PNG bytes, written as they came (".jpg" /
-        // ".png"), or raw luma the writer encodes as PNG.
+        // The camera's MJPEG or a replayed image file's JPEG/PNG bytes,
+        // written as they came (".jpg" / ".png"), or raw luma the writer
+        // encodes as PNG.
         enum class Kind : uint8_t { kJpeg, kPng, kRawLuma } kind;
     };
     class CameraTap;

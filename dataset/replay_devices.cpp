@@ -74,11 +74,9 @@ int ReplayCamera::dequeue(Frame& out, TimeNs timeout) {
     out.width = static_cast<uint16_t>(ds_.width);
     out.height = static_cast<uint16_t>(ds_.height);
     out.stride = 0;
-    // Recorded frames are JPEG (MJPEG as the camera sent it) or PNG.
-    static const uint8_t kPngSignature[4] = {0x89, 'P', 'N', 'G'};
-    out.format = len >= 4 && std::memcmp(buffer_.data(), kPngSignature, 4) == 0
-                     ? PixelFormat::kPng
-                     : PixelFormat::kMjpeg;
+    // Recorded frames are files, JPEG (MJPEG as the camera sent it) or PNG:
+    // their consumers tell which from the bytes (drivers/image_file.h).
+    out.format = PixelFormat::kImageFile;
     out.timestamp = f.t;
     out.sequence = static_cast<uint32_t>(next_ - 1);
     out.buffer_index = 0;

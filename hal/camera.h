@@ -9,11 +9,13 @@
 
 namespace suelo::hal {
 
-enum class PixelFormat : uint8_t { kGrey8, kMjpeg, kYuyv, kPng };
+// What a buffer holds: a camera's raw or MJPEG frames, or a whole image
+// file (a recorded frame; drivers/image_file.h says which encoding).
+enum class PixelFormat : uint8_t { kGrey8, kMjpeg, kYuyv, kImageFile };
 
 struct Frame {
     const uint8_t* data = nullptr;
-    size_t bytes = 0;  // payload size (compressed size for MJPEG)
+    size_t bytes = 0;  // payload size (compressed size for MJPEG and image files)
     uint16_t width = 0;
     uint16_t height = 0;
     uint32_t stride = 0;  // bytes per row for raw formats

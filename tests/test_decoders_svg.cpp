@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "app/svg_plot.h"
+#include "drivers/image_file.h"
 #include "drivers/mjpeg_decoder.h"
 #include "drivers/png_decoder.h"
 #include "tests/support/cmocka.h"
@@ -117,6 +118,18 @@ static void test_png_decodes_losslessly(void**) {
     assert_int_equal(dec.corrupt(), 1);
 }
 
+// A recorded image file is PNG by its signature, JPEG otherwise (and
+// whatever is too short to say).
+static void test_image_file_kind(void**) {
+    const std::vector<uint8_t> img = test_image();
+    const std::vector<uint8_t> png = encode_png(img);
+    const std::vector<uint8_t> jpeg = encode_jpeg(img, 90);
+    assert_true(drivers::image_file_kind(png.data(), png.size()) == drivers::ImageFileKind::kPng);
+    assert_true(drivers::image_file_kind(jpeg.data(), jpeg.size()) ==
+                drivers::ImageFileKind::kJpeg);
+    assert_true(drivers::image_file_kind(png.data(), 3) == drivers::ImageFileKind::kJpeg);
+}
+
 // The polyline of the series with this colour, as SVG coordinates.
 static std::vector<std::pair<double, double>> polyline(const std::string& svg,
                                                        const std::string& colour) {
@@ -184,6 +197,7 @@ int main() {
         cmocka_unit_test(test_mjpeg_decodes_what_was_encoded),
         cmocka_unit_test(test_mjpeg_refuses_bad_frames),
         cmocka_unit_test(test_png_decodes_losslessly),
+        cmocka_unit_test(test_image_file_kind),
         cmocka_unit_test(test_trajectory_svg),
         cmocka_unit_test(test_surface_svg),
     };

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "base/log.h"
+#include "drivers/image_file.h"
 
 namespace suelo {
 
@@ -196,12 +197,15 @@ void Pipeline::take_imu_samples() {
 // The frame as grey pixels into `grey` (params_.width x height, packed): 0,
 // or a negative errno with `why` set.
 int Pipeline::decode_frame(const hal::Frame& f, uint8_t* grey, const char*& why) {
-    if (f.format == hal::PixelFormat::kMjpeg) {
+    const bool image_file = f.format == hal::PixelFormat::kImageFile;
+    const bool png =
+        image_file && drivers::image_file_kind(f.data, f.bytes) == drivers::ImageFileKind::kPng;
+    if (f.format == hal::PixelFormat::kMjpeg || (image_file && !png)) {
         const int r = decoder_.decode(f.data, f.bytes, grey);
         why = decoder_.last_error();
         return r;
     }
-    if (f.format == hal::PixelFormat::kPng) {
+    if (png) {
         const int r = png_.decode(f.data, f.bytes, grey);
         why = png_.last_error();
         return r;
