@@ -24,7 +24,7 @@
 #include "firmware/robot/pipeline_config.h"
 #include "firmware/robot/robot.h"
 #include "firmware/robot/route_follower.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
@@ -144,7 +144,7 @@ struct SimClocks {
           clock(realtime ? static_cast<hal::Clock&>(real) : static_cast<hal::Clock&>(sim)) {}
     hal::LinuxClock wall;
     hal::RealtimeClock utc;
-    hal::FakeClock sim;
+    hal::ManualClock sim;
     hal::OffsetClock real;
     hal::Clock& clock;
 };

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "drivers/camera_watchdog.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/fake_sys.h"
 #include "hal/fake/fake_v4l2.h"
 #include "hal/linux/v4l2_camera.h"
@@ -31,7 +31,7 @@ struct Rig {
         s.device = kDev;
         return V4l2Camera(sys, s, clock);
     }
-    FakeClock clock{hal::kNsPerSec};
+    ManualClock clock{hal::kNsPerSec};
     FakeSys sys;
     std::shared_ptr<FakeV4l2Device> dev;
 };
@@ -321,7 +321,7 @@ static void test_start_failures_release_everything(void**) {
 
 static void test_watchdog_reopens_after_unplug_with_backoff(void**) {
     Rig rig;
-    FakeClock clock(kNsPerSec);
+    ManualClock clock(kNsPerSec);
     V4l2Camera cam = rig.camera();
     drivers::CameraWatchdog wd(cam, clock);
     assert_int_equal(wd.start(), 0);
@@ -375,7 +375,7 @@ static void test_watchdog_reopens_after_unplug_with_backoff(void**) {
 
 static void test_watchdog_closes_a_silent_camera(void**) {
     Rig rig;
-    FakeClock clock(kNsPerSec);
+    ManualClock clock(kNsPerSec);
     V4l2Camera cam = rig.camera();
     drivers::CameraWatchdog wd(cam, clock);
     assert_int_equal(wd.start(), 0);
@@ -407,7 +407,7 @@ static void test_watchdog_closes_a_silent_camera(void**) {
 static void test_watchdog_start_failure_keeps_retrying(void**) {
     Rig rig;
     rig.sys.fail_open(kDev, -EACCES);
-    FakeClock clock;
+    ManualClock clock;
     V4l2Camera cam = rig.camera();
     drivers::CameraWatchdog wd(cam, clock);
     assert_int_equal(wd.start(), -EACCES);

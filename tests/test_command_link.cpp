@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "firmware/link/command_link.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/loopback_datagram.h"
 #include "protocol/signing_key.h"
 #include "tests/support/cmocka.h"
@@ -67,7 +67,7 @@ struct LinkRig {
         return cmd.poll(t, c);
     }
     hal::LoopbackLink link;
-    hal::FakeClock utc;
+    hal::ManualClock utc;
     CommandLink cmd;
     hal::TimeNs t = 0;
 };
@@ -290,7 +290,7 @@ static void test_socket_errors_are_counted(void**) {
         ssize_t send(const uint8_t*, size_t len) override { return static_cast<ssize_t>(len); }
         ssize_t receive(uint8_t*, size_t, hal::Endpoint*) override { return -EIO; }
     } broken;
-    hal::FakeClock utc(k2015);
+    hal::ManualClock utc(k2015);
     const SigningKey key = key_of(1);
     CommandLink link(broken, &key, 1, 0.2, 2.0, utc);
     drivers::DriveCommand c;

@@ -2,7 +2,7 @@
 // behave like the things they stand for.
 #include <cerrno>
 
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/byte_pipe.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
@@ -10,8 +10,8 @@
 
 using namespace suelo::hal;
 
-static void test_fake_clock(void**) {
-    FakeClock clock(100);
+static void test_manual_clock(void**) {
+    ManualClock clock(100);
     clock.sleep_until(50);  // in the past: no change
     assert_int_equal(clock.now(), 100);
     clock.sleep_until(1000);
@@ -61,7 +61,7 @@ static void test_loopback_link(void**) {
 }
 
 static void test_fake_outputs(void**) {
-    FakeClock clock;
+    ManualClock clock;
     FakeGpioOutput in1(&clock);
     assert_int_equal(in1.set(false), 0);
     clock.advance(10);
@@ -82,7 +82,7 @@ static void test_fake_outputs(void**) {
 
 int main() {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_fake_clock),
+        cmocka_unit_test(test_manual_clock),
         cmocka_unit_test(test_byte_pipe_is_bounded_and_ordered),
         cmocka_unit_test(test_loopback_link),
         cmocka_unit_test(test_fake_outputs),

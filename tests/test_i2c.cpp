@@ -5,7 +5,7 @@
 #include <cerrno>
 #include <memory>
 
-#include "hal/emu/fake_i2c.h"
+#include "hal/emu/i2c_emulator.h"
 #include "hal/fake/fake_sys.h"
 #include "hal/linux/i2c_linux.h"
 #include "tests/support/cmocka.h"
@@ -13,7 +13,7 @@
 using namespace suelo::hal;
 
 static void test_register_file_auto_increment(void**) {
-    FakeI2cBus bus;
+    I2cEmulator bus;
     RegisterFileDevice chip;
     for (int r = 0x28; r < 0x2e; ++r)
         chip.set_reg(static_cast<uint8_t>(r), static_cast<uint8_t>(r * 3));
@@ -37,7 +37,7 @@ static void test_register_file_auto_increment(void**) {
 }
 
 static void test_fake_bus_faults(void**) {
-    FakeI2cBus bus;
+    I2cEmulator bus;
     RegisterFileDevice chip;
     bus.attach(0x19, chip);
     uint8_t v = 0;
@@ -55,7 +55,7 @@ static void test_fake_bus_faults(void**) {
 
 struct Rig {
     FakeSys sys;
-    FakeI2cBus chips;
+    I2cEmulator chips;
     RegisterFileDevice gyro;
     std::shared_ptr<FakeI2cDevNode> node = std::make_shared<FakeI2cDevNode>(chips);
     Rig() {

@@ -10,8 +10,8 @@
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
 #include "firmware/runtime/scheduler.h"
-#include "hal/emu/fake_clock.h"
-#include "hal/emu/fake_i2c.h"
+#include "hal/emu/i2c_emulator.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/sim/st_emulators.h"
 #include "tests/support/cmocka.h"
 
@@ -24,7 +24,7 @@ namespace {
 
 // Polls every 10 ms (the IMU loop) until a sample arrives or n polls pass.
 template <typename Driver, typename Emu, typename Feed>
-bool poll_until_sample(Driver& d, Emu& emu, hal::FakeClock& clock, Feed feed, Vec3Sample& out,
+bool poll_until_sample(Driver& d, Emu& emu, hal::ManualClock& clock, Feed feed, Vec3Sample& out,
                        int n = 20) {
     for (int i = 0; i < n; ++i) {
         clock.advance(10 * kNsPerMs);
@@ -40,8 +40,8 @@ bool near(double a, double b, double tol) {
 
 // The robot's three chips, emulated on one fake bus, and the IMU source.
 struct ImuRig {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator g_emu;
     sim::Lsm303AccelEmulator a_emu;
     sim::Lsm303MagEmulator m_emu;
@@ -83,8 +83,8 @@ static void test_conversions_against_the_datasheets(void**) {
 }
 
 static void test_gyro_init_sequence_and_samples(void**) {
-    hal::FakeClock clock(5 * hal::kNsPerSec);
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock(5 * hal::kNsPerSec);
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
@@ -108,8 +108,8 @@ static void test_gyro_init_sequence_and_samples(void**) {
 }
 
 static void test_accel_and_mag_init_sequences(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::Lsm303AccelEmulator acc_emu;
     sim::Lsm303MagEmulator mag_emu;
     bus.attach(0x19, acc_emu);
@@ -133,8 +133,8 @@ static void test_accel_and_mag_init_sequences(void**) {
 }
 
 static void test_wrong_chip_is_refused_and_retried(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator emu;
     emu.set_reg(0x0f, 0x33);  // something else answers at 0x6b
     bus.attach(0x6b, emu);
@@ -158,8 +158,8 @@ static void test_wrong_chip_is_refused_and_retried(void**) {
 // back a CTRL_REG1_A no LSM303DLHC can hold (0xff: no data rate) is refused,
 // and nothing is written to it; the chip's power-on value is accepted.
 static void test_accel_identity_is_checked(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::Lsm303AccelEmulator emu;
     emu.set_reg(0x20, 0xff);
     bus.attach(0x19, emu);
@@ -177,8 +177,8 @@ static void test_accel_identity_is_checked(void**) {
 }
 
 static void test_nacks_are_counted_and_reset_the_chip(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
@@ -200,8 +200,8 @@ static void test_nacks_are_counted_and_reset_the_chip(void**) {
 }
 
 static void test_stuck_data_resets_the_chip(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
@@ -219,8 +219,8 @@ static void test_stuck_data_resets_the_chip(void**) {
 }
 
 static void test_brown_out_is_noticed_and_reconfigured(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator emu;
     bus.attach(0x6b, emu);
     L3gd20h gyro(bus, clock);
@@ -244,8 +244,8 @@ static void test_brown_out_is_noticed_and_reconfigured(void**) {
 }
 
 static void test_register_that_does_not_stick_fails_configuration(void**) {
-    hal::FakeClock clock;
-    hal::FakeI2cBus bus;
+    hal::ManualClock clock;
+    hal::I2cEmulator bus;
     sim::L3gd20hEmulator emu;
     emu.set_read_only(0x23);  // CTRL4 ignores writes
     bus.attach(0x6b, emu);

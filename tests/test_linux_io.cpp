@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/fake_sys.h"
 #include "hal/linux/gpio_gpiod.h"
 #include "hal/linux/pwm_sysfs.h"
@@ -52,7 +52,7 @@ class ExportNode final : public FakeNode {
 
 static void test_pwm_exports_and_orders_writes(void**) {
     FakeSys sys;
-    FakeClock clock;
+    ManualClock clock;
     auto exp = std::make_shared<ExportNode>(sys);
     sys.add(std::string(kChip) + "/export", exp);
     SysfsPwm pwm(sys, clock, "/sys/class/pwm", 0, 1);
@@ -79,7 +79,7 @@ static void test_pwm_exports_and_orders_writes(void**) {
 
 static void test_pwm_already_exported_and_failures(void**) {
     FakeSys sys;
-    FakeClock clock;
+    ManualClock clock;
     auto exp = std::make_shared<ExportNode>(sys);
     sys.add(std::string(kChip) + "/export", exp);
     exp->write("0", 1);  // exported before we started
@@ -94,7 +94,7 @@ static void test_pwm_already_exported_and_failures(void**) {
 
 static void test_pwm_attributes_that_never_appear_time_out(void**) {
     FakeSys sys;
-    FakeClock clock;
+    ManualClock clock;
     auto exp = std::make_shared<ExportNode>(sys);
     exp->create = false;
     sys.add(std::string(kChip) + "/export", exp);

@@ -8,7 +8,7 @@
 #include "drivers/differential_drive.h"
 #include "drivers/l298n.h"
 #include "drivers/soft_pwm.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "tests/support/cmocka.h"
 
@@ -232,7 +232,7 @@ static void test_deadman_stops_without_commands(void**) {
 }
 
 static void test_soft_pwm_edges(void**) {
-    FakeClock clock(kNsPerSec);
+    ManualClock clock(kNsPerSec);
     FakeGpioOutput line(&clock);
     SoftPwm pwm(line);
     assert_int_equal(pwm.enable(true), -EINVAL);  // no period yet
@@ -278,7 +278,7 @@ static void test_soft_pwm_edges(void**) {
 }
 
 static void test_soft_pwm_drives_an_l298n(void**) {
-    FakeClock clock;
+    ManualClock clock;
     FakeGpioOutput a, b, en(&clock);
     SoftPwm pwm(en);
     L298nMotor motor(a, b, pwm, false);

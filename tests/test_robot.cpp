@@ -16,7 +16,7 @@
 #include "firmware/link/telemetry.h"
 #include "firmware/robot/pipeline_config.h"
 #include "firmware/robot/robot.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/fake_outputs.h"
 #include "hal/fake/loopback_datagram.h"
 #include "hal/linux/clock_linux.h"
@@ -149,7 +149,7 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     dev.drive = &drive;
     dev.key = &key;
     // The robot's UTC clock: 2026-06-15 (signing timestamps are relative to it).
-    hal::FakeClock utc(1781481600LL * hal::kNsPerSec);
+    hal::ManualClock utc(1781481600LL * hal::kNsPerSec);
     const uint64_t now_ts = mavlink::signing_timestamp(1781481600ull * 1000000ull);
     dev.utc = &utc;
     Robot robot(params, clock, wall, dev);
@@ -271,7 +271,7 @@ static void test_stream_rates_hold_to_the_configuration(void**) {
         params.pipeline.use_imu = false;
         params.telemetry.udp_format = StreamFormat::kBoth;
         params.telemetry_rate_hz = rate;
-        hal::FakeClock clock(0);
+        hal::ManualClock clock(0);
         TickCamera camera(clock, 90);
         hal::LoopbackLink net(4096);
         RobotDevices dev;

@@ -1,7 +1,7 @@
 #include <vector>
 
 #include "firmware/runtime/scheduler.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/linux/clock_linux.h"
 #include "tests/support/cmocka.h"
 
@@ -14,7 +14,7 @@ namespace {
 
 // Records when it ran; optionally burns fake time to simulate work.
 struct RecordingTask : LoopTask {
-    explicit RecordingTask(hal::FakeClock* c = nullptr) : clock(c) {}
+    explicit RecordingTask(hal::ManualClock* c = nullptr) : clock(c) {}
     bool run(TimeNs deadline) override {
         deadlines.push_back(deadline);
         if (clock) {
@@ -24,7 +24,7 @@ struct RecordingTask : LoopTask {
         }
         return true;
     }
-    hal::FakeClock* clock;
+    hal::ManualClock* clock;
     std::vector<TimeNs> work;  // fake run time per activation
     std::vector<TimeNs> deadlines;
     std::vector<TimeNs> starts;
@@ -41,8 +41,8 @@ LoopSpec periodic(const char* name, TimeNs period, TimeNs budget = 0) {
 
 }  // namespace
 
-static void test_exact_periods_on_fake_clock(void**) {
-    hal::FakeClock clock(1000 * kNsPerMs);
+static void test_exact_periods_on_manual_clock(void**) {
+    hal::ManualClock clock(1000 * kNsPerMs);
     RecordingTask task(&clock);
     Loop loop(periodic("imu", 10 * kNsPerMs), clock, task);
     loop.start_at(clock.now() + 10 * kNsPerMs);
@@ -67,7 +67,7 @@ static void test_exact_periods_on_fake_clock(void**) {
 }
 
 static void test_wake_latency_is_measured_not_accumulated(void**) {
-    hal::FakeClock clock;
+    hal::ManualClock clock;
     clock.set_wake_latency(250 * kNsPerUs);
     RecordingTask task(&clock);
     Loop loop(periodic("imu", 10 * kNsPerMs), clock, task);
@@ -86,7 +86,7 @@ static void test_wake_latency_is_measured_not_accumulated(void**) {
 }
 
 static void test_overrun_and_missed_deadline_accounting(void**) {
-    hal::FakeClock clock;
+    hal::ManualClock clock;
     RecordingTask task(&clock);
     // Cycle 0: 2 ms (fine); 1: 7 ms (over the 5 ms budget, but before the next
     // deadline); 2: 25 ms (overrun, deadlines at 40 and 50 ms missed); 3+: 1 ms.
@@ -110,7 +110,7 @@ static void test_overrun_and_missed_deadline_accounting(void**) {
 }
 
 static void test_inline_scheduler_runs_in_deadline_order(void**) {
-    hal::FakeClock clock;
+    hal::ManualClock clock;
     std::vector<char> order;
     struct Tagged : LoopTask {
         Tagged(std::vector<char>& o, char t) : out(o), tag(t) {}
@@ -140,16 +140,16 @@ static void test_inline_scheduler_runs_in_deadline_order(void**) {
 }
 
 static void test_event_loop_counts_only_events(void**) {
-    hal::FakeClock clock;
+    hal::ManualClock clock;
     struct Frames : LoopTask {
-        explicit Frames(hal::FakeClock& c) : clock(c) {}
+        explicit Frames(hal::ManualClock& c) : clock(c) {}
         bool run(TimeNs) override {
             // A frame every third poll, 11 ms apart.
             if (++polls % 3 != 0) return false;
             clock.advance(11 * kNsPerMs);
             return true;
         }
-        hal::FakeClock& clock;
+        hal::ManualClock& clock;
         int polls = 0;
     } frames(clock);
     LoopSpec spec;
@@ -167,10 +167,10 @@ static void test_event_loop_counts_only_events(void**) {
 }
 
 static void test_event_loop_wait_is_not_run_time(void**) {
-    hal::FakeClock clock;
+    hal::ManualClock clock;
     // Waits 10 ms for its frame (as a camera's poll does), then works 2 ms.
     struct Camera : LoopTask {
-        explicit Camera(hal::FakeClock& c) : clock(c) {}
+        explicit Camera(hal::ManualClock& c) : clock(c) {}
         bool run(TimeNs) override {
             clock.advance(10 * kNsPerMs);
             arrived = clock.now();
@@ -178,7 +178,7 @@ static void test_event_loop_wait_is_not_run_time(void**) {
             return true;
         }
         TimeNs event_time() const override { return arrived; }
-        hal::FakeClock& clock;
+        hal::ManualClock& clock;
         TimeNs arrived = 0;
     } cam(clock);
     LoopSpec spec;
@@ -245,7 +245,7 @@ static void test_histogram_bins_and_quantiles(void**) {
 
 int main() {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_exact_periods_on_fake_clock),
+        cmocka_unit_test(test_exact_periods_on_manual_clock),
         cmocka_unit_test(test_wake_latency_is_measured_not_accumulated),
         cmocka_unit_test(test_overrun_and_missed_deadline_accounting),
         cmocka_unit_test(test_inline_scheduler_runs_in_deadline_order),

@@ -14,7 +14,7 @@
 #include "drivers/imu_chips.h"
 #include "firmware/config/config.h"
 #include "firmware/robot/route_follower.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/sim/floor_texture.h"
 #include "hal/sim/sim_camera.h"
 #include "hal/sim/sim_imu.h"
@@ -74,7 +74,7 @@ WorldParams ideal() {
 }  // namespace
 
 static void test_world_follows_the_bridge_inputs(void**) {
-    hal::FakeClock clock(hal::kNsPerSec);
+    hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
     Bridge b(world, clock);
     b.drive(0.5, 0.5);  // 50 % forward: 0.15 m/s after the motor lag
@@ -108,7 +108,7 @@ static void test_world_follows_the_bridge_inputs(void**) {
 }
 
 static void test_imu_emulators_through_the_real_drivers(void**) {
-    hal::FakeClock clock(hal::kNsPerSec);
+    hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
     Bridge b(world, clock);
     ImuParams ip;
@@ -152,7 +152,7 @@ static void test_imu_emulators_through_the_real_drivers(void**) {
 }
 
 static void test_camera_frames(void**) {
-    hal::FakeClock clock(hal::kNsPerSec);
+    hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
     const FloorRaster floor = FloorRaster::procedural(FloorTexture(3, 0.0004), 1024, 0.0001);
     CameraParams p;
@@ -227,7 +227,7 @@ static void test_floor_tiles_and_relief(void**) {
     assert_true(lo < -0.0008f && hi > 0.0008f);
     assert_true(step < 0.0001f);  // < 0.1 mm per 0.1 mm texel
     // The camera sees it: the same pose renders another picture over bumps.
-    hal::FakeClock clock(hal::kNsPerSec);
+    hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
     CameraParams p;
     p.width = 160;

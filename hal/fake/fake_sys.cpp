@@ -23,7 +23,7 @@ ssize_t FakeAttribute::write(const void* buf, size_t len) {
     return static_cast<ssize_t>(len);
 }
 
-FakeI2cDevNode::FakeI2cDevNode(FakeI2cBus& bus)
+FakeI2cDevNode::FakeI2cDevNode(I2cEmulator& bus)
     : bus_(bus), funcs_(I2C_FUNC_I2C | I2C_FUNC_SMBUS_EMUL) {}
 
 int FakeI2cDevNode::ioctl(unsigned long request, void* arg) {

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "hal/emu/fake_i2c.h"
+#include "hal/emu/i2c_emulator.h"
 #include "hal/linux/sys.h"
 
 namespace suelo::hal {
@@ -48,10 +48,10 @@ class FakeAttribute final : public FakeNode {
     int fail_err_ = 0;
 };
 
-// /dev/i2c-N: I2C_FUNCS and I2C_RDWR, routed to the chips on a FakeI2cBus.
+// /dev/i2c-N: I2C_FUNCS and I2C_RDWR, routed to the chips on a I2cEmulator.
 class FakeI2cDevNode final : public FakeNode {
   public:
-    explicit FakeI2cDevNode(FakeI2cBus& bus);
+    explicit FakeI2cDevNode(I2cEmulator& bus);
     int ioctl(unsigned long request, void* arg) override;
     // The next n I2C_RDWR calls fail with err (e.g. -EIO, -ETIMEDOUT).
     void fail_next(int n, int err) {
@@ -67,7 +67,7 @@ class FakeI2cDevNode final : public FakeNode {
     uint64_t rdwr_calls() const { return rdwr_calls_; }
 
   private:
-    FakeI2cBus& bus_;
+    I2cEmulator& bus_;
     unsigned long funcs_;
     int fail_count_ = 0;
     int fail_err_ = 0;

@@ -12,7 +12,7 @@
 #include <random>
 
 #include "hal/clock.h"
-#include "hal/emu/fake_i2c.h"
+#include "hal/emu/i2c_emulator.h"
 #include "hal/sim/sim_world.h"
 #include "hal/sim/st_emulators.h"
 
@@ -47,7 +47,7 @@ class SimImuBus final : public hal::I2cBus {
     ImuParams p_;
     SimWorld& world_;
     hal::Clock& clock_;
-    hal::FakeI2cBus bus_;
+    hal::I2cEmulator bus_;
     L3gd20hEmulator gyro_;
     Lsm303AccelEmulator accel_;
     Lsm303MagEmulator mag_;

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "hal/emu/fake_i2c.h"
+#include "hal/emu/i2c_emulator.h"
 
 namespace suelo::sim {
 

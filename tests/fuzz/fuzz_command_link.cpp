@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "firmware/link/command_link.h"
-#include "hal/emu/fake_clock.h"
+#include "hal/emu/manual_clock.h"
 #include "hal/fake/loopback_datagram.h"
 #include "tests/fuzz/fuzz_support.h"
 
@@ -35,7 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const mavlink::SigningKey k = fuzz::test_key();
     const mavlink::SigningKey* key = (flags & 1) ? &k : nullptr;
     hal::LoopbackLink link(kMaxDatagrams);
-    hal::FakeClock utc(kUtc);
+    hal::ManualClock utc(kUtc);
     CommandLink cmd(link.a(), key, kSysid, kMaxSpeed, kMaxTurn, utc);
     if (flags & 4) cmd.set_min_timestamp(in.u48());
 

@@ -1,7 +1,8 @@
-// An I2C bus hosting emulated chips, for driver tests (after Zephyr's
-// emulators and ArduPilot's SITL I2C): each chip is a 256-byte register file
-// with the ST sub-address protocol (first written byte is the register, bit 7
-// auto-increments), per-register hooks, and fault injection.
+// An I2C bus hosting emulated chips, for the simulator and the driver tests
+// (after Zephyr's emulators and ArduPilot's SITL I2C): each chip is a
+// 256-byte register file with the ST sub-address protocol (first written byte
+// is the register, bit 7 auto-increments), per-register hooks, and fault
+// injection.
 #pragma once
 
 #include <array>
@@ -38,7 +39,7 @@ class RegisterFileDevice {
     // (the LSM303DLHC magnetometer does).
     void set_always_increment(bool on) { always_increment_ = on; }
 
-    // The protocol: called by FakeI2cBus.
+    // The protocol: called by I2cEmulator.
     int handle(const uint8_t* tx, size_t tx_len, uint8_t* rx, size_t rx_len);
     uint64_t writes() const { return writes_; }
 
@@ -54,7 +55,7 @@ class RegisterFileDevice {
     uint64_t writes_ = 0;
 };
 
-class FakeI2cBus final : public I2cBus {
+class I2cEmulator final : public I2cBus {
   public:
     void attach(uint8_t address, RegisterFileDevice& dev) { devices_[address] = &dev; }
     void detach(uint8_t address) { devices_.erase(address); }

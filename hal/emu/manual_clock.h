@@ -1,6 +1,7 @@
-// A clock the test drives. sleep_until() jumps time to the deadline (plus an
-// optional wake-up latency the test sets), so loops run instantly and
-// deterministically; advance() simulates work inside a task.
+// A clock stepped by hand: the simulator's time and the tests'. sleep_until()
+// jumps time to the deadline (plus an optional wake-up latency the caller
+// sets), so loops run instantly and deterministically; advance() simulates
+// work inside a task.
 #pragma once
 
 #include <atomic>
@@ -9,9 +10,9 @@
 
 namespace suelo::hal {
 
-class FakeClock final : public Clock {
+class ManualClock final : public Clock {
   public:
-    explicit FakeClock(TimeNs start = 0) : now_(start) {}
+    explicit ManualClock(TimeNs start = 0) : now_(start) {}
     TimeNs now() const override { return now_.load(std::memory_order_acquire); }
     void sleep_until(TimeNs deadline) override {
         sleeps_.fetch_add(1, std::memory_order_relaxed);

@@ -1,4 +1,4 @@
-#include "hal/emu/fake_i2c.h"
+#include "hal/emu/i2c_emulator.h"
 
 #include <cerrno>
 
@@ -25,8 +25,8 @@ int RegisterFileDevice::handle(const uint8_t* tx, size_t tx_len, uint8_t* rx, si
     return 0;
 }
 
-int FakeI2cBus::transfer(uint8_t address, const uint8_t* tx, size_t tx_len, uint8_t* rx,
-                         size_t rx_len) {
+int I2cEmulator::transfer(uint8_t address, const uint8_t* tx, size_t tx_len, uint8_t* rx,
+                          size_t rx_len) {
     ++stats_.transfers;
     if ((tx_len == 0 && rx_len == 0) || address > 0x7f) {
         ++stats_.errors;
