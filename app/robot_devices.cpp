@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "firmware/config/camera_config.h"
 #include "protocol/signing_key.h"
 
 namespace suelo {
@@ -39,6 +40,24 @@ int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal:
     }
     out = std::move(udp);
     return 0;
+}
+
+std::unique_ptr<Recorder> open_recorder(const Config& cfg, const std::string& dir, bool lossless,
+                                        const char* what) {
+    RecorderParams rec;
+    rec.dir = dir;
+    rec.width = cfg.camera.width;
+    rec.height = cfg.camera.height;
+    rec.fps = cfg.camera.fps;
+    rec.camera = camera_from_config(cfg);
+    rec.lossless = lossless;
+    auto recorder = std::make_unique<Recorder>(rec);
+    std::string error;
+    if (recorder->open(error) < 0) {
+        std::fprintf(stderr, "%s %s\n", what, error.c_str());
+        return nullptr;
+    }
+    return recorder;
 }
 
 }  // namespace suelo

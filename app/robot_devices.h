@@ -1,11 +1,13 @@
 // The devices `suelo run` and `suelo sim` build alike from the configuration:
-// the drive-command key, the three IMU chips on a bus, the telemetry socket.
+// the drive-command key, the three IMU chips on a bus, the telemetry socket,
+// the recorder (`suelo record`, `suelo sim --record`).
 // Each reports its failure once, naming the key ("suelo run: imu...").
 #pragma once
 
 #include <memory>
 #include <string>
 
+#include "dataset/recorder.h"
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"
 #include "firmware/config/config.h"
@@ -34,5 +36,12 @@ struct ImuChips {
 // negative errno with `error` naming the key.
 int open_telemetry_socket(const Config& cfg, hal::Sys& sys, std::unique_ptr<hal::UdpSocket>& out,
                           std::string& error);
+
+// The recorder of the configured camera's frames and the IMU's samples into
+// `dir`, opened (refused when `dir` is not empty); lossless waits for the
+// writer instead of dropping (a simulated clock only). nullptr when it
+// cannot open, reported after `what` (the option: "suelo record: --out").
+std::unique_ptr<Recorder> open_recorder(const Config& cfg, const std::string& dir, bool lossless,
+                                        const char* what);
 
 }  // namespace suelo

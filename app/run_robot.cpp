@@ -215,23 +215,6 @@ int open_trajectory(const RunOptions& opt, FILE*& tum) {
     return 0;
 }
 
-// suelo record: the recorder, opened (refused when --out is not empty).
-std::unique_ptr<Recorder> open_recorder(const Config& cfg, const char* dir) {
-    RecorderParams rec;
-    rec.dir = dir;
-    rec.width = cfg.camera.width;
-    rec.height = cfg.camera.height;
-    rec.fps = cfg.camera.fps;
-    rec.camera = camera_from_config(cfg);
-    auto recorder = std::make_unique<Recorder>(rec);
-    std::string error;
-    if (recorder->open(error) < 0) {
-        std::fprintf(stderr, "suelo record: --out %s\n", error.c_str());
-        return nullptr;
-    }
-    return recorder;
-}
-
 RobotDevices robot_devices(RobotHardware& hw, Recorder* recorder, const mavlink::SigningKey* key,
                            const hal::Clock& utc) {
     RobotDevices dev;
@@ -328,7 +311,8 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     if (open_trajectory(opt, tum) < 0) return kFailure;
     TumFile tum_sink(tum);
     std::unique_ptr<Recorder> recorder;
-    if (opt.record && !(recorder = open_recorder(cfg, opt.record))) {
+    if (opt.record &&
+        !(recorder = open_recorder(cfg, opt.record, /*lossless=*/false, "suelo record: --out"))) {
         close_trajectory(tum_sink, tum, opt);
         return kFailure;
     }

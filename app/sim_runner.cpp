@@ -289,23 +289,6 @@ bool init_drive(const Config& cfg, SimHardware& hw) {
     return true;
 }
 
-std::unique_ptr<Recorder> open_recorder(const SimOptions& opt, const sim::CameraParams& cp) {
-    RecorderParams rec;
-    rec.dir = opt.record;
-    rec.width = cp.width;
-    rec.height = cp.height;
-    rec.fps = cp.fps;
-    rec.camera = cp.geometry;
-    rec.lossless = !opt.realtime;  // simulated time: nothing is late, nothing dropped
-    auto recorder = std::make_unique<Recorder>(rec);
-    std::string error;
-    if (recorder->open(error) < 0) {
-        std::fprintf(stderr, "suelo sim: --record %s\n", error.c_str());
-        return nullptr;
-    }
-    return recorder;
-}
-
 // Runs the loops until the route is done (and settled), the time limit, or
 // a stop signal, on the simulated clock or on threads on the real one.
 // 0, or a negative errno when the loops cannot start (reported).
@@ -493,7 +476,10 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     bool have_key = false;
     if (load_drive_key(cfg, "suelo sim", key, have_key) < 0) return 1;
     std::unique_ptr<Recorder> recorder;
-    if (!opt.record.empty() && !(recorder = open_recorder(opt, hw.cp))) return 1;
+    // Simulated time: nothing is late, so the recording drops nothing.
+    if (!opt.record.empty() &&
+        !(recorder = open_recorder(cfg, opt.record, !opt.realtime, "suelo sim: --record")))
+        return 1;
     RobotDevices dev = sim_devices(hw, recorder.get(), udp.get(), clocks.utc);
     dev.serial = opt.stream_stdout ? &out_stream : nullptr;
     dev.follower = drive_route ? &follower : nullptr;
