@@ -247,14 +247,44 @@ struct SimHardware {
     std::unique_ptr<drivers::DifferentialDrive> drive;
 };
 
-RobotDevices sim_devices(SimHardware& hw, Recorder* recorder, hal::Datagram* udp,
-                         const hal::Clock& utc) {
+// What the simulated robot talks through, as on the robot: the telemetry
+// socket (UDP), stdout (--stdout), the drive-command key, the recorder
+// (--record).
+struct SimLinks {
+    std::unique_ptr<hal::UdpSocket> udp;
+    StdoutStream out;
+    mavlink::SigningKey key;
+    bool have_key = false;
+    std::unique_ptr<Recorder> recorder;
+};
+
+// Opens the links in that order; false when one cannot (reported).
+bool open_links(const Config& cfg, const SimOptions& opt, SimLinks& links) {
+    std::string error;
+    if (open_telemetry_socket(cfg, hal::linux_sys(), links.udp, error) < 0) {
+        std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
+        return false;
+    }
+    if (load_drive_key(cfg, "suelo sim", links.key, links.have_key) < 0) return false;
+    // Simulated time: nothing is late, so the recording drops nothing.
+    if (!opt.record.empty() &&
+        !(links.recorder = open_recorder(cfg, opt.record, !opt.realtime, "suelo sim: --record")))
+        return false;
+    return true;
+}
+
+RobotDevices sim_devices(SimHardware& hw, SimLinks& links, const SimOptions& opt,
+                         RouteFollower* follower, const hal::Clock& utc) {
+    Recorder* recorder = links.recorder.get();
     RobotDevices dev;
     dev.camera = recorder ? &recorder->camera(hw.camera) : static_cast<hal::Camera*>(&hw.camera);
     dev.imu =
         recorder ? &recorder->imu(hw.imu.source) : static_cast<hal::ImuSource*>(&hw.imu.source);
-    dev.udp = udp;
+    dev.udp = links.udp.get();
+    dev.serial = opt.stream_stdout ? &links.out : nullptr;
     dev.drive = hw.drive.get();
+    dev.follower = follower;
+    dev.key = links.have_key ? &links.key : nullptr;
     dev.utc = &utc;
     dev.chips = &hw.imu.source;
     return dev;
@@ -267,6 +297,13 @@ std::vector<fusion::PoseSample> truth_poses(const sim::SimCamera& camera) {
     for (const auto& t : camera.truth())
         truth.push_back(truth_pose(t));
     return truth;
+}
+
+FollowerParams follower_params(const Config& cfg) {
+    FollowerParams fp;
+    fp.speed_mps = cfg.sim.route_speed_mps;
+    fp.turn_rate_rps = cfg.sim.route_turn_rate_dps * M_PI / 180.0;
+    return fp;
 }
 
 // --duration, or long enough for the route at the follower's speeds, three
@@ -399,6 +436,25 @@ void fill_pipeline_summary(const PipelineStats& ps, SimSummary& sum) {
     sum.vo_ms = r.vo_ms;
 }
 
+// The summary of a run that has ended: its times and distance, the estimate
+// scored against the truth (returned: every rendered frame's pose), the
+// pipeline's counts and rates.
+std::vector<fusion::PoseSample> summarize_run(const SimRun& run, SimHardware& hw, Robot& robot,
+                                              const std::vector<fusion::PoseSample>& est,
+                                              hal::TimeNs wall0, SimSummary& sum) {
+    sum.wall_s = 1e-9 * double(run.wall.now() - wall0);
+    sum.sim_s = 1e-9 * double(run.clock.now() - run.t0);
+    sum.completed =
+        !run.interrupted && (!run.drive_route || run.opt.duration_s > 0 || robot.route_done());
+    sum.interrupted = run.interrupted;
+    sum.distance_m = hw.world.distance();
+    std::vector<fusion::PoseSample> truth = truth_poses(hw.camera);
+    score_against_truth(est, truth, sum);
+    peak_rates(truth, sum);
+    fill_pipeline_summary(robot.pipeline().stats(), sum);
+    return truth;
+}
+
 // The recording's end; false when it stopped early (a full disk: said why).
 bool close_recorder(Recorder& recorder, const SimOptions& opt, SimSummary& sum) {
     const bool failed = recorder.close() < 0;
@@ -444,7 +500,7 @@ bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& rout
 }  // namespace
 
 int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
-    StopSignals stop_signals;  // first: before any thread
+    StopSignals signals;  // first: before any thread
     Route route;
     const bool drive_route = opt.route != "none";
     if (!load_sim_route(opt, route, sum)) return 1;
@@ -454,36 +510,17 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     SimClocks clocks(opt.realtime, t0);
     hal::Clock& clock = clocks.clock;
     hal::LinuxClock& wall = clocks.wall;
-    std::string error;
 
     SimHardware hw(cfg, floor, clock, t0);
     if (!init_drive(cfg, hw)) return 1;
-    // Telemetry as on the robot (UDP), and optionally stdout.
-    std::unique_ptr<hal::UdpSocket> udp;
-    if (open_telemetry_socket(cfg, hal::linux_sys(), udp, error) < 0) {
-        std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
-        return 1;
-    }
-    StdoutStream out_stream;
-    FollowerParams fp;
-    fp.speed_mps = cfg.sim.route_speed_mps;
-    fp.turn_rate_rps = cfg.sim.route_turn_rate_dps * M_PI / 180.0;
+    const FollowerParams fp = follower_params(cfg);
     RouteFollower follower(route, fp);
-
     RobotParams rp = robot_params(cfg, hw.cp.geometry, hw.cp.width, hw.cp.height);
     rp.telemetry.serial_format = StreamFormat::kText;  // the "serial port" is stdout here
-    mavlink::SigningKey key;
-    bool have_key = false;
-    if (load_drive_key(cfg, "suelo sim", key, have_key) < 0) return 1;
-    std::unique_ptr<Recorder> recorder;
-    // Simulated time: nothing is late, so the recording drops nothing.
-    if (!opt.record.empty() &&
-        !(recorder = open_recorder(cfg, opt.record, !opt.realtime, "suelo sim: --record")))
-        return 1;
-    RobotDevices dev = sim_devices(hw, recorder.get(), udp.get(), clocks.utc);
-    dev.serial = opt.stream_stdout ? &out_stream : nullptr;
-    dev.follower = drive_route ? &follower : nullptr;
-    dev.key = have_key ? &key : nullptr;
+    SimLinks links;
+    if (!open_links(cfg, opt, links)) return 1;
+    const RobotDevices dev =
+        sim_devices(hw, links, opt, drive_route ? &follower : nullptr, clocks.utc);
     Collect collect;
     Robot robot(rp, clock, wall, dev, &collect);
     Scheduler sched(clock);
@@ -499,42 +536,23 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
                      sum.route.c_str(), sum.route_m, route.points.size(),
                      opt.realtime ? "real" : "simulated");
     const hal::TimeNs wall0 = wall.now();
-    SimRun run{opt,
-               route,
-               drive_route,
-               clock,
-               wall,
-               t0,
-               t0 + static_cast<hal::TimeNs>(limit_s * 1e9),
-               robot,
-               follower,
-               hw.world,
-               stop_signals};
+    const hal::TimeNs end = t0 + static_cast<hal::TimeNs>(limit_s * 1e9);
+    SimRun run{opt, route, drive_route, clock, wall, t0, end, robot, follower, hw.world, signals};
     if (run.run(sched, cfg.scheduler.lock_memory) < 0) return 1;
-    const bool interrupted = run.interrupted;
-    if (interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
+    if (run.interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
     robot.stop_motors();
     robot.flush();
-    const bool record_ok = !recorder || close_recorder(*recorder, opt, sum);
-    sum.wall_s = 1e-9 * double(wall.now() - wall0);
-    sum.sim_s = 1e-9 * double(clock.now() - t0);
-    sum.completed = !interrupted && (!drive_route || opt.duration_s > 0 || robot.route_done());
-    sum.interrupted = interrupted;
-    sum.distance_m = hw.world.distance();
-
-    const std::vector<fusion::PoseSample> truth = truth_poses(hw.camera);
+    const bool record_ok = !links.recorder || close_recorder(*links.recorder, opt, sum);
     const auto& est = collect.poses;
-    score_against_truth(est, truth, sum);
-    peak_rates(truth, sum);
-    fill_pipeline_summary(robot.pipeline().stats(), sum);
+    const std::vector<fusion::PoseSample> truth = summarize_run(run, hw, robot, est, wall0, sum);
 
     // The loops' timing means something on the real clock only.
     if (!opt.quiet && opt.realtime)
         std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
     if (!write_files(opt, sum, route, drive_route, truth, est)) return 1;
-    if (!sum.completed && !interrupted)
+    if (!sum.completed && !run.interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
-    return (sum.completed || interrupted) && record_ok ? 0 : 1;
+    return (sum.completed || run.interrupted) && record_ok ? 0 : 1;
 }
 
 void print_sim_summary(const SimSummary& s, FILE* out) {
