@@ -132,13 +132,10 @@ void refit_for_relief(const Pair* p, const bool* use, int n, Rigid& r) {
     r.s = std::sin(phi);
 }
 
-}  // namespace
-
-FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int m,
-                            const CameraGeometry& cam, MotionModel model) {
-    FrameMotion out;
-    std::array<Pair, kMaxPatches> pairs;
-    std::array<bool, kMaxPatches> use{};
+// The tracked patches' centres, before and after, on the floor (at most
+// kMaxPatches, use[] set for each); returns how many.
+int floor_pairs(const Patch* patches, const Track* tracks, int n, int m, const CameraGeometry& cam,
+                Pair* pairs, bool* use) {
     const double half = (m - 1) / 2.0;
     int k = 0;
     for (int i = 0; i < n && k < kMaxPatches; ++i) {
@@ -151,34 +148,35 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
         use[k] = true;
         ++k;
     }
-    out.tracked = k;
-    if (k == 0) return out;
-    const double m_per_px = cam.metres_per_pixel();
+    return k;
+}
 
-    if (model == MotionModel::kMean) {
-        // Eq. 5.20: t = mean of the shifts; a pure translation moves every
-        // floor point by -t in the body frame.
-        double sx = 0, sy = 0;
-        for (int i = 0; i < k; ++i) {
-            sx += pairs[i].px - pairs[i].qx;
-            sy += pairs[i].py - pairs[i].qy;
-        }
-        out.dx = sx / k;
-        out.dy = sy / k;
-        out.inliers = k;
-        double rr = 0;
-        for (int i = 0; i < k; ++i) {
-            const double ex = pairs[i].px - pairs[i].qx - out.dx,
-                         ey = pairs[i].py - pairs[i].qy - out.dy;
-            rr += ex * ex + ey * ey;
-        }
-        out.rms_px = std::sqrt(rr / k) / m_per_px;
-        out.valid = true;
-        return out;
+// Eq. 5.20: t = mean of the shifts; a pure translation moves every floor
+// point by -t in the body frame.
+void mean_shift(const Pair* pairs, int k, double m_per_px, FrameMotion& out) {
+    double sx = 0, sy = 0;
+    for (int i = 0; i < k; ++i) {
+        sx += pairs[i].px - pairs[i].qx;
+        sy += pairs[i].py - pairs[i].qy;
     }
+    out.dx = sx / k;
+    out.dy = sy / k;
+    out.inliers = k;
+    double rr = 0;
+    for (int i = 0; i < k; ++i) {
+        const double ex = pairs[i].px - pairs[i].qx - out.dx,
+                     ey = pairs[i].py - pairs[i].qy - out.dy;
+        rr += ex * ex + ey * ey;
+    }
+    out.rms_px = std::sqrt(rr / k) / m_per_px;
+    out.valid = true;
+}
 
-    if (k < 3) return out;
-    Rigid r = fit(pairs.data(), use.data(), k);
+// The rigid fit with outliers dropped at 3 robust sigmas (MAD, at least
+// 0.25 px), refitted up to four rounds until the inliers stay the same.
+// False when fewer than 3 remain.
+bool fit_rejecting_outliers(const Pair* pairs, bool* use, int k, double m_per_px, Rigid& r) {
+    r = fit(pairs, use, k);
     for (int round = 0; round < 4; ++round) {
         std::array<double, kMaxPatches> res, sorted;
         for (int i = 0; i < k; ++i)
@@ -194,11 +192,17 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
             use[i] = keep;
             kept += keep;
         }
-        if (kept < 3) return out;
-        r = fit(pairs.data(), use.data(), k);
+        if (kept < 3) return false;
+        r = fit(pairs, use, k);
         if (!changed) break;
     }
-    refit_for_relief(pairs.data(), use.data(), k, r);
+    return true;
+}
+
+// The robot's motion from the fit of the floor points, with its inliers'
+// residual.
+void rigid_motion(const Pair* pairs, const bool* use, int k, const Rigid& r, double m_per_px,
+                  FrameMotion& out) {
     double rr = 0;
     int inl = 0;
     for (int i = 0; i < k; ++i) {
@@ -214,6 +218,28 @@ FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, in
     out.inliers = inl;
     out.rms_px = std::sqrt(rr / inl) / m_per_px;
     out.valid = true;
+}
+
+}  // namespace
+
+FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int m,
+                            const CameraGeometry& cam, MotionModel model) {
+    FrameMotion out;
+    std::array<Pair, kMaxPatches> pairs;
+    std::array<bool, kMaxPatches> use{};
+    const int k = floor_pairs(patches, tracks, n, m, cam, pairs.data(), use.data());
+    out.tracked = k;
+    if (k == 0) return out;
+    const double m_per_px = cam.metres_per_pixel();
+    if (model == MotionModel::kMean) {
+        mean_shift(pairs.data(), k, m_per_px, out);
+        return out;
+    }
+    if (k < 3) return out;
+    Rigid r;
+    if (!fit_rejecting_outliers(pairs.data(), use.data(), k, m_per_px, r)) return out;
+    refit_for_relief(pairs.data(), use.data(), k, r);
+    rigid_motion(pairs.data(), use.data(), k, r, m_per_px, out);
     return out;
 }
 
