@@ -62,6 +62,127 @@ std::string wait_for_line(const std::string& log, const std::string& needle, dou
     return "";
 }
 
+// `suelo station` with the page and telemetry on free loopback ports,
+// recording what it receives into dir; where it listens, from its banner.
+struct Station {
+    pid_t pid = -1;
+    std::string log, url, udp;
+};
+
+Station start_station(const std::string& suelo, const test::TempDir& dir, const std::string& key) {
+    Station st;
+    st.log = dir.file("station.log");
+    st.pid = spawn(suelo + " station --listen 127.0.0.1:0 --http 127.0.0.1:0 --key " + key +
+                       " --record-tum " + dir.file("station.tum") + " --record-status " +
+                       dir.file("status.csv"),
+                   st.log);
+    const std::string banner = wait_for_line(st.log, "suelo station: http://", 10);
+    assert_true(!banner.empty());
+    const size_t u = banner.find("http://"), sp = banner.find(' ', u);
+    st.url = banner.substr(u, sp - u);
+    const size_t at = banner.find("udp ");
+    st.udp = banner.substr(at + 4, banner.find(')', at) - at - 4);
+    std::printf("# station %s, telemetry %s\n", st.url.c_str(), st.udp.c_str());
+    return st;
+}
+
+// The simulated robot on the real clock, standing still until the page
+// drives it, streaming to the station at `udp`; its pid.
+pid_t start_sim(const std::string& suelo, const test::TempDir& dir, const std::string& udp,
+                const std::string& key, const std::string& log) {
+    test::write_file(dir.file("sim.conf"),
+                     "[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\ncx = 159.5\n"
+                     "cy = 119.5\n[vo]\nmax_patches = 32\n[sim]\ntexture_size = 2048\n"
+                     "texel_mm = 0.2\nfeature_mm = 0.8\n[telemetry]\nudp_peer = " +
+                         udp + "\nudp_bind = 127.0.0.1:0\nudp_format = both\n" +
+                         "signing_key_file = " + key + "\n[scheduler]\nlock_memory = false\n");
+    return spawn(suelo + " sim --route none --realtime --duration 120 " + "--config " +
+                     dir.file("sim.conf") + " --truth " + dir.file("truth.tum") + " --trajectory " +
+                     dir.file("est.tum"),
+                 log);
+}
+
+// What tests/node/station_check.js printed and its exit status, and the
+// simulator's exit code: the script says when to stop the robot (its
+// trajectories are written then), so the page sees it fall silent.
+struct BrowserRun {
+    std::string out;
+    int node_rc = -1;
+    int sim_rc = -3;
+};
+
+BrowserRun run_browser(const std::string& node_dir, const std::string& url, const std::string& shot,
+                       const std::string& compare, pid_t sim) {
+    const std::string cmd =
+        "node " + node_dir + "/station_check.js " + url + " " + shot + " " + compare + " 2>&1";
+    BrowserRun run;
+    FILE* p = popen(cmd.c_str(), "r");
+    assert_non_null(p);
+    char buf[4096];
+    while (fgets(buf, sizeof buf, p)) {
+        run.out += buf;
+        if (std::strncmp(buf, "READY_FOR_SILENCE", 17) == 0) {
+            // Stop the robot (it writes its trajectories): the page must notice.
+            kill(sim, SIGTERM);
+            run.sim_rc = wait_exit(sim, 20);
+        }
+    }
+    run.node_rc = pclose(p);
+    std::printf("# browser: %s", run.out.c_str());
+    if (run.sim_rc == -3) {  // the browser failed before that point
+        kill(sim, SIGTERM);
+        run.sim_rc = wait_exit(sim, 20);
+    }
+    return run;
+}
+
+// The value of "key": in the browser's JSON output (-1 when absent).
+double json_number(const std::string& out, const char* key) {
+    const std::string k = std::string("\"") + key + "\":";
+    const size_t i = out.find(k);
+    return i == std::string::npos ? -1.0 : std::atof(out.c_str() + i + k.size());
+}
+
+// What the browser saw: the page, the link, the comparison trajectory, the
+// silence at the end; the trajectory grew and the robot moved forward.
+void check_what_the_browser_saw(const std::string& out) {
+    assert_true(contains(out, "\"ok\":true"));
+    assert_true(contains(out, "\"title\":\"suelo station\""));
+    assert_true(contains(out, "\"link_text\":\"robot alive\""));
+    assert_true(contains(out, "\"status_has_cmd\":true"));
+    assert_true(contains(out, "\"compare_poses\":3"));
+    assert_true(contains(out, "1 unreadable lines skipped"));
+    assert_true(contains(out, "\"silent_text\":\"robot silent for"));
+    assert_true(json_number(out, "poses_after") > json_number(out, "poses_before") + 10);
+    assert_true(json_number(out, "moved_m") > 0.03);  // 2 s at up to 7.5 cm/s
+    assert_true(json_number(out, "x_end") > json_number(out, "x_start") + 0.03);
+    assert_true(json_number(out, "commands") >= 10);
+}
+
+// The farthest forward the simulator's truth went.
+double max_truth_x(const std::string& truth_tum) {
+    std::istringstream truth(test::read_file(truth_tum));
+    std::string line;
+    double max_x = 0;
+    while (std::getline(truth, line)) {
+        if (line.empty() || line[0] == '#') continue;
+        double t, x;
+        if (std::sscanf(line.c_str(), "%lf %lf", &t, &x) == 2 && x > max_x) max_x = x;
+    }
+    return max_x;
+}
+
+// The station recorded the poses and the status messages.
+void check_station_recordings(const test::TempDir& dir) {
+    const std::string tum = test::read_file(dir.file("station.tum"));
+    assert_true(std::count(tum.begin(), tum.end(), '\n') > 50);
+    const std::string csv = test::read_file(dir.file("status.csv"));
+    assert_true(csv.rfind("station_s,", 0) == 0);
+    assert_true(contains(csv, ",frames,"));
+    assert_true(contains(csv, ",line\n"));
+    assert_true(std::count(csv.begin(), csv.end(), '\n') >= 3);
+}
+
 }  // namespace
 
 static void test_station_against_the_simulator_in_chromium(void**) {
@@ -73,110 +194,30 @@ static void test_station_against_the_simulator_in_chromium(void**) {
     const std::string key = dir.file("key");
     assert_int_equal(system((std::string(suelo) + " keygen " + key + " > /dev/null").c_str()), 0);
 
-    // The station: page and telemetry on free loopback ports.
-    const std::string st_log = dir.file("station.log");
-    const pid_t station =
-        spawn(std::string(suelo) + " station --listen 127.0.0.1:0 --http 127.0.0.1:0 --key " + key +
-                  " --record-tum " + dir.file("station.tum") + " --record-status " +
-                  dir.file("status.csv"),
-              st_log);
-    const std::string banner = wait_for_line(st_log, "suelo station: http://", 10);
-    assert_true(!banner.empty());
-    const size_t u = banner.find("http://"), sp = banner.find(' ', u);
-    const std::string url = banner.substr(u, sp - u);
-    const size_t at = banner.find("udp ");
-    const std::string udp = banner.substr(at + 4, banner.find(')', at) - at - 4);
-    std::printf("# station %s, telemetry %s\n", url.c_str(), udp.c_str());
-
-    // The simulated robot, standing still until the page drives it.
-    test::write_file(dir.file("sim.conf"),
-                     "[camera]\nwidth = 320\nheight = 240\nfx = 210\nfy = 210\ncx = 159.5\n"
-                     "cy = 119.5\n[vo]\nmax_patches = 32\n[sim]\ntexture_size = 2048\n"
-                     "texel_mm = 0.2\nfeature_mm = 0.8\n[telemetry]\nudp_peer = " +
-                         udp + "\nudp_bind = 127.0.0.1:0\nudp_format = both\n" +
-                         "signing_key_file = " + key + "\n[scheduler]\nlock_memory = false\n");
+    const Station station = start_station(suelo, dir, key);
     const std::string sim_log = dir.file("sim.log");
-    const pid_t sim = spawn(std::string(suelo) + " sim --route none --realtime --duration 120 " +
-                                "--config " + dir.file("sim.conf") + " --truth " +
-                                dir.file("truth.tum") + " --trajectory " + dir.file("est.tum"),
-                            sim_log);
+    const pid_t sim = start_sim(suelo, dir, station.udp, key, sim_log);
 
-    // The browser.
+    // The browser: a screenshot next to the binary (without a wrapper), and
+    // a trajectory to compare with: a 10 cm line, a bad line skipped.
     std::string shot = std::string(suelo);
-    shot = shot.substr(shot.rfind(' ') + 1);  // the binary, without a wrapper
+    shot = shot.substr(shot.rfind(' ') + 1);
     shot = shot.substr(0, shot.rfind('/')) + "/station.png";
-    // A trajectory to compare with: a 10 cm line, a bad line skipped.
     test::write_file(dir.file("compare.tum"),
                      "# t x y z qx qy qz qw\n0 0 0 0 0 0 0 1\n1 0.05 0 0 0 0 0 1\nbad line\n"
                      "2 0.10 0 0 0 0 0 1\n");
-    const std::string cmd = "node " + std::string(node_dir) + "/station_check.js " + url + " " +
-                            shot + " " + dir.file("compare.tum") + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    assert_non_null(p);
-    std::string out;
-    char buf[4096];
-    int sim_rc = -3;
-    while (fgets(buf, sizeof buf, p)) {
-        out += buf;
-        if (std::strncmp(buf, "READY_FOR_SILENCE", 17) == 0) {
-            // Stop the robot (it writes its trajectories): the page must notice.
-            kill(sim, SIGTERM);
-            sim_rc = wait_exit(sim, 20);
-        }
-    }
-    const int node_rc = pclose(p);
-    std::printf("# browser: %s", out.c_str());
-    if (sim_rc == -3) {  // the browser failed before that point
-        kill(sim, SIGTERM);
-        sim_rc = wait_exit(sim, 20);
-    }
-    kill(station, SIGTERM);
-    const int st_rc = wait_exit(station, 10);
-    std::printf("# sim exit %d, station exit %d\n", sim_rc, st_rc);
-    if (sim_rc != 0) std::printf("# sim log:\n%s\n", test::read_file(sim_log).c_str());
-    if (st_rc != 0) std::printf("# station log:\n%s\n", test::read_file(st_log).c_str());
-    assert_int_equal(WEXITSTATUS(node_rc), 0);
-    assert_true(contains(out, "\"ok\":true"));
-    assert_true(contains(out, "\"title\":\"suelo station\""));
-    assert_true(contains(out, "\"link_text\":\"robot alive\""));
-    assert_true(contains(out, "\"status_has_cmd\":true"));
-    assert_true(contains(out, "\"compare_poses\":3"));
-    assert_true(contains(out, "1 unreadable lines skipped"));
-    assert_true(contains(out, "\"silent_text\":\"robot silent for"));
-    assert_true(contains(out, "\"compare_poses\":3"));
-    assert_true(contains(out, "1 unreadable lines skipped"));
-    assert_true(contains(out, "\"silent_text\":\"robot silent for"));
-    assert_int_equal(sim_rc, 0);
+    const BrowserRun run = run_browser(node_dir, station.url, shot, dir.file("compare.tum"), sim);
+    kill(station.pid, SIGTERM);
+    const int st_rc = wait_exit(station.pid, 10);
+    std::printf("# sim exit %d, station exit %d\n", run.sim_rc, st_rc);
+    if (run.sim_rc != 0) std::printf("# sim log:\n%s\n", test::read_file(sim_log).c_str());
+    if (st_rc != 0) std::printf("# station log:\n%s\n", test::read_file(station.log).c_str());
+    assert_int_equal(WEXITSTATUS(run.node_rc), 0);
+    check_what_the_browser_saw(run.out);
+    assert_int_equal(run.sim_rc, 0);
     assert_int_equal(st_rc, 0);
-
-    // What the browser saw: the trajectory grew, the robot moved forward.
-    auto number = [&](const char* key_name) {
-        const std::string k = std::string("\"") + key_name + "\":";
-        const size_t i = out.find(k);
-        return i == std::string::npos ? -1.0 : std::atof(out.c_str() + i + k.size());
-    };
-    assert_true(number("poses_after") > number("poses_before") + 10);
-    assert_true(number("moved_m") > 0.03);  // 2 s at up to 7.5 cm/s
-    assert_true(number("x_end") > number("x_start") + 0.03);
-    assert_true(number("commands") >= 10);
-    // The simulator's truth agrees: it went forward.
-    std::istringstream truth(test::read_file(dir.file("truth.tum")));
-    std::string line;
-    double max_x = 0;
-    while (std::getline(truth, line)) {
-        if (line.empty() || line[0] == '#') continue;
-        double t, x;
-        if (std::sscanf(line.c_str(), "%lf %lf", &t, &x) == 2 && x > max_x) max_x = x;
-    }
-    assert_true(max_x > 0.03);
-    // The station recorded the poses and the status messages.
-    const std::string tum = test::read_file(dir.file("station.tum"));
-    assert_true(std::count(tum.begin(), tum.end(), '\n') > 50);
-    const std::string csv = test::read_file(dir.file("status.csv"));
-    assert_true(csv.rfind("station_s,", 0) == 0);
-    assert_true(contains(csv, ",frames,"));
-    assert_true(contains(csv, ",line\n"));
-    assert_true(std::count(csv.begin(), csv.end(), '\n') >= 3);
+    assert_true(max_truth_x(dir.file("truth.tum")) > 0.03);  // the truth agrees: it went forward
+    check_station_recordings(dir);
     assert_true(test::read_file(shot).size() > 10000);  // a real PNG
 }
 
