@@ -101,10 +101,8 @@ struct Station {
     std::string status_text, last_status_line;
 };
 
-}  // namespace
-
-static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
-    test::TempDir dir;
+// A recorded straight drive: 0.5 s at rest, then 3 cm/s, 3 s in all.
+hal::EurocDataset straight_drive(const test::TempDir& dir) {
     test::DriveSpec d;
     d.duration_s = 3.0;
     d.rest_s = 0.5;
@@ -114,7 +112,10 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     hal::EurocDataset ds;
     std::string error;
     assert_true(hal::load_euroc(dir.path(), ds, error));
+    return ds;
+}
 
+RobotParams robot_params_for(const hal::EurocDataset& ds) {
     RobotParams params;
     params.pipeline.width = ds.width;
     params.pipeline.height = ds.height;
@@ -123,20 +124,109 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
     params.pipeline.calibration_samples = 20;
     params.telemetry.udp_format = StreamFormat::kBoth;
     params.telemetry_rate_hz = 20;
+    return params;
+}
+
+// The L298N's lines, emulated, and the two motors on them.
+struct Motors {
+    Motors() : left(in1, in2, ena, false), right(in3, in4, enb, false) {}
+    hal::FakeGpioOutput in1, in2, in3, in4;
+    hal::FakePwm ena, enb;
+    drivers::L298nMotor left, right;
+};
+
+// The loops on the replay clock, a step at a time.
+struct Steps {
+    Scheduler& sched;
+    hal::Clock& clock;
+    void run_ms(int ms) { sched.run_until(clock.now() + ms * hal::kNsPerMs); }
+};
+
+// What the station has seen at 2 s: poses at 20 Hz for about 1.5 s of
+// frames (the first frame is at ~0.0 s) in both formats, 1 Hz heartbeats,
+// the status, the position of the truth.
+void check_telemetry_at_2s(const Station& station) {
+    assert_in_range(station.odometry, 30, 41);
+    assert_int_equal(station.pose_lines, station.odometry);
+    assert_int_equal(station.heartbeats, 2);
+    assert_true(station.statustexts >= 2 * 5);  // each status is several 50-char chunks
+    assert_true(test::contains(station.last_status_line, "calib=done"));
+    assert_true(test::contains(station.last_status_line, "imu=100.0Hz"));
+    assert_true(test::contains(station.last_status_line, "link=50.0Hz"));
+    assert_true(test::contains(station.last_status_line, "cmd=signed"));
+    assert_true(test::contains(station.last_status_line, " vo=ok "));  // a clean floor
+    assert_true(test::contains(station.status_text, "frames="));
+    // Truth at 2 s: 1.5 s at 3 cm/s = 4.5 cm.
+    assert_float_equal(station.last_x, 0.045, 0.003);
+    std::printf("# status: %s", station.last_status_line.c_str());
+    assert_in_range(station.last_quality, 5, 100);  // share of max_patches that agreed
+}
+
+// Only a signed command of now moves the motors, and the deadman stops them
+// when the station goes quiet.
+void check_signed_commands(Station& station, Steps& steps, Motors& m,
+                           const mavlink::SigningKey& key, uint64_t now_ts) {
+    // Motors: still stopped. An unsigned command is dropped.
+    assert_true(m.left.duty() == 0.0);
+    station.command(1000, 0, nullptr);
+    steps.run_ms(40);
+    assert_true(m.left.duty() == 0.0);
+    // A signed one drives both wheels forward at full command (0.15 m/s of
+    // 0.30 m/s wheels: 50 % duty).
+    // Stamped in 2015: more than a minute older than the robot's clock (the
+    // one policy, suelo run's and suelo sim's).
+    station.command(1000, 1, &key);
+    steps.run_ms(40);
+    assert_true(m.left.duty() == 0.0);
+    station.command(1000, now_ts, &key);
+    steps.run_ms(100);
+    assert_float_equal(m.left.duty(), 0.5, 1e-9);
+    assert_float_equal(m.right.duty(), 0.5, 1e-9);
+    assert_true(m.in1.high() && m.in3.high());
+    // Then the station goes quiet: the deadman stops them within 300 ms + one cycle.
+    steps.run_ms(150);
+    assert_true(m.left.duty() > 0.0);
+    steps.run_ms(100);
+    assert_true(m.left.duty() == 0.0);
+    assert_true(m.right.duty() == 0.0);
+    assert_int_equal(m.ena.duty_ns(), 0);
+}
+
+// The loops allocate nothing after start-up (frames, VO, telemetry,
+// status, commands): the rest of the recording, the network muted. Then
+// the command counters in the status line.
+void check_no_allocations_to_the_end(Tap& tap, Scheduler& sched, const Robot& robot) {
+    tap.muted = true;
+    const long before = test::allocations();
+    sched.run_until(3 * hal::kNsPerSec);
+    assert_int_equal(test::allocations() - before, 0);
+    assert_true(test::allocation_counter_works());
+    const std::string status = robot.status_line();
+    std::printf("# final status: %s\n", status.c_str());
+    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1 cmd_badsig=0 cmd_replayed=1"));
+    assert_true(
+        test::contains(status, "cmd_empty=0 cmd_junk=0 cmd_junk_bytes=0 cmd_rx=3Hz flood=no"));
+    assert_true(test::contains(status, "deadman=1"));
+}
+
+}  // namespace
+
+static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
+    test::TempDir dir;
+    const hal::EurocDataset ds = straight_drive(dir);
+    const RobotParams params = robot_params_for(ds);
 
     hal::LinuxClock wall;
     hal::ReplayClock clock(0);
     hal::ReplayCamera camera(ds, clock);
     hal::ReplayImu imu(ds, clock);
     hal::LoopbackLink net(512);
-    hal::FakeGpioOutput in1, in2, in3, in4;
-    hal::FakePwm ena, enb;
-    drivers::L298nMotor left(in1, in2, ena, false), right(in3, in4, enb, false);
-    assert_int_equal(left.init(1000000), 0);
-    assert_int_equal(right.init(1000000), 0);
+    Motors motors;
+    assert_int_equal(motors.left.init(1000000), 0);
+    assert_int_equal(motors.right.init(1000000), 0);
     drivers::DriveParams dp;
     dp.accel_mps2 = 10.0;
-    drivers::DifferentialDrive drive(left, right, dp);
+    drivers::DifferentialDrive drive(motors.left, motors.right, dp);
     mavlink::SigningKey key;
     for (int i = 0; i < 32; ++i)
         key.secret[i] = static_cast<uint8_t>(i * 5);
@@ -160,59 +250,10 @@ static void test_robot_streams_poses_and_obeys_signed_commands(void**) {
 
     sched.run_until(2 * hal::kNsPerSec + 50 * hal::kNsPerMs);
     station.drain();
-    // 20 Hz for about 1.5 s of frames (the first frame is at ~0.0 s), 1 Hz heartbeats.
-    assert_in_range(station.odometry, 30, 41);
-    assert_int_equal(station.pose_lines, station.odometry);
-    assert_int_equal(station.heartbeats, 2);
-    assert_true(station.statustexts >= 2 * 5);  // each status is several 50-char chunks
-    assert_true(test::contains(station.last_status_line, "calib=done"));
-    assert_true(test::contains(station.last_status_line, "imu=100.0Hz"));
-    assert_true(test::contains(station.last_status_line, "link=50.0Hz"));
-    assert_true(test::contains(station.last_status_line, "cmd=signed"));
-    assert_true(test::contains(station.last_status_line, " vo=ok "));  // a clean floor
-    assert_true(test::contains(station.status_text, "frames="));
-    // Truth at 2 s: 1.5 s at 3 cm/s = 4.5 cm.
-    assert_float_equal(station.last_x, 0.045, 0.003);
-    std::printf("# status: %s", station.last_status_line.c_str());
-    assert_in_range(station.last_quality, 5, 100);  // share of max_patches that agreed
-
-    // Motors: still stopped. An unsigned command is dropped.
-    assert_true(left.duty() == 0.0);
-    station.command(1000, 0, nullptr);
-    sched.run_until(clock.now() + 40 * hal::kNsPerMs);
-    assert_true(left.duty() == 0.0);
-    // A signed one drives both wheels forward at full command (0.15 m/s of
-    // 0.30 m/s wheels: 50 % duty).
-    // Stamped in 2015: more than a minute older than the robot's clock (the
-    // one policy, suelo run's and suelo sim's).
-    station.command(1000, 1, &key);
-    sched.run_until(clock.now() + 40 * hal::kNsPerMs);
-    assert_true(left.duty() == 0.0);
-    station.command(1000, now_ts, &key);
-    sched.run_until(clock.now() + 100 * hal::kNsPerMs);
-    assert_float_equal(left.duty(), 0.5, 1e-9);
-    assert_float_equal(right.duty(), 0.5, 1e-9);
-    assert_true(in1.high() && in3.high());
-    // Then the station goes quiet: the deadman stops them within 300 ms + one cycle.
-    sched.run_until(clock.now() + 150 * hal::kNsPerMs);
-    assert_true(left.duty() > 0.0);
-    sched.run_until(clock.now() + 100 * hal::kNsPerMs);
-    assert_true(left.duty() == 0.0);
-    assert_true(right.duty() == 0.0);
-    assert_int_equal(ena.duty_ns(), 0);
-    // The loops allocate nothing after start-up (frames, VO, telemetry,
-    // status, commands): the rest of the recording, the network muted.
-    tap.muted = true;
-    const long before = test::allocations();
-    sched.run_until(3 * hal::kNsPerSec);
-    assert_int_equal(test::allocations() - before, 0);
-    assert_true(test::allocation_counter_works());
-    const std::string status = robot.status_line();
-    std::printf("# final status: %s\n", status.c_str());
-    assert_true(test::contains(status, "cmd_ok=1 cmd_unsigned=1 cmd_badsig=0 cmd_replayed=1"));
-    assert_true(
-        test::contains(status, "cmd_empty=0 cmd_junk=0 cmd_junk_bytes=0 cmd_rx=3Hz flood=no"));
-    assert_true(test::contains(status, "deadman=1"));
+    check_telemetry_at_2s(station);
+    Steps steps{sched, clock};
+    check_signed_commands(station, steps, motors, key, now_ts);
+    check_no_allocations_to_the_end(tap, sched, robot);
     robot.stop_motors();
 }
 
