@@ -54,16 +54,17 @@ void run(const char* name, vo::VoParams params, const std::vector<vo::Image>& fr
                 pipe_ms, 1000.0 / pipe_ms);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    const int n = argc > 1 ? std::atoi(argv[1]) : 400;
+CameraGeometry bench_camera() {
     CameraGeometry cam;
     cam.fx = cam.fy = 500;
     cam.cx = 319.5;
     cam.cy = 239.5;
     cam.height_m = 0.05;
-    // A forward drive with a slow turn, 1.5 px per frame.
+    return cam;
+}
+
+// A forward drive with a slow turn, 1.5 px per frame.
+std::vector<vo::Image> render_drive(const CameraGeometry& cam) {
     sim::FloorTexture tex(21, 0.0004);
     std::vector<vo::Image> frames(40, vo::Image(640, 480));
     sim::Pose2 pose;
@@ -74,75 +75,91 @@ int main(int argc, char** argv) {
         pose.y += 1.5e-4 * std::sin(pose.yaw);
         pose.yaw += 0.002;
     }
+    return frames;
+}
+
+// The SAD kernel alone: dispatching version against the scalar reference
+// (on ARM, NEON against scalar; on x86 both are the compiler's code).
+void bench_sad(const std::vector<vo::Image>& frames) {
+    const vo::ImageView a = frames[0].view(), b = frames[1].view();
+    uint32_t acc = 0;
+    auto t0 = Clock::now();
+    for (int i = 0; i < 20000; ++i)
+        acc += vo::sad(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
+    const double fast = ms_since(t0);
+    t0 = Clock::now();
+    for (int i = 0; i < 20000; ++i)
+        acc += vo::sad_scalar(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
+    const double ref = ms_since(t0);
+    std::printf("sad 32x32: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%u]\n",
+                fast * 1e6 / 20000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 20000,
+                ref / fast, acc & 1);
+}
+
+// The Lucas-Kanade row kernel, same comparison.
+void bench_lk_row(const std::vector<vo::Image>& frames) {
+    const vo::ImageView a = frames[0].view();
+    std::vector<int16_t> g(32, 7);
+    int32_t acc[4] = {0, 0, 0, 0};
+    auto t0 = Clock::now();
+    for (int i = 0; i < 200000; ++i)
+        vo::lk_row(a.row(100) + (i % 300), a.row(101) + (i % 300), a.row(50), g.data(), g.data(),
+                   32, i & 255, (i >> 3) & 255, acc);
+    const double fast = ms_since(t0);
+    t0 = Clock::now();
+    for (int i = 0; i < 200000; ++i)
+        vo::lk_row_scalar(a.row(100) + (i % 300), a.row(101) + (i % 300), a.row(50), g.data(),
+                          g.data(), 32, i & 255, (i >> 3) & 255, acc);
+    const double ref = ms_since(t0);
+    std::printf("lk row 32 px: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%d]\n",
+                fast * 1e6 / 200000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 200000,
+                ref / fast, acc[0] & 1);
+}
+
+// Decode (libjpeg-turbo to grey) and the vignetting correction, per frame,
+// into g_decode_ms and g_flat_ms; false when a frame does not decode.
+bool bench_decode(const std::vector<vo::Image>& frames, const CameraGeometry& cam, int n) {
+    tjhandle tj = tjInitCompress();
+    std::vector<std::vector<unsigned char>> jpegs;
+    for (const auto& f : frames) {
+        unsigned char* buf = nullptr;
+        unsigned long size = 0;
+        tjCompress2(tj, f.view().data, 640, 640, 480, TJPF_GRAY, &buf, &size, TJSAMP_GRAY, 80, 0);
+        jpegs.emplace_back(buf, buf + size);
+        tjFree(buf);
+    }
+    tjDestroy(tj);
+    drivers::MjpegDecoder dec(640, 480);
+    vo::Image out(640, 480);
+    auto t0 = Clock::now();
+    for (int i = 0; i < n; ++i) {
+        const auto& j = jpegs[i % jpegs.size()];
+        if (dec.decode(j.data(), j.size(), out.data()) != 0) return false;
+    }
+    const double dec_ms = ms_since(t0) / n;
+    const vo::FlatField flat(cam, 640, 480, 2.0);
+    t0 = Clock::now();
+    for (int i = 0; i < n; ++i)
+        flat.apply(out.data());
+    const double flat_ms = ms_since(t0) / n;
+    std::printf("decode 640x480 JPEG q80 %.3f ms/frame (%.0f frames/s), vignetting %.3f ms\n",
+                dec_ms, 1000.0 / dec_ms, flat_ms);
+    g_decode_ms = dec_ms;
+    g_flat_ms = flat_ms;
+    return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int n = argc > 1 ? std::atoi(argv[1]) : 400;
+    const CameraGeometry cam = bench_camera();
+    const std::vector<vo::Image> frames = render_drive(cam);
     std::printf("bench_vo: %d frames of 640x480, %s kernels\n", n,
                 vo::have_neon() ? "NEON" : "scalar");
-    // The SAD kernel alone: dispatching version against the scalar reference
-    // (on ARM, NEON against scalar; on x86 both are the compiler's code).
-    {
-        const vo::ImageView a = frames[0].view(), b = frames[1].view();
-        uint32_t acc = 0;
-        auto t0 = Clock::now();
-        for (int i = 0; i < 20000; ++i)
-            acc += vo::sad(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
-        const double fast = ms_since(t0);
-        t0 = Clock::now();
-        for (int i = 0; i < 20000; ++i)
-            acc += vo::sad_scalar(a.row(100) + (i % 200), 640, b.row(101), 640, 32, 32);
-        const double ref = ms_since(t0);
-        std::printf("sad 32x32: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%u]\n",
-                    fast * 1e6 / 20000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 20000,
-                    ref / fast, acc & 1);
-    }
-    // The Lucas-Kanade row kernel, same comparison.
-    {
-        const vo::ImageView a = frames[0].view();
-        std::vector<int16_t> g(32, 7);
-        int32_t acc[4] = {0, 0, 0, 0};
-        auto t0 = Clock::now();
-        for (int i = 0; i < 200000; ++i)
-            vo::lk_row(a.row(100) + (i % 300), a.row(101) + (i % 300), a.row(50), g.data(),
-                       g.data(), 32, i & 255, (i >> 3) & 255, acc);
-        const double fast = ms_since(t0);
-        t0 = Clock::now();
-        for (int i = 0; i < 200000; ++i)
-            vo::lk_row_scalar(a.row(100) + (i % 300), a.row(101) + (i % 300), a.row(50), g.data(),
-                              g.data(), 32, i & 255, (i >> 3) & 255, acc);
-        const double ref = ms_since(t0);
-        std::printf("lk row 32 px: %.1f ns (%s) vs %.1f ns scalar reference: ratio %.2f  [%d]\n",
-                    fast * 1e6 / 200000, vo::have_neon() ? "NEON" : "dispatch", ref * 1e6 / 200000,
-                    ref / fast, acc[0] & 1);
-    }
-    // Decode (libjpeg-turbo to grey) and the vignetting correction, per frame.
-    {
-        tjhandle tj = tjInitCompress();
-        std::vector<std::vector<unsigned char>> jpegs;
-        for (const auto& f : frames) {
-            unsigned char* buf = nullptr;
-            unsigned long size = 0;
-            tjCompress2(tj, f.view().data, 640, 640, 480, TJPF_GRAY, &buf, &size, TJSAMP_GRAY, 80,
-                        0);
-            jpegs.emplace_back(buf, buf + size);
-            tjFree(buf);
-        }
-        tjDestroy(tj);
-        drivers::MjpegDecoder dec(640, 480);
-        vo::Image out(640, 480);
-        auto t0 = Clock::now();
-        for (int i = 0; i < n; ++i) {
-            const auto& j = jpegs[i % jpegs.size()];
-            if (dec.decode(j.data(), j.size(), out.data()) != 0) return 1;
-        }
-        const double dec_ms = ms_since(t0) / n;
-        const vo::FlatField flat(cam, 640, 480, 2.0);
-        t0 = Clock::now();
-        for (int i = 0; i < n; ++i)
-            flat.apply(out.data());
-        const double flat_ms = ms_since(t0) / n;
-        std::printf("decode 640x480 JPEG q80 %.3f ms/frame (%.0f frames/s), vignetting %.3f ms\n",
-                    dec_ms, 1000.0 / dec_ms, flat_ms);
-        g_decode_ms = dec_ms;
-        g_flat_ms = flat_ms;
-    }
+    bench_sad(frames);
+    bench_lk_row(frames);
+    if (!bench_decode(frames, cam, n)) return 1;
     vo::VoParams suelo_params;
     suelo_params.camera = cam;
     suelo_params.selector.min_eigen = 50.0;
