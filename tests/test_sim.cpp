@@ -43,6 +43,17 @@ Config small_sim_config(const std::string& camera_extra) {
     return cfg;
 }
 
+// A 160 x 120 sim camera (fast to render), 105 px focal length.
+CameraParams small_camera() {
+    CameraParams p;
+    p.width = 160;
+    p.height = 120;
+    p.geometry.fx = p.geometry.fy = 105;
+    p.geometry.cx = 79.5;
+    p.geometry.cy = 59.5;
+    return p;
+}
+
 struct Bridge {
     Bridge(SimWorld& w, hal::Clock& c)
         : in{{w, c, 0}, {w, c, 1}, {w, c, 2}, {w, c, 3}}, en{{w, c, 0}, {w, c, 1}} {
@@ -155,12 +166,7 @@ static void test_camera_frames(void**) {
     hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
     const FloorRaster floor = FloorRaster::procedural(FloorTexture(3, 0.0004), 1024, 0.0001);
-    CameraParams p;
-    p.width = 160;
-    p.height = 120;
-    p.geometry.fx = p.geometry.fy = 105;
-    p.geometry.cx = 79.5;
-    p.geometry.cy = 59.5;
+    CameraParams p = small_camera();
     p.mjpeg = false;
     SimCamera cam(p, world, floor, clock, clock.now() + 5 * hal::kNsPerMs);
     hal::Frame f;
@@ -229,12 +235,7 @@ static void test_floor_tiles_and_relief(void**) {
     // The camera sees it: the same pose renders another picture over bumps.
     hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
-    CameraParams p;
-    p.width = 160;
-    p.height = 120;
-    p.geometry.fx = p.geometry.fy = 105;
-    p.geometry.cx = 79.5;
-    p.geometry.cy = 59.5;
+    CameraParams p = small_camera();
     p.geometry.height_m = 0.055;
     p.mjpeg = false;
     p.noise = 0;

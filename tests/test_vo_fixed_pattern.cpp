@@ -18,12 +18,7 @@ namespace {
 constexpr int kW = 320, kH = 240;  // level 1 of a 640 x 480 camera
 
 CameraGeometry camera() {
-    CameraGeometry c;
-    c.fx = c.fy = 200.0;
-    c.cx = (kW - 1) / 2.0;
-    c.cy = (kH - 1) / 2.0;
-    c.height_m = 0.04;  // 0.2 mm per pixel
-    return c;
+    return test::pinhole(kW, kH, 200.0, 0.04);  // 0.2 mm per pixel
 }
 
 // Frame k of a floor driven forward 2 px a frame (image up), with a bright

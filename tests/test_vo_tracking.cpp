@@ -21,12 +21,7 @@ namespace {
 constexpr int kW = 320, kH = 240;
 
 CameraGeometry camera() {
-    CameraGeometry c;
-    c.fx = c.fy = 400.0;
-    c.cx = (kW - 1) / 2.0;
-    c.cy = (kH - 1) / 2.0;
-    c.height_m = 0.04;  // 0.1 mm per pixel
-    return c;
+    return test::pinhole(kW, kH, 400.0, 0.04);  // 0.1 mm per pixel
 }
 
 struct Frame {
