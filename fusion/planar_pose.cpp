@@ -9,6 +9,8 @@ namespace suelo::fusion {
 
 void PlanarPose::apply(TimeNs t, double dx, double dy, double dyaw, int inliers, bool valid,
                        uint8_t flags) {
+    const double dt = 1e-9 * static_cast<double>(t - pose_.t);
+    const double x0 = pose_.x, y0 = pose_.y;
     pose_.t = t;
     pose_.flags = flags;
     pose_.inliers = inliers;
@@ -17,6 +19,30 @@ void PlanarPose::apply(TimeNs t, double dx, double dy, double dyaw, int inliers,
     // The SE(2) increment is exact in the previous body frame.
     compose_se2(pose_.x, pose_.y, pose_.yaw, dx, dy, dyaw);
     update_quaternion();
+    if (valid || (flags & kPosePredicted))
+        update_velocity(dt, pose_.x - x0, pose_.y - y0, dyaw);
+    else
+        lose_velocity();
+}
+
+void PlanarPose::lose_velocity() {
+    pose_.vx = pose_.vy = pose_.yaw_rate = NAN;  // unknown
+    avg_ = {};
+}
+
+void PlanarPose::update_velocity(double dt, double dx_w, double dy_w, double dyaw) {
+    if (!(dt > 0)) return;
+    // Displacement and time averaged alike over ~30 ms, weighted by their
+    // interval, and divided: a frame's increment alone is noisy, and an
+    // interval of almost nothing weighs almost nothing.
+    const double a = 1.0 - std::exp(-dt / 0.03);
+    avg_[0] += a * (dx_w - avg_[0]);
+    avg_[1] += a * (dy_w - avg_[1]);
+    avg_[2] += a * (dyaw - avg_[2]);
+    avg_[3] += a * (dt - avg_[3]);
+    pose_.vx = avg_[0] / avg_[3];
+    pose_.vy = avg_[1] / avg_[3];
+    pose_.yaw_rate = avg_[2] / avg_[3];
 }
 
 void PlanarPose::set_tilt(double roll, double pitch) {

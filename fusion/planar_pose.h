@@ -5,6 +5,8 @@
 // increment, count of frames without a valid increment).
 #pragma once
 
+#include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "base/time.h"
@@ -29,6 +31,9 @@ struct PoseSample {
     int inliers = 0;
     bool valid_increment = false;
     uint8_t flags = 0;  // PoseFlag bits of the last increment
+    // World-frame velocity from the frames' increments (smoothed over about
+    // 30 ms); NaN before the second frame and while lost.
+    double vx = NAN, vy = NAN, yaw_rate = NAN;  // m/s, m/s, rad/s
 };
 
 class PlanarPose {
@@ -48,10 +53,13 @@ class PlanarPose {
 
   private:
     void update_quaternion();
+    void update_velocity(double dt, double dx_w, double dy_w, double dyaw);
+    void lose_velocity();
 
     PoseSample pose_;
     double roll_ = 0, pitch_ = 0;
     uint64_t invalid_ = 0;
+    std::array<double, 4> avg_{};  // the velocity's averages: dx, dy, dyaw (world), dt
 };
 
 }  // namespace suelo::fusion

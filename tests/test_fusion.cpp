@@ -189,6 +189,28 @@ static void test_planar_pose_composition(void**) {
     assert_true(std::fabs(roll - 0.02) < 1e-12);
 }
 
+static void test_planar_pose_velocity(void**) {
+    // Heading 90 deg (world +y), 1 mm forward and 0.2 deg left every 10 ms:
+    // 0.1 m/s along +y, 20 deg/s, in the world frame.
+    PlanarPose p;
+    p.start(0);
+    assert_true(std::isnan(p.pose().vx));
+    p.apply(1, 0, 0, M_PI / 2, 20, true);  // turned in place, 1 ns after the start
+    for (int k = 1; k <= 30; ++k)
+        p.apply(1 + k * 10 * kNsPerMs, 0.001, 0.0, 0.2 * kDeg, 20, true);
+    assert_float_equal(p.pose().vy, 0.1, 0.005);  // the heading moves on 6 deg
+    assert_true(std::fabs(p.pose().vx) < 0.01);
+    assert_float_equal(p.pose().yaw_rate, 20 * kDeg, 0.2 * kDeg);
+    // A bridged frame keeps a velocity; a lost one has none; the next
+    // measured frame starts again from its own.
+    p.apply(1 + 31 * 10 * kNsPerMs, 0.001, 0.0, 0.0, 0, false, kPosePredicted);
+    assert_false(std::isnan(p.pose().vx));
+    p.apply(1 + 32 * 10 * kNsPerMs, 0.0, 0.0, 0.0, 0, false, kPoseLost);
+    assert_true(std::isnan(p.pose().vx) && std::isnan(p.pose().yaw_rate));
+    p.apply(1 + 33 * 10 * kNsPerMs, 0.002, 0.0, 0.0, 20, true);
+    assert_float_equal(std::hypot(p.pose().vx, p.pose().vy), 0.2, 1e-9);  // 2 mm in 10 ms
+}
+
 static void test_thesis_chain_heading_and_tilt_compensation(void**) {
     ThesisParams tp;  // Table 5.1 values
     ThesisAttitude th(tp, 10);
@@ -407,6 +429,7 @@ int main() {
         cmocka_unit_test(test_tilt_follows_accelerometer_without_drift),
         cmocka_unit_test(test_heading_fusion_tracks_gyro_bias_against_vision),
         cmocka_unit_test(test_planar_pose_composition),
+        cmocka_unit_test(test_planar_pose_velocity),
         cmocka_unit_test(test_thesis_chain_heading_and_tilt_compensation),
         cmocka_unit_test(test_mag_hard_iron_from_a_turn),
         cmocka_unit_test(test_ahrs_tilt_turn_and_bias),

@@ -286,6 +286,9 @@ static void test_node_mavlink_decodes_the_telemetry_stream(void**) {
     p.qz = std::sin(0.25);
     p.inliers = 48;
     p.valid_increment = true;
+    p.vx = 5.0;  // the estimator's
+    p.vy = -2.5;
+    p.yaw_rate = 10.0;
     tel.reset();
     tel.pose(p);
     tel.heartbeat(false);
@@ -298,7 +301,7 @@ static void test_node_mavlink_decodes_the_telemetry_stream(void**) {
     assert_true(contains(out, "\"done\":true,\"count\":5,\"crcErrors\":0"));
     assert_true(contains(out, "\"msgid\":331,\"seq\":1,\"sysid\":7,\"compid\":197"));
     assert_true(contains(out, "\"timeUsec\":2050000,\"x\":0.25,\"y\":-0.125,\"z\":0"));
-    assert_true(contains(out, "\"vx\":5,\"vy\":-2.5,\"vz\":0"));  // 50 ms since the first
+    assert_true(contains(out, "\"vx\":5,\"vy\":-2.5,\"vz\":0"));
     assert_true(contains(out, "\"yawspeed\":10"));
     assert_true(contains(out, "\"frameId\":21,\"childFrameId\":21"));
     assert_true(contains(out, "\"poseCovariance\":[null,0"));  // NaN: unknown

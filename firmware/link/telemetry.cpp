@@ -119,15 +119,11 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         o.q[1] = static_cast<float>(p.qx);
         o.q[2] = static_cast<float>(p.qy);
         o.q[3] = static_cast<float>(p.qz);
-        const double dt = have_prev_ ? 1e-9 * static_cast<double>(p.t - prev_.t) : 0.0;
-        if (dt > 0.0) {  // world-frame velocity between the poses sent
-            o.vx = static_cast<float>((p.x - prev_.x) / dt);
-            o.vy = static_cast<float>((p.y - prev_.y) / dt);
-            o.vz = static_cast<float>((p.z - prev_.z) / dt);
-            o.yawspeed = static_cast<float>(std::remainder(p.yaw - prev_.yaw, 2 * M_PI) / dt);
-        } else {
-            o.vx = o.vy = o.vz = o.yawspeed = kNaN;
-        }
+        // The estimator's world-frame velocity (NaN: unknown, as MAVLink has it).
+        o.vx = static_cast<float>(p.vx);
+        o.vy = static_cast<float>(p.vy);
+        o.vz = std::isnan(p.vx) ? kNaN : 0.0f;  // on the floor
+        o.yawspeed = static_cast<float>(p.yaw_rate);
         o.rollspeed = o.pitchspeed = kNaN;
         o.pose_covariance[0] = kNaN;  // MAVLink: NaN first element = unknown
         o.velocity_covariance[0] = kNaN;
@@ -142,8 +138,6 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         const size_t n = format_pose_line(p, quality, line, sizeof line);
         deliver(text_, reinterpret_cast<const uint8_t*>(line), n);
     }
-    prev_ = p;
-    have_prev_ = true;
     stats_.poses.fetch_add(1, kRelaxed);
 }
 

@@ -79,8 +79,6 @@ class Telemetry {
     uint8_t seq_ = 0;
     uint8_t reset_counter_ = 0;
     uint16_t status_id_ = 0;
-    bool have_prev_ = false;
-    fusion::PoseSample prev_;
     uint8_t frame_[mavlink::kMaxFrame];
     static constexpr size_t kSerialBuffer = 8192;
     uint8_t serial_buf_[kSerialBuffer];
