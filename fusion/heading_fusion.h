@@ -4,8 +4,9 @@
 //   g' = g - b * dt                       (gyro increment, bias-corrected)
 //   dyaw = (1 - w) g' + w v               (w: vision weight, when v is valid)
 //   b += (dt / tau) ((g - v) / dt - b)    (bias tracks the discrepancy rate)
-// With no valid vision the corrected gyro carries on alone; with no gyro,
-// vision alone. Pure computation.
+// With no valid vision the gyro carries on alone, corrected by the bias
+// learned while driving straight (a turn's discrepancy is scale, not bias);
+// with no gyro, vision alone. Pure computation.
 #pragma once
 
 #include <cstdint>
@@ -13,8 +14,9 @@
 namespace suelo::fusion {
 
 struct HeadingFusionParams {
-    double vision_weight = 0.6;       // w
-    double bias_time_constant_s = 3;  // tau
+    double vision_weight = 0.6;        // w
+    double bias_time_constant_s = 3;   // tau
+    double straight_rate_rps = 0.175;  // below this yaw rate (10 deg/s) the robot drives straight
 };
 
 class HeadingFusion {
@@ -24,10 +26,12 @@ class HeadingFusion {
     // pass has_* = false for a missing one. Returns the fused increment.
     double step(double dt, bool has_gyro, double gyro_dyaw, bool has_vision, double vision_dyaw);
     double bias() const { return bias_; }
+    double straight_bias() const { return straight_bias_; }  // what bridges a gap
 
   private:
     HeadingFusionParams p_;
-    double bias_ = 0.0;  // residual gyro bias, rad/s
+    double bias_ = 0.0;           // residual gyro bias, rad/s
+    double straight_bias_ = 0.0;  // the same, learned driving straight only
 };
 
 }  // namespace suelo::fusion

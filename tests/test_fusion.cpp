@@ -421,6 +421,23 @@ static void test_heading_over_a_gap_is_the_gyro(void**) {
     assert_true(normal.dyaw > 0.0052 && normal.dyaw < 0.006);  // 0.6 of vision's, 0.4 of the gyro's
 }
 
+// In a turn vision reads 2 % less than a bias-free gyro (a scale error of
+// either): the blended heading's bias absorbs it, but a gap in the turn is
+// bridged with the bias learned driving straight (here none), not with
+// that: the gap's rotation is the gyro's.
+static void test_a_gap_in_a_turn_takes_no_turn_bias(void**) {
+    fusion::HeadingFusion heading{fusion::HeadingFusionParams{}};
+    const double dt = 1.0 / 90, rate = 45 * kDeg;
+    for (int k = 0; k < 900; ++k)  // 10 s straight, no bias
+        heading.step(dt, true, 0.0, true, 0.0);
+    for (int k = 0; k < 180; ++k)  // 2 s of turning
+        heading.step(dt, true, rate * dt, true, 0.98 * rate * dt);
+    assert_true(heading.bias() > 0.1 * kDeg);  // 0.9 deg/s of discrepancy, partly learned
+    assert_true(std::fabs(heading.straight_bias()) < 1e-9);
+    const double gap = heading.step(0.25, true, rate * 0.25, false, 0.0);
+    assert_float_equal(gap, rate * 0.25, 1e-9);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_still_robot_bias_and_no_heading_drift),
@@ -437,6 +454,7 @@ int main() {
         cmocka_unit_test(test_ahrs_saturated_gyro_is_counted_and_recovered),
         cmocka_unit_test(test_ahrs_zero_rate_update_at_rest),
         cmocka_unit_test(test_heading_over_a_gap_is_the_gyro),
+        cmocka_unit_test(test_a_gap_in_a_turn_takes_no_turn_bias),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
