@@ -68,6 +68,36 @@ bool load_config(const char* file, Config& cfg) {
     return ok;
 }
 
+// The getopt loop of every command: -h/--help prints the command's help; an
+// option unknown, not in `allowed` (nullptr: any of longopts) or without
+// its value is a usage error; `take(ch, optarg)` stores each other one and
+// returns "" or what is wrong with its value. Returns -1 to go on (optind
+// at the first argument), or an exit code.
+template <typename Take>
+int scan_options(int argc, char** argv, const Command& c, const option* longopts,
+                 const char* shortopts, const char* allowed, Take take) {
+    optind = 1;
+    opterr = 0;
+    for (;;) {
+        int idx = 0;
+        const int ch = getopt_long(argc, argv, shortopts, longopts, &idx);
+        if (ch == -1) return -1;
+        if (ch == 'h') {
+            print_help(c);
+            return kExitOk;
+        }
+        if (ch == '?' || ch == ':' || (allowed && !std::strchr(allowed, ch))) {
+            // An option this command does not take, with its value as the
+            // next argument: name the option, not the value.
+            const bool value_next = optarg && optind >= 2 && argv[optind - 1] == optarg;
+            return usage_error(c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'",
+                               argv[optind - (value_next ? 2 : 1)]);
+        }
+        const std::string why = take(ch, optarg);
+        if (!why.empty()) return usage_error(c, "%s", why.c_str());
+    }
+}
+
 // Parses the options shared by every command. Unknown options are usage
 // errors. Returns -1 to go on, or an exit code.
 struct CommonOptions {
@@ -110,66 +140,55 @@ const option kCommonOptions[] = {
 };
 
 int parse_options(int argc, char** argv, const Command& c, const char* allowed, CommonOptions& o) {
-    optind = 1;
-    opterr = 0;
-    for (;;) {
-        int idx = 0;
-        const int ch = getopt_long(argc, argv, ":hc:", kCommonOptions, &idx);
-        if (ch == -1) break;
-        if (ch == 'h') {
-            print_help(c);
-            return kExitOk;
-        }
-        if (ch == '?' || ch == ':' || !std::strchr(allowed, ch)) {
-            const char* bad = argv[optind - 1];
-            return usage_error(c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'",
-                               bad);
-        }
-        switch (ch) {
-            case 'c':
-                o.config = optarg;
-                break;
-            case 'p':
-                o.print = true;
-                break;
-            case 'r':
-                o.realtime = true;
-                break;
-            case 'v':
-                o.vision_only = true;
-                break;
-            case 't':
-                o.trajectory = optarg;
-                break;
-            case 'D':
-                o.duration = optarg;
-                break;
-            case 'T':
-                o.truth = optarg;
-                break;
-            case 'W':
-                o.record = optarg;
-                break;
-            case 'S':
-                o.to_stdout = true;
-                break;
-            case 'R':
-                o.route = optarg;
-                break;
-            case 'P':
-                o.plot = optarg;
-                break;
-            case 'F':
-                o.frame = optarg;
-                break;
-            case 'X':
-                o.patch = optarg;
-                break;
-            case 'o':
-                o.out = optarg;
-                break;
-        }
-    }
+    const int r = scan_options(argc, argv, c, kCommonOptions, ":hc:", allowed,
+                               [&](int ch, const char* arg) -> std::string {
+                                   switch (ch) {
+                                       case 'c':
+                                           o.config = arg;
+                                           break;
+                                       case 'p':
+                                           o.print = true;
+                                           break;
+                                       case 'r':
+                                           o.realtime = true;
+                                           break;
+                                       case 'v':
+                                           o.vision_only = true;
+                                           break;
+                                       case 't':
+                                           o.trajectory = arg;
+                                           break;
+                                       case 'D':
+                                           o.duration = arg;
+                                           break;
+                                       case 'T':
+                                           o.truth = arg;
+                                           break;
+                                       case 'W':
+                                           o.record = arg;
+                                           break;
+                                       case 'S':
+                                           o.to_stdout = true;
+                                           break;
+                                       case 'R':
+                                           o.route = arg;
+                                           break;
+                                       case 'P':
+                                           o.plot = arg;
+                                           break;
+                                       case 'F':
+                                           o.frame = arg;
+                                           break;
+                                       case 'X':
+                                           o.patch = arg;
+                                           break;
+                                       case 'o':
+                                           o.out = arg;
+                                           break;
+                                   }
+                                   return "";
+                               });
+    if (r >= 0) return r;
     for (int i = optind; i < argc; ++i)
         o.positional.push_back(argv[i]);
     return -1;
@@ -232,63 +251,54 @@ int cmd_station(int argc, char** argv, const Command& c) {
         {nullptr, 0, nullptr, 0},
     };
     station::StationOptions so;
-    optind = 1;
-    opterr = 0;
-    for (;;) {
-        int idx = 0;
-        const int ch = getopt_long(argc, argv, ":h", kLong, &idx);
-        if (ch == -1) break;
-        auto number = [&](double lo, double hi, double& out) {
-            char* end = nullptr;
-            out = std::strtod(optarg, &end);
-            return *optarg != '\0' && *end == '\0' && out >= lo && out <= hi;
-        };
-        double v = 0;
-        switch (ch) {
-            case 'h':
-                print_help(c);
-                return kExitOk;
-            case 'l':
-                so.listen = optarg;
-                break;
-            case 'H':
-                so.http = optarg;
-                break;
-            case 'r':
-                so.robot = optarg;
-                break;
-            case 's':
-                so.serial = optarg;
-                break;
-            case 'b':
-                if (!number(9600, 921600, v)) return usage_error(c, "--baud '%s'", optarg);
-                so.baud = static_cast<int>(v);
-                break;
-            case 'k':
-                so.key_file = optarg;
-                break;
-            case 'T':
-                if (!number(1, 255, v)) return usage_error(c, "--target-system '%s'", optarg);
-                so.target_system = static_cast<int>(v);
-                break;
-            case 't':
-                so.record_tum = optarg;
-                break;
-            case 'S':
-                so.record_status = optarg;
-                break;
-            case 'D':
-                if (!number(0.001, 1e7, v))
-                    return usage_error(c, "--duration '%s' is not a positive number", optarg);
-                so.duration_s = v;
-                break;
-            default: {
-                const char* bad = argv[optind - 1];
-                return usage_error(
-                    c, ch == ':' ? "option '%s' needs a value" : "unknown option '%s'", bad);
+    auto number = [](const char* arg, double lo, double hi, double& out) {
+        char* end = nullptr;
+        out = std::strtod(arg, &end);
+        return *arg != '\0' && *end == '\0' && out >= lo && out <= hi;
+    };
+    const int r = scan_options(
+        argc, argv, c, kLong, ":h", nullptr, [&](int ch, const char* arg) -> std::string {
+            double v = 0;
+            switch (ch) {
+                case 'l':
+                    so.listen = arg;
+                    break;
+                case 'H':
+                    so.http = arg;
+                    break;
+                case 'r':
+                    so.robot = arg;
+                    break;
+                case 's':
+                    so.serial = arg;
+                    break;
+                case 'b':
+                    if (!number(arg, 9600, 921600, v)) return std::string("--baud '") + arg + "'";
+                    so.baud = static_cast<int>(v);
+                    break;
+                case 'k':
+                    so.key_file = arg;
+                    break;
+                case 'T':
+                    if (!number(arg, 1, 255, v))
+                        return std::string("--target-system '") + arg + "'";
+                    so.target_system = static_cast<int>(v);
+                    break;
+                case 't':
+                    so.record_tum = arg;
+                    break;
+                case 'S':
+                    so.record_status = arg;
+                    break;
+                case 'D':
+                    if (!number(arg, 0.001, 1e7, v))
+                        return std::string("--duration '") + arg + "' is not a positive number";
+                    so.duration_s = v;
+                    break;
             }
-        }
-    }
+            return "";
+        });
+    if (r >= 0) return r;
     if (optind < argc) return usage_error(c, "unexpected argument '%s'", argv[optind]);
     return station::run_station(so) == 0 ? kExitOk : kExitFailure;
 }

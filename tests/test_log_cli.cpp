@@ -90,6 +90,18 @@ static void test_cli_help_and_usage_errors(void**) {
     assert_true(contains(r.output, "usage: suelo replay DATASET"));
     r = run_suelo("replay");
     assert_int_equal(r.exit_code, 2);
+    // An option of another command, its value next: the option is named.
+    r = run_suelo("config --route rect");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "unknown option '--route'"));
+#ifdef SUELO_HAVE_STATION
+    r = run_suelo("station --baud fast");  // the station's own options, the same loop
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "suelo station: --baud 'fast'"));
+    r = run_suelo("station --robot");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "needs a value"));
+#endif
     r = run_suelo("config --config");
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "needs a value"));
