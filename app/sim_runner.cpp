@@ -165,8 +165,17 @@ bool load_floor(const Config& cfg, sim::FloorRaster& floor) {
             return false;
         }
     }
-    if (cfg.sim.tile_mm > 0.0)
-        floor = floor.tiled(static_cast<int>(std::lround(cfg.sim.tile_mm / cfg.sim.texel_mm)));
+    if (cfg.sim.tile_mm > 0.0) {
+        const int period = static_cast<int>(std::lround(cfg.sim.tile_mm / cfg.sim.texel_mm));
+        if (period >= floor.size()) {
+            std::fprintf(stderr,
+                         "suelo sim: sim.tile_mm: %.1f mm is not smaller than the floor texture "
+                         "(%.1f mm), which repeats at its own size\n",
+                         cfg.sim.tile_mm, floor.size() * cfg.sim.texel_mm);
+            return false;
+        }
+        floor = floor.tiled(period);
+    }
     return true;
 }
 

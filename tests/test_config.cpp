@@ -247,6 +247,13 @@ static void test_what_the_programs_refuse_the_check_refuses(void**) {
     assert_false(validate_config(cfg, errors));
     assert_int_equal(errors.size(), 1);
     assert_string_equal(errors[0].key.c_str(), "sim.tile_mm");
+    cfg.sim.tile_mm = 0.0;
+    cfg.camera.height_above_floor_m = 0.009;  // bumps of 10 mm would reach the camera
+    cfg.sim.relief_mm = 10.0;
+    errors.clear();
+    assert_false(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].key.c_str(), "sim.relief_mm");
 }
 
 static void test_missing_file(void**) {

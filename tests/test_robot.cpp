@@ -346,6 +346,24 @@ static void test_stream_rates_hold_to_the_configuration(void**) {
     }
 }
 
+static void test_vo_quality_says_why(void**) {
+    PipelineStats before, now;
+    char line[200];
+    format_vo_quality(now, before, line, sizeof line);
+    assert_string_equal(line, " vo=ok vo_masked=0");
+    before.predicted = 5;
+    now = before;
+    now.predicted = 8;  // 3 bridged (a lost view or a stall), 1 measured across a stall
+    now.after_gap = 1;
+    now.light_steps = 14;
+    now.masked_cells = 30;
+    const size_t n = format_vo_quality(now, before, line, sizeof line);
+    assert_string_equal(line, " vo=bridged/3,stall/1,light_step/14 vo_masked=30");
+    assert_int_equal(n, std::strlen(line));
+    format_vo_quality(now, before, line, 12);  // cut, still terminated
+    assert_int_equal(std::strlen(line), 11);
+}
+
 static void test_pose_line_format(void**) {
     fusion::PoseSample p;
     p.t = 12345678901;
@@ -460,6 +478,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_robot_streams_poses_and_obeys_signed_commands),
         cmocka_unit_test(test_stream_rates_hold_to_the_configuration),
+        cmocka_unit_test(test_vo_quality_says_why),
         cmocka_unit_test(test_pose_line_format),
         cmocka_unit_test(test_serial_telemetry_never_splits_a_message),
         cmocka_unit_test(test_scheduler_keys_reach_the_loops),

@@ -14,7 +14,7 @@ set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 route=${1:-square}
-bin=${SUELO_BIN:-build/host/suelo}  # SUELO_BIN: another build to measure
+bin=${SUELO_BIN:-build/host/suelo}  # SUELO_BIN: another build to measure (an absolute path)
 [ -x "$bin" ] || { echo "envelope: $bin missing (make envelope builds it)" >&2; exit 1; }
 out=build/envelope
 mkdir -p "$out"
@@ -73,7 +73,7 @@ run() {
     /^final yaw/ { yaw = $3 }
     /^ms\/frame/ { vo = $5 }
     END { printf "%-30s %-32s %7.3f %7.2f %7.2f %7d %7d %7.3f\n", name, mag, loop, ate, yaw, nomo, pred, vo;
-          exit !(loop <= 0.5 && nomo == 0) }' "$log" && holds=1 || holds=0
+          exit !(loop != "" && loop <= 0.5 && nomo == 0) }' "$log" && holds=1 || holds=0
 }
 
 header() {

@@ -642,6 +642,11 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
     if ((n & (n - 1)) != 0)
         errors.push_back(ConfigError{"config", 0, "sim.texture_size",
                                      std::to_string(n) + " is not a power of two"});
+    if (cfg.sim.relief_mm * 1e-3 >= 0.3 * cfg.camera.height_above_floor_m)
+        errors.push_back(ConfigError{
+            "config", 0, "sim.relief_mm",
+            "bumps must stay under 30 % of camera.height_above_floor_m (the camera would touch "
+            "them)"});
     if (cfg.sim.tile_mm > 0.0 && cfg.sim.tile_mm < 4.0 * cfg.sim.texel_mm)
         errors.push_back(ConfigError{"config", 0, "sim.tile_mm",
                                      "a tile must be at least 4 texels (sim.texel_mm) wide"});

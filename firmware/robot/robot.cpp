@@ -167,18 +167,22 @@ std::string Robot::status_line() const {
     return line;
 }
 
-namespace {
+namespace {}  // namespace
 
 // vo=ok, or why the estimate degraded since `before` (the last status, or
-// the start): the frames lost, bridged over a stall or measured across one,
-// measured on low texture or across a light step, with their counts.
-void append_vo_quality(Appender& a, const PipelineStats& now, const PipelineStats& before) {
+// the start): the frames lost, bridged by the motion model (a stall, a lost
+// view), measured across a stall, on low texture or across a light step,
+// with their counts.
+size_t format_vo_quality(const PipelineStats& now, const PipelineStats& before, char* out,
+                         size_t cap) {
+    Appender a{out, cap};
     const struct {
         const char* name;
         uint64_t n;
     } why[] = {
         {"lost", now.invalid_motion - before.invalid_motion},
-        {"stall", (now.predicted - before.predicted) + (now.after_gap - before.after_gap)},
+        {"bridged", now.predicted - before.predicted},  // the motion model stood in
+        {"stall", now.after_gap - before.after_gap},    // measured across a gap
         {"low_texture", now.low_texture - before.low_texture},
         {"light_step", now.light_steps - before.light_steps},
     };
@@ -190,9 +194,8 @@ void append_vo_quality(Appender& a, const PipelineStats& now, const PipelineStat
     }
     if (*sep == ' ') a(" vo=ok");
     a(" vo_masked=%d", now.masked_cells);
+    return a.len;
 }
-
-}  // namespace
 
 size_t Robot::format_status(char* out, size_t cap, bool live) const {
     Appender a{out, cap};
@@ -218,7 +221,7 @@ size_t Robot::format_status(char* out, size_t cap, bool live) const {
         if (live) last_status_t_ = now;
     }
     const PipelineStats p = pipeline_.stats();
-    append_vo_quality(a, p, live ? last_vo_ : PipelineStats{});
+    a.len += format_vo_quality(p, live ? last_vo_ : PipelineStats{}, out + a.len, cap - a.len);
     if (live) last_vo_ = p;
     a(" frames=%llu skipped=%llu decode_fail=%llu invalid=%llu predicted=%llu calib=%s",
       static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.skipped),

@@ -58,6 +58,12 @@ struct RobotParams {
     int link_priority = 60;
 };
 
+// " vo=ok" or " vo=lost/N,bridged/N,stall/N,low_texture/N,light_step/N" (what
+// degraded the estimate between the two counters' readings), then
+// " vo_masked=N"; the status line's part. Returns the length written.
+size_t format_vo_quality(const PipelineStats& now, const PipelineStats& before, char* out,
+                         size_t cap);
+
 class Robot {
   public:
     Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall, const RobotDevices& dev,
