@@ -11,10 +11,14 @@ double heading_increment(const FrameStepParams& p, HeadingFusion& heading, const
     const bool moved = v.valid || v.predicted;
     switch (p.heading) {
         case HeadingSource::kFused:
-            // Over a gap in the frames (a camera stall) the gyro's rotation
-            // is good to hundredths of a degree and the wide search's match
-            // is not: the heading takes the gyro's alone.
-            return heading.step(imu.dt, has_gyro, imu.gyro_dyaw, v.valid && !v.after_gap, v.dyaw);
+            // Over a gap in the frames (a camera stall) the wide search's
+            // match counts as any other when it kept most of its patches;
+            // a weak one (a few patches, a repetitive floor's wrong period)
+            // is left out and the gyro bridges the gap alone. The gyro's
+            // samples are stamped when read, up to a sample period late:
+            // frame to frame that cancels, across a gap it does not.
+            return heading.step(imu.dt, has_gyro, imu.gyro_dyaw,
+                                v.valid && (!v.after_gap || v.gap_supported), v.dyaw);
         case HeadingSource::kGyro:
             return has_gyro ? imu.gyro_dyaw : (moved ? v.dyaw : 0.0);
         case HeadingSource::kVision:

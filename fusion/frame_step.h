@@ -33,7 +33,8 @@ struct VisionStep {
     double dx = 0, dy = 0, dyaw = 0;  // m, m, rad
     bool valid = false;               // a measured motion
     bool predicted = false;           // the motion model stood in (a stall)
-    bool after_gap = false;           // measured across a gap in the frames (wide search)
+    bool after_gap = false;           // measured across a gap in the frames (wide search)...
+    bool gap_supported = false;       // ...by at least half the keyframe's inliers
 };
 
 // The IMU's view of the same interval.

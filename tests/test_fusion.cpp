@@ -398,8 +398,8 @@ static void test_ahrs_zero_rate_update_at_rest(void**) {
 }
 
 // A frame measured across a camera stall: the fused heading takes the
-// gyro's rotation over the gap, not the wide search's (issue 12.4); an
-// ordinary frame still blends in the vision's.
+// gyro's rotation over the gap, not a weak wide-search match's (issue
+// 12.4); a well-supported one, and an ordinary frame, blend in vision's.
 static void test_heading_over_a_gap_is_the_gyro(void**) {
     fusion::FrameStepParams p;
     fusion::HeadingFusion heading{fusion::HeadingFusionParams{}};
@@ -413,6 +413,12 @@ static void test_heading_over_a_gap_is_the_gyro(void**) {
     const fusion::FrameStep gap = fusion::frame_step(p, heading, v, imu);
     assert_true(std::fabs(gap.dyaw - 0.15) < 1e-12);
     assert_true(heading.bias() == 0.0);  // nor does it teach the bias anything
+    // A match across the gap that kept most of its patches counts as any.
+    fusion::HeadingFusion h2{fusion::HeadingFusionParams{}};
+    v.gap_supported = true;
+    const fusion::FrameStep supported = fusion::frame_step(p, h2, v, imu);
+    assert_float_equal(supported.dyaw, 0.4 * 0.15 + 0.6 * 0.16, 1e-12);
+    v.gap_supported = false;
     v.after_gap = false;
     imu.dt = 1.0 / 90;
     imu.gyro_dyaw = 0.005;

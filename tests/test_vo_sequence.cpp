@@ -153,6 +153,7 @@ static void test_the_gyro_refutes_a_match_across_a_gap(void**) {
         if (wrong_deg == 0.0) {
             assert_true(m.valid);
             assert_true(m.after_gap);
+            assert_true(m.gap_supported);  // most of the keyframe's patches found again
             assert_false(m.predicted);
             assert_true(std::fabs(m.dx - 21 * step) < 0.05e-3);
             assert_int_equal(odo.gap_rejects(), 0);
@@ -169,6 +170,7 @@ static void test_the_gyro_refutes_a_match_across_a_gap(void**) {
         const vo::FrameMotion n = odo.process(img.view(), 0.0, period);
         assert_true(n.valid);
         assert_false(n.after_gap);
+        assert_false(n.gap_supported);
     }
 }
 

@@ -33,6 +33,9 @@ struct FrameMotion {
     // more than 2.5 frame intervals), with the wide search: the gyro's
     // rotation over the gap is the better one.
     bool after_gap = false;
+    // After a gap: the match kept at least half the inliers the keyframe
+    // had tracked before it (a match that weak is left to the gyro).
+    bool gap_supported = false;
     bool light_step = false;  // the templates followed a light step (VoParams::min_light_step)
 };
 

@@ -194,6 +194,8 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     if (!m.valid) return lost(cur, m, step, dt);
     FrameMotion out = m;
     out.after_gap = scale >= 2.5;
+    out.gap_supported =
+        out.after_gap && 2 * m.inliers >= std::max(key_inliers_, 2 * params_.min_inliers);
     out.dx = increment.x;
     out.dy = increment.y;
     out.dyaw = increment.yaw;

@@ -274,6 +274,7 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         v.valid = m.valid;
         v.predicted = m.predicted;
         v.after_gap = m.after_gap;
+        v.gap_supported = m.gap_supported;
         const fusion::FrameStep step = fusion::frame_step(step_params_, heading_, v, in);
         if (m.predicted)
             predicted_.fetch_add(1, std::memory_order_relaxed);
