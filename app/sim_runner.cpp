@@ -455,6 +455,7 @@ std::vector<fusion::PoseSample> summarize_run(const SimRun& run, SimHardware& hw
     sum.sim_s = 1e-9 * double(run.clock.now() - run.t0);
     sum.completed =
         !run.interrupted && (!run.drive_route || run.opt.duration_s > 0 || robot.route_done());
+    sum.closed_loop = !run.interrupted && run.drive_route && robot.route_done();
     sum.interrupted = run.interrupted;
     sum.distance_m = hw.world.distance();
     std::vector<fusion::PoseSample> truth = truth_poses(hw.camera);
@@ -570,7 +571,7 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         "route         %s, %.3f m; driven %.3f m in %.1f s simulated (%.1f s wall, %.1fx)%s\n"
         "frames        %llu (skipped %llu, no motion %llu, predicted %llu)\n"
         "loop error    %.3f %% (thesis Eq. 6.1, gap = estimated vs true end: %.2f mm)\n"
-        "true end      %.2f mm from the start (the robot closed the loop on its estimate)\n"
+        "true end      %.2f mm from the start (%s)\n"
         "ATE           %.2f mm RMS over every pose\n"
         "final yaw     %.2f deg error\n"
         "frames/s      %.0f (thesis Eq. 6.2, decode + VO time)\n"
@@ -585,6 +586,9 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
         static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.skipped),
         static_cast<unsigned long long>(s.invalid_motion),
         static_cast<unsigned long long>(s.predicted), s.loop_error_pct, s.end_gap_mm, s.true_gap_mm,
+        s.closed_loop
+            ? "the robot closed the loop on its estimate"
+            : "the route was not finished: no closed loop, the loop error is not Eq. 6.1's",
         s.ate_mm, s.yaw_error_deg, s.fps, s.realtime_ratio, s.decode_ms, s.vo_ms,
         s.recorded_frames ? "" : "");
     std::fprintf(out, "peak          %.3f m/s, %.0f deg/s (truth, over 50 ms)\n", s.peak_speed_mps,

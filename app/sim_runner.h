@@ -30,7 +30,8 @@ struct SimOptions {
 
 struct SimSummary {
     std::string route;
-    bool completed = false;
+    bool completed = false;    // the run ended as asked (route driven, or --duration over)
+    bool closed_loop = false;  // the route was driven to its end (Eq. 6.1 means a closed loop)
     bool interrupted = false;  // SIGINT/SIGTERM before the end
     double route_m = 0;        // the route's length
     double distance_m = 0;     // driven (truth)

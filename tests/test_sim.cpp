@@ -297,6 +297,27 @@ static void test_routes(void**) {
     assert_true(test::contains(error, "bad.txt:3: expected 'x y' in metres"));
 }
 
+static void test_a_run_cut_short_is_no_closed_loop(void**) {
+    // --duration ends the run as asked, but no route was driven to its end:
+    // the summary must not call it a closed loop (thesis Eq. 6.1).
+    const Config cfg = small_sim_config("");
+    SimOptions so;
+    so.route = "rect";
+    so.duration_s = 0.5;
+    so.quiet = true;
+    SimSummary s;
+    assert_int_equal(run_sim(so, cfg, s), 0);
+    assert_true(s.completed);
+    assert_false(s.closed_loop);
+    char buf[4096] = "";
+    FILE* f = fmemopen(buf, sizeof buf - 1, "w");
+    assert_non_null(f);
+    print_sim_summary(s, f);
+    std::fclose(f);
+    assert_true(test::contains(buf, "the route was not finished"));
+    assert_false(test::contains(buf, "closed the loop"));
+}
+
 static void test_sim_drives_a_circuit_on_its_estimate(void**) {
     test::TempDir dir;
     // A small right triangle, 3 cm legs, at a quarter of the camera's
@@ -313,6 +334,7 @@ static void test_sim_drives_a_circuit_on_its_estimate(void**) {
     assert_int_equal(run_sim(so, cfg, s), 0);
     print_sim_summary(s, stdout);
     assert_true(s.completed);
+    assert_true(s.closed_loop);
     assert_float_equal(s.route_m, 0.06 + std::hypot(0.03, 0.03), 1e-9);
     assert_float_equal(s.distance_m, s.route_m, 0.01);  // it went round once
     assert_true(s.frames > 500);
@@ -432,6 +454,7 @@ int main() {
         cmocka_unit_test(test_floor_tiles_and_relief),
         cmocka_unit_test(test_routes),
         cmocka_unit_test(test_follower_steers_back_from_far_off_the_side),
+        cmocka_unit_test(test_a_run_cut_short_is_no_closed_loop),
         cmocka_unit_test(test_sim_drives_a_circuit_on_its_estimate),
         cmocka_unit_test(test_recorder_never_blocks_and_refuses_to_overwrite),
         cmocka_unit_test(test_sim_recording_replays_to_the_same_trajectory),
