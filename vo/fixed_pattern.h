@@ -4,7 +4,8 @@
 // left is what belongs to the image, not to the floor. The map keeps that
 // long-term average per cell of the half-resolution image (from every 4th
 // row, as the light measure does) and flags the cells that stand out from
-// the picture's overall average; the selector puts no patch on them, since
+// their column's average (a floor stripe along the travel is the same all
+// down its column; see reflag()); the selector puts no patch on them, since
 // an image-fixed pattern pulls a patch's alignment towards zero motion.
 // Allocated at construction; update() allocates nothing.
 #pragma once

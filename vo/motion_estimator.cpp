@@ -49,9 +49,15 @@ Rigid fit(const Pair* p, const bool* use, int n) {
     return r;
 }
 
+// A P + b - Q: where the fit puts the patch minus where it was found.
+void residual_vector(const Rigid& r, const Pair& p, double& ex, double& ey) {
+    ex = r.c * p.px - r.s * p.py + r.bx - p.qx;
+    ey = r.s * p.px + r.c * p.py + r.by - p.qy;
+}
+
 double residual(const Rigid& r, const Pair& p) {
-    const double ex = r.c * p.px - r.s * p.py + r.bx - p.qx;
-    const double ey = r.s * p.px + r.c * p.py + r.by - p.qy;
+    double ex, ey;
+    residual_vector(r, p, ex, ey);
     return std::sqrt(ex * ex + ey * ey);
 }
 
@@ -89,8 +95,8 @@ void refit_for_relief(const Pair* p, const bool* use, int n, Rigid& r) {
     int k = 0;
     for (int i = 0; i < n; ++i) {
         if (!use[i]) continue;
-        const double ex = r.c * p[i].px - r.s * p[i].py + r.bx - p[i].qx;
-        const double ey = r.s * p[i].px + r.c * p[i].py + r.by - p[i].qy;
+        double ex, ey;
+        residual_vector(r, p[i], ex, ey);
         const double a = ex * ux + ey * uy, c = -ex * uy + ey * ux;
         along += a * a;
         across += c * c;
@@ -102,11 +108,12 @@ void refit_for_relief(const Pair* p, const bool* use, int n, Rigid& r) {
     double phi = std::atan2(r.s, r.c);
     for (int step = 0; step < 2; ++step) {
         const double c = std::cos(phi), sn = std::sin(phi);
+        const Rigid cur{c, sn, r.bx, r.by};
         double h[3][3] = {}, g[3] = {};
         for (int i = 0; i < n; ++i) {
             if (!use[i]) continue;
-            const double ex = c * p[i].px - sn * p[i].py + r.bx - p[i].qx;
-            const double ey = sn * p[i].px + c * p[i].py + r.by - p[i].qy;
+            double ex, ey;
+            residual_vector(cur, p[i], ex, ey);
             const double jx = -sn * p[i].px - c * p[i].py, jy = c * p[i].px - sn * p[i].py;
             // W = I - (1 - wa) u u^T; J = [j, I]: rows x and y of d e / d(phi, bx, by).
             const double J[2][3] = {{jx, 1, 0}, {jy, 0, 1}};
