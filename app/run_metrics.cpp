@@ -17,7 +17,8 @@ ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double co
 }
 
 VoDegraded vo_degraded(const PipelineStats& st) {
-    return VoDegraded{st.after_gap, st.low_texture, st.light_steps, st.masked_cells};
+    return VoDegraded{st.after_gap, st.low_texture, st.light_steps, st.masked_cells,
+                      st.gyro_scale_ppm};
 }
 
 void print_vo_degraded(const VoDegraded& d, FILE* out) {
@@ -27,6 +28,8 @@ void print_vo_degraded(const VoDegraded& d, FILE* out) {
                  static_cast<unsigned long long>(d.after_gap),
                  static_cast<unsigned long long>(d.low_texture),
                  static_cast<unsigned long long>(d.light_steps), d.masked_cells);
+    std::fprintf(out, "gyro scale    %+.2f %% of its reading (learned against vision)\n",
+                 1e-4 * d.gyro_scale_ppm);
 }
 
 }  // namespace suelo

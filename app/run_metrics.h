@@ -28,10 +28,11 @@ double frame_work_s(const PipelineStats& st);
 // The frames whose estimate degraded, and why (the status line's vo=).
 struct VoDegraded {
     uint64_t after_gap = 0, low_texture = 0, light_steps = 0;
-    int masked_cells = 0;  // at the end
+    int masked_cells = 0;    // at the end
+    int gyro_scale_ppm = 0;  // at the end
 };
 VoDegraded vo_degraded(const PipelineStats& st);
-// "degraded      ..." for the replay and sim summaries.
+// "degraded      ..." and "gyro scale    ..." for the replay and sim summaries.
 void print_vo_degraded(const VoDegraded& d, FILE* out);
 
 }  // namespace suelo

@@ -224,6 +224,7 @@ sim::ImuParams imu_params(const Config& cfg) {
     ip.gyro_address = static_cast<uint8_t>(cfg.imu.gyro_address);
     ip.accel_address = static_cast<uint8_t>(cfg.imu.accel_address);
     ip.mag_address = static_cast<uint8_t>(cfg.imu.mag_address);
+    ip.gyro_scale_error = cfg.sim.gyro_scale_error;
     ip.seed = static_cast<uint32_t>(cfg.sim.seed) * 17 + 5;
     return ip;
 }

@@ -5,8 +5,10 @@
 
 namespace suelo::fusion {
 
-double HeadingFusion::step(double dt, bool has_gyro, double g, bool has_vision, double v) {
+double HeadingFusion::step(double dt, bool has_gyro, double raw_g, bool has_vision, double v) {
     if (!has_gyro) return has_vision ? v : 0.0;
+    if (p_.estimate_scale && has_vision) scale_.add(dt, raw_g, v);
+    const double g = scale_.correct(raw_g);
     // Without vision (a camera stall, a lost view) the gyro carries on
     // alone, corrected by the bias learned driving straight: in a turn the
     // gyro-vision discrepancy is mostly a scale error of either, which b

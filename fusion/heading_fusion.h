@@ -6,10 +6,13 @@
 //   b += (dt / tau) ((g - v) / dt - b)    (bias tracks the discrepancy rate)
 // With no valid vision the gyro carries on alone, corrected by the bias
 // learned while driving straight (a turn's discrepancy is scale, not bias);
-// with no gyro, vision alone. Pure computation.
+// with no gyro, vision alone. The gyro's scale error is learned where vision
+// is trusted (GyroScale) and taken out of g first. Pure computation.
 #pragma once
 
 #include <cstdint>
+
+#include "fusion/gyro_scale.h"
 
 namespace suelo::fusion {
 
@@ -17,21 +20,25 @@ struct HeadingFusionParams {
     double vision_weight = 0.6;        // w
     double bias_time_constant_s = 3;   // tau
     double straight_rate_rps = 0.175;  // below this yaw rate (10 deg/s) the robot drives straight
+    bool estimate_scale = true;
+    GyroScaleParams scale;
 };
 
 class HeadingFusion {
   public:
-    explicit HeadingFusion(const HeadingFusionParams& p) : p_(p) {}
+    explicit HeadingFusion(const HeadingFusionParams& p) : p_(p), scale_(p.scale) {}
     // gyro_dyaw / vision_dyaw: increments over the frame interval dt (s);
     // pass has_* = false for a missing one. Returns the fused increment.
     double step(double dt, bool has_gyro, double gyro_dyaw, bool has_vision, double vision_dyaw);
     double bias() const { return bias_; }
     double straight_bias() const { return straight_bias_; }  // what bridges a gap
+    double gyro_scale() const { return scale_.scale(); }     // s' (GyroScale)
 
   private:
     HeadingFusionParams p_;
     double bias_ = 0.0;           // residual gyro bias, rad/s
     double straight_bias_ = 0.0;  // the same, learned driving straight only
+    GyroScale scale_;
 };
 
 }  // namespace suelo::fusion

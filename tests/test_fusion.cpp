@@ -8,6 +8,7 @@
 
 #include "fusion/frame_step.h"
 #include "fusion/gyro_integrator.h"
+#include "fusion/gyro_scale.h"
 #include "fusion/heading_fusion.h"
 #include "fusion/mag_calibration.h"
 #include "fusion/mahony_ahrs.h"
@@ -133,7 +134,10 @@ static void test_tilt_follows_accelerometer_without_drift(void**) {
 }
 
 static void test_heading_fusion_tracks_gyro_bias_against_vision(void**) {
-    HeadingFusion hf(HeadingFusionParams{0.6, 3.0});
+    HeadingFusionParams hp;
+    hp.vision_weight = 0.6;
+    hp.bias_time_constant_s = 3.0;
+    HeadingFusion hf(hp);
     std::mt19937 rng(3);
     // Keyframe VO errors are small and correlated; 0.002 deg a frame is what
     // the shared presets show (0.01-0.3 deg after a circuit, vision only).
@@ -427,10 +431,10 @@ static void test_heading_over_a_gap_is_the_gyro(void**) {
     assert_true(normal.dyaw > 0.0052 && normal.dyaw < 0.006);  // 0.6 of vision's, 0.4 of the gyro's
 }
 
-// In a turn vision reads 2 % less than a bias-free gyro (a scale error of
-// either): the blended heading's bias absorbs it, but a gap in the turn is
-// bridged with the bias learned driving straight (here none), not with
-// that: the gap's rotation is the gyro's.
+// In a turn vision reads 2 % less than a bias-free gyro: the blended
+// heading's bias absorbs part of it, but a gap in the turn is bridged with
+// the bias learned driving straight (here none), not with that; what the
+// turn teaches is the gyro's scale, which the gap's rotation is corrected by.
 static void test_a_gap_in_a_turn_takes_no_turn_bias(void**) {
     fusion::HeadingFusion heading{fusion::HeadingFusionParams{}};
     const double dt = 1.0 / 90, rate = 45 * kDeg;
@@ -440,8 +444,62 @@ static void test_a_gap_in_a_turn_takes_no_turn_bias(void**) {
         heading.step(dt, true, rate * dt, true, 0.98 * rate * dt);
     assert_true(heading.bias() > 0.1 * kDeg);  // 0.9 deg/s of discrepancy, partly learned
     assert_true(std::fabs(heading.straight_bias()) < 1e-9);
+    // 2 s of turning against 10 s straight and the prior: most of the 2 %.
+    assert_true(heading.gyro_scale() > 0.015 && heading.gyro_scale() < 0.02);
     const double gap = heading.step(0.25, true, rate * 0.25, false, 0.0);
-    assert_float_equal(gap, rate * 0.25, 1e-9);
+    assert_float_equal(gap, rate * 0.25 * (1.0 - heading.gyro_scale()), 1e-12);
+    // Without the scale estimate, the gap is the gyro's reading.
+    fusion::HeadingFusionParams off;
+    off.estimate_scale = false;
+    fusion::HeadingFusion plain{off};
+    for (int k = 0; k < 180; ++k)
+        plain.step(dt, true, rate * dt, true, 0.98 * rate * dt);
+    assert_true(plain.gyro_scale() == 0.0);
+    assert_float_equal(plain.step(0.25, true, rate * 0.25, false, 0.0), rate * 0.25, 1e-12);
+}
+
+// A gyro reading 3 % high with a bias and noise, its samples (95 Hz) landing
+// zero, one or two to a camera frame (90 Hz): turning left and right for
+// two minutes against noisy vision, the fit finds s' = 0.03 / 1.03 (less
+// the two standard errors it is shrunk by: a few tenths of a percent).
+static void test_gyro_scale_learned_from_turns(void**) {
+    fusion::GyroScale scale;
+    std::mt19937 rng(11);
+    std::normal_distribution<double> vis_noise(0.0, 0.01 * kDeg), gyro_noise(0.0, 0.06 * kDeg);
+    const double dt = 1.0 / 90, sample = 1.0 / 95, bias = 0.5 * kDeg;
+    double t = 0, next_sample = 0, held = 0;  // the integrator's angle at the newest sample
+    double prev_held = 0;
+    for (int k = 0; k < 90 * 120; ++k, t += dt) {
+        auto truth_angle = [](double at) {  // 4 s of turning at 60 deg/s, 4 s straight
+            const double period = 8.0, turns = std::floor(at / period), in = at - turns * period;
+            const double sign = static_cast<int>(turns) % 2 ? -1.0 : 1.0;
+            return sign * 60 * kDeg * std::min(in, 4.0) +
+                   (static_cast<int>(turns) % 2 ? 240 * kDeg : 0);
+        };
+        while (next_sample <= t + dt) {
+            held = 1.03 * truth_angle(next_sample) + bias * next_sample + gyro_noise(rng);
+            next_sample += sample;
+        }
+        const double g = held - prev_held;
+        prev_held = held;
+        const double v = truth_angle(t + dt) - truth_angle(t) + vis_noise(rng);
+        scale.add(dt, g, v);
+    }
+    std::printf("# gyro scale learned %.4f (true %.4f)\n", scale.scale(), 0.03 / 1.03);
+    assert_true(scale.scale() < 0.03 / 1.03 && scale.scale() > 0.03 / 1.03 - 0.004);
+    assert_float_equal(scale.correct(1.03), 1.03 * (1 - scale.scale()), 1e-12);
+}
+
+// Driving straight with a gyro bias teaches no scale: the slope needs turns.
+static void test_gyro_scale_needs_turns(void**) {
+    fusion::GyroScale scale;
+    std::mt19937 rng(12);
+    // The gyro's noise per frame (0.06 deg/s RMS a sample), vision's.
+    std::normal_distribution<double> gyro_noise(0.0, 0.001 * kDeg), vis_noise(0.0, 0.02 * kDeg);
+    const double dt = 1.0 / 90;
+    for (int k = 0; k < 90 * 60; ++k)
+        scale.add(dt, 0.8 * kDeg * dt + gyro_noise(rng), vis_noise(rng));
+    assert_true(std::fabs(scale.scale()) < 1e-3);
 }
 
 int main() {
@@ -461,6 +519,8 @@ int main() {
         cmocka_unit_test(test_ahrs_zero_rate_update_at_rest),
         cmocka_unit_test(test_heading_over_a_gap_is_the_gyro),
         cmocka_unit_test(test_a_gap_in_a_turn_takes_no_turn_bias),
+        cmocka_unit_test(test_gyro_scale_learned_from_turns),
+        cmocka_unit_test(test_gyro_scale_needs_turns),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -77,6 +77,7 @@ struct Config {
         double complementary_alpha = 0.8;
         double vision_weight = 0.6;
         double bias_time_constant_s = 3.0;
+        double gyro_scale_time_constant_s = 60.0;  // 0: the gyro's scale is not estimated
         bool tilt_compensation = true;
         double tilt_time_constant_s = 1.0;
     } fusion;
@@ -124,6 +125,7 @@ struct Config {
         double relief_mm = 0.0;
         double relief_wavelength_mm = 15.0;
         double tile_mm = 0.0;
+        double gyro_scale_error = 0.0;
         double wheel_slip = 0.02;
         double left_wheel_scale = 1.015;
         double right_wheel_scale = 0.990;

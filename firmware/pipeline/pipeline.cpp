@@ -276,6 +276,8 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         v.after_gap = m.after_gap;
         v.gap_supported = m.gap_supported;
         const fusion::FrameStep step = fusion::frame_step(step_params_, heading_, v, in);
+        gyro_scale_ppm_.store(static_cast<int>(std::lround(1e6 * heading_.gyro_scale())),
+                              std::memory_order_relaxed);
         if (m.predicted)
             predicted_.fetch_add(1, std::memory_order_relaxed);
         else if (!m.valid)
@@ -346,6 +348,7 @@ PipelineStats Pipeline::stats() const {
     s.low_texture = low_texture_.load();
     s.light_steps = light_steps_.load();
     s.masked_cells = masked_cells_.load();
+    s.gyro_scale_ppm = gyro_scale_ppm_.load();
     s.imu_samples = imu_samples_.load();
     s.mag_used = mag_used_.load();
     s.mag_rejected = mag_rejected_.load();

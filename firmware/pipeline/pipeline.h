@@ -92,6 +92,7 @@ struct PipelineStats {
     uint64_t low_texture = 0;  // measured with fewer than low_texture_inliers
     uint64_t light_steps = 0;  // measured across a light step
     int masked_cells = 0;      // image cells an image-fixed pattern keeps patches off (now)
+    int gyro_scale_ppm = 0;    // the gyro's scale error learned against vision (now)
     uint64_t imu_samples = 0;
     uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
     uint64_t mag_rejected = 0;  // ...and ignored as disturbed
@@ -206,6 +207,7 @@ class Pipeline {
     std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0},
         predicted_{0}, after_gap_{0}, low_texture_{0}, light_steps_{0};
     std::atomic<int> masked_cells_{0};
+    std::atomic<int> gyro_scale_ppm_{0};
     std::atomic<uint64_t> decode_failures_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};

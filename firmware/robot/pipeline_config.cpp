@@ -46,6 +46,9 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
     p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
+    p.heading_fusion.estimate_scale = cfg.fusion.gyro_scale_time_constant_s > 0;
+    if (p.heading_fusion.estimate_scale)
+        p.heading_fusion.scale.time_constant_s = cfg.fusion.gyro_scale_time_constant_s;
     p.loops.imu_period = hal::kNsPerSec / cfg.scheduler.imu_rate_hz;
     p.loops.integrator_period =
         static_cast<hal::TimeNs>(cfg.scheduler.integrator_period_ms) * hal::kNsPerMs;

@@ -37,7 +37,7 @@ void SimImuBus::feed(hal::TimeNs now) {
     // how often the firmware polls.
     while (next_gyro_ <= now) {
         const BodyState s = world_.at(next_gyro_);
-        const double w = s.omega * 180.0 / M_PI;
+        const double w = (1.0 + p_.gyro_scale_error) * s.omega * 180.0 / M_PI;
         gyro_.sample(p_.gyro_bias_dps[0] + n(p_.gyro_noise_dps),
                      p_.gyro_bias_dps[1] + n(p_.gyro_noise_dps),
                      w + p_.gyro_bias_dps[2] + n(p_.gyro_noise_dps));
