@@ -40,6 +40,16 @@ bool parse_seconds(const char* text, double& out) {
     return *text != '\0' && *end == '\0' && out > 0 && std::isfinite(out);
 }
 
+// A whole number from lo to hi.
+bool parse_count(const char* text, int lo, int hi, int& out) {
+    char* end = nullptr;
+    errno = 0;
+    const long v = std::strtol(text, &end, 10);
+    if (*text == '\0' || *end != '\0' || errno != 0 || v < lo || v > hi) return false;
+    out = static_cast<int>(v);
+    return true;
+}
+
 int usage_error(const Command& c, const char* fmt, const char* arg) {
     std::fprintf(stderr, "suelo %s: ", c.name);
     std::fprintf(stderr, fmt, arg);
@@ -115,6 +125,10 @@ struct CommonOptions {
     const char* truth = nullptr;
     const char* record = nullptr;
     bool to_stdout = false;
+    const char* laps = nullptr;            // --laps
+    const char* map_in = nullptr;          // --map
+    const char* map_out = nullptr;         // --map-out
+    const char* map_trajectory = nullptr;  // --map-trajectory
     std::vector<const char*> positional;
 };
 
@@ -136,6 +150,10 @@ const option kCommonOptions[] = {
     {"truth", required_argument, nullptr, 'T'},
     {"record", required_argument, nullptr, 'W'},
     {"stdout", no_argument, nullptr, 'S'},
+    {"laps", required_argument, nullptr, 'L'},
+    {"map", required_argument, nullptr, 'M'},
+    {"map-out", required_argument, nullptr, 'O'},
+    {"map-trajectory", required_argument, nullptr, 'J'},
     {nullptr, 0, nullptr, 0},
 };
 
@@ -185,6 +203,18 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
                                        case 'o':
                                            o.out = arg;
                                            break;
+                                       case 'L':
+                                           o.laps = arg;
+                                           break;
+                                       case 'M':
+                                           o.map_in = arg;
+                                           break;
+                                       case 'O':
+                                           o.map_out = arg;
+                                           break;
+                                       case 'J':
+                                           o.map_trajectory = arg;
+                                           break;
                                    }
                                    return "";
                                });
@@ -220,13 +250,22 @@ int cmd_config(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
+MapOptions map_options(const CommonOptions& o) {
+    MapOptions m;
+    if (o.map_in) m.in = o.map_in;
+    if (o.map_out) m.out = o.map_out;
+    if (o.map_trajectory) m.trajectory = o.map_trajectory;
+    return m;
+}
+
 int cmd_run(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "ctD", o);
+    const int r = parse_options(argc, argv, c, "ctDMO", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     RunOptions ro;
     ro.trajectory = o.trajectory;
+    ro.map = map_options(o);
     if (o.duration && !parse_seconds(o.duration, ro.duration_s))
         return usage_error(c, "--duration '%s' is not a positive number of seconds", o.duration);
     Config cfg;
@@ -349,7 +388,7 @@ int cmd_keygen(int argc, char** argv, const Command& c) {
 
 int cmd_replay(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "ctrvP", o);
+    const int r = parse_options(argc, argv, c, "ctrvPMOJ", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
@@ -361,20 +400,50 @@ int cmd_replay(int argc, char** argv, const Command& c) {
     ro.realtime = o.realtime;
     ro.vision_only = o.vision_only;
     if (o.plot) ro.plot = o.plot;
+    ro.map = map_options(o);
     ReplaySummary sum;
     if (run_replay(ro, cfg, sum) != 0) return kExitFailure;
     print_replay_summary(sum, stdout);
     std::printf("trajectory    %s\n", o.trajectory);
+    if (o.map_trajectory) std::printf("map poses     %s\n", o.map_trajectory);
+    if (o.map_out) std::printf("floor map     %s\n", o.map_out);
     if (o.plot) std::printf("plot          %s\n", o.plot);
+    return kExitOk;
+}
+
+// `suelo map`: the replay with the floor map, saved.
+int cmd_map(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "cotvMJ", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (!o.out) return usage_error(c, "%s", "--out FLOOR.map is required");
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    ReplayOptions ro;
+    ro.dataset = o.positional[0];
+    if (o.trajectory) ro.trajectory = o.trajectory;
+    ro.vision_only = o.vision_only;
+    ro.map = map_options(o);
+    ro.map.out = o.out;
+    ReplaySummary sum;
+    if (run_replay(ro, cfg, sum) != 0) return kExitFailure;
+    print_replay_summary(sum, stdout);
+    if (o.trajectory) std::printf("trajectory    %s\n", o.trajectory);
+    if (o.map_trajectory) std::printf("map poses     %s\n", o.map_trajectory);
+    std::printf("floor map     %s\n", o.out);
     return kExitOk;
 }
 
 int cmd_sim(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "cRrtTPWSD", o);
+    const int r = parse_options(argc, argv, c, "cRrtTPWSDLMOJ", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     SimOptions so;
+    if (o.laps && !parse_count(o.laps, 1, 1000, so.laps))
+        return usage_error(c, "--laps '%s' is not a whole number from 1 to 1000", o.laps);
+    so.map = map_options(o);
     if (o.route) so.route = o.route;
     so.realtime = o.realtime;
     if (o.trajectory) so.trajectory = o.trajectory;
@@ -391,6 +460,8 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     if (sum.frames > 0 || rc == 0) print_sim_summary(sum, stdout);
     if (!so.trajectory.empty()) std::printf("trajectory    %s\n", so.trajectory.c_str());
     if (!so.truth.empty()) std::printf("truth         %s\n", so.truth.c_str());
+    if (!so.map.trajectory.empty()) std::printf("map poses     %s\n", so.map.trajectory.c_str());
+    if (!so.map.out.empty() && rc == 0) std::printf("floor map     %s\n", so.map.out.c_str());
     if (!so.plot.empty()) std::printf("plot          %s\n", so.plot.c_str());
     return rc == 0 ? kExitOk : kExitFailure;
 }
@@ -487,7 +558,9 @@ const Command kCommands[] = {
     {"run",
      "Runs the firmware on the robot with the Linux device backends (camera, IMU, motors, "
      "telemetry, drive commands) until SIGINT/SIGTERM.",
-     "[--config FILE] [--trajectory OUT.tum] [--duration SECONDS]", cmd_run},
+     "[--config FILE] [--trajectory OUT.tum] [--duration SECONDS] [--map FLOOR.map] "
+     "[--map-out FLOOR.map]",
+     cmd_run},
     {"record",
      "suelo run, also recording the camera (MJPEG as received), IMU and magnetometer in the "
      "EuRoC/ASL layout suelo replay reads.",
@@ -508,14 +581,22 @@ const Command kCommands[] = {
      cmd_station},
 #endif
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
-     "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg]",
+     "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg] "
+     "[--map FLOOR.map] [--map-out FLOOR.map] [--map-trajectory MAP.tum]",
      cmd_replay},
+    {"map",
+     "Builds the floor map of a recorded dataset (keyframes, loop closures, an optimized pose "
+     "graph) and saves it; --map-trajectory writes the map-corrected poses.",
+     "DATASET --out FLOOR.map [--config FILE] [--vision-only] [--trajectory OUT.tum] "
+     "[--map-trajectory MAP.tum] [--map START.map]",
+     cmd_map},
     {"sim",
      "Runs the unmodified firmware against the simulated robot driving a route (rect, "
      "trapezoid, square, triangle, triangle-30, a waypoint file, or none) and prints the "
      "thesis's metrics against the simulator's truth.",
-     "[--route NAME|FILE] [--config FILE] [--realtime] [--trajectory EST.tum] [--truth "
-     "TRUE.tum] [--plot OUT.svg] [--record DIR] [--stdout] [--duration SECONDS]",
+     "[--route NAME|FILE] [--laps N] [--config FILE] [--realtime] [--trajectory EST.tum] "
+     "[--truth TRUE.tum] [--plot OUT.svg] [--record DIR] [--stdout] [--duration SECONDS] "
+     "[--map FLOOR.map] [--map-out FLOOR.map] [--map-trajectory MAP.tum]",
      cmd_sim},
     {"error-surface",
      "Draws one patch's photometric error over its search area (SVG), with the aligner's "

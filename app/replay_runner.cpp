@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 
 #include "app/run_metrics.h"
 #include "app/svg_plot.h"
@@ -18,8 +20,10 @@ namespace {
 
 class TumWriter final : public PoseSink {
   public:
-    TumWriter(FILE* f, std::vector<XY>* keep) : f_(f), keep_(keep) {}
+    // map: the map-corrected poses' file, or null.
+    TumWriter(FILE* f, std::vector<XY>* keep, FILE* map) : f_(f), keep_(keep), map_(map) {}
     void write(const fusion::PoseSample& p) override {
+        if (map_) write_map_tum_line(map_, p);
         if (!write_tum_line(f_, p)) {
             ++nonfinite;
             return;
@@ -33,7 +37,32 @@ class TumWriter final : public PoseSink {
   private:
     FILE* f_;
     std::vector<XY>* keep_;
+    FILE* map_;
 };
+
+// The map-corrected trajectory's file, when asked for; false (printed) when
+// it cannot be written.
+bool open_map_trajectory(const ReplayOptions& opt, FILE*& f) {
+    f = nullptr;
+    if (opt.map.trajectory.empty()) return true;
+    f = std::fopen(opt.map.trajectory.c_str(), "w");
+    if (!f) {
+        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.map.trajectory.c_str(),
+                     std::strerror(errno));
+        return false;
+    }
+    std::fprintf(f, "# suelo replay %s, map-corrected\n# t x y z qx qy qz qw\n",
+                 opt.dataset.c_str());
+    return true;
+}
+
+double travelled_m(const hal::EurocDataset& ds) {
+    double d = 0;
+    for (size_t i = 1; i < ds.groundtruth.size(); ++i)
+        d += std::hypot(ds.groundtruth[i].x - ds.groundtruth[i - 1].x,
+                        ds.groundtruth[i].y - ds.groundtruth[i - 1].y);
+    return d;
+}
 
 // A gap in the recording longer than this (no frame and no IMU sample) is
 // crossed in one step instead of stepping the loops through it.
@@ -195,6 +224,39 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
 
 }  // namespace
 
+// The map around the run: made (and loaded) before, stopped, saved and
+// summarized after. Inline unless the replay runs on threads.
+struct ReplayMap {
+    std::unique_ptr<MapWorker> worker;
+    FILE* trajectory = nullptr;
+    bool open(const ReplayOptions& opt, const Config& cfg, const PipelineParams& params) {
+        if (!opt.map.wanted()) return true;
+        worker = open_map(opt.map, cfg, params, opt.realtime, "suelo replay");
+        return worker && open_map_trajectory(opt, trajectory);
+    }
+    // 0, or 1 (printed).
+    int close(const ReplayOptions& opt, const hal::EurocDataset& ds, const PipelineStats& st,
+              ReplaySummary& sum) {
+        if (!worker) return 0;
+        int r = close_map(*worker, opt.map, "suelo replay");
+        if (trajectory && (std::fclose(trajectory) != 0)) {
+            std::fprintf(stderr, "suelo replay: %s: write failed\n", opt.map.trajectory.c_str());
+            r = 1;
+        }
+        trajectory = nullptr;
+        sum.mapped = true;
+        sum.map.worker = worker->stats();
+        sum.map.fed = st.map_fed;
+        sum.map.dropped = st.map_dropped;
+        sum.map.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
+        sum.map.travelled_m = travelled_m(ds);
+        return r;
+    }
+    ~ReplayMap() {
+        if (trajectory) std::fclose(trajectory);
+    }
+};
+
 int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
     hal::EurocDataset ds;
     std::string error;
@@ -203,7 +265,8 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         return 1;
     }
     print_problems(ds);
-    FILE* out = std::fopen(opt.trajectory.c_str(), "w");
+    // No odometry file asked for (`suelo map`): the poses go nowhere.
+    FILE* out = std::fopen(opt.trajectory.empty() ? "/dev/null" : opt.trajectory.c_str(), "w");
     if (!out) {
         std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
                      std::strerror(errno));
@@ -224,8 +287,17 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     hal::ReplayImu imu(ds, clock);
     std::vector<XY> track;
     if (!opt.plot.empty()) track.reserve(ds.frames.size());
-    TumWriter writer(out, opt.plot.empty() ? nullptr : &track);
+    ReplayMap map;
+    if (!map.open(opt, cfg, params)) {
+        std::fclose(out);
+        return 1;
+    }
+    TumWriter writer(out, opt.plot.empty() ? nullptr : &track, map.trajectory);
     Pipeline pipeline(params, clock, wall, camera, &imu, writer);
+    if (map.worker) {
+        pipeline.set_map(map.worker.get());
+        map.worker->start();
+    }
     Scheduler sched(clock);
     pipeline.add_loops(sched);
     if (const int r = camera.start(); r < 0) {
@@ -248,6 +320,10 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     }
     pipeline.flush();
     camera.stop();
+    if (map.close(opt, ds, pipeline.stats(), sum) != 0) {
+        std::fclose(out);
+        return 1;
+    }
     skips.finish(camera, ds, pipeline, sum);
     const bool write_ok = std::fflush(out) == 0 && !std::ferror(out);
     std::fclose(out);
@@ -260,6 +336,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
 
     fill_summary(opt, ds, pipeline.stats(), 1e-9 * static_cast<double>(wall.now() - wall0), sum);
     sum.nonfinite_poses = writer.nonfinite;
+    sum.map.run_s = sum.wall_s;
     if (writer.nonfinite > 0)
         std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
                      opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
@@ -308,6 +385,7 @@ void print_replay_summary(const ReplaySummary& s, FILE* out) {
                  static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
                  s.realtime_ratio, s.decode_ms, s.vo_ms);
     print_vo_degraded(s.degraded, out);
+    if (s.mapped) print_map_summary(s.map, out);
     print_skipped_files(s, out);
 }
 

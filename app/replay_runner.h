@@ -3,6 +3,7 @@
 // output, bit for bit), or in real time on threads.
 #pragma once
 
+#include "app/map_runner.h"
 #include "app/run_metrics.h"
 
 #include <cstdio>
@@ -20,6 +21,7 @@ struct ReplayOptions {
     bool vision_only = false;
     bool quiet = false;  // no progress lines
     std::string plot;    // SVG of the trajectory (and ground truth), if set
+    MapOptions map;      // the floor map, when any of its options is given
 };
 
 // The frames skipped for one reason, by file, in dataset order.
@@ -45,6 +47,8 @@ struct ReplaySummary {
     double realtime_ratio = 0;  // thesis Eq. 6.3, percent
     double decode_ms = 0;       // per frame
     double vo_ms = 0;           // per frame
+    bool mapped = false;
+    MapSummary map;
 };
 
 // Returns 0 on success, 1 when the dataset or output cannot be used (the

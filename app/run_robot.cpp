@@ -282,6 +282,15 @@ int close_trajectory(TumFile& sink, FILE* tum, const RunOptions& opt) {
     return 0;
 }
 
+void print_run_map(const MapWorker& map, const PipelineStats& st) {
+    MapSummary s;
+    s.worker = map.stats();
+    s.fed = st.map_fed;
+    s.dropped = st.map_dropped;
+    s.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
+    print_map_summary(s, stderr);
+}
+
 }  // namespace
 
 int run_robot(const Config& cfg, const RunOptions& opt) {
@@ -321,6 +330,15 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         robot_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height);
     const RobotDevices dev = robot_devices(hw, recorder.get(), have_key ? &key : nullptr, utc);
     Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
+    std::unique_ptr<MapWorker> map;  // on its own thread, below the loops
+    if (opt.map.wanted()) {
+        if (!(map = open_map(opt.map, cfg, rp.pipeline, /*threaded=*/true, "suelo run"))) {
+            close_trajectory(tum_sink, tum, opt);
+            return kFailure;
+        }
+        robot.set_map(map.get());
+        map->start();
+    }
 
     if (const int r = hw.camera.start(); r < 0) {
         std::fprintf(stderr, "suelo run: camera.device: %s\n", hw.camera.last_error());
@@ -346,6 +364,8 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
     sched.print_summary(stderr);
     int rc = 0;
+    if (map && close_map(*map, opt.map, "suelo run") != 0) rc = kFailure;
+    if (map) print_run_map(*map, robot.pipeline().stats());
     if (recorder && close_recorder(*recorder, opt.record) < 0) rc = kFailure;
     if (close_trajectory(tum_sink, tum, opt) < 0) return kFailure;
     return rc;

@@ -5,6 +5,8 @@
 // SIGINT/SIGTERM, and stops the motors on the way out, whatever the reason.
 #pragma once
 
+#include "app/map_runner.h"
+
 #include "firmware/config/config.h"
 
 namespace suelo {
@@ -13,6 +15,7 @@ struct RunOptions {
     const char* trajectory = nullptr;  // also write every pose to this TUM file
     double duration_s = 0.0;           // stop after this long (0: until a signal)
     const char* record = nullptr;      // suelo record: also record the sensors here
+    MapOptions map;                    // --map / --map-out (the map thread)
 };
 
 // Returns the process exit code; every failure is explained on stderr.

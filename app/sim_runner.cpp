@@ -130,6 +130,13 @@ bool load_sim_route(const SimOptions& opt, Route& route, SimSummary& sum) {
         std::fprintf(stderr, "suelo sim: --route %s\n", error.c_str());
         return false;
     }
+    if (drive_route && opt.laps > 1) {
+        // The circuit over again: each lap ends back at the start.
+        const std::vector<Waypoint> lap = route.points;
+        for (int k = 1; k < opt.laps; ++k)
+            route.points.insert(route.points.end(), lap.begin(), lap.end());
+        route.name += " x " + std::to_string(opt.laps) + " laps";
+    }
     sum.route = drive_route ? route.name : "none";
     sum.route_m = drive_route ? route.length() : 0.0;
     return true;
@@ -417,6 +424,47 @@ void score_against_truth(const std::vector<fusion::PoseSample>& est,
     sum.yaw_error_deg = std::fabs(std::remainder(e.yaw - t.yaw, 2 * M_PI)) * 180.0 / M_PI;
 }
 
+// The estimate at every return to the start: per lap, the truth's closest
+// approach to the start within half a lap of the lap's end; the odometry's
+// and (with a map) the map pose's error there.
+void score_returns(const std::vector<fusion::PoseSample>& est,
+                   const std::vector<fusion::PoseSample>& truth, int laps, SimSummary& sum) {
+    if (laps < 1 || truth.empty() || est.size() != truth.size()) return;
+    const double lap_m = sum.distance_m / laps;
+    std::vector<size_t> best(static_cast<size_t>(laps), SIZE_MAX);
+    double d = 0;
+    for (size_t i = 1; i < truth.size(); ++i) {
+        d += std::hypot(truth[i].x - truth[i - 1].x, truth[i].y - truth[i - 1].y);
+        const long k = std::lround(d / lap_m) - 1;  // the lap whose end is nearest
+        if (k < 0 || k >= laps || est[i].t != truth[i].t) continue;
+        size_t& b = best[static_cast<size_t>(k)];
+        if (b == SIZE_MAX ||
+            std::hypot(truth[i].x, truth[i].y) < std::hypot(truth[b].x, truth[b].y))
+            b = i;
+    }
+    for (size_t i : best) {
+        if (i == SIZE_MAX) continue;
+        sum.return_odometry_mm.push_back(1e3 *
+                                         std::hypot(est[i].x - truth[i].x, est[i].y - truth[i].y));
+        if (est[i].mapped)
+            sum.return_map_mm.push_back(
+                1e3 * std::hypot(est[i].map_x - truth[i].x, est[i].map_y - truth[i].y));
+    }
+}
+
+// The map-corrected poses' ATE (those that have one).
+double map_ate_mm(const std::vector<fusion::PoseSample>& est,
+                  const std::vector<fusion::PoseSample>& truth) {
+    double se = 0;
+    size_t n = 0;
+    for (size_t i = 0; i < est.size() && i < truth.size(); ++i)
+        if (est[i].mapped && est[i].t == truth[i].t) {
+            se += std::pow(est[i].map_x - truth[i].x, 2) + std::pow(est[i].map_y - truth[i].y, 2);
+            ++n;
+        }
+    return n ? 1e3 * std::sqrt(se / static_cast<double>(n)) : 0;
+}
+
 // The fastest speed and turn rate of the truth, each over >= 50 ms.
 void peak_rates(const std::vector<fusion::PoseSample>& truth, SimSummary& sum) {
     for (size_t i = 0, j = 0; i < truth.size(); ++i) {
@@ -461,9 +509,21 @@ std::vector<fusion::PoseSample> summarize_run(const SimRun& run, SimHardware& hw
     sum.distance_m = hw.world.distance();
     std::vector<fusion::PoseSample> truth = truth_poses(hw.camera);
     score_against_truth(est, truth, sum);
+    score_returns(est, truth, run.opt.laps, sum);
+    sum.map_ate_mm = map_ate_mm(est, truth);
     peak_rates(truth, sum);
     fill_pipeline_summary(robot.pipeline().stats(), sum);
     return truth;
+}
+
+void summarize_map(const MapWorker& map, const PipelineStats& st, SimSummary& sum) {
+    sum.mapped = true;
+    sum.map.worker = map.stats();
+    sum.map.fed = st.map_fed;
+    sum.map.dropped = st.map_dropped;
+    sum.map.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
+    sum.map.travelled_m = sum.distance_m;
+    sum.map.run_s = sum.wall_s;
 }
 
 // The recording's end; false when it stopped early (a full disk: said why).
@@ -499,12 +559,31 @@ bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route
     return false;
 }
 
-// --trajectory, --truth and --plot.
+bool write_map_tum(const std::string& path, const std::vector<fusion::PoseSample>& est) {
+    FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) {
+        std::fprintf(stderr, "suelo sim: %s: cannot write: %s\n", path.c_str(),
+                     std::strerror(errno));
+        return false;
+    }
+    std::fprintf(f, "# suelo sim, map-corrected\n# t x y z qx qy qz qw\n");
+    for (const auto& p : est)
+        write_map_tum_line(f, p);
+    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
+    if (std::fclose(f) != 0 || !ok) {
+        std::fprintf(stderr, "suelo sim: %s: write failed\n", path.c_str());
+        return false;
+    }
+    return true;
+}
+
+// --trajectory, --truth, --map-trajectory and --plot.
 bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& route, bool drive_route,
                  const std::vector<fusion::PoseSample>& truth,
                  const std::vector<fusion::PoseSample>& est) {
     if (!opt.trajectory.empty() && !write_tum(opt.trajectory, "estimate", est)) return false;
     if (!opt.truth.empty() && !write_tum(opt.truth, "truth", truth)) return false;
+    if (!opt.map.trajectory.empty() && !write_map_tum(opt.map.trajectory, est)) return false;
     return opt.plot.empty() || write_plot(opt, sum, route, drive_route, truth, est);
 }
 
@@ -534,6 +613,13 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
         sim_devices(hw, links, opt, drive_route ? &follower : nullptr, clocks.utc);
     Collect collect;
     Robot robot(rp, clock, wall, dev, &collect);
+    std::unique_ptr<MapWorker> map;
+    if (opt.map.wanted()) {
+        map = open_map(opt.map, cfg, rp.pipeline, opt.realtime, "suelo sim");
+        if (!map) return 1;
+        robot.set_map(map.get());
+        map->start();
+    }
     Scheduler sched(clock);
     robot.add_loops(sched);
     if (const int r = hw.camera.start(); r < 0) {
@@ -554,8 +640,10 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     robot.stop_motors();
     robot.flush();
     const bool record_ok = !links.recorder || close_recorder(*links.recorder, opt, sum);
+    if (map && close_map(*map, opt.map, "suelo sim") != 0) return 1;
     const auto& est = collect.poses;
     const std::vector<fusion::PoseSample> truth = summarize_run(run, hw, robot, est, wall0, sum);
+    if (map) summarize_map(*map, robot.pipeline().stats(), sum);
 
     // The loops' timing means something on the real clock only.
     if (!opt.quiet && opt.realtime)
@@ -564,6 +652,29 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     if (!sum.completed && !run.interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
     return (sum.completed || run.interrupted) && record_ok ? 0 : 1;
+}
+
+namespace {
+
+void print_mm_list(const char* what, const std::vector<double>& mm, FILE* out) {
+    double worst = 0;
+    std::fprintf(out, "%s", what);
+    for (double v : mm) {
+        std::fprintf(out, " %.2f", v);
+        worst = std::max(worst, v);
+    }
+    std::fprintf(out, " mm (worst %.2f)\n", worst);
+}
+
+}  // namespace
+
+// With more than one lap, or a map: the error at every return to the start.
+void print_returns(const SimSummary& s, FILE* out) {
+    if (s.return_odometry_mm.size() < 2 && !s.mapped) return;
+    print_mm_list("returns       odometry", s.return_odometry_mm, out);
+    if (!s.mapped) return;
+    print_mm_list("              map     ", s.return_map_mm, out);
+    std::fprintf(out, "map ATE       %.2f mm RMS over the map-corrected poses\n", s.map_ate_mm);
 }
 
 void print_sim_summary(const SimSummary& s, FILE* out) {
@@ -595,6 +706,8 @@ void print_sim_summary(const SimSummary& s, FILE* out) {
     std::fprintf(out, "peak          %.3f m/s, %.0f deg/s (truth, over 50 ms)\n", s.peak_speed_mps,
                  s.peak_turn_dps);
     print_vo_degraded(s.degraded, out);
+    print_returns(s, out);
+    if (s.mapped) print_map_summary(s.map, out);
     if (s.recorded_frames)
         std::fprintf(out, "recorded      %llu frames (dropped: %llu samples)\n",
                      static_cast<unsigned long long>(s.recorded_frames),

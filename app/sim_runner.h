@@ -7,6 +7,7 @@
 // At the end: the thesis's metrics against the simulator's truth.
 #pragma once
 
+#include "app/map_runner.h"
 #include "app/run_metrics.h"
 
 #include <cstdio>
@@ -26,6 +27,8 @@ struct SimOptions {
     bool stream_stdout = false;  // the text telemetry on stdout too
     double duration_s = 0;       // 0: until the route is done (with a time limit)
     bool quiet = false;
+    int laps = 1;    // the route driven this many times over
+    MapOptions map;  // the floor map, when any of its options is given
 };
 
 struct SimSummary {
@@ -50,10 +53,17 @@ struct SimSummary {
     double realtime_ratio = 0;  // thesis Eq. 6.3: firmware time / simulated time, %
     double decode_ms = 0, vo_ms = 0;
     uint64_t recorded_frames = 0, record_drops = 0;
+    // At every return to the start (each lap's end): the position error of
+    // the odometry and, with a map, of the map-corrected pose, mm.
+    std::vector<double> return_odometry_mm, return_map_mm;
+    bool mapped = false;
+    double map_ate_mm = 0;
+    MapSummary map;
 };
 
 // 0, or 1 with the reason on stderr.
 int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& summary);
 void print_sim_summary(const SimSummary& s, FILE* out);
+void print_returns(const SimSummary& s, FILE* out);
 
 }  // namespace suelo

@@ -34,6 +34,11 @@ struct PoseSample {
     // World-frame velocity from the frames' increments (smoothed over about
     // 30 ms); NaN before the second frame and while lost.
     double vx = NAN, vy = NAN, yaw_rate = NAN;  // m/s, m/s, rad/s
+    // The floor map's estimate: this pose corrected by the map's newest
+    // closure (firmware/pipeline/map_feed.h); `mapped` false without one.
+    bool mapped = false;
+    double map_x = 0, map_y = 0, map_yaw = 0;
+    uint8_t map_resets = 0;  // corrections so far that moved the map pose
 };
 
 class PlanarPose {

@@ -28,8 +28,8 @@ LIBS     := -lgpiod -lturbojpeg -lpng16 -lz -linih -lnettle -lm
 
 # Library: everything but main, the tests and their fakes (README, Layout:
 # the folders and the direction of their includes).
-LIB_DIRS := base vo fusion protocol hal hal/linux hal/emu hal/sim drivers dataset \
-            firmware/config firmware/runtime firmware/pipeline firmware/link firmware/robot app
+LIB_DIRS := base vo fusion map protocol hal hal/linux hal/emu hal/sim drivers dataset \
+            firmware/config firmware/runtime firmware/pipeline firmware/mapping firmware/link firmware/robot app
 LIB_SRCS := $(filter-out app/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
 LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
 LIB      := $(BUILD)/libsuelo.a

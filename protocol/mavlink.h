@@ -63,6 +63,9 @@ struct Heartbeat {
 };
 size_t encode_heartbeat(const Heartbeat& h, uint8_t* payload);  // returns 9
 
+constexpr uint8_t kEstimatorVio = 3;     // MAV_ESTIMATOR_TYPE_VIO: the odometry
+constexpr uint8_t kEstimatorVision = 2;  // MAV_ESTIMATOR_TYPE_VISION: the floor map's pose
+
 struct Odometry {
     uint64_t time_usec = 0;
     float x = 0, y = 0, z = 0;
@@ -74,8 +77,8 @@ struct Odometry {
     uint8_t frame_id = 21;        // MAV_FRAME_LOCAL_FLU: the start pose, x forward, z up
     uint8_t child_frame_id = 21;  // velocities given in the same frame
     uint8_t reset_counter = 0;
-    uint8_t estimator_type = 3;  // MAV_ESTIMATOR_TYPE_VIO
-    int8_t quality = -1;         // 0..100, -1 unknown
+    uint8_t estimator_type = kEstimatorVio;
+    int8_t quality = -1;  // 0..100, -1 unknown
 };
 size_t encode_odometry(const Odometry& o, uint8_t* payload);  // returns 233
 // Payload (zero-extended to its full length, 233) -> message.

@@ -7,16 +7,6 @@
 
 namespace suelo::vo {
 
-Se2 compose(const Se2& a, const Se2& b) {
-    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
-    return Se2{a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, a.yaw + b.yaw};
-}
-
-Se2 inverse(const Se2& a) {
-    const double c = std::cos(a.yaw), s = std::sin(a.yaw);
-    return Se2{-(c * a.x + s * a.y), -(-s * a.x + c * a.y), -a.yaw};
-}
-
 VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
     : params_(params), fixed_(params.fixed_pattern, width / 2, height / 2) {
     params_.tracker.patch = params_.selector.patch;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "base/camera_model.h"
+#include "base/se2.h"
 #include "vo/image.h"
 #include "vo/motion_estimator.h"
 #include "vo/patch_selector.h"
@@ -55,12 +56,7 @@ struct VoParams {
 bool needs_keyframe(const VoParams& p, double shift_px, double yaw_rad, int inliers,
                     int key_inliers);
 
-// A planar rigid motion: translation in the earlier body frame, then yaw.
-struct Se2 {
-    double x = 0, y = 0, yaw = 0;
-};
-Se2 compose(const Se2& a, const Se2& b);
-Se2 inverse(const Se2& a);
+using suelo::Se2;  // base/se2.h
 
 class VisualOdometry {
   public:

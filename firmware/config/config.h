@@ -100,6 +100,15 @@ struct Config {
         double min_duty = 0.0;
         int deadman_ms = 300;
     } motors;
+    struct Map {
+        int max_keyframes = 2000;
+        double node_spacing_mm = 4.0;
+        double keyframe_spacing_mm = 8.0;
+        double closure_radius_mm = 12.0;
+        double recent_s = 5.0;
+        double min_zncc = 0.75;
+        double min_distinctness = 2.0;
+    } map;
     struct Sim {
         std::string texture = "";  // PNG; empty: procedural
         double texel_mm = 0.1;

@@ -43,6 +43,13 @@ size_t format_pose_line(const fusion::PoseSample& p, int quality, char* out, siz
     return n < 0 ? 0 : std::min(static_cast<size_t>(n), cap - 1);
 }
 
+size_t format_map_line(const fusion::PoseSample& p, char* out, size_t cap) {
+    const int n =
+        std::snprintf(out, cap, "M %.6f %.6f %.6f %.3f %d\n", 1e-9 * static_cast<double>(p.t),
+                      p.map_x, p.map_y, p.map_yaw * kRadToDeg, p.map_resets);
+    return n < 0 ? 0 : std::min(static_cast<size_t>(n), cap - 1);
+}
+
 Telemetry::Telemetry(const TelemetryParams& params, hal::Datagram* udp, hal::ByteStream* serial)
     : params_(params), udp_(udp), serial_(serial) {
     mavlink_ = route(StreamFormat::kMavlink);
@@ -138,7 +145,36 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         const size_t n = format_pose_line(p, quality, line, sizeof line);
         deliver(text_, reinterpret_cast<const uint8_t*>(line), n);
     }
+    if (p.mapped) map_pose(p, quality);
     stats_.poses.fetch_add(1, kRelaxed);
+}
+
+// The floor map's estimate: a second ODOMETRY (estimator_type VISION, its
+// own reset_counter: the closures that moved it) and the M line.
+void Telemetry::map_pose(const fusion::PoseSample& p, int quality) {
+    if (mavlink_.any()) {
+        constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+        mavlink::Odometry o;
+        o.time_usec = static_cast<uint64_t>(p.t / 1000);
+        o.x = static_cast<float>(p.map_x);
+        o.y = static_cast<float>(p.map_y);
+        o.q[0] = static_cast<float>(std::cos(p.map_yaw / 2));
+        o.q[3] = static_cast<float>(std::sin(p.map_yaw / 2));
+        o.vx = o.vy = o.vz = o.rollspeed = o.pitchspeed = o.yawspeed = kNaN;
+        o.pose_covariance[0] = kNaN;
+        o.velocity_covariance[0] = kNaN;
+        o.reset_counter = p.map_resets;
+        o.estimator_type = mavlink::kEstimatorVision;
+        o.quality = static_cast<int8_t>(quality);
+        uint8_t payload[mavlink::kMaxPayload] = {};
+        send_mavlink(mavlink_, mavlink::kMsgOdometry, payload,
+                     mavlink::encode_odometry(o, payload));
+    }
+    if (text_.any()) {
+        char line[120];
+        const size_t n = format_map_line(p, line, sizeof line);
+        deliver(text_, reinterpret_cast<const uint8_t*>(line), n);
+    }
 }
 
 void Telemetry::heartbeat(bool healthy) {

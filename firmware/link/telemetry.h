@@ -2,11 +2,15 @@
 // plain text lines, or both:
 //   MAVLink: HEARTBEAT (1 Hz), ODOMETRY #331 per pose (frame LOCAL_FLU:
 //            the start pose, x forward, z up; quality 0-100 from the share of
-//            patches that agreed; reset_counter), STATUSTEXT with the status
+//            patches that agreed; reset_counter; estimator_type VIO), and with
+//            a floor map a second ODOMETRY of the map-corrected pose
+//            (estimator_type VISION; no velocities; its reset_counter counts
+//            the loop closures that moved it), STATUSTEXT with the status
 //            line in 50-character chunks (one id, chunk_seq counting up).
 //   text:    one line per pose and per status, so `nc -ul 14550` or a
 //            serial terminal shows them:
 //     P <t_s> <x_m> <y_m> <z_m> <roll_deg> <pitch_deg> <yaw_deg> <quality>
+//     M <t_s> <x_m> <y_m> <yaw_deg> <resets>      (with a floor map: its pose)
 //     S t=<t_s> key=value ...
 // Nothing blocks: a datagram the socket refuses and a message that does not
 // fit the serial buffer are dropped whole and counted.
@@ -43,6 +47,8 @@ struct TelemetryStats {
 
 // The text line of a pose (no allocation). Returns its length.
 size_t format_pose_line(const fusion::PoseSample& p, int quality, char* out, size_t cap);
+// The M line of a pose's map estimate.
+size_t format_map_line(const fusion::PoseSample& p, char* out, size_t cap);
 
 class Telemetry {
   public:
@@ -67,6 +73,7 @@ class Telemetry {
         bool any() const { return udp || serial; }
     };
     Route route(StreamFormat want) const;
+    void map_pose(const fusion::PoseSample& p, int quality);
     void send_mavlink(const Route& to, uint32_t msgid, const uint8_t* payload, size_t len);
     // One message to the UDP link and/or the serial buffer.
     void deliver(const Route& to, const uint8_t* bytes, size_t len);

@@ -19,6 +19,15 @@ bool write_tum_line(FILE* f, const fusion::PoseSample& p) {
     return true;
 }
 
+bool write_map_tum_line(FILE* f, const fusion::PoseSample& p) {
+    if (!p.mapped || !std::isfinite(p.map_x) || !std::isfinite(p.map_y) ||
+        !std::isfinite(p.map_yaw))
+        return false;
+    std::fprintf(f, "%.9f %.9f %.9f 0 0 0 %.9f %.9f\n", 1e-9 * static_cast<double>(p.t), p.map_x,
+                 p.map_y, std::sin(p.map_yaw / 2), std::cos(p.map_yaw / 2));
+    return true;
+}
+
 const char* calibration_state_name(CalibrationState s) {
     switch (s) {
         case CalibrationState::kNoImu:
@@ -54,6 +63,14 @@ Pipeline::Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& 
     step_params_.camera_height_m = params.vo.camera.height_m;
     step_params_.rotation_gate = params.vo.model == vo::MotionModel::kMean;
     step_params_.rotation_gate_dps = params.rotation_gate_dps;
+}
+
+void Pipeline::set_map(MapSink* map) {
+    map_ = map;
+    if (map_ && !floor_sampler_.ok())
+        floor_sampler_ = map::FloorSampler(params_.vo.camera, params_.width, params_.height);
+    if (map_ && !floor_sampler_.ok())
+        LOG_WARN("map", "the floor map gets no samples: the camera sees too little floor");
 }
 
 void Pipeline::add_loops(Scheduler& sched) {
@@ -333,7 +350,38 @@ void Pipeline::process_frame(const hal::Frame& f) {
     // gravity); the frame-to-frame tilt changes above come from the gyro
     // integrator, which interpolates to the exposure time.
     if (ahrs_.initialized()) pose_.set_tilt(ahrs_.roll(), ahrs_.pitch());
-    pose_ring_.push(pose_.pose());
+    fusion::PoseSample out = pose_.pose();
+    if (map_) feed_map(vo::ImageView{grey, params_.width, params_.height, params_.width}, out);
+    pose_ring_.push(out);
+}
+
+// The floor map: a floor sample when the pose has moved a node's spacing
+// since the last (measured poses only), and the newest correction applied.
+void Pipeline::feed_map(const vo::ImageView& grey, fusion::PoseSample& out) {
+    const Se2 odom{out.x, out.y, out.yaw};
+    const Se2 moved = between(last_fed_, odom);
+    const bool due = !fed_map_ || std::hypot(moved.x, moved.y) >= params_.map_node_spacing_m ||
+                     std::fabs(moved.yaw) >= params_.map_node_yaw_deg * M_PI / 180;
+    if (due && out.valid_increment && floor_sampler_.ok() &&
+        !(out.flags & (fusion::kPoseLost | fusion::kPosePredicted | fusion::kPoseAfterGap))) {
+        const hal::TimeNs t0 = wall_.now();
+        map_frame_.t_ns = out.t;
+        map_frame_.odom = odom;
+        map_frame_.cells = floor_sampler_.grid().cells;
+        floor_sampler_.sample(grey, map_frame_.pixels);
+        map_ns_.fetch_add(wall_.now() - t0, std::memory_order_relaxed);
+        (map_->floor(map_frame_) ? map_fed_ : map_dropped_).fetch_add(1, std::memory_order_relaxed);
+        last_fed_ = odom;
+        fed_map_ = true;
+    }
+    if (map_->correction(map_correction_)) have_map_correction_ = true;
+    if (!have_map_correction_ || !map_correction_.localized) return;
+    const Se2 m = compose(map_correction_.map_from_odom, odom);
+    out.mapped = true;
+    out.map_x = m.x;
+    out.map_y = m.y;
+    out.map_yaw = m.yaw;
+    out.map_resets = map_correction_.resets;
 }
 
 PipelineStats Pipeline::stats() const {
@@ -349,6 +397,9 @@ PipelineStats Pipeline::stats() const {
     s.light_steps = light_steps_.load();
     s.masked_cells = masked_cells_.load();
     s.gyro_scale_ppm = gyro_scale_ppm_.load();
+    s.map_fed = map_fed_.load();
+    s.map_dropped = map_dropped_.load();
+    s.map_ns = map_ns_.load();
     s.imu_samples = imu_samples_.load();
     s.mag_used = mag_used_.load();
     s.mag_rejected = mag_rejected_.load();

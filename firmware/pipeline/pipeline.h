@@ -15,6 +15,7 @@
 #include "base/ring.h"
 #include "drivers/mjpeg_decoder.h"
 #include "drivers/png_decoder.h"
+#include "firmware/pipeline/map_feed.h"
 #include "firmware/runtime/scheduler.h"
 #include "fusion/frame_step.h"
 #include "fusion/gyro_integrator.h"
@@ -24,6 +25,7 @@
 #include "fusion/thesis_attitude.h"
 #include "hal/camera.h"
 #include "hal/imu_source.h"
+#include "map/floor_image.h"
 #include "vo/flat_field.h"
 #include "vo/visual_odometry.h"
 
@@ -60,6 +62,9 @@ struct PipelineParams {
     // The pipeline's own output loop (20 Hz) feeds the PoseSink; false when
     // the caller drains the poses itself with flush() (firmware/robot.h).
     bool output_loop = true;
+    // The floor map's feed (set_map): a floor sample every this much travel or turn.
+    double map_node_spacing_m = 0.004;
+    double map_node_yaw_deg = 5.0;
 };
 
 class PoseSink {
@@ -72,6 +77,9 @@ class PoseSink {
 // trajectory file has it. A pose with a non-finite value is not written
 // (returns false: the caller counts it).
 bool write_tum_line(FILE* f, const fusion::PoseSample& p);
+// The same for the pose's map estimate (planar: no tilt); false when the
+// pose has none or it is not finite.
+bool write_map_tum_line(FILE* f, const fusion::PoseSample& p);
 
 enum class CalibrationState : uint8_t {
     kNoImu,       // vision only
@@ -93,6 +101,8 @@ struct PipelineStats {
     uint64_t light_steps = 0;  // measured across a light step
     int masked_cells = 0;      // image cells an image-fixed pattern keeps patches off (now)
     int gyro_scale_ppm = 0;    // the gyro's scale error learned against vision (now)
+    uint64_t map_fed = 0, map_dropped = 0;  // floor samples given to the map / dropped by it
+    int64_t map_ns = 0;                     // wall time sampling the floor for it
     uint64_t imu_samples = 0;
     uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
     uint64_t mag_rejected = 0;  // ...and ignored as disturbed
@@ -117,6 +127,9 @@ class Pipeline {
     Pipeline(const PipelineParams& params, hal::Clock& clock, hal::Clock& wall, hal::Camera& camera,
              hal::ImuSource* imu, PoseSink& sink);
 
+    // Feeds the floor map (before the loops start; null: no map). The
+    // sink must outlive the pipeline's loops.
+    void set_map(MapSink* map);
     // Adds the three loops to a scheduler (before it starts).
     void add_loops(Scheduler& sched);
     // True once the camera reported the end of its stream.
@@ -166,6 +179,7 @@ class Pipeline {
     void skip_undecodable(const hal::Frame& f, const char* why);
     void track_and_compose(const hal::Frame& f, const vo::ImageView& grey);
     bool raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const;
+    void feed_map(const vo::ImageView& grey, fusion::PoseSample& out);
 
     PipelineParams params_;
     hal::Clock& clock_;
@@ -213,6 +227,15 @@ class Pipeline {
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};
     char skip_reason_[256] = "";
     SpscRing<SkippedFrame, 128> skipped_ring_;
+    // The floor map (frame loop only, but the counters).
+    MapSink* map_ = nullptr;
+    map::FloorSampler floor_sampler_;
+    MapFrame map_frame_;
+    MapCorrection map_correction_;
+    bool have_map_correction_ = false, fed_map_ = false;
+    Se2 last_fed_;
+    std::atomic<uint64_t> map_fed_{0}, map_dropped_{0};
+    std::atomic<int64_t> map_ns_{0};
 };
 
 }  // namespace suelo

@@ -46,6 +46,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
     p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
+    p.map_node_spacing_m = 1e-3 * cfg.map.node_spacing_mm;
     p.heading_fusion.estimate_scale = cfg.fusion.gyro_scale_time_constant_s > 0;
     if (p.heading_fusion.estimate_scale)
         p.heading_fusion.scale.time_constant_s = cfg.fusion.gyro_scale_time_constant_s;

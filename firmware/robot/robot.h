@@ -69,6 +69,8 @@ class Robot {
     Robot(const RobotParams& params, hal::Clock& clock, hal::Clock& wall, const RobotDevices& dev,
           PoseSink* extra_sink = nullptr);
 
+    // Feeds the floor map (before the loops start; firmware/mapping).
+    void set_map(MapSink* map) { pipeline_.set_map(map); }
     // Adds every loop to the scheduler (before it starts).
     void add_loops(Scheduler& sched);
     // Motors off now (exit, signal, fatal error). Safe to call repeatedly.

@@ -1,0 +1,146 @@
+#include "firmware/mapping/map_worker.h"
+
+#include <time.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "base/log.h"
+
+namespace suelo {
+namespace {
+
+double thread_cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// A loaded keyframe is an earlier pass whatever its time said.
+constexpr int64_t kSavedKeyframeTime = INT64_MIN / 4;
+
+}  // namespace
+
+MapWorker::MapWorker(const CameraGeometry& cam, int width, int height, const MapWorkerParams& p)
+    : p_(p),
+      sampler_(cam, width, height),
+      map_(sampler_.grid(), p.map),
+      scratch_(sampler_.make_image()) {
+    // A new map's origin is the odometry's, and so is a loaded map's (the
+    // robot starts where it started then): identity from the first frame.
+    latest_.localized = true;
+    inline_ = latest_;
+    inline_fresh_ = true;
+    out_.push(latest_);
+}
+
+MapWorker::~MapWorker() {
+    stop();
+}
+
+bool MapWorker::ok(std::string& why) const {
+    if (sampler_.ok()) return true;
+    why = "the camera sees too little floor for a floor map grid";
+    return false;
+}
+
+int MapWorker::load(const std::string& path, std::string& error) {
+    map::SavedMap saved;
+    if (map::load_map(path, saved, error) != 0) return -1;
+    const std::string mismatch = map::grid_mismatch(saved.grid, sampler_.grid());
+    if (!mismatch.empty()) return error = path + ": " + mismatch, -1;
+    for (const map::SavedKeyframe& k : saved.keyframes)
+        map_.add_fixed_keyframe(kSavedKeyframeTime, k.pose, k.image);
+    LOG_INFO("map", "%s: %zu keyframes loaded", path.c_str(), saved.keyframes.size());
+    return 0;
+}
+
+int MapWorker::save(const std::string& path, std::string& error) const {
+    map::SavedMap out;
+    out.grid = sampler_.grid();
+    for (const map::Keyframe& k : map_.keyframes())
+        out.keyframes.push_back(map::SavedKeyframe{k.t_ns == kSavedKeyframeTime ? 0 : k.t_ns,
+                                                   map_.graph().node(k.node), k.image});
+    return map::save_map(path, out, error);
+}
+
+void MapWorker::start() {
+    if (!p_.threaded || running_.exchange(true)) return;
+    thread_ = std::thread([this] { run(); });
+}
+
+void MapWorker::stop() {
+    if (!running_.exchange(false)) return;
+    thread_.join();
+    MapFrame f;  // what was queued when it stopped
+    while (in_.pop(f))
+        process(f);
+}
+
+void MapWorker::run() {
+    // Below the real-time loops: SCHED_OTHER at the lowest priority.
+    if (nice(19) == -1) LOG_WARN("map", "map thread: could not lower its priority");
+    MapFrame& f = thread_frame_;  // 16 KB: not on the thread's stack
+    while (running_.load(std::memory_order_acquire)) {
+        if (!in_.pop(f)) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            continue;
+        }
+        const double t0 = thread_cpu_s();
+        process(f);
+        busy_s_ += thread_cpu_s() - t0;
+    }
+}
+
+void MapWorker::process(const MapFrame& f) {
+    if (f.cells != sampler_.grid().cells) return;
+    std::copy(f.pixels, f.pixels + scratch_.pixels.size(), scratch_.pixels.begin());
+    const uint64_t accepted = map_.stats().accepted;
+    map_.add(f.t_ns, f.odom, scratch_);
+    ++frames_seen_;
+    if (map_.stats().accepted == accepted) return;
+    // A closure: the new correction, and whether it moved the map pose.
+    const Se2 was = compose(latest_.map_from_odom, f.odom);
+    const Se2 now = compose(map_.correction(), f.odom);
+    if (std::hypot(now.x - was.x, now.y - was.y) > p_.reset_m ||
+        std::fabs(now.yaw - was.yaw) > p_.reset_deg * M_PI / 180)
+        ++latest_.resets;
+    latest_.map_from_odom = map_.correction();
+    latest_.closures = static_cast<uint32_t>(map_.stats().accepted);
+    latest_.localized = true;
+    if (p_.threaded) {
+        out_.push(latest_);
+    } else {
+        inline_ = latest_;
+        inline_fresh_ = true;
+    }
+}
+
+bool MapWorker::floor(const MapFrame& f) {
+    if (!p_.threaded) {
+        const auto t0 = std::chrono::steady_clock::now();
+        process(f);
+        busy_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return true;
+    }
+    return in_.push(f);
+}
+
+bool MapWorker::correction(MapCorrection& out) {
+    if (p_.threaded) return out_.pop_latest(out);
+    if (!inline_fresh_) return false;
+    out = inline_;
+    inline_fresh_ = false;
+    return true;
+}
+
+MapWorkerStats MapWorker::stats() const {
+    MapWorkerStats s;
+    s.map = map_.stats();
+    s.frames_seen = frames_seen_;
+    s.busy_s = busy_s_;
+    return s;
+}
+
+}  // namespace suelo

@@ -1,0 +1,106 @@
+// The floor map: keyframes of the floor (map/floor_image.h) at their poses,
+// an SE(2) pose graph over them and the frames fed since (map/pose_graph.h),
+// and loop closure. Fed one frame at a time with its odometry pose (every few
+// millimetres of travel: FloorMapParams::node_spacing_m), it
+//  - adds a node, linked to the previous one by the odometry between them;
+//  - looks for keyframes near the node's map pose taken more than recent_s
+//    earlier (an earlier pass over the same floor), aligns the frame with
+//    the nearest two (map/floor_match.h) and, when both agree on where the
+//    robot is, adds the two closures and optimizes the graph;
+//  - keeps the frame as a new keyframe when no keyframe covers its place,
+//    while the memory budget (max_keyframes) allows: floor already mapped
+//    adds nothing, so memory grows with the floor covered, not the time.
+// The map-corrected pose of any odometry pose is correction() * odometry.
+// Off the real-time path (it allocates); the firmware runs it on a
+// low-priority thread fed by a ring.
+#pragma once
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include "base/se2.h"
+#include "map/floor_image.h"
+#include "map/floor_match.h"
+#include "map/pose_graph.h"
+
+namespace suelo::map {
+
+struct FloorMapParams {
+    double node_spacing_m = 0.004;      // the caller feeds a frame this far apart (or 5 deg)
+    double keyframe_spacing_m = 0.008;  // no keyframe closer than this to another
+    double closure_radius_m = 0.012;    // keyframes this near the predicted pose are tried
+    double recent_s = 5.0;              // ...when taken at least this long before
+    size_t max_keyframes = 2000;        // the memory budget (cells^2 bytes each)
+    MatchParams match;
+    int tracking_search_cells = 4;  // coarse search once the map is tracked (a recent closure)
+    double tracking_s = 1.0;        // "recent"
+    double agree_m = 0.0005, agree_deg = 0.5;  // two keyframes' verdicts must agree this well
+    // A repeating floor (or an ambiguous match) is matched only when the
+    // prediction puts the other peak this many of its standard deviations
+    // further away than the found one; the prediction's deviation grows
+    // with the travel since the last closure (and has a floor).
+    double ambiguity_sigmas = 4.0;
+    double prediction_sigma_per_m = 0.003, prediction_sigma_min_m = 0.0003;
+    // Edge standard deviations: odometry per metre driven (and a floor), a closure.
+    double odom_sigma_per_m = 0.003, odom_sigma_min_m = 2e-5;
+    double odom_yaw_sigma_per_m = 0.01, odom_yaw_sigma_min = 2e-4;  // rad per m, rad
+    double closure_sigma_m = 1e-4, closure_sigma_yaw = 1e-3;
+};
+
+struct MapStats {
+    uint64_t frames = 0, attempts = 0, accepted = 0;
+    uint64_t rejected_match = 0;     // no keyframe matched well enough
+    uint64_t rejected_disagree = 0;  // the two keyframes disagreed
+    uint64_t budget_full = 0;        // keyframes not kept for the budget
+    uint64_t repetitive = 0;         // keyframes on a floor that repeats within the search
+    uint64_t by_prediction =
+        0;  // closures on such a floor, the prediction ruling the other peak out
+    size_t keyframes = 0, nodes = 0;
+    size_t bytes = 0;  // keyframe images
+};
+
+struct Keyframe {
+    size_t node = 0;
+    int64_t t_ns = 0;
+    FloorImage image;
+    bool repetitive = false;  // FloorMatcher::self_similarity above the limit: always ambiguous
+};
+
+class FloorMap {
+  public:
+    FloorMap(const FloorGrid& grid, const FloorMapParams& p);
+    // One frame: its time, odometry pose and the floor under it.
+    void add(int64_t t_ns, const Se2& odom, const FloorImage& floor);
+    // map pose = correction() * odometry pose.
+    const Se2& correction() const { return correction_; }
+    const MapStats& stats() const { return stats_; }
+    const PoseGraph& graph() const { return graph_; }
+    const std::vector<Keyframe>& keyframes() const { return keyframes_; }
+    const FloorGrid& grid() const { return grid_; }
+    // A keyframe from a saved map, at its (fixed) map pose.
+    void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image);
+
+  private:
+    bool try_closure(int64_t t_ns, size_t node, const FloorImage& floor);
+    bool acceptable(const MatchResult& m, const Keyframe& kf);
+    std::vector<size_t> candidates(const Se2& at, int64_t before_ns) const;
+    void keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor);
+    void mark_repetitive(Keyframe& k);
+    void reindex();
+    int64_t cell_key(double x, double y) const;
+
+    FloorGrid grid_;
+    FloorMapParams p_;
+    FloorMatcher matcher_;
+    PoseGraph graph_;
+    std::vector<Keyframe> keyframes_;
+    std::unordered_map<int64_t, std::vector<size_t>> index_;  // coarse cell -> keyframes
+    Se2 correction_, last_odom_;
+    bool have_node_ = false;
+    int64_t last_closure_ns_ = INT64_MIN / 2;
+    double since_closure_m_ = 0;  // odometry travel since the last closure
+    MapStats stats_;
+};
+
+}  // namespace suelo::map

@@ -1,0 +1,191 @@
+#include "map/map_file.h"
+
+#include <zlib.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+namespace suelo::map {
+namespace {
+
+constexpr char kMagic[8] = {'S', 'U', 'E', 'L', 'O', 'M', 'A', 'P'};
+constexpr uint32_t kMaxKeyframes = 1u << 20;
+
+// Appends little-endian values.
+struct Writer {
+    std::vector<uint8_t> bytes;
+    void raw(const void* p, size_t n) {
+        const uint8_t* b = static_cast<const uint8_t*>(p);
+        bytes.insert(bytes.end(), b, b + n);
+    }
+    void u32(uint32_t v) {
+        for (int i = 0; i < 4; ++i)
+            bytes.push_back(static_cast<uint8_t>(v >> (8 * i)));
+    }
+    void u64(uint64_t v) {
+        for (int i = 0; i < 8; ++i)
+            bytes.push_back(static_cast<uint8_t>(v >> (8 * i)));
+    }
+    void f64(double v) {
+        uint64_t u;
+        std::memcpy(&u, &v, 8);
+        u64(u);
+    }
+};
+
+// Reads them back; `ok` false once past the end.
+struct Reader {
+    const uint8_t* p;
+    size_t left;
+    bool ok = true;
+    bool raw(void* out, size_t n) {
+        if (n > left) return ok = false;
+        std::memcpy(out, p, n);
+        p += n;
+        left -= n;
+        return true;
+    }
+    uint64_t le(int n) {
+        uint8_t b[8] = {0};
+        if (!raw(b, static_cast<size_t>(n))) return 0;
+        uint64_t v = 0;
+        for (int i = n - 1; i >= 0; --i)
+            v = (v << 8) | b[i];
+        return v;
+    }
+    uint32_t u32() { return static_cast<uint32_t>(le(4)); }
+    int64_t i64() { return static_cast<int64_t>(le(8)); }
+    double f64() {
+        const uint64_t u = le(8);
+        double v;
+        std::memcpy(&v, &u, 8);
+        return v;
+    }
+};
+
+uint32_t crc_of(const uint8_t* p, size_t n) {
+    return static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), p, static_cast<uInt>(n)));
+}
+
+bool read_file(const std::string& path, std::vector<uint8_t>& out, std::string& error) {
+    std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
+    if (!f) {
+        error = path + ": " + std::strerror(errno);
+        return false;
+    }
+    uint8_t buf[65536];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0)
+        out.insert(out.end(), buf, buf + n);
+    if (std::ferror(f.get())) {
+        error = path + ": read error";
+        return false;
+    }
+    return true;
+}
+
+// The header after the magic; false with the reason.
+bool read_header(Reader& r, SavedMap& m, uint32_t& count, std::string& why) {
+    const uint32_t version = r.u32();
+    if (r.ok && version != kMapFileVersion) {
+        why = "map file version " + std::to_string(version) + ", this suelo reads version " +
+              std::to_string(kMapFileVersion);
+        return false;
+    }
+    m.grid.cells = static_cast<int>(r.u32());
+    m.grid.resolution_m = r.f64();
+    m.grid.centre_x = r.f64();
+    m.grid.centre_y = r.f64();
+    count = r.u32();
+    if (!r.ok) return why = "truncated header", false;
+    if (m.grid.cells < 8 || m.grid.cells > 128 || !(m.grid.resolution_m > 0) ||
+        !std::isfinite(m.grid.centre_x) || !std::isfinite(m.grid.centre_y))
+        return why = "implausible floor grid", false;
+    if (count > kMaxKeyframes) return why = "implausible keyframe count", false;
+    return true;
+}
+
+}  // namespace
+
+int save_map(const std::string& path, const SavedMap& map, std::string& error) {
+    Writer w;
+    w.raw(kMagic, sizeof kMagic);
+    w.u32(kMapFileVersion);
+    w.u32(static_cast<uint32_t>(map.grid.cells));
+    w.f64(map.grid.resolution_m);
+    w.f64(map.grid.centre_x);
+    w.f64(map.grid.centre_y);
+    w.u32(static_cast<uint32_t>(map.keyframes.size()));
+    for (const SavedKeyframe& k : map.keyframes) {
+        w.u64(static_cast<uint64_t>(k.t_ns));
+        w.f64(k.pose.x);
+        w.f64(k.pose.y);
+        w.f64(k.pose.yaw);
+        w.raw(k.image.pixels.data(), k.image.pixels.size());
+    }
+    w.u32(crc_of(w.bytes.data(), w.bytes.size()));
+    // Written to a temporary and renamed: a crash leaves the old map whole.
+    const std::string tmp = path + ".tmp";
+    FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) return error = tmp + ": " + std::strerror(errno), -1;
+    const bool wrote = std::fwrite(w.bytes.data(), 1, w.bytes.size(), f) == w.bytes.size();
+    if (std::fclose(f) != 0 || !wrote) {
+        std::remove(tmp.c_str());
+        return error = tmp + ": write failed", -1;
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+        return error = path + ": " + std::strerror(errno), -1;
+    return 0;
+}
+
+int load_map(const std::string& path, SavedMap& map, std::string& error) {
+    std::vector<uint8_t> bytes;
+    if (!read_file(path, bytes, error)) return -1;
+    auto fail = [&](const std::string& why) {
+        error = path + ": not a usable floor map (" + why + ")";
+        return -1;
+    };
+    if (bytes.size() < sizeof kMagic + 4 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
+        return fail("no SUELOMAP header");
+    const size_t body = bytes.size() - 4;
+    Reader tail{bytes.data() + body, 4};
+    if (tail.u32() != crc_of(bytes.data(), body))
+        return fail("checksum mismatch: corrupt or truncated");
+    Reader r{bytes.data() + sizeof kMagic, body - sizeof kMagic};
+    uint32_t count = 0;
+    std::string why;
+    SavedMap m;
+    if (!read_header(r, m, count, why)) return fail(why);
+    const size_t image = static_cast<size_t>(m.grid.cells) * m.grid.cells;
+    if (static_cast<uint64_t>(r.left) != static_cast<uint64_t>(count) * (32 + image))
+        return fail("size does not match its keyframe count");
+    m.keyframes.resize(count);
+    for (SavedKeyframe& k : m.keyframes) {
+        k.t_ns = r.i64();
+        k.pose = Se2{r.f64(), r.f64(), r.f64()};
+        k.image.pixels.resize(image);
+        r.raw(k.image.pixels.data(), image);
+        if (!std::isfinite(k.pose.x) || !std::isfinite(k.pose.y) || !std::isfinite(k.pose.yaw))
+            return fail("a keyframe pose is not finite");
+    }
+    map = std::move(m);
+    return 0;
+}
+
+std::string grid_mismatch(const FloorGrid& a, const FloorGrid& b) {
+    char buf[200];
+    if (a.cells != b.cells || std::fabs(a.resolution_m - b.resolution_m) > 1e-9 ||
+        std::fabs(a.centre_x - b.centre_x) > 1e-6 || std::fabs(a.centre_y - b.centre_y) > 1e-6) {
+        std::snprintf(buf, sizeof buf,
+                      "the map's floor grid (%d cells of %.3f mm) is not this camera's (%d cells "
+                      "of %.3f mm): it was made with another camera geometry",
+                      a.cells, 1e3 * a.resolution_m, b.cells, 1e3 * b.resolution_m);
+        return buf;
+    }
+    return "";
+}
+
+}  // namespace suelo::map

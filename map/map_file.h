@@ -1,0 +1,41 @@
+// The floor map on disk (`suelo map --out`, `suelo run --map-out`, loaded
+// by `--map`): the keyframes at their optimized poses, versioned and
+// checksummed so that a truncated, corrupt or foreign file is refused with
+// the reason, never half-loaded. Little-endian, in order:
+//   "SUELOMAP"  magic, 8 bytes
+//   u32 version (1), u32 cells, f64 resolution_m, f64 centre_x, f64 centre_y
+//   u32 keyframes, then per keyframe: i64 t_ns, f64 x, f64 y, f64 yaw,
+//       cells * cells bytes of floor image
+//   u32 CRC-32 (zlib) of everything before it
+// Start-up and shut-down only (it allocates and does file I/O).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "base/se2.h"
+#include "map/floor_image.h"
+
+namespace suelo::map {
+
+constexpr uint32_t kMapFileVersion = 1;
+
+struct SavedKeyframe {
+    int64_t t_ns = 0;
+    Se2 pose;
+    FloorImage image;
+};
+
+struct SavedMap {
+    FloorGrid grid;
+    std::vector<SavedKeyframe> keyframes;
+};
+
+// 0, or -1 with the reason in `error`.
+int save_map(const std::string& path, const SavedMap& map, std::string& error);
+int load_map(const std::string& path, SavedMap& map, std::string& error);
+// The same grid (cells, resolution, centre) as the camera's: a map made with
+// another camera geometry cannot be matched. Empty when it is, else why not.
+std::string grid_mismatch(const FloorGrid& map, const FloorGrid& camera);
+
+}  // namespace suelo::map

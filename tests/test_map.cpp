@@ -1,0 +1,318 @@
+// The floor map's parts on floors made up here: a smooth random texture
+// (value noise on a 0.4 mm lattice), a repeating one (tiles), keyframe images
+// taken from it at known poses. The matcher must find the true relative pose
+// from a drifted prediction and refuse unrelated and repeating floors; the
+// pose graph must close a drifted loop; the map must correct a second lap.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "map/floor_image.h"
+#include "map/floor_map.h"
+#include "map/floor_match.h"
+#include "map/map_file.h"
+#include "map/pose_graph.h"
+#include "tests/support/cmocka.h"
+#include "tests/support/util.h"
+
+using namespace suelo;
+using namespace suelo::map;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Grey level of the floor at world point (X, Y): bilinear value noise,
+// `period_m` > 0 repeats it (tiles).
+struct Floor {
+    uint32_t seed = 1;
+    double lattice_m = 0.0004;
+    double period_m = 0;
+    double lattice(int64_t i, int64_t j) const {
+        if (period_m > 0) {
+            const int64_t n = static_cast<int64_t>(std::lround(period_m / lattice_m));
+            i = ((i % n) + n) % n;
+            j = ((j % n) + n) % n;
+        }
+        uint64_t h = static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
+                     static_cast<uint64_t>(j) * 0xC2B2AE3D27D4EB4Full ^
+                     seed * 0x165667B19E3779F9ull;
+        h ^= h >> 29;
+        h *= 0xBF58476D1CE4E5B9ull;
+        h ^= h >> 32;
+        return 40.0 + 170.0 * static_cast<double>(h & 0xffff) / 65535.0;
+    }
+    double at(double X, double Y) const {
+        const double u = X / lattice_m, v = Y / lattice_m;
+        const int64_t i = static_cast<int64_t>(std::floor(u)),
+                      j = static_cast<int64_t>(std::floor(v));
+        const double fu = u - i, fv = v - j;
+        return (1 - fu) * ((1 - fv) * lattice(i, j) + fv * lattice(i, j + 1)) +
+               fu * ((1 - fv) * lattice(i + 1, j) + fv * lattice(i + 1, j + 1));
+    }
+};
+
+FloorGrid test_grid() {
+    FloorGrid g;
+    g.cells = 96;
+    g.resolution_m = 0.0005;
+    g.centre_x = 0.0;
+    g.centre_y = 0.0;
+    return g;
+}
+
+// The floor image a robot at `pose` (world) sees; `gain` scales the light.
+FloorImage view(const FloorGrid& g, const Floor& f, const Se2& pose, double gain = 1.0) {
+    FloorImage img;
+    img.pixels.resize(static_cast<size_t>(g.cells) * g.cells);
+    for (int r = 0; r < g.cells; ++r)
+        for (int c = 0; c < g.cells; ++c) {
+            double X, Y;
+            g.to_floor(c, r, X, Y);
+            const Se2 w = compose(pose, Se2{X, Y, 0});
+            img.pixels[r * g.cells + c] =
+                static_cast<uint8_t>(std::clamp(gain * f.at(w.x, w.y) + 0.5, 0.0, 255.0));
+        }
+    return img;
+}
+
+}  // namespace
+
+static void test_sampler_grid_fits_the_camera(void**) {
+    CameraGeometry cam;
+    cam.fx = cam.fy = 420;
+    cam.height_m = 0.055;
+    FloorSampler s(cam, 640, 480);
+    assert_true(s.ok());
+    assert_true(s.grid().cells >= 100 && s.grid().cells <= 120);  // 480 / 4, less the border
+    assert_float_equal(s.grid().resolution_m, 4 * 0.055 / 420, 1e-12);
+    // A uniform frame gives a uniform floor image; one bright column moves
+    // into the image's side the mounting says (image right = robot right).
+    std::vector<uint8_t> px(640 * 480, 50);
+    for (int y = 0; y < 480; ++y)
+        for (int x = 480; x < 640; ++x)
+            px[y * 640 + x] = 250;
+    FloorImage img = s.make_image();
+    s.sample(vo::ImageView{px.data(), 640, 480, 640}, img);
+    const int n = s.grid().cells;
+    assert_int_equal(img.pixels[n / 2 * n], 50);           // left edge: dark
+    assert_int_equal(img.pixels[n / 2 * n + n - 1], 250);  // right edge: the bright band
+}
+
+// From a prediction 3 mm and 2 deg off, the matcher finds the true relative
+// pose to a few hundredths of a millimetre, under a 30 % change of light.
+static void test_match_recovers_relative_pose(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    FloorMatcher m(g, MatchParams{});
+    const Se2 key{0.010, 0.004, 0.3}, cur{0.013, 0.001, 0.3 + 4 * kDeg};
+    const FloorImage ki = view(g, f, key), ci = view(g, f, cur, 1.3);
+    const Se2 truth = between(key, cur);
+    const Se2 pred{truth.x + 0.002, truth.y - 0.002, truth.yaw + 2 * kDeg};
+    const MatchResult r = m.match(ki, ci, pred);
+    std::printf("# match %s zncc %.3f distinctness %.2f: error %.4f mm, %.4f deg\n",
+                match_status_name(r.status), r.zncc, r.distinctness,
+                1e3 * std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y),
+                (r.key_from_current.yaw - truth.yaw) / kDeg);
+    assert_true(r.ok());
+    assert_true(std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y) < 3e-5);
+    assert_true(std::fabs(r.key_from_current.yaw - truth.yaw) < 0.05 * kDeg);
+}
+
+// Unrelated floors (the same texture elsewhere) are never accepted, and a
+// floor repeating within the search is recognized as such.
+static void test_match_refuses_wrong_floors(void**) {
+    const FloorGrid g = test_grid();
+    FloorMatcher m(g, MatchParams{});
+    const Floor f;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> place(-1.0, 1.0), turn(-M_PI, M_PI);
+    int accepted = 0;
+    for (int i = 0; i < 40; ++i) {
+        const Se2 a{place(rng), place(rng), turn(rng)}, b{place(rng), place(rng), turn(rng)};
+        if (m.match(view(g, f, a), view(g, f, b), Se2{0.001, 0, 0}).ok()) ++accepted;
+    }
+    assert_int_equal(accepted, 0);
+    // A floor repeating every 3.2 mm looks like itself a period away: such
+    // a keyframe is never matched. The random floor does not.
+    Floor tiles;
+    tiles.period_m = 0.0032;
+    const double tiled = m.self_similarity(view(g, tiles, Se2{0.01, 0.02, 0.3}));
+    const double random = m.self_similarity(view(g, f, Se2{0.01, 0.02, 0.3}));
+    std::printf("# self-similarity: tiles %.3f, random floor %.3f\n", tiled, random);
+    assert_true(tiled > MatchParams{}.max_self_similarity);
+    assert_true(random < 0.5);
+}
+
+// A square loop of 40 nodes whose odometry reads its turns 1 deg short: one
+// closure from the last node to the first brings the end back.
+static void test_pose_graph_closes_a_loop(void**) {
+    PoseGraph g;
+    Se2 odom;
+    g.add_node(odom, true);
+    std::vector<Se2> truth{Se2{}};
+    Se2 t;
+    for (int i = 1; i <= 40; ++i) {
+        const bool corner = i % 10 == 0;
+        const Se2 step_true{0.01, 0, corner ? M_PI / 2 : 0};
+        const Se2 step_odom{0.01, 0, corner ? M_PI / 2 - kDeg : 0};
+        t = compose(t, step_true);
+        odom = compose(odom, step_odom);
+        g.add_node(odom);
+        g.add_edge(
+            GraphEdge{static_cast<size_t>(i - 1), static_cast<size_t>(i), step_odom, 1e-4, 1e-3});
+    }
+    const double before = std::hypot(g.node(40).x - t.x, g.node(40).y - t.y);
+    g.add_edge(GraphEdge{0, 40, t, 1e-5, 1e-4});  // the closure: node 40 is where node 0 is
+    assert_true(g.optimize() >= 0);
+    const double after = std::hypot(g.node(40).x - t.x, g.node(40).y - t.y);
+    std::printf("# loop end %.3f mm off before, %.4f mm after\n", 1e3 * before, 1e3 * after);
+    assert_true(before > 1e-3);
+    assert_true(after < 2e-5);
+    assert_true(g.node(0).x == 0 && g.node(0).y == 0 && g.node(0).yaw == 0);
+}
+
+// Two laps of a 6 cm square over the random floor with odometry that reads
+// 0.2 % long and turns 0.5 deg short: the map closes on the first lap's
+// keyframes and holds the second lap's corrected poses to a fraction of a
+// millimetre, where the odometry drifts by millimetres. (A scale error of
+// the odometry is no loop error - a scaled square closes - so the map keeps
+// it: 0.2 % of the 42 mm to the far corner.)
+static void test_map_corrects_the_second_lap(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    FloorMapParams p;
+    p.recent_s = 2.0;
+    FloorMap fm(g, p);
+    Se2 truth, odom;
+    double worst_odom = 0, worst_map = 0;
+    int64_t t_ns = 0;
+    for (int lap = 0; lap < 2; ++lap)
+        for (int side = 0; side < 4; ++side)
+            for (int k = 0; k < 15; ++k) {  // 4 mm steps, 60 mm sides
+                const bool corner = k == 14;
+                truth = compose(truth, Se2{0.004, 0, corner ? M_PI / 2 : 0});
+                odom = compose(odom, Se2{0.004008, 0, corner ? M_PI / 2 - 0.5 * kDeg : 0});
+                t_ns += 100000000;
+                fm.add(t_ns, odom, view(g, f, truth));
+                if (lap == 1) {
+                    const Se2 mapped = compose(fm.correction(), odom);
+                    worst_odom =
+                        std::max(worst_odom, std::hypot(odom.x - truth.x, odom.y - truth.y));
+                    if (side > 0)
+                        worst_map =
+                            std::max(worst_map, std::hypot(mapped.x - truth.x, mapped.y - truth.y));
+                }
+            }
+    const MapStats& s = fm.stats();
+    std::printf(
+        "# lap 2: odometry %.2f mm, map %.3f mm off; %llu attempts, %llu accepted, %zu keyframes\n",
+        1e3 * worst_odom, 1e3 * worst_map, static_cast<unsigned long long>(s.attempts),
+        static_cast<unsigned long long>(s.accepted), s.keyframes);
+    assert_true(worst_odom > 1.5e-3);
+    assert_true(worst_map < 5e-4);
+    assert_true(s.accepted > 20);
+    assert_true(s.keyframes < 40);  // the second lap adds none: the floor is mapped
+}
+
+// The same two laps on a floor that repeats every 3.2 mm, the odometry
+// drifting 2.4 mm over the first lap (beyond half a period: the nearest
+// peak at the return is the wrong tile): no closure may land on it, so the
+// map pose is never worse than the odometry by more than a fraction of a
+// millimetre (it is refused, or right).
+static void test_map_takes_no_wrong_tile(void**) {
+    const FloorGrid g = test_grid();
+    Floor tiles;
+    tiles.period_m = 0.0032;
+    FloorMapParams p;
+    p.recent_s = 2.0;
+    FloorMap fm(g, p);
+    Se2 truth, odom;
+    double worst_gain = -1;  // map error - odometry error, mm
+    int64_t t_ns = 0;
+    for (int lap = 0; lap < 2; ++lap)
+        for (int side = 0; side < 4; ++side)
+            for (int k = 0; k < 15; ++k) {
+                truth = compose(truth, Se2{0.004, 0, k == 14 ? M_PI / 2 : 0});
+                odom = compose(odom, Se2{0.00401, 0, k == 14 ? M_PI / 2 - 0.5 * kDeg : 0});
+                t_ns += 100000000;
+                fm.add(t_ns, odom, view(g, tiles, truth));
+                const Se2 mapped = compose(fm.correction(), odom);
+                const double eo = std::hypot(odom.x - truth.x, odom.y - truth.y);
+                const double em = std::hypot(mapped.x - truth.x, mapped.y - truth.y);
+                worst_gain = std::max(worst_gain, 1e3 * (em - eo));
+            }
+    std::printf(
+        "# tiles: %llu keyframes repeating, %llu attempts, %llu accepted (%llu by the "
+        "prediction); map worse than odometry by at most %.3f mm\n",
+        static_cast<unsigned long long>(fm.stats().repetitive),
+        static_cast<unsigned long long>(fm.stats().attempts),
+        static_cast<unsigned long long>(fm.stats().accepted),
+        static_cast<unsigned long long>(fm.stats().by_prediction), worst_gain);
+    assert_true(fm.stats().repetitive > 0);
+    assert_true(worst_gain < 0.3);
+}
+
+// A saved map reads back bit for bit; a truncated, corrupted, foreign or
+// newer file is refused with the reason.
+static void test_map_file_round_trip_and_refusals(void**) {
+    const test::TempDir dir;
+    SavedMap m;
+    m.grid = test_grid();
+    const Floor f;
+    for (int i = 0; i < 3; ++i)
+        m.keyframes.push_back(SavedKeyframe{1000 + i, Se2{0.01 * i, -0.002 * i, 0.1 * i},
+                                            view(m.grid, f, Se2{0.01 * i, 0, 0})});
+    std::string error;
+    const std::string path = dir.file("floor.map");
+    assert_int_equal(save_map(path, m, error), 0);
+    SavedMap back;
+    assert_int_equal(load_map(path, back, error), 0);
+    assert_int_equal(back.grid.cells, m.grid.cells);
+    assert_int_equal(back.keyframes.size(), 3);
+    assert_true(back.keyframes[2].pose.yaw == m.keyframes[2].pose.yaw);
+    assert_true(back.keyframes[2].t_ns == 1002);
+    assert_true(back.keyframes[1].image.pixels == m.keyframes[1].image.pixels);
+    assert_true(grid_mismatch(back.grid, m.grid).empty());
+    FloorGrid other = m.grid;
+    other.resolution_m *= 1.1;
+    assert_true(test::contains(grid_mismatch(m.grid, other), "another camera geometry"));
+
+    // Flip one byte of an image, cut the tail, change the version.
+    FILE* fp = std::fopen(path.c_str(), "rb");
+    std::string bytes;
+    for (int c; (c = std::fgetc(fp)) != EOF;)
+        bytes.push_back(static_cast<char>(c));
+    std::fclose(fp);
+    auto refused = [&](const std::string& content, const char* why) {
+        dir.write("bad.map", content);
+        SavedMap out;
+        std::string e;
+        const bool ok = load_map(dir.file("bad.map"), out, e) == -1 && test::contains(e, why);
+        if (!ok) std::printf("# wanted '%s', got '%s'\n", why, e.c_str());
+        return ok;
+    };
+    std::string flipped = bytes;
+    flipped[200] = static_cast<char>(flipped[200] ^ 0x10);
+    assert_true(refused(flipped, "checksum mismatch"));
+    assert_true(refused(bytes.substr(0, bytes.size() / 2), "checksum mismatch"));
+    assert_true(refused("not a map at all", "no SUELOMAP header"));
+    assert_true(refused("", "no SUELOMAP header"));
+    SavedMap none;
+    assert_int_equal(load_map(dir.file("missing.map"), none, error), -1);
+    assert_true(test::contains(error, "No such file"));
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sampler_grid_fits_the_camera),
+        cmocka_unit_test(test_match_recovers_relative_pose),
+        cmocka_unit_test(test_match_refuses_wrong_floors),
+        cmocka_unit_test(test_pose_graph_closes_a_loop),
+        cmocka_unit_test(test_map_corrects_the_second_lap),
+        cmocka_unit_test(test_map_takes_no_wrong_tile),
+        cmocka_unit_test(test_map_file_round_trip_and_refusals),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
