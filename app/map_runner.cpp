@@ -50,7 +50,8 @@ void print_map_summary(const MapSummary& s, FILE* out) {
                  "%llu floor samples (%llu dropped), %.3f ms each in the frame loop\n"
                  "closures      %llu attempted, %llu accepted, %llu refused (no match %llu, "
                  "the two keyframes disagreed %llu)\n"
-                 "map thread    %.2f s of CPU, %.1f %% of the run\n",
+                 "map work      %.2f s (%.1f %% of the run; the thread's CPU time, or wall time "
+                 "when in step)\n",
                  m.keyframes, 1e-6 * static_cast<double>(m.bytes),
                  s.travelled_m > 0 ? 1e-6 * static_cast<double>(m.bytes) / s.travelled_m : 0.0,
                  static_cast<unsigned long long>(m.repetitive), m.nodes,
