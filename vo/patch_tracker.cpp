@@ -99,7 +99,9 @@ Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m,
     int u = start_dx * 256, v = start_dy * 256;
     int last_step = 1 << 20;
     double residual = 0.0;
+    int done = 0;
     for (int it = 0; it < iterations; ++it) {
+        ++done;
         const int ix = u >> 8, iy = v >> 8;  // floor, also for negative shifts
         const int fx = u & 255, fy = v & 255;
         if (!inside(cur, x0 + ix, y0 + iy, m + 1, m + 1)) {
@@ -136,6 +138,7 @@ Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m,
     t.dx = u / 256.0;
     t.dy = v / 256.0;
     t.residual = residual;
+    t.iterations = done;
     t.status = converged ? TrackStatus::kOk : TrackStatus::kNoConvergence;
     return t;
 }
@@ -173,10 +176,14 @@ bool check_backward_half(const Pyramid& prev, const Pyramid& cur, const Patch& p
                       -t.brightness);
 }
 
-Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
-                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl, int brightness) {
-    Track out;
-    out.brightness = brightness;
+namespace {
+
+// Steps 1-2; tp0 is the full-resolution template as step 3 compares it
+// (shifted into buf0 when there is a brightness step).
+bool search(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
+            double pred_dy, const TrackerParams& p, int brightness, uint8_t* buf0,
+            TemplatePixels& tp0, IntegerMatch& match, TrackStatus& status) {
+    status = TrackStatus::kOutOfBounds;
     const int m = p.patch, m1 = m / 2;
     const int r1 = p.coarse_radius < kMaxRadius ? p.coarse_radius : kMaxRadius;
     // Step 1: half resolution, around the prediction.
@@ -186,7 +193,7 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     const int cx1 = tx1 + round_div2(pdx), cy1 = ty1 + round_div2(pdy);
     if (!inside(prev.level1, tx1, ty1, m1, m1) ||
         !inside(cur.level1, cx1 - r1, cy1 - r1, m1 + 2 * r1, m1 + 2 * r1))
-        return out;
+        return false;
     // The template shifted by the brightness step, then plain SAD: zero-mean
     // SAD with the means of the caller's (a light step, auto-exposure).
     uint8_t buf1[(kMaxPatch / 2) * (kMaxPatch / 2)];
@@ -198,40 +205,68 @@ Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, d
     for (int i = 1; i < side * side; ++i)
         if (costs[i] < costs[best]) best = i;
     const int bx = best % side, by = best / side;
-    const bool at_edge = bx == 0 || by == 0 || bx == side - 1 || by == side - 1;
+    match.at_edge = bx == 0 || by == 0 || bx == side - 1 || by == side - 1;
     uint32_t second = UINT32_MAX;
     for (int i = 0; i < side * side; ++i) {
         if (std::abs(i % side - bx) <= 1 && std::abs(i / side - by) <= 1) continue;
         if (costs[i] < second) second = costs[i];
     }
     if (second != UINT32_MAX && static_cast<double>(costs[best]) > p.uniqueness * second) {
-        out.status = TrackStatus::kAmbiguous;
-        return out;
+        status = TrackStatus::kAmbiguous;
+        return false;
     }
     // Step 2: full resolution, +/- 1 around the coarse optimum.
     const int dx0 = 2 * (cx1 - tx1 + bx - r1), dy0 = 2 * (cy1 - ty1 + by - r1);
     const int cx = patch.x + dx0, cy = patch.y + dy0;
-    if (!inside(cur.level0, cx - 1, cy - 1, m + 2, m + 2)) return out;
+    if (!inside(cur.level0, cx - 1, cy - 1, m + 2, m + 2)) return false;
     uint32_t fine[9];
-    uint8_t buf0[kMaxPatch * kMaxPatch];
-    const TemplatePixels tp0 = shifted_template(prev.level0, patch.x, patch.y, m, brightness, buf0);
+    tp0 = shifted_template(prev.level0, patch.x, patch.y, m, brightness, buf0);
     sad_window(tp0.px, tp0.stride, cur.level0.row(cy) + cx, cur.level0.stride, m, m, 1, fine);
     int fb = 0;
     for (int i = 1; i < 9; ++i)
         if (fine[i] < fine[fb]) fb = i;
-    const int dx1 = dx0 + fb % 3 - 1, dy1 = dy0 + fb / 3 - 1;
-    // Step 3: sub-pixel.
-    out =
-        refine(prev.level0, cur.level0, patch.x, patch.y, m, dx1, dy1, p.lk_iterations, tmpl, tp0);
-    out.brightness = brightness;
-    out.best_sad = fine[fb];
-    out.coarse_at_edge = at_edge;
-    if (out.status == TrackStatus::kOk) {
-        if (std::fabs(out.dx - dx1) > 1.5 || std::fabs(out.dy - dy1) > 1.5)
-            out.status = TrackStatus::kNoConvergence;
-        else if (out.residual > p.max_residual)
-            out.status = TrackStatus::kBadResidual;
+    match.dx = dx0 + fb % 3 - 1;
+    match.dy = dy0 + fb / 3 - 1;
+    match.sad = fine[fb];
+    status = TrackStatus::kOk;
+    return true;
+}
+
+}  // namespace
+
+bool search_integer(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
+                    double pred_dy, const TrackerParams& p, int brightness, IntegerMatch& match,
+                    TrackStatus& status) {
+    uint8_t buf0[kMaxPatch * kMaxPatch];
+    TemplatePixels tp0{nullptr, 0};
+    return search(prev, cur, patch, pred_dx, pred_dy, p, brightness, buf0, tp0, match, status);
+}
+
+void check_refined(Track& t, const IntegerMatch& match, const TrackerParams& p, int brightness) {
+    t.brightness = brightness;
+    t.best_sad = match.sad;
+    t.coarse_at_edge = match.at_edge;
+    if (t.status == TrackStatus::kOk) {
+        if (std::fabs(t.dx - match.dx) > 1.5 || std::fabs(t.dy - match.dy) > 1.5)
+            t.status = TrackStatus::kNoConvergence;
+        else if (t.residual > p.max_residual)
+            t.status = TrackStatus::kBadResidual;
     }
+}
+
+Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
+                  double pred_dy, const TrackerParams& p, const LkTemplate* tmpl, int brightness) {
+    Track out;
+    out.brightness = brightness;
+    IntegerMatch match;
+    uint8_t buf0[kMaxPatch * kMaxPatch];
+    TemplatePixels tp0{nullptr, 0};
+    if (!search(prev, cur, patch, pred_dx, pred_dy, p, brightness, buf0, tp0, match, out.status))
+        return out;
+    // Step 3: sub-pixel.
+    out = refine(prev.level0, cur.level0, patch.x, patch.y, p.patch, match.dx, match.dy,
+                 p.lk_iterations, tmpl, tp0);
+    check_refined(out, match, p, brightness);
     return out;
 }
 

@@ -45,6 +45,7 @@ struct Track {
     uint32_t best_sad = 0;
     bool coarse_at_edge = false;  // the coarse optimum lay on the search window's edge
     int brightness = 0;           // grey levels the current frame was taken to be brighter by
+    int iterations = 0;           // of the sub-pixel refinement
     TrackStatus status = TrackStatus::kOutOfBounds;
 };
 
@@ -76,6 +77,23 @@ bool make_lk_template(const ImageView& prev, int x, int y, int m, int16_t* gx, i
 Track track_patch(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
                   double pred_dy, const TrackerParams& p, const LkTemplate* tmpl = nullptr,
                   int brightness = 0);
+
+// Steps 1-2 of track_patch alone: the integer shift (for aligners that
+// refine it otherwise, vo/aligners.h).
+struct IntegerMatch {
+    int dx = 0, dy = 0;    // full-resolution pixels
+    uint32_t sad = 0;      // its SAD, the template shifted by the brightness step
+    bool at_edge = false;  // the coarse optimum lay on the search window's edge
+};
+// False when the search fails, with status kOutOfBounds or kAmbiguous.
+bool search_integer(const Pyramid& prev, const Pyramid& cur, const Patch& patch, double pred_dx,
+                    double pred_dy, const TrackerParams& p, int brightness, IntegerMatch& match,
+                    TrackStatus& status);
+
+// track_patch's last word on a refined track t that started from `match`:
+// an answer over 1.5 px from it did not converge, one with a residual over
+// p.max_residual does not look like the template. Also records the match.
+void check_refined(Track& t, const IntegerMatch& match, const TrackerParams& p, int brightness);
 
 // Forward-backward consistency: the found patch, searched for back in the
 // previous frame (integer SAD, +/-2 px), must come back to within 1 px of

@@ -28,6 +28,16 @@ VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
     }
     const size_t m2 = static_cast<size_t>(params_.tracker.patch) * params_.tracker.patch;
     lk_gradients_.resize(2 * m2 * kMaxPatches);
+    if (params_.aligner != Aligner::kDefault) align_scratch_ = std::make_unique<AlignScratch>();
+}
+
+Track VisualOdometry::track_one(const Pyramid& a, const Pyramid& b, const Patch& patch, double du,
+                                double dv, const TrackerParams& tp, const LkTemplate* tmpl,
+                                int light) {
+    if (params_.aligner == Aligner::kDefault)
+        return track_patch(a, b, patch, du, dv, tp, tmpl, light);
+    return track_patch_aligned(params_.aligner, params_.align, *align_scratch_, a, b, patch, du, dv,
+                               tp, light);
 }
 
 void VisualOdometry::predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const {
@@ -58,10 +68,10 @@ FrameMotion VisualOdometry::track(int from, int to, const Se2& predicted, bool t
         const LkTemplate* tmpl = lk_template_ok_[i] ? &lk_templates_[i] : nullptr;
         const int light = brightness_step(from, i, gain);
         if (trusted) {
-            tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, narrow, tmpl, light);
+            tracks_[i] = track_one(a, b, ps.patches[i], du, dv, narrow, tmpl, light);
             if (tracks_[i].status == TrackStatus::kOk && !tracks_[i].coarse_at_edge) continue;
         }
-        tracks_[i] = track_patch(a, b, ps.patches[i], du, dv, params_.tracker, tmpl, light);
+        tracks_[i] = track_one(a, b, ps.patches[i], du, dv, params_.tracker, tmpl, light);
     }
     if (params_.forward_backward) {
         for (int i = 0; i < ps.count; ++i) {

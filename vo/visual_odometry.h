@@ -11,9 +11,11 @@
 
 #include <array>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "base/camera_model.h"
+#include "vo/aligners.h"
 #include "vo/image.h"
 #include "vo/motion_estimator.h"
 #include "vo/patch_selector.h"
@@ -24,6 +26,11 @@ namespace suelo::vo {
 struct VoParams {
     SelectorParams selector;
     TrackerParams tracker;
+    // The sub-pixel step: kDefault is the tracker's own fixed-point
+    // inverse-compositional refinement; any other refines the tracker's
+    // integer match with that aligner on align.cost (vo/aligners.h).
+    Aligner aligner = Aligner::kDefault;
+    AlignParams align;
     CameraGeometry camera;
     MotionModel model = MotionModel::kSe2;
     bool predict = true;                 // predict each patch's shift from the motion so far
@@ -94,6 +101,8 @@ class VisualOdometry {
     // trusted: the prediction comes from measured motion, so the small
     // search window is tried first.
     FrameMotion track(int from, int to, const Se2& predicted, bool trusted);
+    Track track_one(const Pyramid& a, const Pyramid& b, const Patch& patch, double du, double dv,
+                    const TrackerParams& tp, const LkTemplate* tmpl, int light);
     void make_keyframe(int index);
     // The light step from frame `from` to `to` (their light ratio), 1 when
     // it is too small to be one.
@@ -117,6 +126,7 @@ class VisualOdometry {
     std::array<LkTemplate, kMaxPatches> lk_templates_;
     std::array<bool, kMaxPatches> lk_template_ok_{};
     std::vector<int16_t> lk_gradients_;
+    std::unique_ptr<AlignScratch> align_scratch_;  // made when params.aligner is not kDefault
     std::array<Track, kMaxPatches> tracks_;
     int key_ = 0, prev_ = 0;
     int key_inliers_ = 0;  // the most inliers a frame has had against the keyframe

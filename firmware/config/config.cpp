@@ -144,6 +144,16 @@ const std::vector<ConfigKey> kKeys = {
      "No patches where something stays put in the image while the floor moves (an LED "
      "reflection, the chassis shadow): learned over 11 s of motion.",
      "suelo (vo/fixed_pattern.h)"},
+    {"vo", "aligner", KeyType::kChoice, FIELD(vo.aligner), 0, 0,
+     "default|exhaustive|gradient|gauss-newton|inverse-compositional|levenberg-marquardt|pso", "",
+     "Sub-pixel refinement after the integer search: default is the fixed-point "
+     "inverse-compositional Lucas-Kanade; the others are the floating-point aligners of "
+     "vo/aligners.h (suelo optimizers compares them).",
+     "thesis Fig. 5.1, Eq. 5.18: 'Gauss-Newton, PSO, LM, etc'; Sec. 2.2"},
+    {"vo", "aligner_cost", KeyType::kChoice, FIELD(vo.aligner_cost), 0, 0, "zero-mean|ssd", "",
+     "Cost the non-default aligners minimize: zero-mean SSD (blind to a brightness offset) or "
+     "plain SSD.",
+     "thesis Eq. 5.17 (ssd); suelo: zero-mean"},
 
     {"imu", "i2c_bus", KeyType::kString, FIELD(imu.i2c_bus), 0, 0, nullptr, "path",
      "i2c-dev bus of the IMU.", "suelo"},

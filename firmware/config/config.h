@@ -60,6 +60,8 @@ struct Config {
         double rekey_shift_px = 10.0;
         double rekey_yaw_deg = 3.0;
         bool fixed_pattern_mask = true;
+        std::string aligner = "default";
+        std::string aligner_cost = "zero-mean";
     } vo;
     struct Imu {
         std::string i2c_bus = "/dev/i2c-1";

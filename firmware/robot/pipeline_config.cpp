@@ -24,6 +24,9 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.vo.tracker.patch = cfg.vo.patch_size;
     // The search area's slack, (n - m) / 2 at full resolution, searched at half.
     p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
+    // The key table admits only their names.
+    vo::parse_aligner(cfg.vo.aligner.c_str(), p.vo.aligner);
+    vo::parse_align_cost(cfg.vo.aligner_cost.c_str(), p.vo.align.cost);
     p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
     p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
     p.vignetting_exponent = cfg.camera.vignetting_exponent;
