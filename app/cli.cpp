@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/error_surface.h"
+#include "app/optimizers.h"
 #include "app/replay_runner.h"
 #include "app/run_robot.h"
 #include "app/sim_runner.h"
@@ -38,6 +39,14 @@ bool parse_seconds(const char* text, double& out) {
     char* end = nullptr;
     out = std::strtod(text, &end);
     return *text != '\0' && *end == '\0' && out > 0 && std::isfinite(out);
+}
+
+// A whole number in [lo, hi].
+bool parse_count(const char* text, long lo, long hi, long& out) {
+    char* end = nullptr;
+    errno = 0;
+    out = std::strtol(text, &end, 10);
+    return *text != '\0' && *end == '\0' && errno == 0 && out >= lo && out <= hi;
 }
 
 int usage_error(const Command& c, const char* fmt, const char* arg) {
@@ -115,6 +124,10 @@ struct CommonOptions {
     const char* truth = nullptr;
     const char* record = nullptr;
     bool to_stdout = false;
+    const char* frames = nullptr;
+    const char* patches = nullptr;
+    const char* seed = nullptr;
+    bool paths = false;
     std::vector<const char*> positional;
 };
 
@@ -136,6 +149,10 @@ const option kCommonOptions[] = {
     {"truth", required_argument, nullptr, 'T'},
     {"record", required_argument, nullptr, 'W'},
     {"stdout", no_argument, nullptr, 'S'},
+    {"frames", required_argument, nullptr, 'N'},
+    {"patches", required_argument, nullptr, 'Q'},
+    {"seed", required_argument, nullptr, 's'},
+    {"paths", no_argument, nullptr, 'A'},
     {nullptr, 0, nullptr, 0},
 };
 
@@ -184,6 +201,18 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
                                            break;
                                        case 'o':
                                            o.out = arg;
+                                           break;
+                                       case 'N':
+                                           o.frames = arg;
+                                           break;
+                                       case 'Q':
+                                           o.patches = arg;
+                                           break;
+                                       case 's':
+                                           o.seed = arg;
+                                           break;
+                                       case 'A':
+                                           o.paths = true;
                                            break;
                                    }
                                    return "";
@@ -397,7 +426,7 @@ int cmd_sim(int argc, char** argv, const Command& c) {
 
 int cmd_error_surface(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "cFXo", o);
+    const int r = parse_options(argc, argv, c, "cFXoA", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.frame) return usage_error(c, "%s", "--frame K is required");
@@ -417,9 +446,39 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
         eo.patch_y = y;
     }
     if (o.out) eo.out = o.out;
+    eo.paths = o.paths;
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
     return run_error_surface(eo, cfg) == 0 ? kExitOk : kExitFailure;
+}
+
+int cmd_optimizers(int argc, char** argv, const Command& c) {
+    CommonOptions o;
+    const int r = parse_options(argc, argv, c, "coNQs", o);
+    if (r >= 0) return r;
+    if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    OptimizersOptions oo;
+    oo.dataset = o.positional[0];
+    if (o.out) oo.out = o.out;
+    long v = 0;
+    if (o.frames) {
+        if (!parse_count(o.frames, 1, 100000, v))
+            return usage_error(c, "--frames '%s' is not a number from 1", o.frames);
+        oo.frames = static_cast<int>(v);
+    }
+    if (o.patches) {
+        if (!parse_count(o.patches, 1, 128, v))
+            return usage_error(c, "--patches '%s' is not a number from 1 to 128", o.patches);
+        oo.patches = static_cast<int>(v);
+    }
+    if (o.seed) {
+        if (!parse_count(o.seed, 0, 4294967295L, v))
+            return usage_error(c, "--seed '%s' is not a number from 0 to 2^32-1", o.seed);
+        oo.seed = static_cast<uint32_t>(v);
+    }
+    Config cfg;
+    if (!load_config(o.config, cfg)) return kExitFailure;
+    return run_optimizers(oo, cfg) == 0 ? kExitOk : kExitFailure;
 }
 
 // Offline from a recording; on the robot the same solver will run on a live
@@ -519,8 +578,14 @@ const Command kCommands[] = {
      cmd_sim},
     {"error-surface",
      "Draws one patch's photometric error over its search area (SVG), with the aligner's "
-     "optimum.",
-     "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
+     "optimum; --paths draws every aligner's way there.",
+     "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--paths] [--config FILE]",
+     cmd_error_surface},
+    {"optimizers",
+     "Compares the patch aligners (vo.aligner) on a dataset's patches shifted by a known "
+     "sub-pixel amount: success from 0-15 px off, error, iterations, time, a brightness step.",
+     "DATASET [--out DIR] [--frames N (12)] [--patches N (12)] [--seed N (1)] [--config FILE]",
+     cmd_optimizers},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
      "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",

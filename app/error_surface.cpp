@@ -4,11 +4,15 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
+#include <string>
 #include <vector>
 
+#include "app/dataset_frames.h"
 #include "app/svg_plot.h"
 #include "dataset/euroc_dataset.h"
 #include "drivers/mjpeg_decoder.h"
+#include "vo/aligners.h"
 #include "vo/flat_field.h"
 #include "vo/kernels.h"
 #include "vo/patch_selector.h"
@@ -16,28 +20,6 @@
 
 namespace suelo {
 namespace {
-
-bool load_frame(const hal::EurocDataset& ds, size_t k, drivers::MjpegDecoder& dec,
-                const vo::FlatField& flat, vo::Image& img) {
-    const std::string& path = ds.frames[k].path;
-    FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) {
-        std::fprintf(stderr, "suelo error-surface: %s: %s\n", path.c_str(), std::strerror(errno));
-        return false;
-    }
-    std::vector<uint8_t> bytes;
-    uint8_t buf[65536];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
-        bytes.insert(bytes.end(), buf, buf + n);
-    std::fclose(f);
-    if (dec.decode(bytes.data(), bytes.size(), img.data()) != 0) {
-        std::fprintf(stderr, "suelo error-surface: %s: %s\n", path.c_str(), dec.last_error());
-        return false;
-    }
-    flat.apply(img.data());
-    return true;
-}
 
 // The --patch given, or the best conditioned one selection picks in frame
 // K-1. False when there is none usable (reported).
@@ -99,22 +81,56 @@ int ssd_surface(const vo::Image& a, const vo::Image& b, const vo::Patch& patch, 
     return best;
 }
 
-// What the aligner makes of it (no prediction, as in the thesis tool).
-vo::Track align(const vo::Image& a, const vo::Image& b, const vo::Patch& patch, int m, int r) {
-    vo::Image a1(a.width() / 2, a.height() / 2), b1(b.width() / 2, b.height() / 2);
-    vo::downsample2(a.view(), a1.data(), a1.width());
-    vo::downsample2(b.view(), b1.data(), b1.width());
+vo::TrackerParams tracker(int m, int r) {
     vo::TrackerParams tp;
     tp.patch = m;
     tp.coarse_radius = r / 2;
-    return vo::track_patch(vo::Pyramid{a.view(), a1.view()}, vo::Pyramid{b.view(), b1.view()},
-                           patch, 0, 0, tp);
+    return tp;
+}
+
+// What the aligner makes of it (no prediction, as in the thesis tool).
+vo::Track align(const vo::Pyramid& a, const vo::Pyramid& b, const vo::Patch& patch, int m, int r) {
+    return vo::track_patch(a, b, patch, 0, 0, tracker(m, r));
+}
+
+// Every aligner's way from no shift to its optimum, on the SSD the surface
+// shows (the default: its own zero-mean search and refinement), in the
+// surface's cells; each one's answer as a line of the report.
+std::vector<Series> aligner_paths(const vo::Pyramid& a, const vo::Pyramid& b,
+                                  const vo::Patch& patch, int m, int r, std::string& lines) {
+    static const char* const kColours[vo::kAlignerCount] = {
+        "red", "#1f77b4", "#ff7f0e", "#2ca02c", "#e377c2", "#9467bd", "#00e5ff"};
+    vo::AlignParams p;
+    p.cost = vo::AlignCost::kSsd;
+    p.radius = std::min(r, vo::kMaxAlignRadius);
+    p.tracker = tracker(m, r);
+    auto scratch = std::make_unique<vo::AlignScratch>();
+    std::vector<Series> out;
+    for (int i = 0; i < vo::kAlignerCount; ++i) {
+        const auto method = static_cast<vo::Aligner>(i);
+        vo::AlignPath path;
+        const vo::AlignResult res = vo::align_patch(
+            method, vo::AlignProblem{a, b, patch.x, patch.y, m, 0.0, 0.0, 0}, p, *scratch, &path);
+        char line[200];
+        std::snprintf(line, sizeof line,
+                      "path          %-22s %-13s shift %7.3f,%7.3f  cost %8.1f  %3d iterations  "
+                      "%5d evaluations\n",
+                      vo::aligner_name(method), vo::align_status_name(res.status), res.dx, res.dy,
+                      res.cost, res.iterations, res.evaluations);
+        lines += line;
+        Series s{vo::aligner_name(method), kColours[i], {}};
+        for (int k = 0; k < path.count; ++k)
+            s.points.push_back(XY{path.x[k] + r, path.y[k] + r});
+        out.push_back(s);
+    }
+    return out;
 }
 
 // The report on stdout and the SVG with the aligner's optimum marked (the
 // surface's minimum when the aligner's is off the grid).
 bool report(const ErrorSurfaceOptions& opt, const vo::Patch& patch, int m, int r,
-            const std::vector<double>& cost, int best, const vo::Track& t) {
+            const std::vector<double>& cost, int best, const vo::Track& t,
+            const std::vector<Series>& paths, const std::string& path_lines) {
     const int side = 2 * r + 1;
     static const char* kStatus[] = {
         "ok",           "out of bounds", "ambiguous",   "no convergence",
@@ -126,6 +142,7 @@ bool report(const ErrorSurfaceOptions& opt, const vo::Patch& patch, int m, int r
                 best % side - r, best / side - r);
     std::printf("aligner       %s, shift %.3f,%.3f px, residual %.2f\n",
                 kStatus[static_cast<int>(t.status)], t.dx, t.dy, t.residual);
+    std::fputs(path_lines.c_str(), stdout);
     const int mx = static_cast<int>(std::lround(t.dx)) + r,
               my = static_cast<int>(std::lround(t.dy)) + r;
     const bool on_grid = mx >= 0 && my >= 0 && mx < side && my < side;
@@ -134,7 +151,7 @@ bool report(const ErrorSurfaceOptions& opt, const vo::Patch& patch, int m, int r
                   patch.y, opt.frame - 1, opt.frame);
     if (!write_surface_svg(opt.out, title, cost, side, side, on_grid ? mx : best % side,
                            on_grid ? my : best / side, on_grid ? t.dx - std::lround(t.dx) : 0.0,
-                           on_grid ? t.dy - std::lround(t.dy) : 0.0)) {
+                           on_grid ? t.dy - std::lround(t.dy) : 0.0, paths)) {
         std::fprintf(stderr, "suelo error-surface: %s: cannot write: %s\n", opt.out.c_str(),
                      std::strerror(errno));
         return false;
@@ -160,14 +177,23 @@ int run_error_surface(const ErrorSurfaceOptions& opt, const Config& cfg) {
     drivers::MjpegDecoder dec(ds.width, ds.height, cfg.camera.jpeg_fast_idct);
     const vo::FlatField flat(ds.camera, ds.width, ds.height, cfg.camera.vignetting_exponent);
     vo::Image a(ds.width, ds.height), b(ds.width, ds.height);
-    if (!load_frame(ds, opt.frame - 1, dec, flat, a) || !load_frame(ds, opt.frame, dec, flat, b))
+    if (!load_dataset_frame(ds, opt.frame - 1, dec, flat, a, "error-surface") ||
+        !load_dataset_frame(ds, opt.frame, dec, flat, b, "error-surface"))
         return 1;
     const int m = cfg.vo.patch_size, r = (cfg.vo.search_area - m) / 2;
     vo::Patch patch;
     if (!choose_patch(opt, cfg, ds, a, patch)) return 1;
     std::vector<double> cost;
     const int best = ssd_surface(a, b, patch, m, r, cost);
-    return report(opt, patch, m, r, cost, best, align(a, b, patch, m, r)) ? 0 : 1;
+    vo::Image a1(a.width() / 2, a.height() / 2), b1(b.width() / 2, b.height() / 2);
+    vo::downsample2(a.view(), a1.data(), a1.width());
+    vo::downsample2(b.view(), b1.data(), b1.width());
+    const vo::Pyramid pa{a.view(), a1.view()}, pb{b.view(), b1.view()};
+    const vo::Track t = align(pa, pb, patch, m, r);
+    std::string lines;
+    const std::vector<Series> paths =
+        opt.paths ? aligner_paths(pa, pb, patch, m, r, lines) : std::vector<Series>{};
+    return report(opt, patch, m, r, cost, best, t, paths, lines) ? 0 : 1;
 }
 
 }  // namespace suelo

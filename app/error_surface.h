@@ -17,6 +17,7 @@ struct ErrorSurfaceOptions {
     bool have_patch = false;       // else: the best-conditioned selected patch
     int patch_x = 0, patch_y = 0;  // top-left corner in frame K-1
     std::string out = "error-surface.svg";
+    bool paths = false;  // draw every aligner's path (vo/aligners.h) from no shift
 };
 
 // 0 on success, 1 on bad input (printed).

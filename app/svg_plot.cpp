@@ -87,7 +87,7 @@ bool write_trajectory_svg(const std::string& path, const std::string& title,
 
 bool write_surface_svg(const std::string& path, const std::string& title,
                        const std::vector<double>& cost, int w, int h, int mx, int my, double sub_x,
-                       double sub_y) {
+                       double sub_y, const std::vector<Series>& paths) {
     if (w <= 0 || h <= 0 || cost.size() != static_cast<size_t>(w) * h) return false;
     const double lo = *std::min_element(cost.begin(), cost.end());
     const double hi = *std::max_element(cost.begin(), cost.end());
@@ -133,10 +133,125 @@ bool write_surface_svg(const std::string& path, const std::string& title,
     }
     std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"red\"/>\n", px(mx, my),
                  py(mx, my));
+    // The paths: on the heat map at cell centres, on the wireframe at the
+    // surface's (bilinear) height under them.
+    auto height = [&](double x, double y) {
+        const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, w - 1),
+                  y0 = std::clamp(static_cast<int>(std::floor(y)), 0, h - 1);
+        const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+        const double fx = std::clamp(x - x0, 0.0, 1.0), fy = std::clamp(y - y0, 0.0, 1.0);
+        auto c = [&](int cx, int cy) { return cost[static_cast<size_t>(cy) * w + cx]; };
+        return (1 - fy) * ((1 - fx) * c(x0, y0) + fx * c(x1, y0)) +
+               fy * ((1 - fx) * c(x0, y1) + fx * c(x1, y1));
+    };
+    int row = 0;
+    for (const auto& s : paths) {
+        const char* dash = s.dashed ? " stroke-dasharray=\"4,3\"" : "";
+        std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
+                     s.colour.c_str(), dash);
+        for (const XY& p : s.points)
+            std::fprintf(f, "%.1f,%.1f ", ox + (p.x + 0.5) * cell, oy + (p.y + 0.5) * cell);
+        std::fprintf(f,
+                     "\"/>\n<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
+                     s.colour.c_str(), dash);
+        for (const XY& p : s.points)
+            std::fprintf(f, "%.1f,%.1f ", ix + (p.x * ux - p.y * uy) * 0.9,
+                         iy + (p.x * ux + p.y * uy) * 0.45 - hz * (height(p.x, p.y) - lo) / range);
+        std::fprintf(f,
+                     "\"/>\n<line x1=\"420\" y1=\"%d\" x2=\"445\" y2=\"%d\" stroke=\"%s\" "
+                     "stroke-width=\"3\"%s/><text x=\"450\" y=\"%d\">%s</text>\n",
+                     52 + 15 * row, 52 + 15 * row, s.colour.c_str(), dash, 56 + 15 * row,
+                     escape(s.label).c_str());
+        ++row;
+    }
     std::fprintf(f,
                  "<text x=\"20\" y=\"425\">cost %.0f .. %.0f; red: the aligner's optimum</text>\n"
                  "</svg>\n",
                  lo, hi);
+    return std::fclose(f) == 0;
+}
+
+namespace {
+
+// A chart's data range, padded; on a log axis, decades.
+struct Range {
+    double lo = 1e300, hi = -1e300;
+    void add(double v) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    void finish(bool log) {
+        if (lo > hi) lo = hi = log ? 1 : 0;
+        if (log) {
+            lo = std::pow(10.0, std::floor(std::log10(lo)));
+            hi = std::pow(10.0, std::ceil(std::log10(hi)));
+        }
+        if (hi <= lo) hi = lo + 1;
+    }
+};
+
+}  // namespace
+
+bool write_chart_svg(const std::string& path, const std::string& title, const ChartAxes& axes,
+                     const std::vector<Series>& series) {
+    Range rx, ry;
+    ry.add(0);
+    for (const auto& s : series)
+        for (const auto& p : s.points) {
+            if (!axes.log_x || p.x > 0) rx.add(p.x);
+            ry.add(p.y);
+        }
+    rx.finish(axes.log_x);
+    ry.finish(false);
+    FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) return false;
+    const double x0 = 70, y0 = 40, pw = 520, ph = 360;
+    auto tx = [&](double x) {
+        const double t = axes.log_x
+                             ? std::log10(std::max(x, rx.lo) / rx.lo) / std::log10(rx.hi / rx.lo)
+                             : (x - rx.lo) / (rx.hi - rx.lo);
+        return x0 + t * pw;
+    };
+    auto ty = [&](double y) { return y0 + ph - (y - ry.lo) / (ry.hi - ry.lo) * ph; };
+    std::fprintf(f,
+                 "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"860\" height=\"460\" "
+                 "font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" "
+                 "height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"22\">%s</text>\n"
+                 "<rect x=\"%.0f\" y=\"%.0f\" width=\"%.0f\" height=\"%.0f\" fill=\"none\" "
+                 "stroke=\"black\"/>\n",
+                 x0, escape(title).c_str(), x0, y0, pw, ph);
+    for (int i = 0; i <= 4; ++i) {
+        const double vx = axes.log_x ? rx.lo * std::pow(rx.hi / rx.lo, i / 4.0)
+                                     : rx.lo + (rx.hi - rx.lo) * i / 4.0;
+        const double vy = ry.lo + (ry.hi - ry.lo) * i / 4.0;
+        std::fprintf(f,
+                     "<text x=\"%.1f\" y=\"%.0f\" text-anchor=\"middle\">%.3g</text>\n"
+                     "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"end\">%.3g</text>\n",
+                     tx(vx), y0 + ph + 16, vx, x0 - 5, ty(vy) + 4, vy);
+    }
+    std::fprintf(f,
+                 "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\">%s</text>\n<text x=\"15\" "
+                 "y=\"%.0f\" transform=\"rotate(-90 15 %.0f)\" text-anchor=\"middle\">%s</text>\n",
+                 x0 + pw / 2, y0 + ph + 36, escape(axes.x_label).c_str(), y0 + ph / 2, y0 + ph / 2,
+                 escape(axes.y_label).c_str());
+    int row = 0;
+    for (const auto& s : series) {
+        const char* dash = s.dashed ? " stroke-dasharray=\"5,3\"" : "";
+        std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\"%s points=\"",
+                     s.colour.c_str(), dash);
+        for (const auto& p : s.points)
+            std::fprintf(f, "%.1f,%.1f ", tx(p.x), ty(p.y));
+        std::fprintf(f, "\"/>\n");
+        for (const auto& p : s.points)
+            std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3.5\" fill=\"%s\"/>\n", tx(p.x),
+                         ty(p.y), s.colour.c_str());
+        const double ly = y0 + 10 + 16 * row++;
+        std::fprintf(f,
+                     "<line x1=\"610\" y1=\"%.0f\" x2=\"635\" y2=\"%.0f\" stroke=\"%s\" "
+                     "stroke-width=\"3\"%s/><text x=\"640\" y=\"%.0f\">%s</text>\n",
+                     ly, ly, s.colour.c_str(), dash, ly + 4, escape(s.label).c_str());
+    }
+    std::fprintf(f, "</svg>\n");
     return std::fclose(f) == 0;
 }
 

@@ -25,8 +25,8 @@ struct Normal {
 };
 
 // The cost (and Normal) of the template of s at shift (dx, dy) into cur,
-// the patch's top-left at (x, y). False when the shifted patch and its
-// 1-pixel border leave cur.
+// the patch's top-left at (x, y). False when the shifted patch (and the
+// pixel past it that bilinear sampling reads) leaves cur.
 bool evaluate(const AlignScratch& s, const ImageView& cur, int x, int y, double dx, double dy,
               AlignCost cost, Jacobian j, Normal& out);
 
