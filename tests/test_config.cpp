@@ -5,6 +5,7 @@
 
 #include "firmware/config/camera_config.h"
 #include "firmware/config/config.h"
+#include "firmware/robot/pipeline_config.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/util.h"
 
@@ -301,6 +302,39 @@ static void test_camera_mounting_from_config(void**) {
     assert_true(std::fabs(X - 0.03) < 1e-12 && Y > 0);
 }
 
+// vo.aligner / vo.aligner_cost: the names vo/aligners.h knows, mapped to
+// the pipeline's parameters; anything else refused with the choices.
+static void test_aligner_keys(void**) {
+    Config cfg;
+    const CameraGeometry cam;
+    PipelineParams p = pipeline_params(cfg, cam, 320, 240, true);
+    assert_int_equal(p.vo.aligner, vo::Aligner::kDefault);
+    assert_int_equal(p.vo.align.cost, vo::AlignCost::kZeroMean);
+    assert_int_equal(load("[vo]\naligner = levenberg-marquardt\naligner_cost = ssd\n", cfg).size(),
+                     0);
+    p = pipeline_params(cfg, cam, 320, 240, true);
+    assert_int_equal(p.vo.aligner, vo::Aligner::kLevenbergMarquardt);
+    assert_int_equal(p.vo.align.cost, vo::AlignCost::kSsd);
+    for (const char* name :
+         {"exhaustive", "gradient", "gauss-newton", "inverse-compositional", "pso", "default"}) {
+        Config c;
+        assert_int_equal(load(std::string("[vo]\naligner = ") + name + "\n", c).size(), 0);
+        vo::Aligner a = vo::Aligner::kDefault;
+        assert_true(vo::parse_aligner(c.vo.aligner.c_str(), a));
+        assert_string_equal(vo::aligner_name(pipeline_params(c, cam, 320, 240, true).vo.aligner),
+                            name);
+    }
+    Config bad;
+    const auto errors = load("[vo]\naligner = newton\naligner_cost = sad\n", bad);
+    assert_int_equal(errors.size(), 2);
+    assert_string_equal(errors[0].str().c_str(),
+                        "t.conf:2: vo.aligner: 'newton' is not one of default|exhaustive|gradient|"
+                        "gauss-newton|inverse-compositional|levenberg-marquardt|pso");
+    assert_string_equal(errors[1].str().c_str(),
+                        "t.conf:3: vo.aligner_cost: 'sad' is not one of zero-mean|ssd");
+    assert_string_equal(bad.vo.aligner.c_str(), "default");  // unchanged
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_are_valid_and_from_the_thesis),
@@ -317,6 +351,7 @@ int main() {
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_print_round_trips),
         cmocka_unit_test(test_camera_mounting_from_config),
+        cmocka_unit_test(test_aligner_keys),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -23,7 +23,8 @@ struct CountingSink : PoseSink {
 
 }  // namespace
 
-static void test_pipeline_allocates_nothing_per_frame(void**) {
+// Runs 0.5 s of frames after start-up with the given aligner.
+static void check_no_allocation(vo::Aligner aligner) {
     test::TempDir dir;
     test::DriveSpec d;
     d.duration_s = 0.9;
@@ -36,6 +37,7 @@ static void test_pipeline_allocates_nothing_per_frame(void**) {
     p.height = ds.height;
     p.vo.camera = ds.camera;
     p.vo.selector.min_eigen = 50.0;
+    p.vo.aligner = aligner;
     p.calibration_samples = 20;
     hal::LinuxClock wall;
     hal::ReplayClock clock(0);
@@ -57,9 +59,24 @@ static void test_pipeline_allocates_nothing_per_frame(void**) {
     assert_true(test::allocation_counter_works());  // so a zero means something
 }
 
+static void test_pipeline_allocates_nothing_per_frame(void**) {
+    check_no_allocation(vo::Aligner::kDefault);
+}
+
+// The alternative aligners (vo.aligner) work in the scratch VO made at
+// start-up and on the stack. The swarm shares their cost and is left out
+// for its time (hundreds of evaluations a patch).
+static void test_other_aligners_allocate_nothing(void**) {
+    for (vo::Aligner a :
+         {vo::Aligner::kExhaustive, vo::Aligner::kGradientDescent, vo::Aligner::kGaussNewton,
+          vo::Aligner::kInverseCompositional, vo::Aligner::kLevenbergMarquardt})
+        check_no_allocation(a);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pipeline_allocates_nothing_per_frame),
+        cmocka_unit_test(test_other_aligners_allocate_nothing),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
