@@ -33,6 +33,52 @@ std::string ramp(double t) {
     return buf;
 }
 
+// Where write_surface_svg puts things: the heat map's cells and the
+// wireframe's projection.
+struct SurfaceLayout {
+    const std::vector<double>& cost;
+    int w, h;
+    double lo, range;
+    double cell, ox, oy;        // heat map
+    double ix, iy, ux, uy, hz;  // wireframe
+    // The surface's height under a point between cells (bilinear).
+    double height(double x, double y) const {
+        const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, w - 1),
+                  y0 = std::clamp(static_cast<int>(std::floor(y)), 0, h - 1);
+        const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+        const double fx = std::clamp(x - x0, 0.0, 1.0), fy = std::clamp(y - y0, 0.0, 1.0);
+        auto c = [&](int cx, int cy) { return cost[static_cast<size_t>(cy) * w + cx]; };
+        return (1 - fy) * ((1 - fx) * c(x0, y0) + fx * c(x1, y0)) +
+               fy * ((1 - fx) * c(x0, y1) + fx * c(x1, y1));
+    }
+};
+
+// The paths: on the heat map at cell centres, on the wireframe at the
+// surface's height under them; a legend between the two.
+void draw_paths(FILE* f, const std::vector<Series>& paths, const SurfaceLayout& l) {
+    int row = 0;
+    for (const auto& s : paths) {
+        const char* dash = s.dashed ? " stroke-dasharray=\"4,3\"" : "";
+        std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
+                     s.colour.c_str(), dash);
+        for (const XY& p : s.points)
+            std::fprintf(f, "%.1f,%.1f ", l.ox + (p.x + 0.5) * l.cell, l.oy + (p.y + 0.5) * l.cell);
+        std::fprintf(f,
+                     "\"/>\n<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
+                     s.colour.c_str(), dash);
+        for (const XY& p : s.points)
+            std::fprintf(f, "%.1f,%.1f ", l.ix + (p.x * l.ux - p.y * l.uy) * 0.9,
+                         l.iy + (p.x * l.ux + p.y * l.uy) * 0.45 -
+                             l.hz * (l.height(p.x, p.y) - l.lo) / l.range);
+        std::fprintf(f,
+                     "\"/>\n<line x1=\"420\" y1=\"%d\" x2=\"445\" y2=\"%d\" stroke=\"%s\" "
+                     "stroke-width=\"3\"%s/><text x=\"450\" y=\"%d\">%s</text>\n",
+                     52 + 15 * row, 52 + 15 * row, s.colour.c_str(), dash, 56 + 15 * row,
+                     escape(s.label).c_str());
+        ++row;
+    }
+}
+
 }  // namespace
 
 bool write_trajectory_svg(const std::string& path, const std::string& title,
@@ -133,37 +179,7 @@ bool write_surface_svg(const std::string& path, const std::string& title,
     }
     std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"4\" fill=\"red\"/>\n", px(mx, my),
                  py(mx, my));
-    // The paths: on the heat map at cell centres, on the wireframe at the
-    // surface's (bilinear) height under them.
-    auto height = [&](double x, double y) {
-        const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, w - 1),
-                  y0 = std::clamp(static_cast<int>(std::floor(y)), 0, h - 1);
-        const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
-        const double fx = std::clamp(x - x0, 0.0, 1.0), fy = std::clamp(y - y0, 0.0, 1.0);
-        auto c = [&](int cx, int cy) { return cost[static_cast<size_t>(cy) * w + cx]; };
-        return (1 - fy) * ((1 - fx) * c(x0, y0) + fx * c(x1, y0)) +
-               fy * ((1 - fx) * c(x0, y1) + fx * c(x1, y1));
-    };
-    int row = 0;
-    for (const auto& s : paths) {
-        const char* dash = s.dashed ? " stroke-dasharray=\"4,3\"" : "";
-        std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
-                     s.colour.c_str(), dash);
-        for (const XY& p : s.points)
-            std::fprintf(f, "%.1f,%.1f ", ox + (p.x + 0.5) * cell, oy + (p.y + 0.5) * cell);
-        std::fprintf(f,
-                     "\"/>\n<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\"%s points=\"",
-                     s.colour.c_str(), dash);
-        for (const XY& p : s.points)
-            std::fprintf(f, "%.1f,%.1f ", ix + (p.x * ux - p.y * uy) * 0.9,
-                         iy + (p.x * ux + p.y * uy) * 0.45 - hz * (height(p.x, p.y) - lo) / range);
-        std::fprintf(f,
-                     "\"/>\n<line x1=\"420\" y1=\"%d\" x2=\"445\" y2=\"%d\" stroke=\"%s\" "
-                     "stroke-width=\"3\"%s/><text x=\"450\" y=\"%d\">%s</text>\n",
-                     52 + 15 * row, 52 + 15 * row, s.colour.c_str(), dash, 56 + 15 * row,
-                     escape(s.label).c_str());
-        ++row;
-    }
+    draw_paths(f, paths, SurfaceLayout{cost, w, h, lo, range, cell, ox, oy, ix, iy, ux, uy, hz});
     std::fprintf(f,
                  "<text x=\"20\" y=\"425\">cost %.0f .. %.0f; red: the aligner's optimum</text>\n"
                  "</svg>\n",
