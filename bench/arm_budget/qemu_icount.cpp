@@ -58,7 +58,11 @@ const Rule kRules[] = {
     {"suelo::vo::sad", "", true},
     {"::sad_offsets", "", true},  // sad_window's passes, when not inlined
     {"check_backward", "fb check", false},
-    {"track_patch", "search", false},
+    {"track_patch", "search", false},  // and track_patch_aligned
+    {"::search(", "search", false},    // track_patch's steps 1-2
+    {"search_integer", "search", false},
+    {"check_refined", "search", false},
+    {"suelo::vo::align", "aligner (vo.aligner)", false},  // align::, align_patch
     {"lk_row", "lucas-kanade", false},
     {"lk_patch", "lucas-kanade", false},
     {"lk_gradients", "lucas-kanade", false},
