@@ -14,6 +14,8 @@
 #include "app/replay_runner.h"
 #include "app/run_robot.h"
 #include "app/sim_runner.h"
+#include "app/sweep.h"
+#include "app/sweep_report.h"
 #include "base/log.h"
 #include "firmware/config/config.h"
 #include "protocol/signing_key.h"
@@ -422,6 +424,59 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
     return run_error_surface(eo, cfg) == 0 ? kExitOk : kExitFailure;
 }
 
+// --set, -j and --out into `so`; "" or what is wrong.
+std::string take_sweep_option(int ch, const char* arg, SweepOptions& so, const char*& config) {
+    switch (ch) {
+        case 's': {
+            SweepAxis axis;
+            const std::string why = parse_sweep_axis(arg, axis);
+            if (!why.empty()) return why;
+            so.axes.push_back(axis);
+            return check_sweep_axes(so.axes);
+        }
+        case 'j': {
+            char* end = nullptr;
+            const long n = std::strtol(arg, &end, 10);
+            if (*arg == '\0' || *end != '\0' || n < 1 || n > 256)
+                return std::string("-j '") + arg + "' is not a number of processes (1-256)";
+            so.jobs = static_cast<int>(n);
+            return "";
+        }
+        case 'o':
+            so.out = arg;
+            return "";
+        case 'c':
+            config = arg;
+            return "";
+    }
+    return "";
+}
+
+int cmd_sweep(int argc, char** argv, const Command& c) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},         {"set", required_argument, nullptr, 's'},
+        {"jobs", required_argument, nullptr, 'j'},   {"out", required_argument, nullptr, 'o'},
+        {"config", required_argument, nullptr, 'c'}, {nullptr, 0, nullptr, 0},
+    };
+    SweepOptions so;
+    const char* config = nullptr;
+    const int r = scan_options(argc, argv, c, kLong, ":hj:", nullptr,
+                               [&](int ch, const char* arg) -> std::string {
+                                   return take_sweep_option(ch, arg, so, config);
+                               });
+    if (r >= 0) return r;
+    if (optind >= argc) return usage_error(c, "%s", "expects one or more DATASET directories");
+    so.datasets.assign(argv + optind, argv + argc);
+    Config cfg;
+    if (!load_config(config, cfg)) return kExitFailure;
+    SweepReport rep;
+    const int rc = run_sweep(so, cfg, rep);
+    if (!rep.ran) return kExitFailure;
+    print_sweep_report(rep, stdout);
+    const bool files_ok = so.out.empty() || write_sweep_files(rep, so.out);
+    return rc == 0 && files_ok ? kExitOk : kExitFailure;
+}
+
 // Offline from a recording; on the robot the same solver will run on a live
 // turn (issue 5 wires `suelo run`).
 int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
@@ -521,6 +576,13 @@ const Command kCommands[] = {
      "Draws one patch's photometric error over its search area (SVG), with the aligner's "
      "optimum.",
      "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
+    {"sweep",
+     "The thesis's parameter study (Tables 6.2-6.6): replays each DATASET with every cell of a "
+     "grid of configuration values (--set KEY=V1,V2,...; KEY1:KEY2=A1:A2,... ties keys; default: "
+     "vo.patch_size:vo.search_area 24:52, 32:60, 40:60, 64:80 x vo.min_edge_pixels 8, 16, 24) "
+     "and tabulates loop error (Eq. 6.1), frames/s (Eq. 6.2) and real-time ratio (Eq. 6.3), "
+     "the best marked.",
+     "DATASET... [--set KEY=V1,V2,...]... [-j N] [--out DIR] [--config FILE]", cmd_sweep},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
      "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",

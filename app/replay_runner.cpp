@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -25,10 +26,16 @@ class TumWriter final : public PoseSink {
             return;
         }
         if (keep_) keep_->push_back(XY{p.x, p.y});
+        if (written == 0) first_t = p.t;
+        if (written > 0) path_m += std::hypot(p.x - last.x, p.y - last.y);
+        last = p;
         ++written;
     }
     uint64_t written = 0;
     uint64_t nonfinite = 0;  // poses with a NaN or inf, not written
+    hal::TimeNs first_t = 0;
+    fusion::PoseSample last;  // the estimate's end
+    double path_m = 0;        // the estimate's length
 
   private:
     FILE* f_;
@@ -171,6 +178,39 @@ struct ReplayRun {
     }
 };
 
+// The index of the ground-truth pose at time t: the last one not after it
+// (the first when t is before them all).
+size_t truth_index(const std::vector<hal::GroundTruthPose>& gt, hal::TimeNs t) {
+    auto it =
+        std::upper_bound(gt.begin(), gt.end(), t,
+                         [](hal::TimeNs v, const hal::GroundTruthPose& g) { return v < g.t; });
+    return it == gt.begin() ? 0 : static_cast<size_t>(it - gt.begin()) - 1;
+}
+
+// Thesis Eq. 6.1 on a closed circuit. With ground truth, D is its length
+// over the estimate's time span and the gap is between the estimate's end
+// and the truth's, the truth seen from its pose at the first estimate (the
+// estimate's world is its start pose). Without, D is the estimate's length
+// and the gap its end's distance from the start, as the thesis measured it.
+void score_loop(const hal::EurocDataset& ds, const TumWriter& w, ReplaySummary& sum) {
+    if (w.written == 0) return;
+    double gap_m = std::hypot(w.last.x, w.last.y);
+    sum.distance_m = w.path_m;
+    sum.loop_from_truth = !ds.groundtruth.empty();
+    if (sum.loop_from_truth) {
+        const auto& gt = ds.groundtruth;
+        const size_t i0 = truth_index(gt, w.first_t), i1 = truth_index(gt, w.last.t);
+        const double c = std::cos(gt[i0].yaw), s = std::sin(gt[i0].yaw);
+        const double dx = gt[i1].x - gt[i0].x, dy = gt[i1].y - gt[i0].y;
+        gap_m = std::hypot(w.last.x - (c * dx + s * dy), w.last.y - (-s * dx + c * dy));
+        sum.distance_m = 0;
+        for (size_t i = i0; i < i1; ++i)
+            sum.distance_m += std::hypot(gt[i + 1].x - gt[i].x, gt[i + 1].y - gt[i].y);
+    }
+    sum.end_gap_mm = 1e3 * gap_m;
+    sum.loop_error_pct = loop_error_pct(sum.distance_m, gap_m);
+}
+
 void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const PipelineStats& st,
                   double wall_s, ReplaySummary& sum) {
     sum.frames_in_dataset = ds.frames.size();
@@ -260,6 +300,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
 
     fill_summary(opt, ds, pipeline.stats(), 1e-9 * static_cast<double>(wall.now() - wall0), sum);
     sum.nonfinite_poses = writer.nonfinite;
+    score_loop(ds, writer, sum);
     if (writer.nonfinite > 0)
         std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
                      opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
@@ -307,6 +348,17 @@ void print_replay_summary(const ReplaySummary& s, FILE* out) {
                  static_cast<unsigned long long>(s.predicted),
                  static_cast<unsigned long long>(s.bad_rows), s.wall_s, s.recording_s, s.fps,
                  s.realtime_ratio, s.decode_ms, s.vo_ms);
+    if (s.loop_from_truth)
+        std::fprintf(out,
+                     "loop error    %.3f %% (thesis Eq. 6.1: %.3f m driven (ground truth), "
+                     "estimated vs true end %.2f mm)\n",
+                     s.loop_error_pct, s.distance_m, s.end_gap_mm);
+    else
+        std::fprintf(out,
+                     "loop error    %.3f %% (thesis Eq. 6.1 as the thesis measured it: no ground "
+                     "truth, a closed circuit assumed; the estimate's end %.2f mm from its start "
+                     "after %.3f m)\n",
+                     s.loop_error_pct, s.end_gap_mm, s.distance_m);
     print_vo_degraded(s.degraded, out);
     print_skipped_files(s, out);
 }

@@ -45,6 +45,13 @@ struct ReplaySummary {
     double realtime_ratio = 0;  // thesis Eq. 6.3, percent
     double decode_ms = 0;       // per frame
     double vo_ms = 0;           // per frame
+    // Thesis Eq. 6.1, the dataset taken for a closed circuit (replay_runner.cpp,
+    // score_loop): against the ground truth's end when there is one, else
+    // the estimate's end against its start.
+    bool loop_from_truth = false;
+    double distance_m = 0;  // driven: the ground truth's length, else the estimate's
+    double end_gap_mm = 0;
+    double loop_error_pct = 0;
 };
 
 // Returns 0 on success, 1 when the dataset or output cannot be used (the

@@ -6,6 +6,10 @@ double frame_work_s(const PipelineStats& st) {
     return 1e-9 * static_cast<double>(st.decode_ns + st.vo_ns);
 }
 
+double loop_error_pct(double distance_m, double gap_m) {
+    return distance_m > 0 ? 100.0 - 100.0 * distance_m / (distance_m + gap_m) : 0;
+}
+
 ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double covered_s) {
     ThesisRates r;
     const double handled = static_cast<double>(st.frames + st.skipped);

@@ -1,7 +1,7 @@
 // The thesis's run metrics, computed one way for `suelo replay` and
-// `suelo sim`: Eq. 6.2 (frames per second of processing) and Eq. 6.3
-// (processing time over the time recorded or simulated), with the decode and
-// VO time per frame.
+// `suelo sim`: Eq. 6.1 (closed-circuit error), Eq. 6.2 (frames per second of
+// processing) and Eq. 6.3 (processing time over the time recorded or
+// simulated), with the decode and VO time per frame.
 #pragma once
 
 #include <cstdio>
@@ -21,6 +21,11 @@ struct ThesisRates {
 // when it goes as fast as it can, or decode + VO); covered_s: the time the
 // frames span (recorded or simulated).
 ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double covered_s);
+
+// Eq. 6.1: 100 - 100 D / (D + gap), percent; D the distance driven, gap how
+// far the estimated end lies from where the robot really ended (0 when
+// nothing was driven).
+double loop_error_pct(double distance_m, double gap_m);
 
 // decode + VO time, s.
 double frame_work_s(const PipelineStats& st);

@@ -16,6 +16,7 @@
 #include "app/svg_plot.h"
 #include "base/log.h"
 #include "base/rotation.h"
+#include "dataset/groundtruth_file.h"
 #include "dataset/recorder.h"
 #include "dataset/replay_devices.h"
 #include "drivers/differential_drive.h"
@@ -411,8 +412,7 @@ void score_against_truth(const std::vector<fusion::PoseSample>& est,
     sum.ate_mm = matched ? 1e3 * std::sqrt(se / matched) : 0;
     sum.end_gap_mm = 1e3 * std::hypot(e.x - t.x, e.y - t.y);
     sum.true_gap_mm = 1e3 * std::hypot(t.x, t.y);
-    const double D = sum.distance_m;
-    sum.loop_error_pct = D > 0 ? 100.0 - 100.0 * D / (D + 1e-3 * sum.end_gap_mm) : 0;
+    sum.loop_error_pct = loop_error_pct(sum.distance_m, 1e-3 * sum.end_gap_mm);
     sum.yaw_error_deg = std::fabs(std::remainder(e.yaw - t.yaw, 2 * M_PI)) * 180.0 / M_PI;
 }
 
@@ -498,6 +498,17 @@ bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route
     return false;
 }
 
+// The truth next to a recording, so that its replays are scored against it.
+bool record_truth(const std::string& dir, const std::vector<fusion::PoseSample>& truth) {
+    std::vector<hal::GroundTruthPose> poses;
+    for (const auto& p : truth)
+        poses.push_back(hal::GroundTruthPose{p.t, p.x, p.y, 0.0, p.yaw});
+    std::string error;
+    if (hal::write_groundtruth(dir, poses, error) == 0) return true;
+    std::fprintf(stderr, "suelo sim: --record: %s\n", error.c_str());
+    return false;
+}
+
 // --trajectory, --truth and --plot.
 bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& route, bool drive_route,
                  const std::vector<fusion::PoseSample>& truth,
@@ -555,6 +566,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     const bool record_ok = !links.recorder || close_recorder(*links.recorder, opt, sum);
     const auto& est = collect.poses;
     const std::vector<fusion::PoseSample> truth = summarize_run(run, hw, robot, est, wall0, sum);
+    const bool truth_ok = !links.recorder || !record_ok || record_truth(opt.record, truth);
 
     // The loops' timing means something on the real clock only.
     if (!opt.quiet && opt.realtime)
@@ -562,7 +574,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     if (!write_files(opt, sum, route, drive_route, truth, est)) return 1;
     if (!sum.completed && !run.interrupted)
         std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
-    return (sum.completed || run.interrupted) && record_ok ? 0 : 1;
+    return (sum.completed || run.interrupted) && record_ok && truth_ok ? 0 : 1;
 }
 
 void print_sim_summary(const SimSummary& s, FILE* out) {

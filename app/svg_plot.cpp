@@ -33,7 +33,108 @@ std::string ramp(double t) {
     return buf;
 }
 
+// A round step for about five ticks up to `top`.
+double tick_step(double top) {
+    const double raw = top / 5, mag = std::pow(10.0, std::floor(std::log10(raw)));
+    return raw / mag >= 5 ? 5 * mag : raw / mag >= 2 ? 2 * mag : mag;
+}
+
+double chart_top(const std::vector<ChartLine>& lines) {
+    double top = 0;
+    for (const auto& l : lines)
+        for (double v : l.y)
+            if (std::isfinite(v)) top = std::max(top, v);
+    return top > 0 ? top * 1.1 : 1.0;
+}
+
+// The frame: y axis with its ticks and grid, the categories under x.
+void chart_axes(FILE* f, double x0, double y0, double w, double h, double top,
+                const std::vector<std::string>& categories) {
+    const double step = tick_step(top);
+    for (double v = 0; v <= top; v += step) {
+        const double y = y0 + h - h * v / top;
+        std::fprintf(f,
+                     "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>"
+                     "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%g</text>\n",
+                     x0, y, x0 + w, y, x0 - 6, y + 4, v);
+    }
+    std::fprintf(f,
+                 "<polyline fill=\"none\" stroke=\"black\" points=\"%.1f,%.1f %.1f,%.1f "
+                 "%.1f,%.1f\"/>\n",
+                 x0, y0, x0, y0 + h, x0 + w, y0 + h);
+    const double dx = w / static_cast<double>(categories.size());
+    for (size_t i = 0; i < categories.size(); ++i) {
+        const double x = x0 + dx * (static_cast<double>(i) + 0.5), y = y0 + h + 14;
+        std::fprintf(f,
+                     "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\" "
+                     "transform=\"rotate(-35 %.1f %.1f)\">%s</text>\n",
+                     x, y, x, y, escape(categories[i]).c_str());
+    }
+}
+
+void chart_line(FILE* f, const ChartLine& l, double x0, double y0, double dx, double h,
+                double top) {
+    auto px = [&](size_t i) { return x0 + dx * (static_cast<double>(i) + 0.5); };
+    auto py = [&](double v) { return y0 + h - h * v / top; };
+    bool open = false;
+    for (size_t i = 0; i < l.y.size(); ++i) {
+        const bool have = std::isfinite(l.y[i]);
+        if (have && !open)
+            std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"",
+                         l.colour.c_str());
+        if (!have && open) std::fprintf(f, "\"/>\n");
+        open = have;
+        if (have) std::fprintf(f, "%.1f,%.1f ", px(i), py(l.y[i]));
+    }
+    if (open) std::fprintf(f, "\"/>\n");
+    for (size_t i = 0; i < l.y.size(); ++i)
+        if (std::isfinite(l.y[i]))
+            std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", px(i),
+                         py(l.y[i]), l.colour.c_str());
+    if (l.mark >= 0 && static_cast<size_t>(l.mark) < l.y.size() && std::isfinite(l.y[l.mark]))
+        std::fprintf(f,
+                     "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"7\" fill=\"none\" stroke=\"%s\" "
+                     "stroke-width=\"2\"/>\n",
+                     px(l.mark), py(l.y[l.mark]), l.colour.c_str());
+}
+
 }  // namespace
+
+bool write_line_chart_svg(const std::string& path, const std::string& title,
+                          const std::string& x_label, const std::string& y_label,
+                          const std::vector<std::string>& categories,
+                          const std::vector<ChartLine>& lines) {
+    if (categories.empty()) return false;
+    const double x0 = 70, y0 = 40, h = 300;
+    const double w = std::max(480.0, 36.0 * static_cast<double>(categories.size()));
+    const double legend_y = y0 + h + 110, height = legend_y + 18.0 * lines.size() + 10;
+    FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) return false;
+    std::fprintf(f,
+                 "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
+                 "font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%%\" "
+                 "height=\"100%%\" fill=\"white\"/>\n<text x=\"%.0f\" y=\"22\" "
+                 "font-size=\"14\">%s</text>\n<text x=\"14\" y=\"%.0f\" transform=\"rotate(-90 14 "
+                 "%.0f)\" text-anchor=\"middle\">%s</text>\n<text x=\"%.0f\" y=\"%.0f\" "
+                 "text-anchor=\"middle\">%s</text>\n",
+                 x0 + w + 30, height, x0, escape(title).c_str(), y0 + h / 2, y0 + h / 2,
+                 escape(y_label).c_str(), x0 + w / 2, y0 + h + 90, escape(x_label).c_str());
+    const double top = chart_top(lines);
+    chart_axes(f, x0, y0, w, h, top, categories);
+    const double dx = w / static_cast<double>(categories.size());
+    for (size_t i = 0; i < lines.size(); ++i) {
+        chart_line(f, lines[i], x0, y0, dx, h, top);
+        const double ly = legend_y + 18.0 * i;
+        std::fprintf(f,
+                     "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" "
+                     "stroke-width=\"3\"/><text x=\"%.0f\" y=\"%.0f\">%s</text>\n",
+                     x0, ly, x0 + 25, ly, lines[i].colour.c_str(), x0 + 32, ly + 4,
+                     escape(lines[i].label).c_str());
+    }
+    std::fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">ringed: the best</text>\n</svg>\n", x0 + w - 100,
+                 legend_y);
+    return std::fclose(f) == 0;
+}
 
 bool write_trajectory_svg(const std::string& path, const std::string& title,
                           const std::vector<Series>& series) {

@@ -29,4 +29,18 @@ bool write_surface_svg(const std::string& path, const std::string& title,
                        const std::vector<double>& cost, int w, int h, int mark_x, int mark_y,
                        double sub_x, double sub_y);
 
+struct ChartLine {
+    std::string label;
+    std::string colour;
+    std::vector<double> y;  // one per category; NaN: no value (the line breaks)
+    int mark = -1;          // the category ringed on this line (the best), -1: none
+};
+
+// A line chart over categories (a sweep's tests, or one parameter's values),
+// y from 0, a dot per value. Returns false when the file cannot be written.
+bool write_line_chart_svg(const std::string& path, const std::string& title,
+                          const std::string& x_label, const std::string& y_label,
+                          const std::vector<std::string>& categories,
+                          const std::vector<ChartLine>& lines);
+
 }  // namespace suelo
