@@ -44,14 +44,16 @@ bool known_key(const std::string& key) {
     return false;
 }
 
-// "" or what is wrong with one step's values (each tried on the defaults).
+// "" or what is wrong with one step's values (each tried on the defaults),
+// "key: reason".
 std::string check_step(const std::vector<std::string>& keys, const std::vector<std::string>& step,
-                       const std::string& text) {
+                       const std::string& keys_text, const std::string& text) {
     if (step.size() != keys.size())
-        return "'" + text + "' has " + std::to_string(step.size()) + " values for " +
+        return keys_text + ": '" + text + "' has " + std::to_string(step.size()) + " values for " +
                std::to_string(keys.size()) + " keys (separate them with ':')";
     for (const std::string& v : step)
-        if (v.find('\n') != std::string::npos) return "a value may not hold a newline";
+        if (v.find('\n') != std::string::npos)
+            return keys_text + ": a value may not hold a newline";
     Config scratch;
     return apply_settings(keys, step, scratch);
 }
@@ -70,8 +72,8 @@ std::string parse_sweep_axis(const std::string& arg, SweepAxis& out) {
     const bool tied = out.keys.size() > 1;
     for (const std::string& text : split(arg.substr(eq + 1), ',')) {
         const std::vector<std::string> step = tied ? split(text, ':') : std::vector{text};
-        const std::string why = check_step(out.keys, step, text);
-        if (!why.empty()) return "--set " + arg.substr(0, eq) + ": " + why;
+        const std::string why = check_step(out.keys, step, arg.substr(0, eq), text);
+        if (!why.empty()) return "--set " + why;
         out.steps.push_back(step);
     }
     return "";
