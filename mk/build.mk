@@ -52,7 +52,15 @@ endif
 TEST_BINS := $(TEST_SRCS:tests/%.cpp=$(BUILD)/tests/%)
 
 BENCH_SRCS := $(wildcard bench/bench_*.cpp)
+# bench_orb compares patch selection with OpenCV's ORB (thesis Table 6.1):
+# host only, and the one program linked with OpenCV (the firmware and the
+# tests never are).
+ifeq ($(VARIANT),armhf)
+BENCH_SRCS := $(filter-out bench/bench_orb.cpp,$(BENCH_SRCS))
+endif
 BENCH_BINS := $(BENCH_SRCS:bench/%.cpp=$(BUILD)/bench/%)
+$(BUILD)/obj/bench/bench_orb.o: CPPFLAGS += -isystem /usr/include/opencv4
+$(BUILD)/bench/bench_orb: BENCH_LIBS := -lopencv_features2d -lopencv_imgproc -lopencv_core
 
 MAIN := $(BUILD)/suelo
 
@@ -123,7 +131,7 @@ $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
 $(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(LIB)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
-	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) $(BENCH_LIBS) -o $@
 
 $(BUILD)/tools/qemu_icount: $(BUILD)/obj/bench/arm_budget/qemu_icount.o
 	@mkdir -p $(@D)

@@ -8,6 +8,7 @@ host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
            libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
            libeigen3-dev nettle-dev libpng-dev zlib1g-dev
            libwebsockets-dev nlohmann-json3-dev chromium
+           libopencv-dev  # bench_orb alone: selection against ORB (thesis Table 6.1)
            clang-14 libclang-rt-14-dev llvm-14)  # the fuzz targets: clang, libFuzzer, llvm-symbolizer
 arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
           libcmocka-dev:armhf nettle-dev:armhf libpng-dev:armhf zlib1g-dev:armhf)
