@@ -242,7 +242,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
         return 1;
     }
-    print_problems(ds);
+    if (opt.list_problems) print_problems(ds);
     FILE* out = std::fopen(opt.trajectory.c_str(), "w");
     if (!out) {
         std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),

@@ -18,8 +18,9 @@ struct ReplayOptions {
     std::string trajectory;  // TUM output
     bool realtime = false;
     bool vision_only = false;
-    bool quiet = false;  // no progress lines
-    std::string plot;    // SVG of the trajectory (and ground truth), if set
+    bool quiet = false;         // no progress lines
+    bool list_problems = true;  // the dataset's bad rows on stderr (a sweep lists them once)
+    std::string plot;           // SVG of the trajectory (and ground truth), if set
 };
 
 // The frames skipped for one reason, by file, in dataset order.

@@ -131,8 +131,12 @@ bool write_line_chart_svg(const std::string& path, const std::string& title,
                      x0, ly, x0 + 25, ly, lines[i].colour.c_str(), x0 + 32, ly + 4,
                      escape(lines[i].label).c_str());
     }
-    std::fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">ringed: the best</text>\n</svg>\n", x0 + w - 100,
-                 legend_y);
+    const bool marked =
+        std::any_of(lines.begin(), lines.end(), [](const ChartLine& l) { return l.mark >= 0; });
+    if (marked)
+        std::fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">ringed: the best</text>\n", x0 + w - 100,
+                     legend_y);
+    std::fprintf(f, "</svg>\n");
     return std::fclose(f) == 0;
 }
 

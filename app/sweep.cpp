@@ -34,7 +34,8 @@ std::vector<std::string> dataset_labels(const std::vector<std::string>& paths) {
 }
 
 // Every dataset loads (its index files), or none is replayed: a mistyped
-// path is one error, not one failure per cell.
+// path is one error, not one failure per cell. Their bad rows are listed
+// here, once, not by every replay.
 bool datasets_load(const std::vector<std::string>& paths) {
     for (const std::string& p : paths) {
         hal::EurocDataset ds;
@@ -43,6 +44,11 @@ bool datasets_load(const std::vector<std::string>& paths) {
             std::fprintf(stderr, "suelo sweep: %s\n", error.c_str());
             return false;
         }
+        for (size_t i = 0; i < ds.problems.size() && i < 20; ++i)
+            std::fprintf(stderr, "suelo sweep: %s\n", ds.problems[i].c_str());
+        if (ds.problems.size() > 20)
+            std::fprintf(stderr, "suelo sweep: %s: ... and %zu more problems\n", p.c_str(),
+                         ds.problems.size() - 20);
     }
     return true;
 }
@@ -82,6 +88,7 @@ bool replay_cell(const SweepOptions& opt, const SweepReport& rep, size_t d, size
                                     : opt.out + "/trajectories/" + rep.datasets[d] + "-" +
                                           std::to_string(k + 1) + ".tum";
     ro.quiet = true;
+    ro.list_problems = false;  // datasets_load() listed them
     ReplaySummary s;
     if (run_replay(ro, rep.cells[k].cfg, s) != 0) return false;
     CellNumbers n;
