@@ -23,8 +23,7 @@ std::vector<std::string> dataset_labels(const std::vector<std::string>& paths) {
         std::string name = p;
         while (name.size() > 1 && name.back() == '/')
             name.pop_back();
-        name = name.substr(
-            name.find_last_of('/') == std::string::npos ? 0 : name.find_last_of('/') + 1);
+        name = name.substr(name.find_last_of('/') + 1);  // npos + 1: all of it
         std::string label = name;
         for (int n = 2; std::find(labels.begin(), labels.end(), label) != labels.end(); ++n)
             label = name + "-" + std::to_string(n);
