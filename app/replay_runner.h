@@ -19,9 +19,10 @@ struct ReplayOptions {
     std::string trajectory;  // TUM output
     bool realtime = false;
     bool vision_only = false;
-    bool quiet = false;  // no progress lines
-    std::string plot;    // SVG of the trajectory (and ground truth), if set
-    MapOptions map;      // the floor map, when any of its options is given
+    bool quiet = false;         // no progress lines
+    bool list_problems = true;  // the dataset's bad rows on stderr (a sweep lists them once)
+    std::string plot;           // SVG of the trajectory (and ground truth), if set
+    MapOptions map;             // the floor map, when any of its options is given
 };
 
 // The frames skipped for one reason, by file, in dataset order.
@@ -49,6 +50,13 @@ struct ReplaySummary {
     double vo_ms = 0;           // per frame
     bool mapped = false;
     MapSummary map;
+    // Thesis Eq. 6.1, the dataset taken for a closed circuit (replay_runner.cpp,
+    // score_loop): against the ground truth's end when there is one, else
+    // the estimate's end against its start.
+    bool loop_from_truth = false;
+    double distance_m = 0;  // driven: the ground truth's length, else the estimate's
+    double end_gap_mm = 0;
+    double loop_error_pct = 0;
 };
 
 // Returns 0 on success, 1 when the dataset or output cannot be used (the
