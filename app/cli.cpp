@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/error_surface.h"
+#include "app/mosaic_runner.h"
 #include "app/replay_runner.h"
 #include "app/run_robot.h"
 #include "app/sim_runner.h"
@@ -422,6 +423,59 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
     return run_error_surface(eo, cfg) == 0 ? kExitOk : kExitFailure;
 }
 
+// Its own options: --mm-per-px and --step are no other command's.
+int cmd_mosaic(int argc, char** argv, const Command& c) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},
+        {"config", required_argument, nullptr, 'c'},
+        {"out", required_argument, nullptr, 'o'},
+        {"trajectory", required_argument, nullptr, 't'},
+        {"mm-per-px", required_argument, nullptr, 'm'},
+        {"step", required_argument, nullptr, 's'},
+        {nullptr, 0, nullptr, 0},
+    };
+    MosaicOptions mo;
+    const char* config = nullptr;
+    const int r = scan_options(
+        argc, argv, c, kLong, ":hc:", nullptr, [&](int ch, const char* arg) -> std::string {
+            char* end = nullptr;
+            switch (ch) {
+                case 'c':
+                    config = arg;
+                    break;
+                case 'o':
+                    mo.out = arg;
+                    break;
+                case 't':
+                    mo.trajectory = arg;
+                    break;
+                case 'm':
+                    mo.mm_per_px = std::strtod(arg, &end);
+                    if (*arg == '\0' || *end != '\0' || !(mo.mm_per_px >= 0.01) ||
+                        mo.mm_per_px > 1000)
+                        return std::string("--mm-per-px '") + arg + "' is not a number 0.01..1000";
+                    break;
+                case 's':
+                    mo.step = static_cast<int>(std::strtol(arg, &end, 10));
+                    if (*arg == '\0' || *end != '\0' || mo.step < 1 || mo.step > 100000)
+                        return std::string("--step '") + arg + "' is not a whole number 1..100000";
+                    break;
+            }
+            return "";
+        });
+    if (r >= 0) return r;
+    if (argc - optind != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (mo.out.empty()) return usage_error(c, "%s", "--out FILE.png is required");
+    mo.dataset = argv[optind];
+    Config cfg;
+    if (!load_config(config, cfg)) return kExitFailure;
+    MosaicSummary sum;
+    if (run_mosaic(mo, cfg, sum) != 0) return kExitFailure;
+    print_mosaic_summary(sum, stdout);
+    std::printf("mosaic        %s\n", mo.out.c_str());
+    return kExitOk;
+}
+
 // Offline from a recording; on the robot the same solver will run on a live
 // turn (issue 5 wires `suelo run`).
 int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
@@ -521,6 +575,13 @@ const Command kCommands[] = {
      "Draws one patch's photometric error over its search area (SVG), with the aligner's "
      "optimum.",
      "DATASET --frame K [--patch X,Y] [--out FILE.svg] [--config FILE]", cmd_error_surface},
+    {"mosaic",
+     "Stitches a recording's frames by their poses (suelo replay's, or a TUM file's) into one "
+     "picture of the floor, exposure and vignetting compensated, the trajectory drawn on it "
+     "(red; the dataset's ground truth blue); prints how well the frames overlap.",
+     "DATASET --out FILE.png [--trajectory FILE.tum] [--mm-per-px MM] [--step N] "
+     "[--config FILE]",
+     cmd_mosaic},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
      "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",

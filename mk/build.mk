@@ -28,7 +28,7 @@ LIBS     := -lgpiod -lturbojpeg -lpng16 -lz -linih -lnettle -lm
 
 # Library: everything but main, the tests and their fakes (README, Layout:
 # the folders and the direction of their includes).
-LIB_DIRS := base vo fusion protocol hal hal/linux hal/emu hal/sim drivers dataset \
+LIB_DIRS := base vo fusion mosaic protocol hal hal/linux hal/emu hal/sim drivers dataset \
             firmware/config firmware/runtime firmware/pipeline firmware/link firmware/robot app
 LIB_SRCS := $(filter-out app/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
 LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
@@ -80,6 +80,7 @@ tools: $(TOOL_BINS)
 # x86 (psadbw); on ARM the NEON intrinsics are used either way.
 ifneq ($(VARIANT),san)
 $(BUILD)/obj/vo/%.o: OPT_VO := -O3
+$(BUILD)/obj/mosaic/%.o: OPT_VO := -O3
 endif
 # On the host, SSE4 (x86-64-v2: any x86-64 CPU since 2009) lets it use 32-bit
 # vector multiplies in the Lucas-Kanade rows: 25-40 % less VO time. The
