@@ -451,9 +451,9 @@ int cmd_mosaic(int argc, char** argv, const Command& c) {
                     break;
                 case 'm':
                     mo.mm_per_px = std::strtod(arg, &end);
-                    if (*arg == '\0' || *end != '\0' || !(mo.mm_per_px >= 0.01) ||
+                    if (*arg == '\0' || *end != '\0' || !(mo.mm_per_px >= 0.001) ||
                         mo.mm_per_px > 1000)
-                        return std::string("--mm-per-px '") + arg + "' is not a number 0.01..1000";
+                        return std::string("--mm-per-px '") + arg + "' is not a number 0.001..1000";
                     break;
                 case 's':
                     mo.step = static_cast<int>(std::strtol(arg, &end, 10));

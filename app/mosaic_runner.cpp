@@ -300,6 +300,12 @@ int fail_and_remove(FILE* f, const std::string& path) {
     return 1;
 }
 
+// The PNG is written next to --out and renamed over it when complete: a
+// failed run leaves the old file as it was.
+std::string temporary_path(const std::string& out) {
+    return out + ".tmp";
+}
+
 }  // namespace
 
 int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) {
@@ -313,7 +319,8 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
     }
     sum.frames_in_dataset = ds.frames.size();
     // Opened now so that a bad --out is told before the work, not after.
-    FILE* out = std::fopen(opt.out.c_str(), "wb");
+    const std::string tmp = temporary_path(opt.out);
+    FILE* out = std::fopen(tmp.c_str(), "wb");
     if (!out) {
         std::fprintf(stderr, "suelo mosaic: %s: cannot write: %s\n", opt.out.c_str(),
                      std::strerror(errno));
@@ -324,7 +331,7 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
     mosaic::MosaicGrid grid;
     if (!load_poses(opt, cfg, track, sum) || !plan_frames(opt, ds, track, plan, sum) ||
         !choose_grid(opt, ds, plan, grid))
-        return fail_and_remove(out, opt.out);
+        return fail_and_remove(out, tmp);
     if (!opt.quiet)
         std::fprintf(stderr, "suelo mosaic: %zu frames onto %d x %d px at %.3f mm/px (%.0f MB)\n",
                      plan.frames.size(), grid.width, grid.height, 1e3 * grid.m_per_px,
@@ -333,7 +340,7 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
     stitch(opt, ds, cfg, plan, m, sum);
     if (sum.frames_used == 0) {
         std::fprintf(stderr, "suelo mosaic: %s: no frame could be read\n", opt.dataset.c_str());
-        return fail_and_remove(out, opt.out);
+        return fail_and_remove(out, tmp);
     }
     sum.width = grid.width;
     sum.height = grid.height;
@@ -345,11 +352,12 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
     if (!write_rgb_png(out, img.width, img.height, img.pixels.data(), png_text(opt, grid, sum),
                        error)) {
         std::fprintf(stderr, "suelo mosaic: %s: %s\n", opt.out.c_str(), error.c_str());
-        return fail_and_remove(out, opt.out);
+        return fail_and_remove(out, tmp);
     }
-    if (std::fclose(out) != 0) {
-        std::fprintf(stderr, "suelo mosaic: %s: %s\n", opt.out.c_str(), std::strerror(errno));
-        std::remove(opt.out.c_str());
+    if (std::fclose(out) != 0 || std::rename(tmp.c_str(), opt.out.c_str()) != 0) {
+        std::fprintf(stderr, "suelo mosaic: %s: cannot write: %s\n", opt.out.c_str(),
+                     std::strerror(errno));
+        std::remove(tmp.c_str());
         return 1;
     }
     sum.wall_s = 1e-9 * static_cast<double>(wall.now() - wall0);

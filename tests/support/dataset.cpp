@@ -123,6 +123,20 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
             mag << row;
         }
     }
+    if (d.write_groundtruth) {
+        mkdirs(base + "/state_groundtruth_estimate0");
+        std::ofstream gt(base + "/state_groundtruth_estimate0/data.csv");
+        gt << "#timestamp, p_x, p_y, p_z, q_w, q_x, q_y, q_z, v_x, v_y, v_z, bw_x, bw_y, bw_z, "
+              "ba_x, ba_y, ba_z\n";
+        char row[200];
+        for (int k = 0; k * 0.005 <= d.duration_s + 0.01; ++k) {
+            const Pose2 p = drive_pose(d, k * 0.005);
+            std::snprintf(row, sizeof row, "%lld,%.9f,%.9f,0,%.9f,0,0,%.9f,0,0,0,0,0,0,0,0,0\n",
+                          static_cast<long long>(k) * 5000000LL, p.x, p.y, std::cos(p.yaw / 2),
+                          std::sin(p.yaw / 2));
+            gt << row;
+        }
+    }
     std::ofstream imu(base + "/imu0/data.csv");
     imu << "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
     char line[200];

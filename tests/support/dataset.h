@@ -23,6 +23,7 @@ struct DriveSpec {
     int jpeg_quality = 95;
     bool png = false;        // lossless PNG frames instead of JPEG
     bool write_mag = false;  // mav0/mag0 at 30 Hz: earth field seen from the pose + hard iron
+    bool write_groundtruth = false;  // mav0/state_groundtruth_estimate0 at 200 Hz: the drive
     double mag_offset[3] = {0, 0, 0};
     uint32_t seed = 31;
 };
