@@ -249,6 +249,7 @@ int cmd_station(int argc, char** argv, const Command& c) {
         {"record-tum", required_argument, nullptr, 't'},
         {"record-status", required_argument, nullptr, 'S'},
         {"duration", required_argument, nullptr, 'D'},
+        {"mosaic", required_argument, nullptr, 'M'},
         {nullptr, 0, nullptr, 0},
     };
     station::StationOptions so;
@@ -290,6 +291,9 @@ int cmd_station(int argc, char** argv, const Command& c) {
                     break;
                 case 'S':
                     so.record_status = arg;
+                    break;
+                case 'M':
+                    so.mosaic = arg;
                     break;
                 case 'D':
                     if (!number(arg, 0.001, 1e7, v))
@@ -555,10 +559,11 @@ const Command kCommands[] = {
 #ifdef SUELO_HAVE_STATION
     {"station",
      "Watch the robot live and drive it from a web page: receives the pose stream, serves the "
-     "page on --http, sends the page's drive controls as signed MANUAL_CONTROL.",
+     "page on --http, sends the page's drive controls as signed MANUAL_CONTROL; --mosaic "
+     "draws a floor mosaic (suelo mosaic) under the trajectory.",
      "[--listen IP:PORT (0.0.0.0:14550)] [--http IP:PORT (127.0.0.1:8080)] [--key KEY_FILE] "
      "[--robot IP:PORT] [--serial DEV [--baud N]] [--target-system N] [--record-tum OUT.tum] "
-     "[--record-status OUT.csv] [--duration S]",
+     "[--record-status OUT.csv] [--mosaic FLOOR.png] [--duration S]",
      cmd_station},
 #endif
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",

@@ -24,6 +24,7 @@
 #include "hal/linux/udp_socket.h"
 #include "protocol/mavlink.h"
 #include "protocol/signing_key.h"
+#include "station/mosaic_file.h"
 #include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 
@@ -70,11 +71,22 @@ class Station final : private TelemetryReader::Sink {
   private:
     int open_links();
     int open_records();
+    int open_mosaic();
     int start_server();
+    // One HTTP response: a body the station holds for its whole run.
     struct HttpSession {
+        const char* body;
+        size_t size;
         size_t sent;
-        bool page;
     };
+    struct Resource {
+        const char* body;
+        size_t size;
+        const char* type;
+    };
+    bool resource(const char* uri, Resource& r) const;
+    static int http_request(lws* wsi, HttpSession* hs, const char* uri);
+    static int http_write(lws* wsi, HttpSession* hs);
     struct WsSession {
         uint64_t next;  // next outbox message to send
         bool history_sent;
@@ -126,6 +138,7 @@ class Station final : private TelemetryReader::Sink {
     std::string command_problem_;
     FILE* tum_ = nullptr;
     FILE* csv_ = nullptr;
+    MosaicFile mosaic_;
     std::vector<std::string> csv_keys_;
     bool stopping_ = false;
     hal::TimeNs started_ = 0;
@@ -144,7 +157,7 @@ Station::~Station() {
 }
 
 int Station::start() {
-    if (open_links() != 0 || open_records() != 0) return 1;
+    if (open_links() != 0 || open_records() != 0 || open_mosaic() != 0) return 1;
     return start_server();
 }
 
@@ -208,6 +221,17 @@ int Station::open_records() {
                          std::strerror(errno));
             return 1;
         }
+    }
+    return 0;
+}
+
+// --mosaic: read and checked once, served from memory. 0, or 1 (reported).
+int Station::open_mosaic() {
+    if (opt_.mosaic.empty()) return 0;
+    std::string error;
+    if (!load_mosaic_file(opt_.mosaic, mosaic_, error)) {
+        std::fprintf(stderr, "suelo station: --mosaic %s\n", error.c_str());
+        return 1;
     }
     return 0;
 }
@@ -441,44 +465,68 @@ int write_text(lws* wsi, const std::string& s, lws_write_protocol kind) {
     return n < static_cast<int>(s.size()) ? -1 : 0;
 }
 
+// What the page may ask for: itself, and the mosaic when there is one.
+bool Station::resource(const char* uri, Resource& r) const {
+    if (std::strcmp(uri, "/") == 0 || std::strcmp(uri, "/index.html") == 0) {
+        r = Resource{kStationPage, std::strlen(kStationPage), "text/html; charset=utf-8"};
+        return true;
+    }
+    if (mosaic_.png.empty()) return false;
+    if (std::strcmp(uri, "/mosaic.png") == 0) {
+        r = Resource{mosaic_.png.data(), mosaic_.png.size(), "image/png"};
+        return true;
+    }
+    if (std::strcmp(uri, "/mosaic.json") == 0) {
+        r = Resource{mosaic_.placement.data(), mosaic_.placement.size(), "application/json"};
+        return true;
+    }
+    return false;
+}
+
+int Station::http_request(lws* wsi, HttpSession* hs, const char* uri) {
+    const Station* st = static_cast<Station*>(lws_context_user(lws_get_context(wsi)));
+    Resource r{};
+    if (!st->resource(uri, r)) {
+        hs->body = nullptr;
+        lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
+        return lws_http_transaction_completed(wsi) ? -1 : 0;
+    }
+    *hs = HttpSession{r.body, r.size, 0};
+    unsigned char buf[LWS_PRE + 512];
+    unsigned char *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
+    if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, r.type, r.size, &p, end) ||
+        lws_add_http_header_by_token(wsi, WSI_TOKEN_HTTP_CACHE_CONTROL,
+                                     reinterpret_cast<const unsigned char*>("no-store"), 8, &p,
+                                     end) ||
+        lws_finalize_write_http_header(wsi, start, &p, end))
+        return 1;
+    lws_callback_on_writable(wsi);
+    return 0;
+}
+
+// The body in pieces of up to 8 KB, one per writable callback.
+int Station::http_write(lws* wsi, HttpSession* hs) {
+    const size_t n = std::min<size_t>(8192, hs->size - hs->sent);
+    std::vector<unsigned char> buf(LWS_PRE + n);
+    std::memcpy(buf.data() + LWS_PRE, hs->body + hs->sent, n);
+    const bool last = hs->sent + n >= hs->size;
+    if (lws_write(wsi, buf.data() + LWS_PRE, n, last ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) !=
+        static_cast<int>(n))
+        return 1;
+    hs->sent += n;
+    if (last) return lws_http_transaction_completed(wsi) ? -1 : 0;
+    lws_callback_on_writable(wsi);
+    return 0;
+}
+
 int Station::http_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
     auto* hs = static_cast<HttpSession*>(user);
     switch (reason) {
-        case LWS_CALLBACK_HTTP: {
-            const char* uri = static_cast<const char*>(in);
-            hs->sent = 0;
-            hs->page = std::strcmp(uri, "/") == 0 || std::strcmp(uri, "/index.html") == 0;
-            if (!hs->page) {
-                lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
-                return lws_http_transaction_completed(wsi) ? -1 : 0;
-            }
-            unsigned char buf[LWS_PRE + 512];
-            unsigned char *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
-            if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, "text/html; charset=utf-8",
-                                            std::strlen(kStationPage), &p, end) ||
-                lws_add_http_header_by_token(wsi, WSI_TOKEN_HTTP_CACHE_CONTROL,
-                                             reinterpret_cast<const unsigned char*>("no-store"), 8,
-                                             &p, end) ||
-                lws_finalize_write_http_header(wsi, start, &p, end))
-                return 1;
-            lws_callback_on_writable(wsi);
-            return 0;
-        }
-        case LWS_CALLBACK_HTTP_WRITEABLE: {
-            if (!hs || !hs->page) break;
-            const size_t total = std::strlen(kStationPage);
-            const size_t n = std::min<size_t>(8192, total - hs->sent);
-            std::vector<unsigned char> buf(LWS_PRE + n);
-            std::memcpy(buf.data() + LWS_PRE, kStationPage + hs->sent, n);
-            const bool last = hs->sent + n >= total;
-            if (lws_write(wsi, buf.data() + LWS_PRE, n,
-                          last ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) != static_cast<int>(n))
-                return 1;
-            hs->sent += n;
-            if (last) return lws_http_transaction_completed(wsi) ? -1 : 0;
-            lws_callback_on_writable(wsi);
-            return 0;
-        }
+        case LWS_CALLBACK_HTTP:
+            return http_request(wsi, hs, static_cast<const char*>(in));
+        case LWS_CALLBACK_HTTP_WRITEABLE:
+            if (!hs || !hs->body) break;
+            return http_write(wsi, hs);
         default:
             break;
     }

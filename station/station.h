@@ -22,7 +22,8 @@ struct StationOptions {
     std::string key_file;  // MAVLink signing key: without it the page cannot drive
     int target_system = 1;
     std::string record_tum, record_status;
-    double duration_s = 0;   // 0: until SIGINT/SIGTERM
+    std::string mosaic;     // a floor mosaic PNG (suelo mosaic) the page draws under the trajectory
+    double duration_s = 0;  // 0: until SIGINT/SIGTERM
     double silence_s = 1.5;  // no telemetry this long: "the robot stopped answering"
 };
 

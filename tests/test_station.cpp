@@ -2,14 +2,19 @@
 // streams to `suelo station`; Debian's chromium, driven by
 // tests/node/station_check.js, loads the page, sees the trajectory grow,
 // holds "forward", and the simulated robot moves; a screenshot is saved
-// under build/. Then the station's recordings are checked.
+// under build/; the floor mosaic it serves is drawn under the trajectory.
+// Then the station's recordings are checked, and the mosaic's endpoints.
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <pty.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
@@ -69,13 +74,10 @@ struct Station {
     std::string log, url, udp;
 };
 
-Station start_station(const std::string& suelo, const test::TempDir& dir, const std::string& key) {
+Station start_station(const std::string& suelo, const test::TempDir& dir, const std::string& args) {
     Station st;
     st.log = dir.file("station.log");
-    st.pid = spawn(suelo + " station --listen 127.0.0.1:0 --http 127.0.0.1:0 --key " + key +
-                       " --record-tum " + dir.file("station.tum") + " --record-status " +
-                       dir.file("status.csv"),
-                   st.log);
+    st.pid = spawn(suelo + " station --listen 127.0.0.1:0 --http 127.0.0.1:0 " + args, st.log);
     const std::string banner = wait_for_line(st.log, "suelo station: http://", 10);
     assert_true(!banner.empty());
     const size_t u = banner.find("http://"), sp = banner.find(' ', u);
@@ -113,8 +115,8 @@ struct BrowserRun {
 
 BrowserRun run_browser(const std::string& node_dir, const std::string& url, const std::string& shot,
                        const std::string& compare, pid_t sim) {
-    const std::string cmd =
-        "node " + node_dir + "/station_check.js " + url + " " + shot + " " + compare + " 2>&1";
+    const std::string cmd = "node " + node_dir + "/station_check.js " + url + " " + shot + " " +
+                            compare + " mosaic 2>&1";
     BrowserRun run;
     FILE* p = popen(cmd.c_str(), "r");
     assert_non_null(p);
@@ -157,6 +159,50 @@ void check_what_the_browser_saw(const std::string& out) {
     assert_true(json_number(out, "moved_m") > 0.03);  // 2 s at up to 7.5 cm/s
     assert_true(json_number(out, "x_end") > json_number(out, "x_start") + 0.03);
     assert_true(json_number(out, "commands") >= 10);
+    assert_true(json_number(out, "mosaic_width") > 300);  // the page drew the mosaic
+}
+
+// A floor mosaic of a small recording (suelo mosaic, by its true poses).
+std::string make_mosaic(const std::string& suelo, const test::TempDir& dir) {
+    test::DriveSpec d;
+    d.duration_s = 0.5;
+    const test::WrittenDataset w = test::write_dataset(dir.file("floor"), d);
+    std::string tum;
+    for (size_t k = 0; k < w.t.size(); ++k) {
+        char line[160];
+        std::snprintf(line, sizeof line, "%.9f %.9f %.9f 0 0 0 %.9f %.9f\n", w.t[k], w.truth[k].x,
+                      w.truth[k].y, std::sin(w.truth[k].yaw / 2), std::cos(w.truth[k].yaw / 2));
+        tum += line;
+    }
+    test::write_file(dir.file("floor.tum"), tum);
+    const std::string png = dir.file("floor.png");
+    assert_int_equal(system((suelo + " mosaic " + dir.file("floor") + " --trajectory " +
+                             dir.file("floor.tum") + " --out " + png + " > /dev/null 2>&1")
+                                .c_str()),
+                     0);
+    return png;
+}
+
+// GET `path` from the station at `url` (http://127.0.0.1:PORT/): the status
+// code and the body.
+int http_get(const std::string& url, const std::string& path, std::string& body) {
+    const int port = std::atoi(url.c_str() + url.rfind(':') + 1);
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    const std::string req = "GET " + path + " HTTP/1.0\r\nHost: localhost\r\n\r\n";
+    assert_int_equal(write(fd, req.data(), req.size()), static_cast<ssize_t>(req.size()));
+    std::string reply;
+    char buf[65536];
+    for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;)
+        reply.append(buf, static_cast<size_t>(n));
+    close(fd);
+    const size_t head = reply.find("\r\n\r\n");
+    body = head == std::string::npos ? "" : reply.substr(head + 4);
+    return std::atoi(reply.c_str() + reply.find(' ') + 1);
 }
 
 // The farthest forward the simulator's truth went.
@@ -194,7 +240,11 @@ static void test_station_against_the_simulator_in_chromium(void**) {
     const std::string key = dir.file("key");
     assert_int_equal(system((std::string(suelo) + " keygen " + key + " > /dev/null").c_str()), 0);
 
-    const Station station = start_station(suelo, dir, key);
+    const std::string mosaic = make_mosaic(suelo, dir);
+    const Station station =
+        start_station(suelo, dir,
+                      "--key " + key + " --record-tum " + dir.file("station.tum") +
+                          " --record-status " + dir.file("status.csv") + " --mosaic " + mosaic);
     const std::string sim_log = dir.file("sim.log");
     const pid_t sim = start_sim(suelo, dir, station.udp, key, sim_log);
 
@@ -219,6 +269,38 @@ static void test_station_against_the_simulator_in_chromium(void**) {
     assert_true(max_truth_x(dir.file("truth.tum")) > 0.03);  // the truth agrees: it went forward
     check_station_recordings(dir);
     assert_true(test::read_file(shot).size() > 10000);  // a real PNG
+}
+
+// The mosaic's endpoints: the PNG as written, its placement from the text
+// chunk; none without --mosaic; a file that is no mosaic refused.
+static void test_station_serves_the_mosaic(void**) {
+    const char* suelo = getenv("SUELO_CMD");
+    assert_non_null(suelo);
+    test::TempDir dir;
+    const std::string png = make_mosaic(suelo, dir);
+    Station st = start_station(suelo, dir, "--mosaic " + png);
+    std::string body;
+    assert_int_equal(http_get(st.url, "/mosaic.png", body), 200);
+    assert_true(body == test::read_file(png));
+    assert_int_equal(http_get(st.url, "/mosaic.json", body), 200);
+    std::printf("# /mosaic.json: %s\n", body.c_str());
+    assert_true(contains(body, "\"m_per_px\":0.0001"));  // 40 mm up at f = 400
+    assert_true(contains(body, "\"top_x_m\":"));
+    assert_int_equal(http_get(st.url, "/", body), 200);
+    assert_true(contains(body, "/mosaic.json"));
+    kill(st.pid, SIGTERM);
+    assert_int_equal(wait_exit(st.pid, 10), 0);
+    // Without --mosaic there is none to serve.
+    const test::TempDir plain;
+    st = start_station(suelo, plain, "");
+    assert_int_equal(http_get(st.url, "/mosaic.json", body), 404);
+    kill(st.pid, SIGTERM);
+    assert_int_equal(wait_exit(st.pid, 10), 0);
+    // A PNG that is no mosaic.
+    test::write_file(dir.file("plain.png"), test::read_file(png).substr(0, 33));
+    const test::CommandResult r = test::run_suelo("station --mosaic " + dir.file("plain.png"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "plain.png: no \"suelo-mosaic\" text chunk"));
 }
 
 // The serial path: text lines on a pseudo-terminal, as a robot's serial
@@ -263,6 +345,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_station_against_the_simulator_in_chromium),
         cmocka_unit_test(test_station_reads_a_serial_port),
+        cmocka_unit_test(test_station_serves_the_mosaic),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -4,11 +4,13 @@
 // is saved. Prints one JSON line with what it saw.
 // Then it loads a TUM file to compare with, prints "READY_FOR_SILENCE" (the
 // test stops the robot) and waits for the page to say the robot went silent.
-//   node station_check.js URL SCREENSHOT.png COMPARE.tum
+// With a fourth argument "mosaic", the station serves a floor mosaic: the
+// page must draw it under the trajectory.
+//   node station_check.js URL SCREENSHOT.png COMPARE.tum [mosaic]
 'use strict';
 const puppeteer = require('puppeteer-core');
 
-const [, , url, shot, tum] = process.argv;
+const [, , url, shot, tum, mosaic] = process.argv;
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 async function waitFor(page, fn, arg, timeoutMs, what) {
@@ -66,6 +68,11 @@ async function waitFor(page, fn, arg, timeoutMs, what) {
     await waitFor(page, () => window.suelo.compare.length > 0, null, 5000, 'the TUM file');
     out.compare_poses = await page.evaluate(() => window.suelo.compare.length);
     out.tum_info = await page.$eval('#tuminfo', (e) => e.textContent);
+    if (mosaic === 'mosaic') {
+      await waitFor(page, () => window.suelo.mosaic && window.suelo.mosaic.drawn, null, 5000,
+                    'the floor mosaic drawn');
+      out.mosaic_width = await page.evaluate(() => window.suelo.mosaic.img.naturalWidth);
+    }
     await sleep(300);
     await page.screenshot({ path: shot });
     out.screenshot = shot;
