@@ -38,8 +38,13 @@ SRCS_route           := firmware/robot/route_follower.cpp
 LIBS_route           :=
 SRCS_signing_key     := protocol/signing_key.cpp
 LIBS_signing_key     :=
+SRCS_tum             := dataset/tum_file.cpp
+LIBS_tum             :=
+SRCS_mosaic_file     := station/mosaic_file.cpp
+LIBS_mosaic_file     :=
 
-TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key
+TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key tum \
+           mosaic_file
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
 
 ifeq ($(V),1)
