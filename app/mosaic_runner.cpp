@@ -144,13 +144,15 @@ bool choose_grid(const MosaicOptions& opt, const hal::EurocDataset& ds, const Pl
     if (fits(grid)) return true;
     const double side_m = std::max(box.max_x - box.min_x, box.max_y - box.min_y);
     const double area = (box.max_x - box.min_x) * (box.max_y - box.min_y);
-    const double least =
-        1e3 * std::max(side_m / (kMosaicMaxSide - 2), std::sqrt(area / kMosaicMaxPixels));
+    // The finest that fits, with 1 % for the margins, rounded up as printed.
+    const double least = std::ceil(1.01e6 * std::max(side_m / (kMosaicMaxSide - 2),
+                                                     std::sqrt(area / kMosaicMaxPixels))) /
+                         1000;
     std::fprintf(stderr,
                  "suelo mosaic: at %g mm/px the mosaic of %.0f x %.0f mm would be %d x %d px, "
                  "more than %d a side or %.0f M pixels: use --mm-per-px %.3f or more\n",
                  opt.mm_per_px, 1e3 * (box.max_y - box.min_y), 1e3 * (box.max_x - box.min_x),
-                 grid.width, grid.height, kMosaicMaxSide, kMosaicMaxPixels / 1e6, least * 1.01);
+                 grid.width, grid.height, kMosaicMaxSide, kMosaicMaxPixels / 1e6, least);
     return false;
 }
 
