@@ -30,7 +30,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // Half the inputs as they are (the signature check); half made PNGs.
     if (size >= 33 && (data[0] & 1)) {
         static const char kHead[16] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n',
-                                       0, 0, 0, 13, 'I', 'H', 'D', 'R'};
+                                       0,      0,   0,   13,  'I',  'H',  'D',    'R'};
         bytes.replace(0, 16, kHead, 16);
     }
     const std::string& path = fuzz::scratch_file("mosaic");
