@@ -320,7 +320,8 @@ static void test_mosaic_by_the_ground_truth(void**) {
     assert_true(bad.residual > 3 * s.residual);
     assert_true(bad.gradient < s.gradient);
     assert_true(bad.groundtruth_drawn);
-    const uint8_t* blue = colour_at(read_png(o.out), end.x, end.y);
+    const Png mirrored = read_png(o.out);
+    const uint8_t* blue = colour_at(mirrored, end.x, end.y);
     assert_int_equal(blue[2], 180);
     assert_int_equal(blue[0], 31);
 }
