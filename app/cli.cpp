@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/error_surface.h"
+#include "app/mosaic_runner.h"
 #include "app/optimizers.h"
 #include "app/replay_runner.h"
 #include "app/run_robot.h"
@@ -308,6 +309,7 @@ int cmd_station(int argc, char** argv, const Command& c) {
         {"record-tum", required_argument, nullptr, 't'},
         {"record-status", required_argument, nullptr, 'S'},
         {"duration", required_argument, nullptr, 'D'},
+        {"mosaic", required_argument, nullptr, 'M'},
         {nullptr, 0, nullptr, 0},
     };
     station::StationOptions so;
@@ -349,6 +351,9 @@ int cmd_station(int argc, char** argv, const Command& c) {
                     break;
                 case 'S':
                     so.record_status = arg;
+                    break;
+                case 'M':
+                    so.mosaic = arg;
                     break;
                 case 'D':
                     if (!number(arg, 0.001, 1e7, v))
@@ -599,6 +604,59 @@ int cmd_sweep(int argc, char** argv, const Command& c) {
     return rc == 0 && files_ok ? kExitOk : kExitFailure;
 }
 
+// Its own options: --mm-per-px and --step are no other command's.
+int cmd_mosaic(int argc, char** argv, const Command& c) {
+    static const option kLong[] = {
+        {"help", no_argument, nullptr, 'h'},
+        {"config", required_argument, nullptr, 'c'},
+        {"out", required_argument, nullptr, 'o'},
+        {"trajectory", required_argument, nullptr, 't'},
+        {"mm-per-px", required_argument, nullptr, 'm'},
+        {"step", required_argument, nullptr, 's'},
+        {nullptr, 0, nullptr, 0},
+    };
+    MosaicOptions mo;
+    const char* config = nullptr;
+    const int r = scan_options(
+        argc, argv, c, kLong, ":hc:", nullptr, [&](int ch, const char* arg) -> std::string {
+            char* end = nullptr;
+            switch (ch) {
+                case 'c':
+                    config = arg;
+                    break;
+                case 'o':
+                    mo.out = arg;
+                    break;
+                case 't':
+                    mo.trajectory = arg;
+                    break;
+                case 'm':
+                    mo.mm_per_px = std::strtod(arg, &end);
+                    if (*arg == '\0' || *end != '\0' || !(mo.mm_per_px >= 0.001) ||
+                        mo.mm_per_px > 1000)
+                        return std::string("--mm-per-px '") + arg + "' is not a number 0.001..1000";
+                    break;
+                case 's':
+                    mo.step = static_cast<int>(std::strtol(arg, &end, 10));
+                    if (*arg == '\0' || *end != '\0' || mo.step < 1 || mo.step > 100000)
+                        return std::string("--step '") + arg + "' is not a whole number 1..100000";
+                    break;
+            }
+            return "";
+        });
+    if (r >= 0) return r;
+    if (argc - optind != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (mo.out.empty()) return usage_error(c, "%s", "--out FILE.png is required");
+    mo.dataset = argv[optind];
+    Config cfg;
+    if (!load_config(config, cfg)) return kExitFailure;
+    MosaicSummary sum;
+    if (run_mosaic(mo, cfg, sum) != 0) return kExitFailure;
+    print_mosaic_summary(sum, stdout);
+    std::printf("mosaic        %s\n", mo.out.c_str());
+    return kExitOk;
+}
+
 // Offline from a recording; on the robot the same solver will run on a live
 // turn (issue 5 wires `suelo run`).
 int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
@@ -680,10 +738,11 @@ const Command kCommands[] = {
 #ifdef SUELO_HAVE_STATION
     {"station",
      "Watch the robot live and drive it from a web page: receives the pose stream, serves the "
-     "page on --http, sends the page's drive controls as signed MANUAL_CONTROL.",
+     "page on --http, sends the page's drive controls as signed MANUAL_CONTROL; --mosaic "
+     "draws a floor mosaic (suelo mosaic) under the trajectory.",
      "[--listen IP:PORT (0.0.0.0:14550)] [--http IP:PORT (127.0.0.1:8080)] [--key KEY_FILE] "
      "[--robot IP:PORT] [--serial DEV [--baud N]] [--target-system N] [--record-tum OUT.tum] "
-     "[--record-status OUT.csv] [--duration S]",
+     "[--record-status OUT.csv] [--mosaic FLOOR.png] [--duration S]",
      cmd_station},
 #endif
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
@@ -721,6 +780,13 @@ const Command kCommands[] = {
      "and tabulates loop error (Eq. 6.1), frames/s (Eq. 6.2) and real-time ratio (Eq. 6.3), "
      "the best marked.",
      "DATASET... [--set KEY=V1,V2,...]... [-j N] [--out DIR] [--config FILE]", cmd_sweep},
+    {"mosaic",
+     "Stitches a recording's frames by their poses (suelo replay's, or a TUM file's) into one "
+     "picture of the floor, exposure and vignetting compensated, the trajectory drawn on it "
+     "(red; the dataset's ground truth blue); prints how well the frames overlap.",
+     "DATASET --out FILE.png [--trajectory FILE.tum] [--mm-per-px MM] [--step N] "
+     "[--config FILE]",
+     cmd_mosaic},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
      "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",
