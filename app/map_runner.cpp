@@ -42,6 +42,18 @@ int close_map(MapWorker& map, const MapOptions& opt, const char* who) {
     return 0;
 }
 
+MapSummary map_summary(const MapWorker& map, const PipelineStats& st, double travelled_m,
+                       double run_s) {
+    MapSummary s;
+    s.worker = map.stats();
+    s.fed = st.map_fed;
+    s.dropped = st.map_dropped;
+    s.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
+    s.travelled_m = travelled_m;
+    s.run_s = run_s;
+    return s;
+}
+
 void print_map_summary(const MapSummary& s, FILE* out) {
     const map::MapStats& m = s.worker.map;
     std::fprintf(out,

@@ -37,6 +37,9 @@ struct MapSummary {
     double run_s = 0;               // the run's wall time (the thread's share)
     double travelled_m = 0;
 };
+// After close_map(): the worker's and the frame loop's numbers.
+MapSummary map_summary(const MapWorker& map, const PipelineStats& st, double travelled_m,
+                       double run_s);
 void print_map_summary(const MapSummary& s, FILE* out);
 
 }  // namespace suelo

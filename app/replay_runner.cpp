@@ -284,11 +284,7 @@ struct ReplayMap {
         }
         trajectory = nullptr;
         sum.mapped = true;
-        sum.map.worker = worker->stats();
-        sum.map.fed = st.map_fed;
-        sum.map.dropped = st.map_dropped;
-        sum.map.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
-        sum.map.travelled_m = travelled_m(ds);
+        sum.map = map_summary(*worker, st, travelled_m(ds), 0);
         return r;
     }
     ~ReplayMap() {

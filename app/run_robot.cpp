@@ -283,12 +283,7 @@ int close_trajectory(TumFile& sink, FILE* tum, const RunOptions& opt) {
 }
 
 void print_run_map(const MapWorker& map, const PipelineStats& st) {
-    MapSummary s;
-    s.worker = map.stats();
-    s.fed = st.map_fed;
-    s.dropped = st.map_dropped;
-    s.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
-    print_map_summary(s, stderr);
+    print_map_summary(map_summary(map, st, 0, 0), stderr);
 }
 
 }  // namespace

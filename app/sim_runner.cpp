@@ -518,12 +518,7 @@ std::vector<fusion::PoseSample> summarize_run(const SimRun& run, SimHardware& hw
 
 void summarize_map(const MapWorker& map, const PipelineStats& st, SimSummary& sum) {
     sum.mapped = true;
-    sum.map.worker = map.stats();
-    sum.map.fed = st.map_fed;
-    sum.map.dropped = st.map_dropped;
-    sum.map.sample_ms = st.map_fed ? 1e-6 * static_cast<double>(st.map_ns) / st.map_fed : 0;
-    sum.map.travelled_m = sum.distance_m;
-    sum.map.run_s = sum.wall_s;
+    sum.map = map_summary(map, st, sum.distance_m, sum.wall_s);
 }
 
 // The recording's end; false when it stopped early (a full disk: said why).
