@@ -41,11 +41,11 @@ bool parse_seconds(const char* text, double& out) {
     return *text != '\0' && *end == '\0' && out > 0 && std::isfinite(out);
 }
 
-// A whole number in [lo, hi].
-bool parse_count(const char* text, long lo, long hi, long& out) {
+// A whole number in [lo, hi] (64-bit: a seed spans uint32_t on ARM too).
+bool parse_count(const char* text, long long lo, long long hi, long long& out) {
     char* end = nullptr;
     errno = 0;
-    out = std::strtol(text, &end, 10);
+    out = std::strtoll(text, &end, 10);
     return *text != '\0' && *end == '\0' && errno == 0 && out >= lo && out <= hi;
 }
 
@@ -460,7 +460,7 @@ int cmd_optimizers(int argc, char** argv, const Command& c) {
     OptimizersOptions oo;
     oo.dataset = o.positional[0];
     if (o.out) oo.out = o.out;
-    long v = 0;
+    long long v = 0;
     if (o.frames) {
         if (!parse_count(o.frames, 1, 100000, v))
             return usage_error(c, "--frames '%s' is not a number from 1", o.frames);
@@ -472,7 +472,7 @@ int cmd_optimizers(int argc, char** argv, const Command& c) {
         oo.patches = static_cast<int>(v);
     }
     if (o.seed) {
-        if (!parse_count(o.seed, 0, 4294967295L, v))
+        if (!parse_count(o.seed, 0, 4294967295LL, v))
             return usage_error(c, "--seed '%s' is not a number from 0 to 2^32-1", o.seed);
         oo.seed = static_cast<uint32_t>(v);
     }
