@@ -467,7 +467,7 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     SimOptions so;
-    long laps = 1;
+    long long laps = 1;
     if (o.laps && !parse_count(o.laps, 1, 1000, laps))
         return usage_error(c, "--laps '%s' is not a whole number from 1 to 1000", o.laps);
     so.laps = static_cast<int>(laps);
