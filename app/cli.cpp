@@ -45,10 +45,11 @@ bool parse_seconds(const char* text, double& out) {
 }
 
 // A whole number in [lo, hi].
-bool parse_count(const char* text, long lo, long hi, long& out) {
+// long long: a 32-bit long cannot hold a seed up to 2^32-1.
+bool parse_count(const char* text, long long lo, long long hi, long long& out) {
     char* end = nullptr;
     errno = 0;
-    out = std::strtol(text, &end, 10);
+    out = std::strtoll(text, &end, 10);
     return *text != '\0' && *end == '\0' && errno == 0 && out >= lo && out <= hi;
 }
 
@@ -467,7 +468,7 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     SimOptions so;
-    long laps = 1;
+    long long laps = 1;
     if (o.laps && !parse_count(o.laps, 1, 1000, laps))
         return usage_error(c, "--laps '%s' is not a whole number from 1 to 1000", o.laps);
     so.laps = static_cast<int>(laps);
@@ -530,7 +531,7 @@ int cmd_optimizers(int argc, char** argv, const Command& c) {
     OptimizersOptions oo;
     oo.dataset = o.positional[0];
     if (o.out) oo.out = o.out;
-    long v = 0;
+    long long v = 0;
     if (o.frames) {
         if (!parse_count(o.frames, 1, 100000, v))
             return usage_error(c, "--frames '%s' is not a number from 1", o.frames);
@@ -542,7 +543,7 @@ int cmd_optimizers(int argc, char** argv, const Command& c) {
         oo.patches = static_cast<int>(v);
     }
     if (o.seed) {
-        if (!parse_count(o.seed, 0, 4294967295L, v))
+        if (!parse_count(o.seed, 0, 4294967295LL, v))
             return usage_error(c, "--seed '%s' is not a number from 0 to 2^32-1", o.seed);
         oo.seed = static_cast<uint32_t>(v);
     }
@@ -562,9 +563,8 @@ std::string take_sweep_option(int ch, const char* arg, SweepOptions& so, const c
             return check_sweep_axes(so.axes);
         }
         case 'j': {
-            char* end = nullptr;
-            const long n = std::strtol(arg, &end, 10);
-            if (*arg == '\0' || *end != '\0' || n < 1 || n > 256)
+            long long n = 0;
+            if (!parse_count(arg, 1, 256, n))
                 return std::string("-j '") + arg + "' is not a number of processes (1-256)";
             so.jobs = static_cast<int>(n);
             return "";

@@ -429,7 +429,8 @@ void score_against_truth(const std::vector<fusion::PoseSample>& est,
 // and (with a map) the map pose's error there.
 void score_returns(const std::vector<fusion::PoseSample>& est,
                    const std::vector<fusion::PoseSample>& truth, int laps, SimSummary& sum) {
-    if (laps < 1 || truth.empty() || est.size() != truth.size()) return;
+    // Nothing driven (route none): no lap to find, and d / 0 would overflow.
+    if (laps < 1 || truth.empty() || est.size() != truth.size() || !(sum.distance_m > 0)) return;
     const double lap_m = sum.distance_m / laps;
     std::vector<size_t> best(static_cast<size_t>(laps), SIZE_MAX);
     double d = 0;

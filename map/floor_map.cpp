@@ -22,7 +22,9 @@ FloorMap::FloorMap(const FloorGrid& grid, const FloorMapParams& p)
 int64_t FloorMap::cell_key(double x, double y) const {
     const int64_t cx = static_cast<int64_t>(std::floor(x / kIndexCell));
     const int64_t cy = static_cast<int64_t>(std::floor(y / kIndexCell));
-    return (cx << 32) ^ (cy & 0xffffffff);
+    // In unsigned arithmetic: shifting a negative cx is undefined (UBSan).
+    return static_cast<int64_t>((static_cast<uint64_t>(cx) << 32) ^
+                                (static_cast<uint64_t>(cy) & 0xffffffffu));
 }
 
 void FloorMap::reindex() {
