@@ -562,9 +562,8 @@ std::string take_sweep_option(int ch, const char* arg, SweepOptions& so, const c
             return check_sweep_axes(so.axes);
         }
         case 'j': {
-            char* end = nullptr;
-            const long n = std::strtol(arg, &end, 10);
-            if (*arg == '\0' || *end != '\0' || n < 1 || n > 256)
+            long long n = 0;
+            if (!parse_count(arg, 1, 256, n))
                 return std::string("-j '") + arg + "' is not a number of processes (1-256)";
             so.jobs = static_cast<int>(n);
             return "";
