@@ -313,6 +313,64 @@ static void test_node_mavlink_decodes_the_telemetry_stream(void**) {
     assert_true(contains(out, "\"text\":\"eed two chunks\",\"id\":1,\"chunkSeq\":1"));
 }
 
+// A pose with the floor map's estimate: a second ODOMETRY (estimator
+// VISION, the map's own reset_counter, unknown covariance and velocities)
+// after the odometry's, and the M line after the P line.
+static void test_telemetry_sends_the_map_pose(void**) {
+    struct Capture final : hal::ByteStream {
+        ssize_t read(uint8_t*, size_t) override { return 0; }
+        ssize_t write(const uint8_t* b, size_t n) override {
+            bytes.append(reinterpret_cast<const char*>(b), n);
+            return static_cast<ssize_t>(n);
+        }
+        std::string bytes;
+    };
+    fusion::PoseSample p;
+    p.t = 2 * kNsPerSec + 50 * kNsPerMs;
+    p.x = 0.25;
+    p.inliers = 48;
+    p.valid_increment = true;
+    p.mapped = true;
+    p.map_x = 0.1;
+    p.map_y = -0.2;
+    p.map_yaw = 0.5;
+    p.map_resets = 3;
+    TelemetryParams tp;
+    tp.serial_format = StreamFormat::kMavlink;
+    Capture bin;
+    Telemetry tel(tp, nullptr, &bin);
+    tel.pose(p);
+    tel.flush();
+    Parser parser;
+    const auto frames =
+        parse_all(parser, reinterpret_cast<const uint8_t*>(bin.bytes.data()), bin.bytes.size());
+    assert_int_equal(frames.size(), 2);
+    Odometry odo, map;
+    decode_odometry(frames[0].payload, odo);
+    decode_odometry(frames[1].payload, map);
+    assert_int_equal(odo.estimator_type, kEstimatorVio);
+    assert_int_equal(map.estimator_type, kEstimatorVision);
+    assert_float_equal(map.x, 0.1f, 1e-7);
+    assert_float_equal(map.y, -0.2f, 1e-7);
+    assert_float_equal(map.q[3], std::sin(0.25), 1e-6);
+    assert_int_equal(map.reset_counter, 3);
+    assert_int_equal(map.quality, odo.quality);
+    assert_true(std::isnan(map.pose_covariance[0]) && std::isnan(odo.pose_covariance[0]));
+    assert_true(std::isnan(map.vx) && std::isnan(map.yawspeed));
+    tp.serial_format = StreamFormat::kText;
+    Capture text;
+    Telemetry lines(tp, nullptr, &text);
+    lines.pose(p);
+    lines.flush();
+    assert_true(test::contains(text.bytes, "\nM 2.050000 0.100000 -0.200000 28.648 3\n"));
+    p.mapped = false;  // without a map: the P line alone
+    Capture plain;
+    Telemetry no_map(tp, nullptr, &plain);
+    no_map.pose(p);
+    no_map.flush();
+    assert_false(test::contains(plain.bytes, "M "));
+}
+
 // The station reads ODOMETRY and STATUSTEXT through these decoders: every
 // field must come back from the wire as it went out.
 static void test_decoders_invert_the_encoders(void**) {
@@ -381,6 +439,7 @@ int main() {
         cmocka_unit_test(test_crc_check_value),
         cmocka_unit_test(test_pack_and_parse_round_trip),
         cmocka_unit_test(test_decoders_invert_the_encoders),
+        cmocka_unit_test(test_telemetry_sends_the_map_pose),
         cmocka_unit_test(test_signed_frames_and_rejections),
         cmocka_unit_test(test_randomized_streams_never_confuse_the_parser),
         cmocka_unit_test(test_node_mavlink_decodes_every_field),
