@@ -132,13 +132,8 @@ void Telemetry::pose(const fusion::PoseSample& p) {
         o.vz = std::isnan(p.vx) ? kNaN : 0.0f;  // on the floor
         o.yawspeed = static_cast<float>(p.yaw_rate);
         o.rollspeed = o.pitchspeed = kNaN;
-        o.pose_covariance[0] = kNaN;  // MAVLink: NaN first element = unknown
-        o.velocity_covariance[0] = kNaN;
         o.reset_counter = reset_counter_;
-        o.quality = static_cast<int8_t>(quality);
-        uint8_t payload[mavlink::kMaxPayload] = {};
-        send_mavlink(mavlink_, mavlink::kMsgOdometry, payload,
-                     mavlink::encode_odometry(o, payload));
+        send_odometry(o, quality);
     }
     if (text_.any()) {
         char line[160];
@@ -147,6 +142,16 @@ void Telemetry::pose(const fusion::PoseSample& p) {
     }
     if (p.mapped) map_pose(p, quality);
     stats_.poses.fetch_add(1, kRelaxed);
+}
+
+// Covariances unknown (MAVLink: a NaN first element), the quality, out.
+void Telemetry::send_odometry(mavlink::Odometry& o, int quality) {
+    constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+    o.pose_covariance[0] = kNaN;
+    o.velocity_covariance[0] = kNaN;
+    o.quality = static_cast<int8_t>(quality);
+    uint8_t payload[mavlink::kMaxPayload] = {};
+    send_mavlink(mavlink_, mavlink::kMsgOdometry, payload, mavlink::encode_odometry(o, payload));
 }
 
 // The floor map's estimate: a second ODOMETRY (estimator_type VISION, its
@@ -161,14 +166,9 @@ void Telemetry::map_pose(const fusion::PoseSample& p, int quality) {
         o.q[0] = static_cast<float>(std::cos(p.map_yaw / 2));
         o.q[3] = static_cast<float>(std::sin(p.map_yaw / 2));
         o.vx = o.vy = o.vz = o.rollspeed = o.pitchspeed = o.yawspeed = kNaN;
-        o.pose_covariance[0] = kNaN;
-        o.velocity_covariance[0] = kNaN;
         o.reset_counter = p.map_resets;
         o.estimator_type = mavlink::kEstimatorVision;
-        o.quality = static_cast<int8_t>(quality);
-        uint8_t payload[mavlink::kMaxPayload] = {};
-        send_mavlink(mavlink_, mavlink::kMsgOdometry, payload,
-                     mavlink::encode_odometry(o, payload));
+        send_odometry(o, quality);
     }
     if (text_.any()) {
         char line[120];

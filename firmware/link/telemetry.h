@@ -74,6 +74,7 @@ class Telemetry {
     };
     Route route(StreamFormat want) const;
     void map_pose(const fusion::PoseSample& p, int quality);
+    void send_odometry(mavlink::Odometry& o, int quality);
     void send_mavlink(const Route& to, uint32_t msgid, const uint8_t* payload, size_t len);
     // One message to the UDP link and/or the serial buffer.
     void deliver(const Route& to, const uint8_t* bytes, size_t len);
