@@ -30,8 +30,6 @@ MapWorker::MapWorker(const CameraGeometry& cam, int width, int height, const Map
     // A new map's origin is the odometry's, and so is a loaded map's (the
     // robot starts where it started then): identity from the first frame.
     latest_.localized = true;
-    inline_ = latest_;
-    inline_fresh_ = true;
     out_.push(latest_);
 }
 
@@ -109,12 +107,7 @@ void MapWorker::process(const MapFrame& f) {
     latest_.map_from_odom = map_.correction();
     latest_.closures = static_cast<uint32_t>(map_.stats().accepted);
     latest_.localized = true;
-    if (p_.threaded) {
-        out_.push(latest_);
-    } else {
-        inline_ = latest_;
-        inline_fresh_ = true;
-    }
+    out_.push(latest_);  // inline, the same ring: pushed and popped on one thread
 }
 
 bool MapWorker::floor(const MapFrame& f) {
@@ -128,11 +121,7 @@ bool MapWorker::floor(const MapFrame& f) {
 }
 
 bool MapWorker::correction(MapCorrection& out) {
-    if (p_.threaded) return out_.pop_latest(out);
-    if (!inline_fresh_) return false;
-    out = inline_;
-    inline_fresh_ = false;
-    return true;
+    return out_.pop_latest(out);
 }
 
 MapWorkerStats MapWorker::stats() const {

@@ -65,8 +65,6 @@ class MapWorker final : public MapSink {
     MapFrame thread_frame_;  // the thread's, popped into
     SpscRing<MapCorrection, 8> out_;
     MapCorrection latest_;  // the worker's side
-    MapCorrection inline_;  // inline mode: handed over directly
-    bool inline_fresh_ = false;
     uint64_t frames_seen_ = 0;
     double busy_s_ = 0;
     std::thread thread_;
