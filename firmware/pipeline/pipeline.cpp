@@ -344,14 +344,15 @@ void Pipeline::process_frame(const hal::Frame& f) {
         skip_undecodable(f, why);
         return;
     }
-    track_and_compose(f, vo::ImageView{grey, params_.width, params_.height, params_.width});
+    const vo::ImageView view{grey, params_.width, params_.height, params_.width};
+    track_and_compose(f, view);
     vo_ns_.fetch_add(wall_.now() - t1, std::memory_order_relaxed);
     // Roll and pitch of the output attitude from the AHRS (absolute, against
     // gravity); the frame-to-frame tilt changes above come from the gyro
     // integrator, which interpolates to the exposure time.
     if (ahrs_.initialized()) pose_.set_tilt(ahrs_.roll(), ahrs_.pitch());
     fusion::PoseSample out = pose_.pose();
-    if (map_) feed_map(vo::ImageView{grey, params_.width, params_.height, params_.width}, out);
+    if (map_) feed_map(view, out);
     pose_ring_.push(out);
 }
 
