@@ -128,6 +128,8 @@ struct CommonOptions {
     const char* record = nullptr;
     bool to_stdout = false;
     const char* laps = nullptr;            // --laps
+    const char* from = nullptr;            // --from
+    const char* until = nullptr;           // --until
     const char* map_in = nullptr;          // --map
     const char* map_out = nullptr;         // --map-out
     const char* map_trajectory = nullptr;  // --map-trajectory
@@ -157,6 +159,8 @@ const option kCommonOptions[] = {
     {"record", required_argument, nullptr, 'W'},
     {"stdout", no_argument, nullptr, 'S'},
     {"laps", required_argument, nullptr, 'L'},
+    {"from", required_argument, nullptr, 'f'},
+    {"until", required_argument, nullptr, 'u'},
     {"map", required_argument, nullptr, 'M'},
     {"map-out", required_argument, nullptr, 'O'},
     {"map-trajectory", required_argument, nullptr, 'J'},
@@ -215,6 +219,12 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
                                            break;
                                        case 'L':
                                            o.laps = arg;
+                                           break;
+                                       case 'f':
+                                           o.from = arg;
+                                           break;
+                                       case 'u':
+                                           o.until = arg;
                                            break;
                                        case 'M':
                                            o.map_in = arg;
@@ -412,15 +422,27 @@ int cmd_keygen(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
+// --from / --until: the part of the recording replayed. 0, or the usage error.
+int replay_window(const CommonOptions& o, const Command& c, ReplayOptions& ro) {
+    if (o.from && !parse_seconds(o.from, ro.from_s))
+        return usage_error(c, "--from '%s' is not a positive number of seconds", o.from);
+    if (o.until && !parse_seconds(o.until, ro.until_s))
+        return usage_error(c, "--until '%s' is not a positive number of seconds", o.until);
+    if (o.until && ro.until_s <= ro.from_s)
+        return usage_error(c, "--until '%s' is not after --from", o.until);
+    return 0;
+}
+
 int cmd_replay(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "ctrvPMOJ", o);
+    const int r = parse_options(argc, argv, c, "ctrvPMOJfu", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
+    ReplayOptions ro;
+    if (const int w = replay_window(o, c, ro); w != 0) return w;
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
-    ReplayOptions ro;
     ro.dataset = o.positional[0];
     ro.trajectory = o.trajectory;
     ro.realtime = o.realtime;
@@ -440,13 +462,14 @@ int cmd_replay(int argc, char** argv, const Command& c) {
 // `suelo map`: the replay with the floor map, saved.
 int cmd_map(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "cotvMJ", o);
+    const int r = parse_options(argc, argv, c, "cotvMJfu", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.out) return usage_error(c, "%s", "--out FLOOR.map is required");
+    ReplayOptions ro;
+    if (const int w = replay_window(o, c, ro); w != 0) return w;
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
-    ReplayOptions ro;
     ro.dataset = o.positional[0];
     if (o.trajectory) ro.trajectory = o.trajectory;
     ro.vision_only = o.vision_only;
@@ -746,13 +769,14 @@ const Command kCommands[] = {
 #endif
     {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
      "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg] "
-     "[--map FLOOR.map] [--map-out FLOOR.map] [--map-trajectory MAP.tum]",
+     "[--from SECONDS] [--until SECONDS] [--map FLOOR.map] [--map-out FLOOR.map] "
+     "[--map-trajectory MAP.tum]",
      cmd_replay},
     {"map",
      "Builds the floor map of a recorded dataset (keyframes, loop closures, an optimized pose "
      "graph) and saves it; --map-trajectory writes the map-corrected poses.",
      "DATASET --out FLOOR.map [--config FILE] [--vision-only] [--trajectory OUT.tum] "
-     "[--map-trajectory MAP.tum] [--map START.map]",
+     "[--from SECONDS] [--until SECONDS] [--map-trajectory MAP.tum] [--map START.map]",
      cmd_map},
     {"sim",
      "Runs the unmodified firmware against the simulated robot driving a route (rect, "

@@ -19,6 +19,7 @@ std::unique_ptr<MapWorker> open_map(const MapOptions& opt, const Config& cfg,
     MapWorkerParams wp;
     wp.map = floor_map_params(cfg);
     wp.threaded = threaded;
+    wp.start_known = cfg.map.start != "unknown";
     auto map = std::make_unique<MapWorker>(params.vo.camera, params.width, params.height, wp);
     std::string why;
     if (!map->ok(why)) {
@@ -74,6 +75,21 @@ void print_map_summary(const MapSummary& s, FILE* out) {
                  static_cast<unsigned long long>(m.rejected_match),
                  static_cast<unsigned long long>(m.rejected_disagree), s.worker.busy_s,
                  s.run_s > 0 ? 100.0 * s.worker.busy_s / s.run_s : 0.0);
+    if (m.searches > 0) {
+        char when[48] = "never";
+        if (m.localized_after_ns >= 0)
+            std::snprintf(when, sizeof when, "after %.2f s",
+                          1e-9 * static_cast<double>(m.localized_after_ns));
+        std::fprintf(out,
+                     "relocalized   %s (unknown start): %llu searches of the whole map (%llu "
+                     "found two places: a floor repeating), %llu places found, %llu confirmed, "
+                     "%llu refuted\n",
+                     when, static_cast<unsigned long long>(m.searches),
+                     static_cast<unsigned long long>(m.ambiguous),
+                     static_cast<unsigned long long>(m.found),
+                     static_cast<unsigned long long>(m.localized),
+                     static_cast<unsigned long long>(m.refuted));
+    }
     if (m.budget_full > 0)
         std::fprintf(out, "map full      %llu keyframes not kept (map.max_keyframes)\n",
                      static_cast<unsigned long long>(m.budget_full));

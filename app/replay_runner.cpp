@@ -295,7 +295,9 @@ struct ReplayMap {
 int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
     hal::EurocDataset ds;
     std::string error;
-    if (!hal::load_euroc(opt.dataset, ds, error)) {
+    if (!hal::load_euroc(opt.dataset, ds, error) ||
+        ((opt.from_s > 0 || opt.until_s > 0) &&
+         !hal::trim_euroc(ds, opt.from_s, opt.until_s, error))) {
         std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
         return 1;
     }

@@ -19,10 +19,11 @@ struct ReplayOptions {
     std::string trajectory;  // TUM output
     bool realtime = false;
     bool vision_only = false;
-    bool quiet = false;         // no progress lines
-    bool list_problems = true;  // the dataset's bad rows on stderr (a sweep lists them once)
-    std::string plot;           // SVG of the trajectory (and ground truth), if set
-    MapOptions map;             // the floor map, when any of its options is given
+    double from_s = 0, until_s = 0;  // the part replayed (until 0: to the end)
+    bool quiet = false;              // no progress lines
+    bool list_problems = true;       // the dataset's bad rows on stderr (a sweep lists them once)
+    std::string plot;                // SVG of the trajectory (and ground truth), if set
+    MapOptions map;                  // the floor map, when any of its options is given
 };
 
 // The frames skipped for one reason, by file, in dataset order.

@@ -1,5 +1,7 @@
 #include "dataset/euroc_dataset.h"
 
+#include <algorithm>
+
 #include "base/rotation.h"
 
 #include <cerrno>
@@ -411,6 +413,33 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
         });
     }
     return true;
+}
+
+namespace {
+
+template <typename T>
+void keep_between(std::vector<T>& v, TimeNs lo, TimeNs hi) {
+    v.erase(std::remove_if(v.begin(), v.end(), [&](const T& e) { return e.t < lo || e.t > hi; }),
+            v.end());
+}
+
+}  // namespace
+
+bool trim_euroc(EurocDataset& ds, double from_s, double until_s, std::string& error) {
+    if (ds.frames.empty()) return error = "no frames to trim", false;
+    const TimeNs t0 = ds.frames.front().t;
+    const double last_s = 1e-9 * static_cast<double>(ds.frames.back().t - t0);
+    const TimeNs lo = t0 + static_cast<TimeNs>(std::llround(from_s * 1e9));
+    const TimeNs hi =
+        until_s > 0 ? t0 + static_cast<TimeNs>(std::llround(until_s * 1e9)) : ds.frames.back().t;
+    keep_between(ds.frames, lo, hi);
+    keep_between(ds.imu, lo, hi);
+    keep_between(ds.mag, lo, hi);
+    if (ds.frames.size() >= 2) return true;
+    error = ds.root + ": from " + num(from_s) + " s" +
+            (until_s > 0 ? " until " + num(until_s) + " s" : std::string()) +
+            " leaves fewer than two frames (the recording lasts " + num(last_s) + " s)";
+    return false;
 }
 
 }  // namespace suelo::hal

@@ -54,4 +54,11 @@ struct EurocDataset {
 // in out.problems either way.
 bool load_euroc(const std::string& root, EurocDataset& out, std::string& error);
 
+// Keeps the part of a loaded dataset from `from_s` to `until_s` seconds
+// after its first frame (until_s 0: to the end): its frames, IMU and
+// magnetometer samples (the ground truth stays whole; it is looked up by
+// time). The replay then starts where the robot was at from_s, as if put
+// down there. False, with why, when fewer than two frames remain.
+bool trim_euroc(EurocDataset& ds, double from_s, double until_s, std::string& error);
+
 }  // namespace suelo::hal

@@ -6,7 +6,8 @@
 namespace suelo::map {
 namespace {
 
-constexpr double kIndexCell = 0.01;  // m: the spatial index's cells
+constexpr double kIndexCell = 0.01;    // m: the spatial index's cells
+constexpr double kNoPrediction = 1e9;  // m "since the last closure": none
 
 double distance(const Se2& a, const Se2& b) {
     return std::hypot(a.x - b.x, a.y - b.y);
@@ -15,7 +16,7 @@ double distance(const Se2& a, const Se2& b) {
 }  // namespace
 
 FloorMap::FloorMap(const FloorGrid& grid, const FloorMapParams& p)
-    : grid_(grid), p_(p), matcher_(grid, p.match) {
+    : grid_(grid), p_(p), matcher_(grid, p.match), relocalizer_(grid, p.relocalize) {
     keyframes_.reserve(p.max_keyframes);
 }
 
@@ -57,7 +58,11 @@ std::vector<size_t> FloorMap::candidates(const Se2& at, int64_t before_ns) const
 }
 
 void FloorMap::add(int64_t t_ns, const Se2& odom, const FloorImage& floor) {
-    ++stats_.frames;
+    if (stats_.frames++ == 0) first_ns_ = t_ns;
+    if (state_ != State::kLocalized) {
+        relocalize(t_ns, odom, floor);
+        if (state_ != State::kLocalized) return;
+    }
     const size_t node = graph_.add_node(compose(correction_, odom), graph_.nodes() == 0);
     if (have_node_) {
         GraphEdge e;
@@ -81,30 +86,40 @@ void FloorMap::add(int64_t t_ns, const Se2& odom, const FloorImage& floor) {
     stats_.nodes = graph_.nodes();
 }
 
-// Aligns the frame with the two nearest earlier keyframes; both must match
-// and agree on the frame's map pose. Adds their closures when they do.
-bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor) {
-    const Se2 at = graph_.node(node);
-    const int64_t before = t_ns - static_cast<int64_t>(p_.recent_s * 1e9);
-    const std::vector<size_t> near = candidates(at, before);
-    if (near.size() < 2) return false;
-    ++stats_.attempts;
-    const bool tracking = t_ns - last_closure_ns_ < static_cast<int64_t>(p_.tracking_s * 1e9);
-    const int radius = tracking ? p_.tracking_search_cells : 0;
-    Se2 found[2];
+// Aligns `floor` with the two keyframes nearest the map pose `at` taken
+// before before_ns: both must match and agree on the frame's map pose
+// (found[i], keyframe near[i]).
+FloorMap::Located FloorMap::locate(const Se2& at, int64_t before_ns, const FloorImage& floor,
+                                   int radius, size_t near[2], Se2 found[2]) {
+    const std::vector<size_t> close = candidates(at, before_ns);
+    if (close.size() < 2) return Located::kTooFew;
     for (int i = 0; i < 2; ++i) {
-        const Keyframe& kf = keyframes_[near[i]];
+        near[i] = close[i];
+        const Keyframe& kf = keyframes_[close[i]];
         const Se2 key_pose = graph_.node(kf.node);
         const MatchResult m = matcher_.match(kf.image, floor, between(key_pose, at), radius);
-        if (!acceptable(m, kf)) {
-            ++stats_.rejected_match;
-            return false;
-        }
+        if (!acceptable(m, kf)) return Located::kNoMatch;
         found[i] = compose(key_pose, m.key_from_current);
     }
     const double dyaw = std::remainder(found[0].yaw - found[1].yaw, 2 * M_PI);
-    if (distance(found[0], found[1]) > p_.agree_m || std::fabs(dyaw) > p_.agree_deg * M_PI / 180) {
-        ++stats_.rejected_disagree;
+    if (distance(found[0], found[1]) > p_.agree_m || std::fabs(dyaw) > p_.agree_deg * M_PI / 180)
+        return Located::kDisagree;
+    return Located::kOk;
+}
+
+// An earlier pass over this floor: the two closures, when they agree.
+bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor) {
+    const Se2 at = graph_.node(node);
+    const int64_t before = t_ns - static_cast<int64_t>(p_.recent_s * 1e9);
+    const bool tracking = t_ns - last_closure_ns_ < static_cast<int64_t>(p_.tracking_s * 1e9);
+    size_t near[2];
+    Se2 found[2];
+    const Located l =
+        locate(at, before, floor, tracking ? p_.tracking_search_cells : 0, near, found);
+    if (l == Located::kTooFew) return false;
+    ++stats_.attempts;
+    if (l != Located::kOk) {
+        ++(l == Located::kNoMatch ? stats_.rejected_match : stats_.rejected_disagree);
         return false;
     }
     for (int i = 0; i < 2; ++i) {
@@ -120,6 +135,137 @@ bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor) {
     last_closure_ns_ = t_ns;
     since_closure_m_ = 0;
     return true;
+}
+
+bool FloorMap::set_lost() {
+    if (!relocalizer_.usable()) return false;
+    state_ = State::kLost;
+    have_node_ = false;
+    // No prediction to rule a repeating floor's other periods out: its
+    // keyframes never match until the place is confirmed.
+    since_closure_m_ = kNoPrediction;
+    return true;
+}
+
+void FloorMap::relocalize(int64_t t_ns, const Se2& odom, const FloorImage& floor) {
+    if (state_ == State::kLost)
+        search(odom, floor);
+    else
+        confirm(t_ns, odom, floor);
+}
+
+// Every keyframe at any yaw; the best places verified as closures are.
+// Exactly one place may pass, clearly better matched than any other, and
+// its keyframes' floor must be nowhere else on the map: a floor that
+// repeats far apart (a pattern's tiles, a printed laminate) passes at each
+// copy, and no search tells them apart.
+void FloorMap::search(const Se2& odom, const FloorImage& floor) {
+    ++stats_.searches;
+    prepare_search(SIZE_MAX);
+    Place place;
+    const Found f = unique_place(floor, place);
+    if (f == Found::kNone) return;
+    if (f == Found::kAmbiguous || repeated(place.near[0]) || repeated(place.near[1])) {
+        ++stats_.ambiguous;
+        return;
+    }
+    ++stats_.found;
+    correction_ = compose(place.at, inverse(odom));
+    state_ = State::kConfirming;
+    confirmed_ = failed_ = 0;
+}
+
+// The keyframes' poses for the search; repeating ones skipped, and those
+// within repeat_exclude_m of keyframe `exclude_around` (SIZE_MAX: none).
+void FloorMap::prepare_search(size_t exclude_around) {
+    key_poses_.resize(keyframes_.size());
+    key_skip_.resize(keyframes_.size());
+    for (size_t k = 0; k < keyframes_.size(); ++k) {
+        key_poses_[k] = graph_.node(keyframes_[k].node);
+        key_skip_[k] = keyframes_[k].repetitive;
+    }
+    if (exclude_around == SIZE_MAX) return;
+    const Se2 around = key_poses_[exclude_around];
+    for (size_t k = 0; k < keyframes_.size(); ++k)
+        if (distance(key_poses_[k], around) < p_.repeat_exclude_m) key_skip_[k] = 1;
+}
+
+// The places the search's hypotheses lead to, refined and verified: one
+// verified place whose match beats every other place's by the
+// distinctness the matcher asks of a peak, or none, or ambiguous.
+FloorMap::Found FloorMap::unique_place(const FloorImage& floor, Place& out) {
+    const size_t n =
+        relocalizer_.search(floor, key_poses_.data(), key_skip_.data(), hypotheses_, kHypotheses);
+    Place places[kHypotheses];
+    size_t count = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const Keyframe& kf = keyframes_[hypotheses_[i].keyframe];
+        const MatchResult m = matcher_.match(kf.image, floor, hypotheses_[i].key_from_current,
+                                             p_.tracking_search_cells);
+        if (m.zncc <= -1) continue;
+        Place c;
+        c.at = compose(key_poses_[hypotheses_[i].keyframe], m.key_from_current);
+        c.zncc = m.zncc;
+        Se2 found[2];
+        c.verified =
+            m.zncc >= p_.match.min_zncc &&
+            locate(c.at, INT64_MAX, floor, p_.tracking_search_cells, c.near, found) == Located::kOk;
+        if (c.verified) c.at = found[0];
+        size_t j = 0;
+        while (j < count && !relocalizer_.same_place(places[j].at, c.at))
+            ++j;
+        if (j == count)
+            places[count++] = c;
+        else if (c.verified && !places[j].verified)
+            places[j] = c;
+        else
+            places[j].zncc = std::max(places[j].zncc, c.zncc);
+    }
+    size_t best = count;
+    for (size_t j = 0; j < count; ++j)
+        if (places[j].verified && (best == count || places[j].zncc > places[best].zncc)) best = j;
+    if (best == count) return Found::kNone;
+    double other = -1;
+    for (size_t j = 0; j < count; ++j) {
+        if (j == best) continue;
+        if (places[j].verified) return Found::kAmbiguous;
+        other = std::max(other, places[j].zncc);
+    }
+    if (1 - other < p_.match.min_distinctness * (1 - places[best].zncc)) return Found::kAmbiguous;
+    out = places[best];
+    return Found::kOne;
+}
+
+// Whether keyframe k's floor verifies somewhere else on the map (a search
+// with it, its surroundings left out); worked out once per keyframe.
+bool FloorMap::repeated(size_t k) {
+    key_repeated_.resize(keyframes_.size(), -1);
+    if (key_repeated_[k] < 0) {
+        prepare_search(k);
+        Place elsewhere;
+        key_repeated_[k] = unique_place(keyframes_[k].image, elsewhere) != Found::kNone;
+    }
+    return key_repeated_[k] > 0;
+}
+
+// The place found, seen again where the odometry says the robot went.
+void FloorMap::confirm(int64_t t_ns, const Se2& odom, const FloorImage& floor) {
+    size_t near[2];
+    Se2 found[2];
+    if (locate(compose(correction_, odom), INT64_MAX, floor, p_.tracking_search_cells, near,
+               found) == Located::kOk) {
+        correction_ = compose(found[0], inverse(odom));
+        if (++confirmed_ < p_.confirm_closures) return;
+        state_ = State::kLocalized;
+        ++stats_.localized;
+        if (stats_.localized_after_ns < 0) stats_.localized_after_ns = t_ns - first_ns_;
+        last_closure_ns_ = t_ns;
+        since_closure_m_ = 0;
+        return;
+    }
+    if (++failed_ < p_.confirm_failures) return;
+    set_lost();
+    ++stats_.refuted;
 }
 
 // A match is taken when it is good and unique; on a floor that repeats
@@ -147,10 +293,17 @@ void FloorMap::keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor)
         return;
     }
     keyframes_.push_back(Keyframe{node, t_ns, floor, false});
-    mark_repetitive(keyframes_.back());
+    index_keyframe(at);
+}
+
+// The keyframe just added: its repetition, the spatial index, the search.
+void FloorMap::index_keyframe(const Se2& at) {
+    Keyframe& k = keyframes_.back();
+    mark_repetitive(k);
     index_[cell_key(at.x, at.y)].push_back(keyframes_.size() - 1);
+    relocalizer_.add(k.image);
     stats_.keyframes = keyframes_.size();
-    stats_.bytes += floor.pixels.size();
+    stats_.bytes += k.image.pixels.size();
 }
 
 void FloorMap::mark_repetitive(Keyframe& k) {
@@ -161,10 +314,7 @@ void FloorMap::mark_repetitive(Keyframe& k) {
 void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image) {
     const size_t node = graph_.add_node(pose, true);
     keyframes_.push_back(Keyframe{node, t_ns, image, false});
-    mark_repetitive(keyframes_.back());
-    index_[cell_key(pose.x, pose.y)].push_back(keyframes_.size() - 1);
-    stats_.keyframes = keyframes_.size();
-    stats_.bytes += image.pixels.size();
+    index_keyframe(pose);
 }
 
 }  // namespace suelo::map

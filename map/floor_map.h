@@ -11,6 +11,13 @@
 //    while the memory budget (max_keyframes) allows: floor already mapped
 //    adds nothing, so memory grows with the floor covered, not the time.
 // The map-corrected pose of any odometry pose is correction() * odometry.
+// In a saved map from an unknown start (set_lost()), it first finds where
+// it is: a search over every keyframe at any yaw (map/floor_relocalizer.h)
+// for hypotheses, each verified like a closure (two keyframes agree); when
+// exactly one place passes (two: the floor repeats far apart, no telling)
+// it is confirmed by confirm_closures more on the frames that follow
+// (confirm_failures failures first: lost again, search on).
+// Until then it adds no node and no keyframe, and correction() means nothing.
 // Off the real-time path (it allocates); the firmware runs it on a
 // low-priority thread fed by a ring.
 #pragma once
@@ -22,6 +29,7 @@
 #include "base/se2.h"
 #include "map/floor_image.h"
 #include "map/floor_match.h"
+#include "map/floor_relocalizer.h"
 #include "map/pose_graph.h"
 
 namespace suelo::map {
@@ -46,6 +54,12 @@ struct FloorMapParams {
     double odom_sigma_per_m = 0.003, odom_sigma_min_m = 2e-5;
     double odom_yaw_sigma_per_m = 0.01, odom_yaw_sigma_min = 2e-4;  // rad per m, rad
     double closure_sigma_m = 1e-4, closure_sigma_yaw = 1e-3;
+    // An unknown start: the global search, and how a found place is confirmed.
+    RelocalizeParams relocalize;
+    int confirm_closures = 3, confirm_failures = 3;
+    // A keyframe's floor is looked for elsewhere on the map this far from
+    // it (a floor that repeats far apart must not be localized on).
+    double repeat_exclude_m = 0.03;
 };
 
 struct MapStats {
@@ -58,6 +72,11 @@ struct MapStats {
         0;  // closures on such a floor, the prediction ruling the other peak out
     size_t keyframes = 0, nodes = 0;
     size_t bytes = 0;  // keyframe images
+    // An unknown start: global searches run, places they found that a
+    // closure verified, confirmed (localized), refuted by what followed, and
+    // searches where two places verified (a floor repeating far apart).
+    uint64_t searches = 0, found = 0, localized = 0, refuted = 0, ambiguous = 0;
+    int64_t localized_after_ns = -1;  // from the first frame to the first localization
 };
 
 struct Keyframe {
@@ -80,9 +99,35 @@ class FloorMap {
     const FloorGrid& grid() const { return grid_; }
     // A keyframe from a saved map, at its (fixed) map pose.
     void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image);
+    // The robot is somewhere on the (loaded) map, where is unknown. False
+    // (and nothing changes) when the grid is too small to search the map.
+    bool set_lost();
+    // correction() holds: a map of this run, a known start, or found.
+    bool localized() const { return state_ == State::kLocalized; }
 
   private:
+    enum class State : uint8_t { kLocalized, kLost, kConfirming };
+    enum class Located : uint8_t { kOk, kTooFew, kNoMatch, kDisagree };
+    static constexpr size_t kHypotheses = 6;
+    Located locate(const Se2& at, int64_t before_ns, const FloorImage& floor, int radius,
+                   size_t near[2], Se2 found[2]);
     bool try_closure(int64_t t_ns, size_t node, const FloorImage& floor);
+    void relocalize(int64_t t_ns, const Se2& odom, const FloorImage& floor);
+    // A place the global search leads to: its map pose, the fine match's
+    // ZNCC there, whether it verified as a closure (with keyframes near).
+    struct Place {
+        Se2 at;
+        double zncc = -1;
+        bool verified = false;
+        size_t near[2] = {0, 0};
+    };
+    enum class Found : uint8_t { kNone, kOne, kAmbiguous };
+    void search(const Se2& odom, const FloorImage& floor);
+    void prepare_search(size_t exclude_around);
+    Found unique_place(const FloorImage& floor, Place& out);
+    bool repeated(size_t keyframe);
+    void confirm(int64_t t_ns, const Se2& odom, const FloorImage& floor);
+    void index_keyframe(const Se2& at);
     bool acceptable(const MatchResult& m, const Keyframe& kf);
     std::vector<size_t> candidates(const Se2& at, int64_t before_ns) const;
     void keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor);
@@ -93,6 +138,7 @@ class FloorMap {
     FloorGrid grid_;
     FloorMapParams p_;
     FloorMatcher matcher_;
+    FloorRelocalizer relocalizer_;
     PoseGraph graph_;
     std::vector<Keyframe> keyframes_;
     std::unordered_map<int64_t, std::vector<size_t>> index_;  // coarse cell -> keyframes
@@ -100,6 +146,13 @@ class FloorMap {
     bool have_node_ = false;
     int64_t last_closure_ns_ = INT64_MIN / 2;
     double since_closure_m_ = 0;  // odometry travel since the last closure
+    State state_ = State::kLocalized;
+    int confirmed_ = 0, failed_ = 0;
+    int64_t first_ns_ = 0;
+    std::vector<Se2> key_poses_;  // the search's view of the keyframes
+    std::vector<uint8_t> key_skip_;
+    std::vector<int8_t> key_repeated_;  // -1 not yet known, 0 unique, 1 its floor is elsewhere too
+    RelocalizeHypothesis hypotheses_[kHypotheses];
     MapStats stats_;
 };
 

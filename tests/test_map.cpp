@@ -11,6 +11,7 @@
 #include "map/floor_image.h"
 #include "map/floor_map.h"
 #include "map/floor_match.h"
+#include "map/floor_relocalizer.h"
 #include "map/map_file.h"
 #include "map/pose_graph.h"
 #include "tests/support/cmocka.h"
@@ -62,17 +63,26 @@ FloorGrid test_grid() {
     return g;
 }
 
-// The floor image a robot at `pose` (world) sees; `gain` scales the light.
-FloorImage view(const FloorGrid& g, const Floor& f, const Se2& pose, double gain = 1.0) {
+// The floor image a robot at `pose` (world) sees; `gain` scales the light;
+// ss > 1 averages ss x ss points per cell, as the camera's pixels do (one
+// point per cell aliases the 0.4 mm texture: two views half a cell apart
+// then differ more than a camera's would).
+FloorImage view(const FloorGrid& g, const Floor& f, const Se2& pose, double gain = 1.0,
+                int ss = 1) {
     FloorImage img;
     img.pixels.resize(static_cast<size_t>(g.cells) * g.cells);
     for (int r = 0; r < g.cells; ++r)
         for (int c = 0; c < g.cells; ++c) {
-            double X, Y;
-            g.to_floor(c, r, X, Y);
-            const Se2 w = compose(pose, Se2{X, Y, 0});
+            double sum = 0;
+            for (int i = 0; i < ss; ++i)
+                for (int j = 0; j < ss; ++j) {
+                    double X, Y;
+                    g.to_floor(c + (j + 0.5) / ss - 0.5, r + (i + 0.5) / ss - 0.5, X, Y);
+                    const Se2 w = compose(pose, Se2{X, Y, 0});
+                    sum += f.at(w.x, w.y);
+                }
             img.pixels[r * g.cells + c] =
-                static_cast<uint8_t>(std::clamp(gain * f.at(w.x, w.y) + 0.5, 0.0, 255.0));
+                static_cast<uint8_t>(std::clamp(gain * sum / (ss * ss) + 0.5, 0.0, 255.0));
         }
     return img;
 }
@@ -254,6 +264,109 @@ static void test_map_takes_no_wrong_tile(void**) {
     assert_true(worst_gain < 0.3);
 }
 
+// Keyframes 8 mm apart along a line; the robot somewhere between two of
+// them, turned any way: the best coarse hypothesis puts it within a coarse
+// cell and a yaw step of the truth, whatever the turn. On another floor no
+// hypothesis scores like that.
+static void test_relocalizer_finds_any_yaw(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    Floor other;
+    other.seed = 7;
+    FloorRelocalizer rel(g, RelocalizeParams{});
+    assert_true(rel.usable());
+    std::vector<Se2> poses;
+    for (int k = 0; k < 8; ++k) {
+        poses.push_back(Se2{0.008 * k, 0.002 * k, 0.3});
+        rel.add(view(g, f, poses.back(), 1.0, 3));
+    }
+    double worst_m = 0, worst_deg = 0, best_other = -1;
+    for (int trial = 0; trial < 6; ++trial) {
+        const double yaw = -2.9 + 1.13 * trial;  // round the circle
+        const Se2 truth{0.021 + 0.0007 * trial, 0.0035 - 0.0009 * trial, yaw};
+        RelocalizeHypothesis h[4];
+        const size_t n = rel.search(view(g, f, truth, 1.2, 3), poses.data(), nullptr, h, 4);
+        assert_true(n >= 1);
+        const Se2 at = compose(poses[h[0].keyframe], h[0].key_from_current);
+        worst_m = std::max(worst_m, std::hypot(at.x - truth.x, at.y - truth.y));
+        worst_deg = std::max(worst_deg, std::fabs(std::remainder(at.yaw - yaw, 2 * M_PI)) / kDeg);
+        const size_t m = rel.search(view(g, other, truth, 1.0, 3), poses.data(), nullptr, h, 4);
+        if (m > 0) best_other = std::max(best_other, h[0].score);
+    }
+    std::printf(
+        "# relocalizer: %zu yaws x %zu samples; worst %.2f mm, %.2f deg; best score on "
+        "another floor %.3f\n",
+        rel.yaws(), rel.samples(), 1e3 * worst_m, worst_deg, best_other);
+    assert_true(worst_m < 1.5e-3);  // within a 2 mm coarse cell
+    assert_true(worst_deg < 3.0);   // within the fine matcher's yaw span
+    assert_true(best_other < 0.5);
+}
+
+// Laps of a square mapped, then the robot put down half-way along a side,
+// turned and with its odometry starting from zero: the map finds it within
+// a few frames and follows it to a fraction of a millimetre; on a floor the
+// map has never seen it never claims to be localized.
+FloorMap mapped_square(const FloorGrid& g, const Floor& f, const FloorMapParams& p) {
+    FloorMap teach(g, p);
+    Se2 truth;
+    int64_t t_ns = 0;
+    for (int side = 0; side < 4; ++side)
+        for (int k = 0; k < 15; ++k) {
+            truth = compose(truth, Se2{0.004, 0, k == 14 ? M_PI / 2 : 0});
+            teach.add(t_ns += 100000000, truth, view(g, f, truth, 1.0, 3));
+        }
+    FloorMap repeat(g, p);
+    for (const Keyframe& k : teach.keyframes())
+        repeat.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(k.node), k.image);
+    assert_true(repeat.set_lost());
+    return repeat;
+}
+
+static void test_map_relocalizes_from_unknown_start(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    FloorMapParams p;
+    Floor seed11;
+    seed11.seed = 11;
+    const Floor& stranger = seed11;
+    for (const Floor* floor : {&f, &stranger}) {
+        FloorMap fm = mapped_square(g, f, p);
+        assert_false(fm.localized());
+        const Se2 start{0.060 - 0.0013, 0.030 + 0.0021, M_PI / 2};  // on side 2, a little off
+        Se2 truth = start, odom;
+        int frames_to_localize = -1;
+        double worst = 0;
+        for (int k = 0; k < 20; ++k) {
+            const Se2 step{0.004, 0, k == 7 ? M_PI / 2 : 0};
+            truth = compose(truth, step);
+            odom = compose(odom, Se2{step.x * 1.002, 0, step.yaw});
+            fm.add(int64_t{1000000000} + k * int64_t{100000000}, odom,
+                   view(g, *floor, truth, 0.9, 3));
+            if (!fm.localized()) continue;
+            if (frames_to_localize < 0) frames_to_localize = k + 1;
+            const Se2 m = compose(fm.correction(), odom);
+            worst = std::max(worst, std::hypot(m.x - truth.x, m.y - truth.y));
+        }
+        const MapStats& s = fm.stats();
+        std::printf(
+            "# unknown start (%s): localized after %d frames, %llu searches, %llu found, "
+            "%llu refuted; then within %.3f mm\n",
+            floor == &f ? "mapped floor" : "a stranger floor", frames_to_localize,
+            static_cast<unsigned long long>(s.searches), static_cast<unsigned long long>(s.found),
+            static_cast<unsigned long long>(s.refuted), 1e3 * worst);
+        if (floor == &f) {
+            assert_true(frames_to_localize > 0 && frames_to_localize <= 6);
+            assert_int_equal(s.localized, 1);
+            assert_true(worst < 3e-4);
+        } else {
+            assert_int_equal(frames_to_localize, -1);
+            assert_int_equal(s.localized, 0);
+            assert_int_equal(s.searches, 20);
+            assert_int_equal(s.nodes, 0);  // lost: nothing added to the graph
+        }
+    }
+}
+
 // A saved map reads back bit for bit; a truncated, corrupted, foreign or
 // newer file is refused with the reason.
 static void test_map_file_round_trip_and_refusals(void**) {
@@ -312,6 +425,8 @@ int main() {
         cmocka_unit_test(test_pose_graph_closes_a_loop),
         cmocka_unit_test(test_map_corrects_the_second_lap),
         cmocka_unit_test(test_map_takes_no_wrong_tile),
+        cmocka_unit_test(test_relocalizer_finds_any_yaw),
+        cmocka_unit_test(test_map_relocalizes_from_unknown_start),
         cmocka_unit_test(test_map_file_round_trip_and_refusals),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

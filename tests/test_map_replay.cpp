@@ -45,6 +45,10 @@ test::DriveSpec two_laps() {
     d.speed = 0.03;
     d.yaw_rate = 1.0;  // a 3 cm radius: a lap in 6.3 s
     d.duration_s = 0.3 + 2 * 2 * M_PI + 0.2;
+    // A floor grid big enough to search the map from an unknown start
+    // (90 cells of 0.4 mm; 320 x 240 gives 60, too few).
+    d.width = 480;
+    d.height = 360;
     return d;
 }
 
@@ -66,6 +70,19 @@ double worst_second_lap_mm(const std::vector<TumXY>& est, const test::WrittenDat
             ++j;
         if (j == w.t.size() || std::fabs(w.t[j] - p.t) > 1e-6 || p.t < w.t[0] + 0.3 + lap_s + 0.5)
             continue;
+        worst = std::max(worst, std::hypot(p.x - w.truth[j].x, p.y - w.truth[j].y));
+    }
+    return 1e3 * worst;
+}
+
+// Worst position error of the poses from t_from on, mm.
+double worst_after_mm(const std::vector<TumXY>& est, const test::WrittenDataset& w, double t_from) {
+    double worst = 0;
+    size_t j = 0;
+    for (const TumXY& p : est) {
+        while (j < w.t.size() && w.t[j] < p.t - 1e-6)
+            ++j;
+        if (j == w.t.size() || std::fabs(w.t[j] - p.t) > 1e-6 || p.t < t_from) continue;
         worst = std::max(worst, std::hypot(p.x - w.truth[j].x, p.y - w.truth[j].y));
     }
     return 1e3 * worst;
@@ -115,6 +132,35 @@ static void test_map_replay_closes_and_reloads(void**) {
     std::printf("# in the saved map: %llu closures\n",
                 static_cast<unsigned long long>(sum2.map.worker.map.accepted));
     assert_true(sum2.map.worker.map.accepted > m.accepted);  // both laps close now
+
+    // Put down somewhere on the mapped floor (the replay from 1.4 s into
+    // the second lap: its odometry starts at zero there), the start unknown:
+    // it finds where it is within a second and stays on the truth. Vision
+    // only: the IMU would take the turn rate at the cut for its gyro bias
+    // (it calibrates on the first samples, as a robot put down stands still).
+    ReplayOptions lost = again;
+    lost.from_s = 0.3 + lap_s + 1.4;
+    lost.vision_only = true;
+    lost.map.trajectory = dir.file("map3.tum");
+    Config unknown = map_config();
+    unknown.map.start = "unknown";
+    ReplaySummary sum3;
+    assert_int_equal(run_replay(lost, unknown, sum3), 0);
+    const map::MapStats& m3 = sum3.map.worker.map;
+    const std::vector<TumXY> odo3 = read_tum(lost.trajectory), map3 = read_tum(lost.map.trajectory);
+    assert_true(!odo3.empty() && !map3.empty());
+    const double first_s = map3.front().t - odo3.front().t;
+    const double after = worst_after_mm(map3, w, map3.front().t);
+    std::printf(
+        "# unknown start: map pose after %.2f s (%llu searches, %llu found, %llu "
+        "refuted), then within %.3f mm; the odometry starts %.1f mm from zero\n",
+        first_s, static_cast<unsigned long long>(m3.searches),
+        static_cast<unsigned long long>(m3.found), static_cast<unsigned long long>(m3.refuted),
+        after, 1e3 * std::hypot(odo3.front().x, odo3.front().y));
+    assert_int_equal(m3.localized, 1);
+    assert_true(first_s > 0 && first_s < 1.0);
+    assert_true(after < 0.3);
+    assert_true(std::hypot(odo3.front().x, odo3.front().y) < 1e-3);  // it did not know
 }
 
 static void test_bad_maps_refused(void**) {
@@ -137,15 +183,61 @@ static void test_bad_maps_refused(void**) {
     r = test::run_suelo("map " + ds + " --out /nonexistent/dir/f.map");
     assert_int_equal(r.exit_code, 1);
     assert_true(contains(r.output, "cannot save the floor map"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from 1000");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(
+        contains(r.output, "from 1000 s leaves fewer than two frames (the recording lasts"));
+    r = test::run_suelo("map " + ds + " --out " + dir.file("f.map") + " --from 2 --until 1");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--until '1' is not after --from"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from -1");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--from '-1' is not a positive number of seconds"));
+    // 320 x 240: too small a floor grid to search a map from an unknown start.
+    r = test::run_suelo("map " + ds + " --out " + dir.file("small.map"));
+    assert_int_equal(r.exit_code, 0);
+    dir.write("unknown.ini", "[map]\nstart = unknown\n");
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --map " +
+                        dir.file("small.map") + " --config " + dir.file("unknown.ini"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output,
+                         "map.start = unknown: the camera's floor grid (60 cells a side) "
+                         "is too small to search the map (at least 68)"));
     r = test::run_suelo("sim --laps 0");
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "--laps '0' is not a whole number"));
+}
+
+// --from / --until replay a window of the recording: its frames only, the
+// odometry starting at zero at the window's start.
+static void test_replay_window(void**) {
+    const test::TempDir dir;
+    const std::string ds = dir.file("ds");
+    test::DriveSpec d;  // 90 fps
+    d.duration_s = 3.0;
+    test::write_dataset(ds, d);
+    ReplayOptions o;
+    o.dataset = ds;
+    o.trajectory = dir.file("w.tum");
+    o.quiet = true;
+    o.from_s = 1.0;
+    o.until_s = 2.0;
+    ReplaySummary sum;
+    assert_int_equal(run_replay(o, map_config(), sum), 0);
+    std::printf("# window 1-2 s: %llu of the recording's frames\n",
+                static_cast<unsigned long long>(sum.frames_in_dataset));
+    assert_true(sum.frames_in_dataset >= 89 && sum.frames_in_dataset <= 91);
+    const std::vector<TumXY> est = read_tum(o.trajectory);
+    assert_true(!est.empty());
+    assert_true(est.front().t >= 1.0 && est.back().t <= 2.01);
+    assert_true(std::hypot(est.front().x, est.front().y) < 1e-3);
 }
 
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_map_replay_closes_and_reloads),
         cmocka_unit_test(test_bad_maps_refused),
+        cmocka_unit_test(test_replay_window),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

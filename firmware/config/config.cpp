@@ -348,6 +348,11 @@ const std::vector<ConfigKey> kKeys = {
      "A closure's correlation peak: at most 1/this of the next peak's error "
      "1 - ZNCC (repeating floors have several).",
      "suelo"},
+    {"map", "start", KeyType::kChoice, FIELD(map.start), 0, 0, "known|unknown", "",
+     "With --map: the robot starts at the map's origin (known), or anywhere on the mapped "
+     "floor (unknown: it searches the whole map, any heading, and publishes the map pose once "
+     "it has found and confirmed where it is).",
+     "suelo"},
 
     {"telemetry", "udp_peer", KeyType::kString, FIELD(telemetry.udp_peer), 0, 0, nullptr,
      "ipv4:port", "Where the pose stream is sent (empty: no UDP).", "MAVLink GCS port 14550"},

@@ -110,6 +110,7 @@ struct Config {
         double recent_s = 5.0;
         double min_zncc = 0.75;
         double min_distinctness = 2.0;
+        std::string start = "known";
     } map;
     struct Sim {
         std::string texture = "";  // PNG; empty: procedural

@@ -26,12 +26,7 @@ MapWorker::MapWorker(const CameraGeometry& cam, int width, int height, const Map
     : p_(p),
       sampler_(cam, width, height),
       map_(sampler_.grid(), p.map),
-      scratch_(sampler_.make_image()) {
-    // A new map's origin is the odometry's, and so is a loaded map's (the
-    // robot starts where it started then): identity from the first frame.
-    latest_.localized = true;
-    out_.push(latest_);
-}
+      scratch_(sampler_.make_image()) {}
 
 MapWorker::~MapWorker() {
     stop();
@@ -50,7 +45,14 @@ int MapWorker::load(const std::string& path, std::string& error) {
     if (!mismatch.empty()) return error = path + ": " + mismatch, -1;
     for (const map::SavedKeyframe& k : saved.keyframes)
         map_.add_fixed_keyframe(kSavedKeyframeTime, k.pose, k.image);
-    LOG_INFO("map", "%s: %zu keyframes loaded", path.c_str(), saved.keyframes.size());
+    if (!p_.start_known && !map_.set_lost())
+        return error = "map.start = unknown: the camera's floor grid (" +
+                       std::to_string(sampler_.grid().cells) +
+                       " cells a side) is too small to search the map (at least " +
+                       std::to_string(map::FloorRelocalizer::min_cells(p_.map.relocalize)) + ")",
+               -1;
+    LOG_INFO("map", "%s: %zu keyframes loaded, start %s", path.c_str(), saved.keyframes.size(),
+             p_.start_known ? "at its origin" : "unknown");
     return 0;
 }
 
@@ -64,6 +66,11 @@ int MapWorker::save(const std::string& path, std::string& error) const {
 }
 
 void MapWorker::start() {
+    // A new map's origin is the odometry's, and so is a loaded map's from a
+    // known start (the robot starts where it started then): identity from
+    // the first frame. From an unknown start, nothing until found.
+    latest_.localized = map_.localized();
+    out_.push(latest_);
     if (!p_.threaded || running_.exchange(true)) return;
     thread_ = std::thread([this] { run(); });
 }
@@ -97,11 +104,11 @@ void MapWorker::process(const MapFrame& f) {
     const uint64_t accepted = map_.stats().accepted;
     map_.add(f.t_ns, f.odom, scratch_);
     ++frames_seen_;
-    if (map_.stats().accepted == accepted) return;
-    // A closure: the new correction, and whether it moved the map pose.
+    if (!map_.localized() || (map_.stats().accepted == accepted && latest_.localized)) return;
+    // A closure, or found: the new correction, and whether it moved the map pose.
     const Se2 was = compose(latest_.map_from_odom, f.odom);
     const Se2 now = compose(map_.correction(), f.odom);
-    if (std::hypot(now.x - was.x, now.y - was.y) > p_.reset_m ||
+    if (!latest_.localized || std::hypot(now.x - was.x, now.y - was.y) > p_.reset_m ||
         std::fabs(now.yaw - was.yaw) > p_.reset_deg * M_PI / 180)
         ++latest_.resets;
     latest_.map_from_odom = map_.correction();

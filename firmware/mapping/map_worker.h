@@ -21,6 +21,7 @@ namespace suelo {
 struct MapWorkerParams {
     map::FloorMapParams map;
     bool threaded = true;
+    bool start_known = true;  // with a saved map: at its origin, else to be found
     // A correction that moves the map pose more than this counts as a reset
     // (ODOMETRY's reset_counter of the map estimate).
     double reset_m = 1e-4, reset_deg = 0.05;
@@ -42,9 +43,10 @@ class MapWorker final : public MapSink {
     // Start-up: the camera sees enough floor for a grid (else why not).
     bool ok(std::string& why) const;
     // Start-up: a saved map to localize in (0, or -1 with the reason). The
-    // robot starts where the map's origin is (its first run's start).
+    // robot starts where the map's origin is (its first run's start), or,
+    // start_known false, somewhere on it: the map pose waits until found.
     int load(const std::string& path, std::string& error);
-    void start();  // threaded: starts the thread
+    void start();  // publishes the starting state; threaded: starts the thread
     void stop();   // drains what is queued and joins
     // After stop(): the map with its optimized poses.
     int save(const std::string& path, std::string& error) const;
