@@ -5,6 +5,12 @@
 // for a match - the wrong-closure rate, over tens of thousands of tries.
 // A wrong closure needs two keyframes to agree on the same wrong pose as
 // well (FloorMap), so a single match's rate bounds it from above.
+// Then the unknown start (map/floor_relocalizer.h, FloorMap::set_lost): a
+// map taught along a 20 cm square, the robot put down anywhere on it at any
+// heading, driving on: frames until localized, the error then, wrong
+// localizations; put down on floor the map never saw: any localization is
+// wrong; and on a floor that repeats every 10 cm (the map holds copies):
+// it must refuse, or be right.
 // Numbers only, never pass/fail. `bench_map N` runs N times the tries
 // (N = 6: 3 10^4 narrow and 3000 wide stranger matches).
 #include <algorithm>
@@ -16,6 +22,7 @@
 #include <vector>
 
 #include "hal/sim/floor_texture.h"
+#include "map/floor_map.h"
 #include "map/floor_match.h"
 
 using namespace suelo;
@@ -33,17 +40,37 @@ FloorGrid grid() {
     return g;
 }
 
-FloorImage view(const FloorGrid& g, const sim::FloorTexture& f, const Se2& pose, double noise,
-                std::mt19937& rng) {
+// The procedural floor, or the same repeating every `period_m` (> 0).
+struct BenchFloor {
+    const sim::FloorTexture& tex;
+    double period_m = 0;
+    double at(double X, double Y) const {
+        if (period_m > 0) {
+            X -= period_m * std::floor(X / period_m);
+            Y -= period_m * std::floor(Y / period_m);
+        }
+        return tex.at(X, Y);
+    }
+};
+
+// ss > 1: ss x ss points a cell averaged, as a camera's pixels integrate
+// (one point aliases the 0.4 mm texture at 0.52 mm cells).
+template <typename Floor>
+FloorImage view(const FloorGrid& g, const Floor& f, const Se2& pose, double noise,
+                std::mt19937& rng, int ss = 1) {
     std::normal_distribution<double> n(0.0, noise);
     FloorImage img;
     img.pixels.resize(static_cast<size_t>(g.cells) * g.cells);
     for (int r = 0; r < g.cells; ++r)
         for (int c = 0; c < g.cells; ++c) {
-            double X, Y;
-            g.to_floor(c, r, X, Y);
-            const Se2 w = compose(pose, Se2{X, Y, 0});
-            const double v = f.at(w.x, w.y) + n(rng);
+            double sum = 0;
+            for (int i = 0; i < ss * ss; ++i) {
+                double X, Y;
+                g.to_floor(c + (i % ss + 0.5) / ss - 0.5, r + (i / ss + 0.5) / ss - 0.5, X, Y);
+                const Se2 w = compose(pose, Se2{X, Y, 0});
+                sum += f.at(w.x, w.y);
+            }
+            const double v = sum / (ss * ss) + n(rng);
             img.pixels[r * g.cells + c] = static_cast<uint8_t>(std::clamp(v + 0.5, 0.0, 255.0));
         }
     return img;
@@ -104,6 +131,124 @@ void strangers(FloorMatcher& m, const FloorGrid& g, const sim::FloorTexture& f, 
         radius, wrong, n, wrong ? static_cast<double>(wrong) / n : 3.0 / n, best, ms_since(t0, n));
 }
 
+// A point of the taught square (20 cm sides from the origin, 4 mm steps,
+// counter-clockwise): its pose after s metres.
+Se2 on_square(double s) {
+    constexpr double kSide = 0.2;
+    s -= 4 * kSide * std::floor(s / (4 * kSide));
+    const int side = static_cast<int>(s / kSide);
+    const double along = s - side * kSide;
+    const double corners[4][2] = {{0, 0}, {kSide, 0}, {kSide, kSide}, {0, kSide}};
+    const double yaw = side * M_PI / 2;
+    return Se2{corners[side][0] + along * std::cos(yaw), corners[side][1] + along * std::sin(yaw),
+               yaw};
+}
+
+// The map of one lap, as loaded from a file, start unknown.
+FloorMap taught(const FloorGrid& g, const BenchFloor& f) {
+    std::mt19937 rng(5);
+    FloorMap teach(g, FloorMapParams{});
+    int64_t t = 0;
+    for (double s = 0; s < 0.8 + 1e-9; s += 0.004)
+        teach.add(t += 80000000, on_square(s), view(g, f, on_square(s), 2.0, rng, 2));
+    FloorMap lost(g, FloorMapParams{});
+    for (const Keyframe& k : teach.keyframes())
+        lost.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(k.node), k.image);
+    lost.set_lost();
+    return lost;
+}
+
+struct Trials {
+    int runs = 0, localized = 0, wrong = 0, frames = 0;
+    uint64_t searches = 0, ambiguous = 0;
+    double worst_mm = 0, ms = 0;
+};
+
+// Where a robot driving the square from arc length s0, either way, `off`
+// to its left, is after k frames of 4 mm.
+Se2 driving(double s0, bool reverse, double off, int k) {
+    Se2 p = on_square(s0 + (reverse ? -0.004 : 0.004) * k);
+    if (reverse) p.yaw += M_PI;
+    return compose(p, Se2{0, off, 0});
+}
+
+// One robot put down (the map frame pose `at(k)` after k frames), for up
+// to 30 frames with its odometry from zero (0.3 % scale error).
+template <typename At>
+void put_down(const FloorMap& proto, const FloorGrid& g, const BenchFloor& f, At at, bool on_map,
+              std::mt19937& rng, Trials& out) {
+    FloorMap m = proto;
+    Se2 odom;
+    const auto t0 = Clock::now();
+    for (int k = 0; k < 30; ++k) {
+        const Se2 truth = at(k);
+        if (k > 0) {
+            const Se2 d = between(at(k - 1), truth);
+            odom = compose(odom, Se2{d.x * 1.003, d.y * 1.003, d.yaw});
+        }
+        m.add(1000000000 + k * int64_t{80000000}, odom, view(g, f, truth, 2.0, rng, 2));
+        if (!m.localized()) continue;
+        const Se2 mapped = compose(m.correction(), odom);
+        const double e = std::hypot(mapped.x - truth.x, mapped.y - truth.y);
+        ++out.localized;
+        out.frames += k + 1;
+        if (!on_map || e > 0.002) ++out.wrong;
+        out.worst_mm = std::max(out.worst_mm, on_map ? 1e3 * e : 0.0);
+        break;
+    }
+    out.ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    out.searches += m.stats().searches;
+    out.ambiguous += m.stats().ambiguous;
+    ++out.runs;
+}
+
+void print_trials(const char* what, const Trials& t) {
+    std::printf(
+        "%s %d of %d localized (%d wrong), %.1f frames to it (4 mm apart), then within %.3f "
+        "mm; %llu searches (%llu ambiguous), %.0f ms a search\n",
+        what, t.localized, t.runs, t.wrong, t.localized ? double(t.frames) / t.localized : 0.0,
+        t.worst_mm, static_cast<unsigned long long>(t.searches),
+        static_cast<unsigned long long>(t.ambiguous), t.searches ? t.ms / t.searches : 0.0);
+}
+
+void unknown_starts(const FloorGrid& g, const sim::FloorTexture& tex, int n) {
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> along(0.0, 0.8), off(-0.002, 0.002), unit(0.0, 1.0);
+    const BenchFloor floor{tex, 0};
+    const FloorMap proto = taught(g, floor);
+    std::printf("unknown start: a map of %zu keyframes (one lap of a 20 cm square)\n",
+                proto.keyframes().size());
+    Trials on, off_map, copies;
+    for (int i = 0; i < n; ++i) {  // along the path, either way, a little off it
+        const double s0 = along(rng), lateral = off(rng);
+        const bool reverse = unit(rng) < 0.5;
+        put_down(
+            proto, g, floor, [&](int k) { return driving(s0, reverse, lateral, k); }, true, rng,
+            on);
+    }
+    print_trials("  on the map:  ", on);
+    for (int i = 0; i < n; ++i) {  // 1-2 m away: floor it never saw
+        const Se2 p{1.0 + along(rng), -1.0 - along(rng), 6 * unit(rng)};
+        put_down(
+            proto, g, floor,
+            [&](int k) {
+                return compose(p, Se2{0.004 * k, 0, 0});
+            },
+            false, rng, off_map);
+    }
+    print_trials("  off the map: ", off_map);
+    const BenchFloor repeating{tex, 0.1};
+    const FloorMap proto_copies = taught(g, repeating);
+    for (int i = 0; i < n; ++i) {
+        const double s0 = along(rng);
+        const bool reverse = unit(rng) < 0.5;
+        put_down(
+            proto_copies, g, repeating, [&](int k) { return driving(s0, reverse, 0, k); }, true,
+            rng, copies);
+    }
+    print_trials("  10 cm repeat:", copies);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,5 +262,6 @@ int main(int argc, char** argv) {
     revisits(m, g, floor, 200 * scale, 4);
     strangers(m, g, floor, 500 * scale, 0);
     strangers(m, g, floor, 5000 * scale, 4);
+    unknown_starts(g, floor, 20 * scale);
     return 0;
 }

@@ -255,6 +255,7 @@ void FloorMap::confirm(int64_t t_ns, const Se2& odom, const FloorImage& floor) {
     if (locate(compose(correction_, odom), INT64_MAX, floor, p_.tracking_search_cells, near,
                found) == Located::kOk) {
         correction_ = compose(found[0], inverse(odom));
+        failed_ = 0;
         if (++confirmed_ < p_.confirm_closures) return;
         state_ = State::kLocalized;
         ++stats_.localized;

@@ -16,7 +16,7 @@
 // for hypotheses, each verified like a closure (two keyframes agree); when
 // exactly one place passes (two: the floor repeats far apart, no telling)
 // it is confirmed by confirm_closures more on the frames that follow
-// (confirm_failures failures first: lost again, search on).
+// (confirm_failures failures in a row first: lost again, search on).
 // Until then it adds no node and no keyframe, and correction() means nothing.
 // Off the real-time path (it allocates); the firmware runs it on a
 // low-priority thread fed by a ring.

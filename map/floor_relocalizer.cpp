@@ -8,6 +8,7 @@ namespace {
 
 constexpr int kBox = 4;      // fine cells per coarse cell, a side
 constexpr int kMinDisc = 5;  // coarse cells: a smaller template tells too little apart
+constexpr int kLanes = 8;    // column shifts scored together: 2 shift_cells + 1 at most
 
 }  // namespace
 
@@ -17,7 +18,8 @@ FloorRelocalizer::FloorRelocalizer(const FloorGrid& grid, const RelocalizeParams
     side_ = 2 * half_ + 1;
     // The disc at every shift inside the keyframe: smaller on a small grid.
     const int rad = std::min(p.disc_cells, half_ - p.shift_cells);
-    usable_ = grid.cells % 2 == 0 && rad >= kMinDisc && p.shift_cells >= 0 && p.yaw_step_deg > 0;
+    usable_ = grid.cells % 2 == 0 && rad >= kMinDisc && p.shift_cells >= 0 &&
+              2 * p.shift_cells + 1 <= kLanes && p.yaw_step_deg > 0;
     if (!usable_) return;
     for (int b = -rad; b <= rad; ++b) {
         const int w = static_cast<int>(std::floor(std::sqrt(rad * rad - b * b)));
@@ -57,7 +59,9 @@ void FloorRelocalizer::coarse(const FloorImage& img, float* out) const {
 void FloorRelocalizer::add(const FloorImage& key) {
     if (!usable_) return;
     const size_t img = static_cast<size_t>(side_) * side_;
-    key_images_.resize((keys_ + 1) * img);
+    // kLanes more: the lanes past the last shift read beyond a row's end
+    // (into the next row, never used), and past the last image's.
+    key_images_.resize((keys_ + 1) * img + kLanes);
     float* k = &key_images_[keys_ * img];
     coarse(key, k);
     const int s = p_.shift_cells;
@@ -117,27 +121,32 @@ void FloorRelocalizer::build_templates(const FloorImage& cur) {
     }
 }
 
-// The best ZNCC of any template at any shift over one keyframe.
+// The best ZNCC of any template at any shift over one keyframe. For each
+// template sample, the products with the keyframe at every column shift
+// at once (kLanes independent sums: vectorized, no reassociation).
 FloorRelocalizer::Peak FloorRelocalizer::best_peak(const float* key, const float* inv_norm) const {
     Peak best;
-    const int s = p_.shift_cells;
+    const int s = p_.shift_cells, shifts = 2 * s + 1;
     for (size_t y = 0; y < yaws_; ++y) {
         const float* tmpl = &templates_[y * samples_];
-        for (int dr = -s; dr <= s; ++dr)
-            for (int dc = -s; dc <= s; ++dc) {
-                const float inv = inv_norm[(dr + s) * (2 * s + 1) + dc + s];
-                if (inv == 0.0f) continue;
-                const float* t = tmpl;
-                float dot = 0;
-                for (const Run& run : runs_) {
-                    const float* row = key + (half_ + dr + run.row) * side_ + half_ + dc + run.col0;
-                    for (int i = 0; i < run.len; ++i)
-                        dot += row[i] * t[i];
-                    t += run.len;
+        for (int dr = -s; dr <= s; ++dr) {
+            float acc[kLanes] = {};
+            const float* t = tmpl;
+            for (const Run& run : runs_) {
+                const float* row = key + (half_ + dr + run.row) * side_ + half_ - s + run.col0;
+                for (int i = 0; i < run.len; ++i) {
+                    const float tv = t[i];
+                    for (int l = 0; l < kLanes; ++l)
+                        acc[l] += row[i + l] * tv;
                 }
-                const double z = static_cast<double>(dot) * inv;
-                if (z > best.score) best = Peak{z, static_cast<int>(y), dc, dr};
+                t += run.len;
             }
+            for (int dc = 0; dc < shifts; ++dc) {
+                const float inv = inv_norm[(dr + s) * shifts + dc];
+                const double z = static_cast<double>(acc[dc]) * inv;
+                if (inv != 0.0f && z > best.score) best = Peak{z, static_cast<int>(y), dc - s, dr};
+            }
+        }
     }
     return best;
 }
