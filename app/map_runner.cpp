@@ -30,6 +30,11 @@ std::unique_ptr<MapWorker> open_map(const MapOptions& opt, const Config& cfg,
         std::fprintf(stderr, "%s: %s\n", who, why.c_str());
         return nullptr;
     }
+    if (opt.in.empty() && !wp.start_known)
+        std::fprintf(stderr,
+                     "%s: map.start = unknown but no --map to search: this run's map starts "
+                     "at its own origin\n",
+                     who);
     return map;
 }
 

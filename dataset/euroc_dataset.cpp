@@ -427,11 +427,13 @@ void keep_between(std::vector<T>& v, TimeNs lo, TimeNs hi) {
 
 bool trim_euroc(EurocDataset& ds, double from_s, double until_s, std::string& error) {
     if (ds.frames.empty()) return error = "no frames to trim", false;
-    const TimeNs t0 = ds.frames.front().t;
-    const double last_s = 1e-9 * static_cast<double>(ds.frames.back().t - t0);
-    const TimeNs lo = t0 + static_cast<TimeNs>(std::llround(from_s * 1e9));
-    const TimeNs hi =
-        until_s > 0 ? t0 + static_cast<TimeNs>(std::llround(until_s * 1e9)) : ds.frames.back().t;
+    const TimeNs t0 = ds.frames.front().t, t1 = ds.frames.back().t;
+    const double last_s = 1e-9 * static_cast<double>(t1 - t0);
+    // In seconds first: a window past the end (or 1e300 s) never overflows.
+    auto at = [&](double s) {
+        return s >= last_s ? t1 : t0 + static_cast<TimeNs>(std::llround(std::max(0.0, s) * 1e9));
+    };
+    const TimeNs lo = at(from_s), hi = until_s > 0 ? at(until_s) : t1;
     keep_between(ds.frames, lo, hi);
     keep_between(ds.imu, lo, hi);
     keep_between(ds.mag, lo, hi);

@@ -187,6 +187,11 @@ static void test_bad_maps_refused(void**) {
     assert_int_equal(r.exit_code, 1);
     assert_true(
         contains(r.output, "from 1000 s leaves fewer than two frames (the recording lasts"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from 1e300");
+    assert_int_equal(r.exit_code, 1);  // no overflow: past the end
+    assert_true(contains(r.output, "leaves fewer than two frames"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --until 1e300");
+    assert_int_equal(r.exit_code, 0);  // to the end
     r = test::run_suelo("map " + ds + " --out " + dir.file("f.map") + " --from 2 --until 1");
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "--until '1' is not after --from"));
