@@ -67,7 +67,7 @@ void print_map_summary(const MapSummary& s, FILE* out) {
                  "repeating floor, never matched), %zu nodes; "
                  "%llu floor samples (%llu dropped), %.3f ms each in the frame loop\n"
                  "closures      %llu attempted, %llu accepted, %llu refused (no match %llu, "
-                 "the two keyframes disagreed %llu)\n"
+                 "the two keyframes disagreed %llu); the graph solved %llu times\n"
                  "map work      %.2f s (%.1f %% of the run; the thread's CPU time, or wall time "
                  "when in step)\n",
                  m.keyframes, 1e-6 * static_cast<double>(m.bytes),
@@ -78,7 +78,8 @@ void print_map_summary(const MapSummary& s, FILE* out) {
                  static_cast<unsigned long long>(m.accepted),
                  static_cast<unsigned long long>(m.rejected_match + m.rejected_disagree),
                  static_cast<unsigned long long>(m.rejected_match),
-                 static_cast<unsigned long long>(m.rejected_disagree), s.worker.busy_s,
+                 static_cast<unsigned long long>(m.rejected_disagree),
+                 static_cast<unsigned long long>(m.solves), s.worker.busy_s,
                  s.run_s > 0 ? 100.0 * s.worker.busy_s / s.run_s : 0.0);
     if (m.searches > 0) {
         char when[48] = "never";

@@ -77,8 +77,15 @@ void FloorMap::add(int64_t t_ns, const Se2& odom, const FloorImage& floor) {
     }
     have_node_ = true;
     last_odom_ = odom;
-    if (try_closure(t_ns, node, floor)) {
+    Se2 found;
+    // A closure that agrees with the estimate moves nothing worth solving
+    // the whole graph for (its edges stay in for the next solve): the
+    // solve per closure would grow with the nodes, quadratic over a run.
+    if (try_closure(t_ns, node, floor, found) &&
+        (distance(found, graph_.node(node)) > p_.solve_m ||
+         std::fabs(std::remainder(found.yaw - graph_.node(node).yaw, 2 * M_PI)) > p_.solve_rad)) {
         graph_.optimize();
+        ++stats_.solves;
         correction_ = compose(graph_.node(node), inverse(odom));
         reindex();
     }
@@ -108,7 +115,7 @@ FloorMap::Located FloorMap::locate(const Se2& at, int64_t before_ns, const Floor
 }
 
 // An earlier pass over this floor: the two closures, when they agree.
-bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor) {
+bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor, Se2& where) {
     const Se2 at = graph_.node(node);
     const int64_t before = t_ns - static_cast<int64_t>(p_.recent_s * 1e9);
     const bool tracking = t_ns - last_closure_ns_ < static_cast<int64_t>(p_.tracking_s * 1e9);
@@ -134,6 +141,7 @@ bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor) {
     ++stats_.accepted;
     last_closure_ns_ = t_ns;
     since_closure_m_ = 0;
+    where = found[0];
     return true;
 }
 

@@ -54,6 +54,9 @@ struct FloorMapParams {
     double odom_sigma_per_m = 0.003, odom_sigma_min_m = 2e-5;
     double odom_yaw_sigma_per_m = 0.01, odom_yaw_sigma_min = 2e-4;  // rad per m, rad
     double closure_sigma_m = 1e-4, closure_sigma_yaw = 1e-3;
+    // The graph is solved when a closure puts the robot this far from its
+    // estimate (else the closure's edges wait for the next solve).
+    double solve_m = 1e-4, solve_rad = 5e-4;  // a closure's sigma (0.1 mm), half its yaw one
     // An unknown start: the global search, and how a found place is confirmed.
     RelocalizeParams relocalize;
     int confirm_closures = 3, confirm_failures = 3;
@@ -69,7 +72,8 @@ struct MapStats {
     uint64_t budget_full = 0;        // keyframes not kept for the budget
     uint64_t repetitive = 0;         // keyframes on a floor that repeats within the search
     uint64_t by_prediction =
-        0;  // closures on such a floor, the prediction ruling the other peak out
+        0;                // closures on such a floor, the prediction ruling the other peak out
+    uint64_t solves = 0;  // graph optimizations (closures that moved the estimate)
     size_t keyframes = 0, nodes = 0;
     size_t bytes = 0;  // keyframe images
     // An unknown start: global searches run, places they found that a
@@ -111,7 +115,7 @@ class FloorMap {
     static constexpr size_t kHypotheses = 6;
     Located locate(const Se2& at, int64_t before_ns, const FloorImage& floor, int radius,
                    size_t near[2], Se2 found[2]);
-    bool try_closure(int64_t t_ns, size_t node, const FloorImage& floor);
+    bool try_closure(int64_t t_ns, size_t node, const FloorImage& floor, Se2& where);
     void relocalize(int64_t t_ns, const Se2& odom, const FloorImage& floor);
     // A place the global search leads to: its map pose, the fine match's
     // ZNCC there, whether it verified as a closure (with keyframes near).

@@ -65,9 +65,15 @@ double PoseGraph::chi2() const {
     return sum;
 }
 
+// A step this small (m, rad) moves nothing the map can tell: converged.
+constexpr double kConverged = 1e-7;
+
 double PoseGraph::optimize(int iterations) {
     const size_t n = nodes_.size();
     if (n == 0) return 0;
+    // The sparsity is the same every iteration: its ordering and symbolic
+    // factorization once, the numeric one per iteration.
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
     for (int it = 0; it < iterations; ++it) {
         std::vector<Eigen::Triplet<double>> trip;
         trip.reserve(edges_.size() * 36 + n * 3);
@@ -89,7 +95,8 @@ double PoseGraph::optimize(int iterations) {
             add_block(trip, i, i, Mat3::Identity() * (fixed_[i] ? 1e15 : 1e-6));
         Eigen::SparseMatrix<double> H(static_cast<long>(3 * n), static_cast<long>(3 * n));
         H.setFromTriplets(trip.begin(), trip.end());
-        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(H);
+        if (it == 0) solver.analyzePattern(H);
+        solver.factorize(H);
         if (solver.info() != Eigen::Success) return -1;
         const Eigen::VectorXd dx = solver.solve(-b);
         double largest = 0;
@@ -101,7 +108,7 @@ double PoseGraph::optimize(int iterations) {
             largest =
                 std::max(largest, dx.segment<3>(static_cast<long>(3 * i)).cwiseAbs().maxCoeff());
         }
-        if (largest < 1e-9) break;
+        if (largest < kConverged) break;
     }
     return chi2();
 }
