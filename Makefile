@@ -90,12 +90,13 @@ bench: setup
 bench-arm: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf bench
 
-# BUDGET_CONFIG=FILE counts the replay with that configuration.
+# BUDGET_CONFIG=FILE counts the replay with that configuration; BUDGET_MAP=1
+# with the floor map.
 BUDGET_FRAMES ?= 24
 bench-arm-budget: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main tools
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf main benches
-	@bash bench/arm_budget/run.sh $(BUDGET_FRAMES) $(BUDGET_CONFIG)
+	@BUDGET_MAP=$(BUDGET_MAP) bash bench/arm_budget/run.sh $(BUDGET_FRAMES) $(BUDGET_CONFIG)
 
 # The odometry's envelope on the simulator's floor zoo (bench/envelope/run.sh).
 ENVELOPE_ROUTE ?= square

@@ -87,9 +87,9 @@ void print_map_summary(const MapSummary& s, FILE* out) {
             std::snprintf(when, sizeof when, "after %.2f s",
                           1e-9 * static_cast<double>(m.localized_after_ns));
         std::fprintf(out,
-                     "relocalized   %s (unknown start): %llu searches of the whole map (%llu "
-                     "found two places: a floor repeating), %llu places found, %llu confirmed, "
-                     "%llu refuted\n",
+                     "relocalized   %s (unknown start): whole-map searches %llu (ambiguous %llu: "
+                     "two places, or a floor repeating elsewhere), places found %llu, "
+                     "confirmed %llu, refuted %llu\n",
                      when, static_cast<unsigned long long>(m.searches),
                      static_cast<unsigned long long>(m.ambiguous),
                      static_cast<unsigned long long>(m.found),

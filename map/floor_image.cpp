@@ -37,7 +37,7 @@ bool fits(const CameraGeometry& cam, const FloorGrid& g, int box, int width, int
 
 FloorSampler::FloorSampler(const CameraGeometry& cam, int width, int height, int pixels,
                            int max_cells)
-    : box_(pixels), width_(width), height_(height) {
+    : box_(pixels) {
     FloorGrid g;
     g.resolution_m = pixels * cam.metres_per_pixel();
     if (!pixel_to_floor(cam, cam.cx, cam.cy, g.centre_x, g.centre_y)) return;
@@ -45,8 +45,13 @@ FloorSampler::FloorSampler(const CameraGeometry& cam, int width, int height, int
          g.cells -= 2)
         if (fits(cam, g, box_, width, height, nullptr)) break;
     if (g.cells < 8) return;
-    offset_.reserve(static_cast<size_t>(g.cells) * g.cells);
-    fits(cam, g, box_, width, height, &offset_);
+    std::vector<int32_t> offsets;
+    offsets.reserve(static_cast<size_t>(g.cells) * g.cells);
+    fits(cam, g, box_, width, height, &offsets);
+    for (const int32_t o : offsets) {  // inside the image: both fit 16 bits
+        row_.push_back(static_cast<uint16_t>(o / width));
+        col_.push_back(static_cast<uint16_t>(o % width));
+    }
     grid_ = g;
 }
 
@@ -56,18 +61,31 @@ FloorImage FloorSampler::make_image() const {
     return f;
 }
 
-void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out) const {
-    const int n = box_ * box_;
-    for (size_t i = 0; i < offset_.size(); ++i) {
-        const int y0 = offset_[i] / width_, x0 = offset_[i] % width_;
+namespace {
+
+// The mean of each cell's box x box pixels, rounded; `Box` > 0 fixes it at
+// compile time (the loops unrolled, the division a shift for 4).
+template <int Box>
+void box_means(const vo::ImageView& grey, const std::vector<uint16_t>& row,
+               const std::vector<uint16_t>& col, int box, uint8_t* out) {
+    const int b = Box > 0 ? Box : box, n = b * b;
+    for (size_t i = 0; i < row.size(); ++i) {
+        const uint8_t* p = grey.row(row[i]) + col[i];
         int sum = 0;
-        for (int y = 0; y < box_; ++y) {
-            const uint8_t* row = grey.row(y0 + y) + x0;
-            for (int x = 0; x < box_; ++x)
-                sum += row[x];
-        }
+        for (int y = 0; y < b; ++y, p += grey.stride)
+            for (int x = 0; x < b; ++x)
+                sum += p[x];
         out[i] = static_cast<uint8_t>((sum + n / 2) / n);
     }
+}
+
+}  // namespace
+
+void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out) const {
+    if (box_ == 4)
+        box_means<4>(grey, row_, col_, box_, out);
+    else
+        box_means<0>(grey, row_, col_, box_, out);
 }
 
 }  // namespace suelo::map

@@ -51,9 +51,8 @@ class FloorSampler {
 
   private:
     FloorGrid grid_;
-    int box_ = 4;                  // box of box x box pixels averaged per cell
-    std::vector<int32_t> offset_;  // per cell: top-left pixel of its box (y * width + x)
-    int width_ = 0, height_ = 0;
+    int box_ = 4;                      // box of box x box pixels averaged per cell
+    std::vector<uint16_t> row_, col_;  // per cell: the top-left pixel of its box
 };
 
 }  // namespace suelo::map

@@ -81,6 +81,11 @@ const Rule kRules[] = {
     {"suelo::vo::compose", "", true},
     {"suelo::vo::inverse", "", true},
     {"predict_shift", "prediction", false},
+    // The floor map (BUDGET_MAP=1): the frame loop's sample, and the map's
+    // own work, in step in a replay, on its own thread on the robot.
+    {"FloorSampler", "floor map sample", false},
+    {"suelo::map::", "floor map (its thread)", false},
+    {"MapWorker", "floor map (its thread)", false},
     {"suelo::vo::", "vo frame glue", false},
     {"suelo::fusion::", "fusion", false},
     {"Pipeline::process_frame", "pipeline glue", false},

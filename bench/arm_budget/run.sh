@@ -7,6 +7,9 @@
 # stage of the frame path with build/host/tools/qemu_icount: the exact number
 # of ARM instructions executed, whatever the machine is doing meanwhile.
 #   bench/arm_budget/run.sh [FRAMES] [CONFIG]    (default 24 frames, default config)
+# BUDGET_MAP=1: with the floor map (--map-out): its floor samples in the
+# frame loop, and its own work, which the replay runs in step (on the robot
+# its own thread), as stages of their own.
 # The sequence is the project's own: `suelo sim` records the rectangle
 # circuit (build/budget/sim) and the replay takes FRAMES consecutive frames
 # from 3.33 s on, while the robot drives. Numbers only, never pass/fail.
@@ -95,7 +98,8 @@ libs=(--lib "jpeg decode=$syms/jpeg.txt" --lib "leaf=$syms/leaf.txt")
 echo "== suelo replay under qemu-arm-static, $frames frames of $out/sim (JSIMD_FORCENEON=1)"
 t0=$(date +%s)
 count --symbols "$syms/suelo.nm" --marker "$marker" "${libs[@]}" --top 30 -- \
-  "$arm" replay "$slice" --trajectory "$out/slice.tum" "${config[@]}" | tee "$out/report.txt"
+  "$arm" replay "$slice" --trajectory "$out/slice.tum" "${config[@]}" \
+  ${BUDGET_MAP:+--map-out "$out/slice.map"} | tee "$out/report.txt"
 echo "(counted in $(( $(date +%s) - t0 )) s)"
 
 # 3. The kernels alone: NEON against the scalar references, per call.
