@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace suelo::map {
 
@@ -63,29 +64,44 @@ FloorImage FloorSampler::make_image() const {
 
 namespace {
 
-// The mean of each cell's box x box pixels, rounded; `Box` > 0 fixes it at
-// compile time (the loops unrolled, the division a shift for 4).
-template <int Box>
-void box_means(const vo::ImageView& grey, const std::vector<uint16_t>& row,
-               const std::vector<uint16_t>& col, int box, uint8_t* out) {
-    const int b = Box > 0 ? Box : box, n = b * b;
-    for (size_t i = 0; i < row.size(); ++i) {
-        const uint8_t* p = grey.row(row[i]) + col[i];
-        int sum = 0;
-        for (int y = 0; y < b; ++y, p += grey.stride)
-            for (int x = 0; x < b; ++x)
-                sum += p[x];
-        out[i] = static_cast<uint8_t>((sum + n / 2) / n);
+// The sum of a 4 x 4 box: a 32-bit load per row, its bytes added in two
+// 16-bit lanes (even and odd bytes; at most 4 x 2 x 255 each), the lanes
+// added at the end. Exact: the same sum as the plain loops, in a quarter
+// of the loads.
+inline int box_sum4(const uint8_t* p, int stride) {
+    uint32_t even = 0, odd = 0;
+    for (int y = 0; y < 4; ++y, p += stride) {
+        uint32_t v;
+        std::memcpy(&v, p, 4);
+        even += v & 0x00ff00ffu;
+        odd += (v >> 8) & 0x00ff00ffu;
     }
+    const uint32_t s = even + odd;
+    return static_cast<int>((s & 0xffffu) + (s >> 16));
 }
 
 }  // namespace
 
 void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out) const {
-    if (box_ == 4)
-        box_means<4>(grey, row_, col_, box_, out);
-    else
-        box_means<0>(grey, row_, col_, box_, out);
+    if (box_ != 4) {
+        sample_reference(grey, out);
+        return;
+    }
+    for (size_t i = 0; i < row_.size(); ++i)
+        out[i] =
+            static_cast<uint8_t>((box_sum4(grey.row(row_[i]) + col_[i], grey.stride) + 8) >> 4);
+}
+
+void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out) const {
+    const int n = box_ * box_;
+    for (size_t i = 0; i < row_.size(); ++i) {
+        const uint8_t* p = grey.row(row_[i]) + col_[i];
+        int sum = 0;
+        for (int y = 0; y < box_; ++y, p += grey.stride)
+            for (int x = 0; x < box_; ++x)
+                sum += p[x];
+        out[i] = static_cast<uint8_t>((sum + n / 2) / n);
+    }
 }
 
 }  // namespace suelo::map

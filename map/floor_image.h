@@ -47,6 +47,8 @@ class FloorSampler {
         sample(grey, out.pixels.data());
     }
     void sample(const vo::ImageView& grey, uint8_t* out) const;
+    // The plain loops sample() must agree with bit for bit (tests).
+    void sample_reference(const vo::ImageView& grey, uint8_t* out) const;
     FloorImage make_image() const;  // start-up: a buffer of the right size
 
   private:

@@ -102,7 +102,8 @@ bool read_header(Reader& r, SavedMap& m, uint32_t& count, std::string& why) {
     count = r.u32();
     if (!r.ok) return why = "truncated header", false;
     if (m.grid.cells < 8 || m.grid.cells > 128 || !(m.grid.resolution_m > 0) ||
-        !std::isfinite(m.grid.centre_x) || !std::isfinite(m.grid.centre_y))
+        !std::isfinite(m.grid.resolution_m) || !std::isfinite(m.grid.centre_x) ||
+        !std::isfinite(m.grid.centre_y))
         return why = "implausible floor grid", false;
     if (count > kMaxKeyframes) return why = "implausible keyframe count", false;
     return true;

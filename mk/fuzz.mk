@@ -42,9 +42,11 @@ SRCS_tum             := dataset/tum_file.cpp
 LIBS_tum             :=
 SRCS_mosaic_file     := station/mosaic_file.cpp
 LIBS_mosaic_file     :=
+SRCS_map_file        := map/map_file.cpp
+LIBS_map_file        := -lz
 
 TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key tum \
-           mosaic_file
+           mosaic_file map_file
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
 
 ifeq ($(V),1)
@@ -57,7 +59,8 @@ endif
 
 # The seed corpora's generator (tests/fuzz/make_seeds.cpp): a plain program.
 SEED_SRCS := tests/fuzz/make_seeds.cpp protocol/mavlink.cpp firmware/config/config.cpp hal/datagram.cpp \
-             firmware/link/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp
+             firmware/link/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp \
+             map/map_file.cpp
 SEED_LIBS := -lturbojpeg -lpng16 -lz -linih -lnettle
 
 .PHONY: all fuzz test seeds

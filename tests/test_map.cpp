@@ -108,6 +108,18 @@ static void test_sampler_grid_fits_the_camera(void**) {
     const int n = s.grid().cells;
     assert_int_equal(img.pixels[n / 2 * n], 50);           // left edge: dark
     assert_int_equal(img.pixels[n / 2 * n + n - 1], 250);  // right edge: the bright band
+    // On random pixels the box sums agree with the plain loops bit for bit.
+    std::mt19937 rng(4);
+    for (uint8_t& p : px)
+        p = static_cast<uint8_t>(rng());
+    FloorImage ref = s.make_image();
+    s.sample(vo::ImageView{px.data(), 640, 480, 640}, img);
+    s.sample_reference(vo::ImageView{px.data(), 640, 480, 640}, ref.pixels.data());
+    assert_true(img.pixels == ref.pixels);
+    size_t spread = 0;  // and they are not all alike
+    for (uint8_t v : img.pixels)
+        spread += v < 100 || v > 155;
+    assert_true(spread > 0);
 }
 
 // From a prediction 3 mm and 2 deg off, the matcher finds the true relative

@@ -20,6 +20,7 @@
 #include "firmware/link/telemetry.h"
 #include "hal/fake/byte_pipe.h"
 #include "hal/fake/loopback_datagram.h"
+#include "map/map_file.h"
 #include "protocol/mavlink.h"
 #include "tests/fuzz/fuzz_support.h"
 
@@ -301,6 +302,37 @@ void file_seeds() {
     write("signing_key", "short", text(hex.substr(0, 63) + "\n"));
 }
 
+// Floor maps as save_map writes them: one keyframe of the smallest grid,
+// and three of a larger one.
+void map_seeds() {
+    const char* names[] = {"one-keyframe", "three-keyframes"};
+    for (int v = 0; v < 2; ++v) {
+        map::SavedMap m;
+        m.grid.cells = v == 0 ? 8 : 16;
+        m.grid.resolution_m = 0.0005;
+        m.grid.centre_x = 0.012;
+        for (int k = 0; k < (v == 0 ? 1 : 3); ++k) {
+            map::SavedKeyframe kf;
+            kf.t_ns = 1000000000LL * k;
+            kf.pose = Se2{0.008 * k, -0.001 * k, 0.1 * k};
+            for (int i = 0; i < m.grid.cells * m.grid.cells; ++i)
+                kf.image.pixels.push_back(static_cast<uint8_t>(i * 37 + k));
+            m.keyframes.push_back(kf);
+        }
+        const std::string tmp = g_dir + "/map.tmp";
+        std::string error;
+        FUZZ_CHECK(map::save_map(tmp, m, error) == 0);
+        FILE* f = std::fopen(tmp.c_str(), "rb");
+        FUZZ_CHECK(f != nullptr);
+        Bytes b;
+        for (int c; (c = std::fgetc(f)) != EOF;)
+            b.push_back(static_cast<uint8_t>(c));
+        std::fclose(f);
+        std::remove(tmp.c_str());
+        write("map_file", names[v], b);
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -317,5 +349,6 @@ int main(int argc, char** argv) {
     image_seeds();
     telemetry_reader_seeds();
     file_seeds();
+    map_seeds();
     return 0;
 }

@@ -34,7 +34,7 @@ max_len() {
 # make test's number of fuzzed inputs per target: about 5-10 s each here.
 test_runs() {
     case $1 in
-        route | signing_key | tum | mosaic_file) echo 20000 ;;
+        route | signing_key | tum | mosaic_file | map_file) echo 20000 ;;
         mavlink) echo 150000 ;;
         command_link | telemetry_reader) echo 60000 ;;
         mjpeg | png) echo 50000 ;;
