@@ -422,10 +422,29 @@ int cmd_keygen(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
+// A number of seconds, 0 or more.
+bool parse_offset(const char* text, double& out) {
+    return std::strcmp(text, "0") == 0 ? (out = 0, true) : parse_seconds(text, out);
+}
+
+// Two of a command's output files the same path: one would overwrite the
+// other. 0, or the usage error naming both.
+int distinct_outputs(const Command& c,
+                     std::initializer_list<std::pair<const char*, const char*>> files) {
+    for (auto a = files.begin(); a != files.end(); ++a)
+        for (auto b = a + 1; b != files.end(); ++b)
+            if (a->second && b->second && std::strcmp(a->second, b->second) == 0) {
+                std::fprintf(stderr, "suelo %s: %s and %s are the same file '%s'\n", c.name,
+                             a->first, b->first, a->second);
+                return kExitUsage;
+            }
+    return 0;
+}
+
 // --from / --until: the part of the recording replayed. 0, or the usage error.
 int replay_window(const CommonOptions& o, const Command& c, ReplayOptions& ro) {
-    if (o.from && !parse_seconds(o.from, ro.from_s))
-        return usage_error(c, "--from '%s' is not a positive number of seconds", o.from);
+    if (o.from && !parse_offset(o.from, ro.from_s))
+        return usage_error(c, "--from '%s' is not a number of seconds, 0 or more", o.from);
     if (o.until && !parse_seconds(o.until, ro.until_s))
         return usage_error(c, "--until '%s' is not a positive number of seconds", o.until);
     if (o.until && ro.until_s <= ro.from_s)
@@ -439,6 +458,12 @@ int cmd_replay(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
+    if (const int d = distinct_outputs(c, {{"--trajectory", o.trajectory},
+                                           {"--map-out", o.map_out},
+                                           {"--map-trajectory", o.map_trajectory},
+                                           {"--plot", o.plot}});
+        d != 0)
+        return d;
     ReplayOptions ro;
     if (const int w = replay_window(o, c, ro); w != 0) return w;
     Config cfg;
@@ -466,6 +491,11 @@ int cmd_map(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.out) return usage_error(c, "%s", "--out FLOOR.map is required");
+    if (const int d = distinct_outputs(c, {{"--out", o.out},
+                                           {"--trajectory", o.trajectory},
+                                           {"--map-trajectory", o.map_trajectory}});
+        d != 0)
+        return d;
     ReplayOptions ro;
     if (const int w = replay_window(o, c, ro); w != 0) return w;
     Config cfg;
@@ -767,14 +797,18 @@ const Command kCommands[] = {
      "[--record-status OUT.csv] [--mosaic FLOOR.png] [--duration S]",
      cmd_station},
 #endif
-    {"replay", "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory.",
+    {"replay",
+     "Runs the pipeline on a recorded EuRoC/ASL dataset and writes a TUM trajectory; --from and "
+     "--until (seconds after the first frame) replay a window of it; --map localizes in a saved "
+     "floor map (from its origin, or anywhere on it with map.start = unknown).",
      "DATASET --trajectory OUT.tum [--config FILE] [--realtime] [--vision-only] [--plot OUT.svg] "
      "[--from SECONDS] [--until SECONDS] [--map FLOOR.map] [--map-out FLOOR.map] "
      "[--map-trajectory MAP.tum]",
      cmd_replay},
     {"map",
      "Builds the floor map of a recorded dataset (keyframes, loop closures, an optimized pose "
-     "graph) and saves it; --map-trajectory writes the map-corrected poses.",
+     "graph) and saves it; --map-trajectory writes the map-corrected poses; --from and --until "
+     "(seconds after the first frame) use a window of the recording.",
      "DATASET --out FLOOR.map [--config FILE] [--vision-only] [--trajectory OUT.tum] "
      "[--from SECONDS] [--until SECONDS] [--map-trajectory MAP.tum] [--map START.map]",
      cmd_map},

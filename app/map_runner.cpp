@@ -1,6 +1,27 @@
 #include "app/map_runner.h"
 
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 namespace suelo {
+
+namespace {
+
+// Whether a file can be created beside `path` (checked before a long run,
+// not after it); else why not.
+bool writable_directory(const std::string& path, std::string& why) {
+    const size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "."
+                            : slash == 0               ? "/"
+                                                       : path.substr(0, slash);
+    if (::access(dir.c_str(), W_OK | X_OK) == 0) return true;
+    why = dir + ": " + std::strerror(errno);
+    return false;
+}
+
+}  // namespace
 
 map::FloorMapParams floor_map_params(const Config& cfg) {
     map::FloorMapParams p;
@@ -30,6 +51,11 @@ std::unique_ptr<MapWorker> open_map(const MapOptions& opt, const Config& cfg,
         std::fprintf(stderr, "%s: %s\n", who, why.c_str());
         return nullptr;
     }
+    if (!opt.out.empty() && !writable_directory(opt.out, why)) {
+        std::fprintf(stderr, "%s: cannot save the floor map to %s: %s\n", who, opt.out.c_str(),
+                     why.c_str());
+        return nullptr;
+    }
     if (opt.in.empty() && !wp.start_known)
         std::fprintf(stderr,
                      "%s: map.start = unknown but no --map to search: this run's map starts "
@@ -40,6 +66,12 @@ std::unique_ptr<MapWorker> open_map(const MapOptions& opt, const Config& cfg,
 
 int close_map(MapWorker& map, const MapOptions& opt, const char* who) {
     map.stop();
+    const map::MapStats& m = map.stats().map;
+    if (m.searches > 0 && m.localized == 0)
+        std::fprintf(stderr,
+                     "%s: never found where it is in %s (%llu searches): no map pose was "
+                     "published\n",
+                     who, opt.in.c_str(), static_cast<unsigned long long>(m.searches));
     std::string why;
     if (!opt.out.empty() && map.save(opt.out, why) != 0) {
         std::fprintf(stderr, "%s: cannot save the floor map: %s\n", who, why.c_str());

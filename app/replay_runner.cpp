@@ -302,14 +302,6 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         return 1;
     }
     if (opt.list_problems) print_problems(ds);
-    // No odometry file asked for (`suelo map`): the poses go nowhere.
-    FILE* out = std::fopen(opt.trajectory.empty() ? "/dev/null" : opt.trajectory.c_str(), "w");
-    if (!out) {
-        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
-                     std::strerror(errno));
-        return 1;
-    }
-    std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
 
     const PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
@@ -324,11 +316,18 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     hal::ReplayImu imu(ds, clock);
     std::vector<XY> track;
     if (!opt.plot.empty()) track.reserve(ds.frames.size());
+    // The map first: a map that cannot be loaded leaves an existing
+    // trajectory file as it was.
     ReplayMap map;
-    if (!map.open(opt, cfg, params)) {
-        std::fclose(out);
+    if (!map.open(opt, cfg, params)) return 1;
+    // No odometry file asked for (`suelo map`): the poses go nowhere.
+    FILE* out = std::fopen(opt.trajectory.empty() ? "/dev/null" : opt.trajectory.c_str(), "w");
+    if (!out) {
+        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
+                     std::strerror(errno));
         return 1;
     }
+    std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
     TumWriter writer(out, opt.plot.empty() ? nullptr : &track, map.trajectory);
     Pipeline pipeline(params, clock, wall, camera, &imu, writer);
     if (map.worker) {

@@ -1,7 +1,11 @@
 #include "map/map_file.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +17,11 @@ namespace {
 
 constexpr char kMagic[8] = {'S', 'U', 'E', 'L', 'O', 'M', 'A', 'P'};
 constexpr uint32_t kMaxKeyframes = 1u << 20;
+constexpr size_t kHeaderBytes = 8 + 4 + 4 + 3 * 8 + 4;  // magic .. keyframe count
+constexpr size_t kMaxCells = 128;
+// A keyframe pose beyond this (m, rad) is no robot's: refused (it would
+// also overflow the map's integer spatial index).
+constexpr double kMaxPositionM = 1e6, kMaxYawRad = 1e9;
 
 // Appends little-endian values.
 struct Writer {
@@ -70,25 +79,71 @@ uint32_t crc_of(const uint8_t* p, size_t n) {
     return static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), p, static_cast<uInt>(n)));
 }
 
-bool read_file(const std::string& path, std::vector<uint8_t>& out, std::string& error) {
-    std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
+// A regular file of at most max_bytes: never a FIFO, a device (/dev/zero
+// would be read forever) or a directory, never more than a map can be.
+bool read_file(const std::string& path, uint64_t max_bytes, std::vector<uint8_t>& out,
+               std::string& error) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) return error = path + ": " + std::strerror(errno), false;
+    std::unique_ptr<FILE, int (*)(FILE*)> f(::fdopen(fd, "rb"), std::fclose);
     if (!f) {
-        error = path + ": " + std::strerror(errno);
-        return false;
+        ::close(fd);
+        return error = path + ": " + std::strerror(errno), false;
     }
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) return error = path + ": " + std::strerror(errno), false;
+    if (!S_ISREG(st.st_mode)) return error = path + ": not a regular file", false;
+    if (static_cast<uint64_t>(st.st_size) > max_bytes)
+        return error = path + ": " + std::to_string(st.st_size) +
+                       " bytes, more than a floor map of the keyframes allowed can be (" +
+                       std::to_string(max_bytes) + ")",
+               false;
+    out.reserve(static_cast<size_t>(st.st_size));
     uint8_t buf[65536];
     size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0)
+    while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0 && uint64_t{out.size()} <= max_bytes)
         out.insert(out.end(), buf, buf + n);
-    if (std::ferror(f.get())) {
-        error = path + ": read error";
-        return false;
+    if (std::ferror(f.get())) return error = path + ": read error", false;
+    if (uint64_t{out.size()} > max_bytes) return error = path + ": grew while read", false;
+    return true;
+}
+
+// Writes all of `bytes` to a new file at `tmp` (a symlink or file there is
+// removed first, never followed), flushed to the disk.
+bool write_new_file(const std::string& tmp, const std::vector<uint8_t>& bytes, std::string& error) {
+    ::unlink(tmp.c_str());
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) return error = tmp + ": " + std::strerror(errno), false;
+    size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) break;
+        done += static_cast<size_t>(w);
+    }
+    const bool ok = done == bytes.size() && ::fsync(fd) == 0;
+    if (::close(fd) != 0 || !ok) {
+        ::unlink(tmp.c_str());
+        return error = tmp + ": write failed", false;
     }
     return true;
 }
 
+// The directory entry of a rename made durable.
+void sync_directory(const std::string& path) {
+    const size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "."
+                            : slash == 0               ? "/"
+                                                       : path.substr(0, slash);
+    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) return;
+    ::fsync(fd);
+    ::close(fd);
+}
+
 // The header after the magic; false with the reason.
-bool read_header(Reader& r, SavedMap& m, uint32_t& count, std::string& why) {
+bool read_header(Reader& r, SavedMap& m, uint32_t& count, uint32_t max_keyframes,
+                 std::string& why) {
     const uint32_t version = r.u32();
     if (r.ok && version != kMapFileVersion) {
         why = "map file version " + std::to_string(version) + ", this suelo reads version " +
@@ -106,6 +161,10 @@ bool read_header(Reader& r, SavedMap& m, uint32_t& count, std::string& why) {
         !std::isfinite(m.grid.centre_y))
         return why = "implausible floor grid", false;
     if (count > kMaxKeyframes) return why = "implausible keyframe count", false;
+    if (count > max_keyframes)
+        return why = std::to_string(count) + " keyframes, more than the " +
+                     std::to_string(max_keyframes) + " allowed",
+               false;
     return true;
 }
 
@@ -128,29 +187,33 @@ int save_map(const std::string& path, const SavedMap& map, std::string& error) {
         w.raw(k.image.pixels.data(), k.image.pixels.size());
     }
     w.u32(crc_of(w.bytes.data(), w.bytes.size()));
-    // Written to a temporary and renamed: a crash leaves the old map whole.
+    // Written to a temporary, flushed and renamed: a crash or a power cut
+    // leaves the old map whole.
     const std::string tmp = path + ".tmp";
-    FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) return error = tmp + ": " + std::strerror(errno), -1;
-    const bool wrote = std::fwrite(w.bytes.data(), 1, w.bytes.size(), f) == w.bytes.size();
-    if (std::fclose(f) != 0 || !wrote) {
-        std::remove(tmp.c_str());
-        return error = tmp + ": write failed", -1;
+    if (!write_new_file(tmp, w.bytes, error)) return -1;
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        error = path + ": " + std::strerror(errno);
+        ::unlink(tmp.c_str());
+        return -1;
     }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-        return error = path + ": " + std::strerror(errno), -1;
+    sync_directory(path);
     return 0;
 }
 
-int load_map(const std::string& path, SavedMap& map, std::string& error) {
+int load_map(const std::string& path, SavedMap& map, std::string& error, uint32_t max_keyframes) {
+    max_keyframes = std::min(max_keyframes, kMaxKeyframes);
+    // 64-bit: 2^20 keyframes of 128^2 cells overflow a 32-bit size_t.
+    const uint64_t max_bytes =
+        kHeaderBytes + 4 + uint64_t{max_keyframes} * (32 + kMaxCells * kMaxCells);
     std::vector<uint8_t> bytes;
-    if (!read_file(path, bytes, error)) return -1;
+    if (!read_file(path, max_bytes, bytes, error)) return -1;
     auto fail = [&](const std::string& why) {
         error = path + ": not a usable floor map (" + why + ")";
         return -1;
     };
-    if (bytes.size() < sizeof kMagic + 4 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
+    if (bytes.size() < sizeof kMagic || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
         return fail("no SUELOMAP header");
+    if (bytes.size() < kHeaderBytes + 4) return fail("truncated");
     const size_t body = bytes.size() - 4;
     Reader tail{bytes.data() + body, 4};
     if (tail.u32() != crc_of(bytes.data(), body))
@@ -159,7 +222,7 @@ int load_map(const std::string& path, SavedMap& map, std::string& error) {
     uint32_t count = 0;
     std::string why;
     SavedMap m;
-    if (!read_header(r, m, count, why)) return fail(why);
+    if (!read_header(r, m, count, max_keyframes, why)) return fail(why);
     const size_t image = static_cast<size_t>(m.grid.cells) * m.grid.cells;
     if (static_cast<uint64_t>(r.left) != static_cast<uint64_t>(count) * (32 + image))
         return fail("size does not match its keyframe count");
@@ -171,19 +234,24 @@ int load_map(const std::string& path, SavedMap& map, std::string& error) {
         r.raw(k.image.pixels.data(), image);
         if (!std::isfinite(k.pose.x) || !std::isfinite(k.pose.y) || !std::isfinite(k.pose.yaw))
             return fail("a keyframe pose is not finite");
+        if (std::fabs(k.pose.x) > kMaxPositionM || std::fabs(k.pose.y) > kMaxPositionM ||
+            std::fabs(k.pose.yaw) > kMaxYawRad)
+            return fail("a keyframe pose is implausible (beyond 1000 km or 1e9 rad)");
     }
     map = std::move(m);
     return 0;
 }
 
 std::string grid_mismatch(const FloorGrid& a, const FloorGrid& b) {
-    char buf[200];
+    char buf[400];
     if (a.cells != b.cells || std::fabs(a.resolution_m - b.resolution_m) > 1e-9 ||
         std::fabs(a.centre_x - b.centre_x) > 1e-6 || std::fabs(a.centre_y - b.centre_y) > 1e-6) {
         std::snprintf(buf, sizeof buf,
-                      "the map's floor grid (%d cells of %.3f mm) is not this camera's (%d cells "
-                      "of %.3f mm): it was made with another camera geometry",
-                      a.cells, 1e3 * a.resolution_m, b.cells, 1e3 * b.resolution_m);
+                      "the map's floor grid (%d cells of %.4g mm about %.4g, %.4g mm) is not "
+                      "this camera's (%d cells of %.4g mm about %.4g, %.4g mm): it was made "
+                      "with another camera geometry",
+                      a.cells, 1e3 * a.resolution_m, 1e3 * a.centre_x, 1e3 * a.centre_y, b.cells,
+                      1e3 * b.resolution_m, 1e3 * b.centre_x, 1e3 * b.centre_y);
         return buf;
     }
     return "";

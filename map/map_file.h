@@ -1,7 +1,8 @@
 // The floor map on disk (`suelo map --out`, `suelo run --map-out`, loaded
 // by `--map`): the keyframes at their optimized poses, versioned and
 // checksummed so that a truncated, corrupt or foreign file is refused with
-// the reason, never half-loaded. Little-endian, in order:
+// the reason, never half-loaded; written to a new temporary (never through
+// a symlink), flushed, and renamed over the old. Little-endian, in order:
 //   "SUELOMAP"  magic, 8 bytes
 //   u32 version (1), u32 cells, f64 resolution_m, f64 centre_x, f64 centre_y
 //   u32 keyframes, then per keyframe: i64 t_ns, f64 x, f64 y, f64 yaw,
@@ -10,6 +11,7 @@
 // Start-up and shut-down only (it allocates and does file I/O).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -33,7 +35,10 @@ struct SavedMap {
 
 // 0, or -1 with the reason in `error`.
 int save_map(const std::string& path, const SavedMap& map, std::string& error);
-int load_map(const std::string& path, SavedMap& map, std::string& error);
+// load_map refuses a file that is not a regular one, or holds more than
+// max_keyframes (read no further than such a map could be).
+int load_map(const std::string& path, SavedMap& map, std::string& error,
+             uint32_t max_keyframes = UINT32_MAX);
 // The same grid (cells, resolution, centre) as the camera's: a map made with
 // another camera geometry cannot be matched. Empty when it is, else why not.
 std::string grid_mismatch(const FloorGrid& map, const FloorGrid& camera);

@@ -3,6 +3,8 @@
 // taken from it at known poses. The matcher must find the true relative pose
 // from a drifted prediction and refuse unrelated and repeating floors; the
 // pose graph must close a drifted loop; the map must correct a second lap.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include "map/map_file.h"
 #include "map/pose_graph.h"
 #include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
 #include "tests/support/util.h"
 
 using namespace suelo;
@@ -424,9 +427,29 @@ static void test_map_file_round_trip_and_refusals(void**) {
     assert_true(refused(bytes.substr(0, bytes.size() / 2), "checksum mismatch"));
     assert_true(refused("not a map at all", "no SUELOMAP header"));
     assert_true(refused("", "no SUELOMAP header"));
+    assert_true(refused("SUELOMAP", "truncated"));
     SavedMap none;
     assert_int_equal(load_map(dir.file("missing.map"), none, error), -1);
     assert_true(test::contains(error, "No such file"));
+    // Not a regular file (/dev/zero would be read forever), a directory;
+    // more keyframes than allowed; a pose no robot reaches.
+    assert_int_equal(load_map("/dev/zero", none, error), -1);
+    assert_true(test::contains(error, "/dev/zero: not a regular file"));
+    assert_int_equal(load_map(dir.file(""), none, error), -1);
+    assert_true(test::contains(error, "not a regular file"));
+    assert_int_equal(load_map(path, none, error, 2), -1);
+    assert_true(test::contains(error, "3 keyframes, more than the 2 allowed"));
+    SavedMap far = m;
+    far.keyframes[1].pose.x = 1e300;
+    assert_int_equal(save_map(path, far, error), 0);
+    assert_int_equal(load_map(path, none, error), -1);
+    assert_true(test::contains(error, "a keyframe pose is implausible"));
+    // Saving never writes through a symlink at the temporary's path.
+    dir.write("victim.txt", "keep me");
+    assert_int_equal(symlink(dir.file("victim.txt").c_str(), (path + ".tmp").c_str()), 0);
+    assert_int_equal(save_map(path, m, error), 0);
+    assert_true(test::read_file(dir.file("victim.txt")) == "keep me");
+    assert_int_equal(load_map(path, back, error), 0);
 }
 
 int main() {

@@ -168,7 +168,8 @@ static void test_bad_maps_refused(void**) {
     const std::string ds = dir.file("ds");
     test::DriveSpec d;
     test::write_dataset(ds, d);
-    dir.write("junk.map", "SUELOMAP but not really");
+    dir.write("junk.map",
+              "SUELOMAP but not really, and long enough to hold a header and a checksum");
     auto r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --map " +
                              dir.file("junk.map"));
     assert_int_equal(r.exit_code, 1);
@@ -177,12 +178,28 @@ static void test_bad_maps_refused(void**) {
                         dir.file("none.map"));
     assert_int_equal(r.exit_code, 1);
     assert_true(contains(r.output, "none.map: No such file"));
+    // A map that cannot be loaded leaves an existing trajectory as it was.
+    dir.write("keep.tum", "# an earlier run\n1 0 0 0 0 0 0 1\n");
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("keep.tum") + " --map " +
+                        dir.file("none.map"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(test::read_file(dir.file("keep.tum")) == "# an earlier run\n1 0 0 0 0 0 0 1\n");
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --map /dev/zero");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "/dev/zero: not a regular file"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("same") + " --map-out " +
+                        dir.file("same"));
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--trajectory and --map-out are the same file"));
     r = test::run_suelo("map " + ds);
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "--out FLOOR.map is required"));
     r = test::run_suelo("map " + ds + " --out /nonexistent/dir/f.map");
-    assert_int_equal(r.exit_code, 1);
-    assert_true(contains(r.output, "cannot save the floor map"));
+    assert_int_equal(r.exit_code, 1);  // before the run, not after it
+    assert_true(contains(r.output,
+                         "cannot save the floor map to /nonexistent/dir/f.map: "
+                         "/nonexistent/dir: No such file"));
+    assert_false(contains(r.output, "frames "));
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from 1000");
     assert_int_equal(r.exit_code, 1);
     assert_true(
@@ -197,7 +214,7 @@ static void test_bad_maps_refused(void**) {
     assert_true(contains(r.output, "--until '1' is not after --from"));
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from -1");
     assert_int_equal(r.exit_code, 2);
-    assert_true(contains(r.output, "--from '-1' is not a positive number of seconds"));
+    assert_true(contains(r.output, "--from '-1' is not a number of seconds, 0 or more"));
     // 320 x 240: too small a floor grid to search a map from an unknown start.
     r = test::run_suelo("map " + ds + " --out " + dir.file("small.map"));
     assert_int_equal(r.exit_code, 0);

@@ -40,7 +40,15 @@ bool MapWorker::ok(std::string& why) const {
 
 int MapWorker::load(const std::string& path, std::string& error) {
     map::SavedMap saved;
-    if (map::load_map(path, saved, error) != 0) return -1;
+    if (map::load_map(path, saved, error, static_cast<uint32_t>(p_.map.max_keyframes)) != 0) {
+        if (error.find(" allowed)") != std::string::npos) error += " (map.max_keyframes)";
+        return -1;
+    }
+    if (saved.keyframes.size() < 2)
+        return error = path + ": " + std::to_string(saved.keyframes.size()) +
+                       (saved.keyframes.size() == 1 ? " keyframe" : " keyframes") +
+                       ": localizing in a map needs at least two",
+               -1;
     const std::string mismatch = map::grid_mismatch(saved.grid, sampler_.grid());
     if (!mismatch.empty()) return error = path + ": " + mismatch, -1;
     for (const map::SavedKeyframe& k : saved.keyframes)
