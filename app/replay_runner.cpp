@@ -62,11 +62,15 @@ bool open_map_trajectory(const ReplayOptions& opt, FILE*& f) {
     return true;
 }
 
+// The ground truth's length over the frames replayed (a --from/--until
+// window keeps the whole truth).
 double travelled_m(const hal::EurocDataset& ds) {
     double d = 0;
+    const hal::TimeNs t0 = ds.frames.front().t, t1 = ds.frames.back().t;
     for (size_t i = 1; i < ds.groundtruth.size(); ++i)
-        d += std::hypot(ds.groundtruth[i].x - ds.groundtruth[i - 1].x,
-                        ds.groundtruth[i].y - ds.groundtruth[i - 1].y);
+        if (ds.groundtruth[i - 1].t >= t0 && ds.groundtruth[i].t <= t1)
+            d += std::hypot(ds.groundtruth[i].x - ds.groundtruth[i - 1].x,
+                            ds.groundtruth[i].y - ds.groundtruth[i - 1].y);
     return d;
 }
 

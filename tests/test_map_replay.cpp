@@ -235,8 +235,9 @@ static void test_bad_maps_refused(void**) {
 static void test_replay_window(void**) {
     const test::TempDir dir;
     const std::string ds = dir.file("ds");
-    test::DriveSpec d;  // 90 fps
+    test::DriveSpec d;  // 90 fps, 2 cm/s after 0.3 s
     d.duration_s = 3.0;
+    d.write_groundtruth = true;
     test::write_dataset(ds, d);
     ReplayOptions o;
     o.dataset = ds;
@@ -244,10 +245,13 @@ static void test_replay_window(void**) {
     o.quiet = true;
     o.from_s = 1.0;
     o.until_s = 2.0;
+    o.map.out = dir.file("w.map");
     ReplaySummary sum;
     assert_int_equal(run_replay(o, map_config(), sum), 0);
-    std::printf("# window 1-2 s: %llu of the recording's frames\n",
-                static_cast<unsigned long long>(sum.frames_in_dataset));
+    std::printf("# window 1-2 s: %llu of the recording's frames, %.1f mm driven by the truth\n",
+                static_cast<unsigned long long>(sum.frames_in_dataset), 1e3 * sum.map.travelled_m);
+    // The map's "per metre driven": the window's 2 cm, not the whole truth's 5.4.
+    assert_true(std::fabs(sum.map.travelled_m - 0.02) < 0.002);
     assert_true(sum.frames_in_dataset >= 89 && sum.frames_in_dataset <= 91);
     const std::vector<TumXY> est = read_tum(o.trajectory);
     assert_true(!est.empty());
