@@ -1,27 +1,8 @@
 #include "app/map_runner.h"
 
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstring>
+#include "map/map_file.h"
 
 namespace suelo {
-
-namespace {
-
-// Whether a file can be created beside `path` (checked before a long run,
-// not after it); else why not.
-bool writable_directory(const std::string& path, std::string& why) {
-    const size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "."
-                            : slash == 0               ? "/"
-                                                       : path.substr(0, slash);
-    if (::access(dir.c_str(), W_OK | X_OK) == 0) return true;
-    why = dir + ": " + std::strerror(errno);
-    return false;
-}
-
-}  // namespace
 
 map::FloorMapParams floor_map_params(const Config& cfg) {
     map::FloorMapParams p;
@@ -51,7 +32,7 @@ std::unique_ptr<MapWorker> open_map(const MapOptions& opt, const Config& cfg,
         std::fprintf(stderr, "%s: %s\n", who, why.c_str());
         return nullptr;
     }
-    if (!opt.out.empty() && !writable_directory(opt.out, why)) {
+    if (!opt.out.empty() && map::check_map_writable(opt.out, why) != 0) {
         std::fprintf(stderr, "%s: cannot save the floor map to %s: %s\n", who, opt.out.c_str(),
                      why.c_str());
         return nullptr;

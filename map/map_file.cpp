@@ -129,13 +129,15 @@ bool write_new_file(const std::string& tmp, const std::vector<uint8_t>& bytes, s
     return true;
 }
 
+// The directory a file at `path` is created in.
+std::string directory_of(const std::string& path) {
+    const size_t slash = path.rfind('/');
+    return slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+}
+
 // The directory entry of a rename made durable.
 void sync_directory(const std::string& path) {
-    const size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "."
-                            : slash == 0               ? "/"
-                                                       : path.substr(0, slash);
-    const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    const int fd = ::open(directory_of(path).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (fd < 0) return;
     ::fsync(fd);
     ::close(fd);
@@ -198,6 +200,13 @@ int save_map(const std::string& path, const SavedMap& map, std::string& error) {
     }
     sync_directory(path);
     return 0;
+}
+
+int check_map_writable(const std::string& path, std::string& error) {
+    const std::string dir = directory_of(path);
+    if (::access(dir.c_str(), W_OK | X_OK) == 0) return 0;
+    error = dir + ": " + std::strerror(errno);
+    return -1;
 }
 
 int load_map(const std::string& path, SavedMap& map, std::string& error, uint32_t max_keyframes) {

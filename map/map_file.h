@@ -35,6 +35,9 @@ struct SavedMap {
 
 // 0, or -1 with the reason in `error`.
 int save_map(const std::string& path, const SavedMap& map, std::string& error);
+// Whether save_map can create its file at `path` (its directory writable),
+// to be asked before a long run rather than after it; 0, or -1 and why.
+int check_map_writable(const std::string& path, std::string& error);
 // load_map refuses a file that is not a regular one, or holds more than
 // max_keyframes (read no further than such a map could be).
 int load_map(const std::string& path, SavedMap& map, std::string& error,
