@@ -37,11 +37,16 @@ struct Command {
     int (*handler)(int argc, char** argv, const Command& self);
 };
 
-// A positive number of seconds.
-bool parse_seconds(const char* text, double& out) {
+// A finite number, 0 or more.
+bool parse_nonnegative(const char* text, double& out) {
     char* end = nullptr;
     out = std::strtod(text, &end);
-    return *text != '\0' && *end == '\0' && out > 0 && std::isfinite(out);
+    return *text != '\0' && *end == '\0' && out >= 0 && std::isfinite(out);
+}
+
+// A positive number of seconds.
+bool parse_seconds(const char* text, double& out) {
+    return parse_nonnegative(text, out) && out > 0;
 }
 
 // A whole number in [lo, hi] (64-bit: a seed spans uint32_t on ARM too).
@@ -422,11 +427,6 @@ int cmd_keygen(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
-// A number of seconds, 0 or more.
-bool parse_offset(const char* text, double& out) {
-    return std::strcmp(text, "0") == 0 ? (out = 0, true) : parse_seconds(text, out);
-}
-
 // Two of a command's output files the same path: one would overwrite the
 // other. 0, or the usage error naming both.
 int distinct_outputs(const Command& c,
@@ -443,7 +443,7 @@ int distinct_outputs(const Command& c,
 
 // --from / --until: the part of the recording replayed. 0, or the usage error.
 int replay_window(const CommonOptions& o, const Command& c, ReplayOptions& ro) {
-    if (o.from && !parse_offset(o.from, ro.from_s))
+    if (o.from && !parse_nonnegative(o.from, ro.from_s))
         return usage_error(c, "--from '%s' is not a number of seconds, 0 or more", o.from);
     if (o.until && !parse_seconds(o.until, ro.until_s))
         return usage_error(c, "--until '%s' is not a positive number of seconds", o.until);

@@ -212,6 +212,8 @@ static void test_bad_maps_refused(void**) {
     r = test::run_suelo("map " + ds + " --out " + dir.file("f.map") + " --from 2 --until 1");
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "--until '1' is not after --from"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from 0.0");
+    assert_int_equal(r.exit_code, 0);  // 0 in any spelling: from the start
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from -1");
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "--from '-1' is not a number of seconds, 0 or more"));
