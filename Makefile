@@ -14,6 +14,7 @@
 #   make bench      benchmarks (numbers, never pass/fail)
 #   make bench-arm-budget   ARM instructions per frame and per stage, counted
 #                   under qemu-arm-static: the robot's budget (a few minutes)
+#   make probe      the attacks found by probing from outside, replayed (a minute)
 #   make envelope   the odometry on the simulator's floor zoo: one row per
 #                   condition, and the fastest speed that holds (minutes)
 #   make format     clang-format the tree;  make clean
@@ -25,7 +26,7 @@ BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find base vo fusion protocol hal drivers dataset firmware station app tests bench -name '*.cpp' -o -name '*.h')
 
 .PHONY: demo deploy all host arm arm-main check-layers test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
-        bench-arm-budget envelope setup format format-check clean
+        bench-arm-budget envelope probe setup format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
@@ -97,6 +98,12 @@ bench-arm-budget: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main tools
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf main benches
 	@BUDGET_MAP=$(BUDGET_MAP) bash bench/arm_budget/run.sh $(BUDGET_FRAMES) $(BUDGET_CONFIG)
+
+# The attacks found by probing from outside (issue 24), replayed against the
+# built binaries: fails if any comes back (tests/probe/run.sh; loopback only).
+probe: setup
+	@$(MAKE) $(BUILD_MK) VARIANT=host main
+	@bash tests/probe/run.sh
 
 # The odometry's envelope on the simulator's floor zoo (bench/envelope/run.sh).
 ENVELOPE_ROUTE ?= square
