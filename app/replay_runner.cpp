@@ -23,6 +23,7 @@ class TumWriter final : public PoseSink {
     // map: the map-corrected poses' file, or null.
     TumWriter(FILE* f, std::vector<XY>* keep, FILE* map) : f_(f), keep_(keep), map_(map) {}
     void write(const fusion::PoseSample& p) override {
+        if (p.flags & fusion::kPoseGyroOnly) return;  // the stream's alone: a frame's pose each
         if (map_) write_map_tum_line(map_, p);
         if (!write_tum_line(f_, p)) {
             ++nonfinite;
@@ -307,8 +308,10 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     }
     if (opt.list_problems) print_problems(ds);
 
-    const PipelineParams params =
+    PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
+    if (ds.rate_hz > 0)  // the recording's rate, not the configured camera's
+        params.frame_interval = static_cast<hal::TimeNs>(std::llround(1e9 / ds.rate_hz));
     hal::LinuxClock wall;
     const hal::TimeNs start = loop_start(ds, params.loops.imu_period);
     const hal::TimeNs end = ds.frames.back().t;

@@ -21,8 +21,12 @@ ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double co
 }
 
 VoDegraded vo_degraded(const PipelineStats& st) {
-    return VoDegraded{st.after_gap, st.low_texture, st.light_steps, st.masked_cells,
-                      st.gyro_scale_ppm};
+    VoDegraded d{st.after_gap, st.low_texture, st.light_steps, st.masked_cells, st.gyro_scale_ppm};
+    d.outages = st.outages;
+    d.gyro_only_poses = st.gyro_only_poses;
+    d.longest_outage_s = st.longest_outage_s;
+    d.longest_outage_at_s = st.longest_outage_at_s;
+    return d;
 }
 
 void print_vo_degraded(const VoDegraded& d, FILE* out) {
@@ -32,6 +36,14 @@ void print_vo_degraded(const VoDegraded& d, FILE* out) {
                  static_cast<unsigned long long>(d.after_gap),
                  static_cast<unsigned long long>(d.low_texture),
                  static_cast<unsigned long long>(d.light_steps), d.masked_cells);
+ if (d.outages == 0)
+        std::fprintf(out, "camera gaps   none\n");
+    else
+        std::fprintf(out,
+                     "camera gaps   %llu, the longest %.2f s from %.2f s: heading from the gyro "
+                     "alone across them, position held (%llu gyro-only poses streamed)\n",
+                     static_cast<unsigned long long>(d.outages), d.longest_outage_s,
+                     d.longest_outage_at_s, static_cast<unsigned long long>(d.gyro_only_poses));
     std::fprintf(out, "gyro scale    %+.2f %% of its reading (learned against vision)\n",
                  1e-4 * d.gyro_scale_ppm);
 }

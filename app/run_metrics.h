@@ -35,9 +35,13 @@ struct VoDegraded {
     uint64_t after_gap = 0, low_texture = 0, light_steps = 0;
     int masked_cells = 0;    // at the end
     int gyro_scale_ppm = 0;  // at the end
+    // Camera outages (PipelineStats: frames later than outage_frames intervals).
+    uint64_t outages = 0, gyro_only_poses = 0;
+    double longest_outage_s = 0, longest_outage_at_s = 0;
 };
 VoDegraded vo_degraded(const PipelineStats& st);
-// "degraded      ..." and "gyro scale    ..." for the replay and sim summaries.
+// "degraded      ...", "camera gaps   ..." and "gyro scale    ..." for the
+// replay and sim summaries.
 void print_vo_degraded(const VoDegraded& d, FILE* out);
 
 }  // namespace suelo

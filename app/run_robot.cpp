@@ -44,7 +44,9 @@ class TumFile final : public PoseSink {
         if (f_) thread_ = std::thread([this] { loop(); });
     }
     ~TumFile() override { close(); }
-    void write(const fusion::PoseSample& p) override { ring_.push(p); }
+    void write(const fusion::PoseSample& p) override {
+        if (!(p.flags & fusion::kPoseGyroOnly)) ring_.push(p);  // a frame's pose each
+    }
     // Drains the ring and stops the writer. The number of poses dropped.
     uint64_t close() {
         if (thread_.joinable()) {

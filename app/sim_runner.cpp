@@ -41,7 +41,11 @@ namespace {
 class Collect final : public PoseSink {
   public:
     Collect() { poses.reserve(1 << 16); }
-    void write(const fusion::PoseSample& p) override { poses.push_back(p); }
+    // A frame's pose each: the gyro-only poses of an outage go to the
+    // stream alone (fusion::kPoseGyroOnly).
+    void write(const fusion::PoseSample& p) override {
+        if (!(p.flags & fusion::kPoseGyroOnly)) poses.push_back(p);
+    }
     std::vector<fusion::PoseSample> poses;
 };
 

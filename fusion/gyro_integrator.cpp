@@ -30,19 +30,18 @@ void GyroIntegrator::finish_calibration(TimeNs t, const double rate[3]) {
     for (int i = 0; i < 3; ++i)
         last_rate_[i] = rate[i] - bias_[i];
     calibrated_ = true;
-    hist_[head_] = Entry{t, angles_};
-    head_ = (head_ + 1) % kHist;
-    count_ = 1;
+    hist_.clear();
+    hist_.push(t, angles_);
 }
 
-void GyroIntegrator::zero_rate_update(const double rate[3], const double* accel) {
+void GyroIntegrator::zero_rate_update(TimeNs t, const double rate[3], const double* accel) {
     constexpr double kAgree = 1.0 * M_PI / 180.0;   // block mean within 1 deg/s of the bias
     constexpr double kMoving = 1.0 * M_PI / 180.0;  // a sample this far off ends the hold
     if (still_) {
         for (int i = 0; i < 3; ++i)
             if (std::fabs(rate[i] - bias_[i]) > kMoving + 3 * limits_.max_gyro_std) still_ = false;
     }
-    zupt_.add(rate, accel);
+    zupt_.add(t, rate, accel);
     if (!zupt_.full()) return;
     double mean[3];
     zupt_.gyro_mean(mean);
@@ -66,7 +65,7 @@ void GyroIntegrator::add(TimeNs t, const double rate[3], const double* accel) {
         return;
     }
     if (!calibrated_) {
-        calib_.add(rate, accel);
+        calib_.add(t, rate, accel);
         last_t_ = t;
         if (calib_.full()) finish_calibration(t, rate);
         return;
@@ -77,7 +76,7 @@ void GyroIntegrator::add(TimeNs t, const double rate[3], const double* accel) {
         r[i] = rate[i] - bias_[i];
     angles_.x += 0.5 * (r[0] + last_rate_[0]) * dt;  // trapezoid
     angles_.y += 0.5 * (r[1] + last_rate_[1]) * dt;
-    zero_rate_update(rate, accel);
+    zero_rate_update(t, rate, accel);
     if (!still_) angles_.z += 0.5 * (r[2] + last_rate_[2]) * dt;
     if (accel && tilt_tau_ > 0) {
         double roll, pitch;
@@ -89,37 +88,11 @@ void GyroIntegrator::add(TimeNs t, const double rate[3], const double* accel) {
     for (int i = 0; i < 3; ++i)
         last_rate_[i] = r[i];
     last_t_ = t;
-    hist_[head_] = Entry{t, angles_};
-    head_ = (head_ + 1) % kHist;
-    if (count_ < kHist) ++count_;
+    hist_.push(t, angles_);
 }
 
 bool GyroIntegrator::angles_at(TimeNs t, BodyAngles& out) const {
-    if (!calibrated_ || count_ == 0) return false;
-    const int oldest = (head_ + kHist - count_) % kHist;
-    const int newest = (head_ + kHist - 1) % kHist;
-    if (t <= hist_[oldest].t) {
-        out = hist_[oldest].a;
-        return true;
-    }
-    if (t >= hist_[newest].t) {
-        out = hist_[newest].a;
-        return true;
-    }
-    // Newest first: frames ask about the recent past.
-    for (int k = 1; k < count_; ++k) {
-        const Entry& a = hist_[(newest + kHist - k) % kHist];
-        const Entry& b = hist_[(newest + kHist - k + 1) % kHist];
-        if (t >= a.t) {
-            const double f = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
-            out.x = a.a.x + f * (b.a.x - a.a.x);
-            out.y = a.a.y + f * (b.a.y - a.a.y);
-            out.z = a.a.z + f * (b.a.z - a.a.z);
-            return true;
-        }
-    }
-    out = hist_[oldest].a;
-    return true;
+    return calibrated_ && hist_.at(t, out);
 }
 
 }  // namespace suelo::fusion

@@ -15,20 +15,17 @@
 // from it and the heading is held (zero-rate update) until a sample shows
 // rotation again.
 // Keeps a short history so the angles can be read at any recent instant (a
-// frame's exposure time). Pure computation: no clock, no allocation.
+// frame's exposure time; fusion/angle_history.h: a span of time, whatever
+// the IMU's rate). Pure computation: no clock, no allocation.
 #pragma once
 
-#include <array>
 #include <cstdint>
 
 #include "base/time.h"
+#include "fusion/angle_history.h"
 #include "fusion/rest_detector.h"
 
 namespace suelo::fusion {
-
-struct BodyAngles {
-    double x = 0, y = 0, z = 0;  // rad, integrated rates about body x, y, z
-};
 
 class GyroIntegrator {
   public:
@@ -51,6 +48,9 @@ class GyroIntegrator {
     // Integrated angles at time t: linear between stored samples, held at
     // the ends of the history. False before calibration.
     bool angles_at(TimeNs t, BodyAngles& out) const;
+    // The newest sample's time and angles (valid once calibrated).
+    TimeNs last_time() const { return last_t_; }
+    const BodyAngles& angles() const { return angles_; }
     uint64_t out_of_order() const { return out_of_order_; }
     uint64_t calibration_refusals() const { return refusals_; }
     const char* last_refusal() const { return refusal_; }
@@ -58,13 +58,8 @@ class GyroIntegrator {
     uint64_t zero_rate_updates() const { return zupts_; }
 
   private:
-    static constexpr int kHist = 256;
-    struct Entry {
-        TimeNs t;
-        BodyAngles a;
-    };
     void finish_calibration(TimeNs t, const double rate[3]);
-    void zero_rate_update(const double rate[3], const double* accel);
+    void zero_rate_update(TimeNs t, const double rate[3], const double* accel);
 
     int calib_n_;
     double tilt_tau_;
@@ -82,9 +77,7 @@ class GyroIntegrator {
     TimeNs last_t_ = INT64_MIN;
     double last_rate_[3] = {0, 0, 0};
     BodyAngles angles_;
-    std::array<Entry, kHist> hist_{};
-    int head_ = 0;
-    int count_ = 0;
+    AngleHistory hist_;
     uint64_t out_of_order_ = 0;
 };
 

@@ -30,6 +30,11 @@ class HeadingFusion {
     // gyro_dyaw / vision_dyaw: increments over the frame interval dt (s);
     // pass has_* = false for a missing one. Returns the fused increment.
     double step(double dt, bool has_gyro, double gyro_dyaw, bool has_vision, double vision_dyaw);
+    // What step() would return for a gyro increment without vision, with
+    // nothing learned from it (a pose between frames, in an outage).
+    double bridge(double dt, double raw_gyro_dyaw) const {
+        return scale_.correct(raw_gyro_dyaw) - straight_bias_ * dt;
+    }
     double bias() const { return bias_; }
     double straight_bias() const { return straight_bias_; }  // what bridges a gap
     double gyro_scale() const { return scale_.scale(); }     // s' (GyroScale)

@@ -51,6 +51,23 @@ void PlanarPose::set_tilt(double roll, double pitch) {
     update_quaternion();
 }
 
+PoseSample PlanarPose::turned(TimeNs t, double dyaw) const {
+    PoseSample p = pose_;
+    p.t = t;
+    p.yaw = std::remainder(pose_.yaw + dyaw, 2 * M_PI);
+    const Quaternion q = quaternion_from_euler(roll_, pitch_, p.yaw);
+    p.qw = q.w;
+    p.qx = q.x;
+    p.qy = q.y;
+    p.qz = q.z;
+    p.inliers = 0;
+    p.valid_increment = false;
+    p.flags = kPoseGyroOnly;
+    p.vx = p.vy = p.yaw_rate = NAN;
+    p.mapped = false;
+    return p;
+}
+
 void PlanarPose::update_quaternion() {
     const Quaternion q = quaternion_from_euler(roll_, pitch_, pose_.yaw);
     pose_.qw = q.w;

@@ -21,6 +21,8 @@ enum PoseFlag : uint8_t {
     kPoseAfterGap = 4,    // measured across a gap in the frames (a stall)
     kPoseLowTexture = 8,  // measured with few inliers
     kPoseLightStep = 16,  // measured across a light step
+    kPoseGyroOnly = 32,   // no frame: the last frame's pose turned by the gyro since (a
+                          // camera outage); not a frame's pose, so not in trajectory files
 };
 
 struct PoseSample {
@@ -54,6 +56,10 @@ class PlanarPose {
     // translation stays in the floor plane.
     void set_tilt(double roll, double pitch);
     const PoseSample& pose() const { return pose_; }
+    // The pose at time t had it turned by dyaw since the last frame and not
+    // moved (a camera outage, heading from the gyro): flagged kPoseGyroOnly,
+    // velocity unknown. The pose itself is left as it is.
+    PoseSample turned(TimeNs t, double dyaw) const;
     uint64_t invalid_increments() const { return invalid_; }
 
   private:

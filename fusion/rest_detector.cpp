@@ -14,7 +14,9 @@ double stddev(double s, double ss, int n) {
 
 }  // namespace
 
-void RestWindow::add(const double g[3], const double* a) {
+void RestWindow::add(TimeNs t, const double g[3], const double* a) {
+    if (count_ == 0) first_t_ = t;
+    last_t_ = t;
     for (int i = 0; i < 3; ++i) {
         gs_[i] += g[i];
         gss_[i] += g[i] * g[i];

@@ -6,6 +6,8 @@
 
 #include <cstdint>
 
+#include "base/time.h"
+
 namespace suelo::fusion {
 
 struct RestLimits {
@@ -13,11 +15,22 @@ struct RestLimits {
     double max_accel_std = 0.1;   // m/s^2 per axis
 };
 
+// A window is `samples` samples of the thesis's 100 Hz IMU (Sec. 5.1) in
+// time: at least 0.9 and at most 1.2 times that many 10 ms periods long, and
+// closed by the n-th sample within those bounds. So a 95-105 Hz IMU gets
+// exactly n samples as before, one at 10 kHz gets the same time and not 1 %
+// of it, one at 50 Hz the same time and not twice it.
 class RestWindow {
   public:
+    static constexpr TimeNs kNominalPeriod = 10000000;  // 10 ms
+
     explicit RestWindow(int samples) : n_(samples) {}
-    void add(const double gyro[3], const double* accel);
-    bool full() const { return count_ >= n_; }
+    void add(TimeNs t, const double gyro[3], const double* accel);
+    bool full() const {
+        const TimeNs span = last_t_ - first_t_, nominal = (n_ - 1) * kNominalPeriod;
+        if (count_ < 2 || span < nominal / 10 * 9) return false;
+        return count_ >= n_ || span >= nominal / 10 * 12;
+    }
     // Valid once full: means and standard deviations over the window.
     void gyro_mean(double out[3]) const;
     void accel_mean(double out[3]) const;
@@ -33,6 +46,7 @@ class RestWindow {
     int n_;
     int count_ = 0;
     int accel_count_ = 0;
+    TimeNs first_t_ = 0, last_t_ = 0;
     double gs_[3] = {0, 0, 0}, gss_[3] = {0, 0, 0};
     double as_[3] = {0, 0, 0}, ass_[3] = {0, 0, 0};
 };

@@ -65,6 +65,43 @@ static void test_still_robot_bias_and_no_heading_drift(void**) {
     assert_true(gi.still());
 }
 
+// At 10 kHz the calibration window is the same time as at 100 Hz (200
+// samples then, 1.8 s at least now), not 2 ms: a count of samples alone
+// calibrated a fast IMU on its first two milliseconds.
+static void test_calibration_window_is_a_time_not_a_count(void**) {
+    GyroIntegrator gi(200, 1.0);
+    const double rate[3] = {0.001, 0.002, 0.003}, acc[3] = {0, 0, 9.80665};
+    constexpr TimeNs kFast = 100000;  // 10 kHz
+    TimeNs t = 0;
+    for (int k = 0; k < 17000; ++k, t += kFast)  // 1.7 s
+        gi.add(t, rate, acc);
+    assert_false(gi.calibrated());
+    for (int k = 0; k < 1000; ++k, t += kFast)  // 1.8 s
+        gi.add(t, rate, acc);
+    assert_true(gi.calibrated());
+    assert_true(std::fabs(gi.bias()[2] - 0.003) < 1e-12);
+}
+
+// The angle history spans time, not samples: at 10 kHz a frame 0.5 s back
+// is still read between its neighbours (256 samples were 25 ms), and the
+// newest sample is always the newest entry.
+static void test_angle_history_spans_a_second_at_any_rate(void**) {
+    AngleHistory h;
+    constexpr TimeNs kFast = 100000;  // 10 kHz
+    for (TimeNs t = 0; t <= 2 * kNsPerSec; t += kFast) {
+        BodyAngles a;
+        a.z = 1e-9 * static_cast<double>(t);  // 1 rad/s
+        h.push(t, a);
+    }
+    assert_int_equal(h.newest_time(), 2 * kNsPerSec);
+    BodyAngles out;
+    assert_true(h.at(1500 * kNsPerMs + 250000, out));  // 0.5 s back, between entries
+    assert_true(std::fabs(out.z - 1.50025) < 1e-9);
+    assert_true(h.at(1100 * kNsPerMs, out));
+    assert_true(std::fabs(out.z - 1.1) < 1e-9);
+    assert_false(h.push(kNsPerSec, out));  // out of order
+}
+
 static void test_calibration_refused_while_moving(void**) {
     GyroIntegrator gi(100, 1.0);
     GyroModel g;
@@ -505,6 +542,8 @@ static void test_gyro_scale_needs_turns(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_still_robot_bias_and_no_heading_drift),
+        cmocka_unit_test(test_calibration_window_is_a_time_not_a_count),
+        cmocka_unit_test(test_angle_history_spans_a_second_at_any_rate),
         cmocka_unit_test(test_calibration_refused_while_moving),
         cmocka_unit_test(test_constant_turn_integrates_to_the_angle),
         cmocka_unit_test(test_tilt_follows_accelerometer_without_drift),

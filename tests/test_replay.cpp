@@ -100,6 +100,59 @@ static void test_replay_is_deterministic(void**) {
     assert_string_equal(ta.c_str(), test::read_file(dir.file("b.tum")).c_str());
 }
 
+// A camera outage longer than the IMU ring ever held (6 s at 100 Hz: 600
+// samples; the frame loop used to be what emptied a 512-sample ring) in a
+// turn: the heading is the gyro's, the summary names the gap, gyro-only
+// poses went to the stream and none into the trajectory file.
+static void test_camera_outage_in_a_turn_keeps_the_gyro_heading(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.fps = 30;
+    d.duration_s = 8.0;
+    d.gap_from_s = 1.0;
+    d.gap_until_s = 7.0;
+    d.write_groundtruth = true;
+    const auto w = test::write_dataset(dir.path(), d);
+    ReplaySummary sum;
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    const auto est = read_tum(dir.file("out.tum"));
+    assert_int_equal(est.size(), w.t.size());  // a frame's pose each, nothing else
+    const double yaw_err = wrap(est.back().yaw - w.truth.back().yaw) * 180 / M_PI;
+    std::printf("# %zu frames, outage %.2f s, final yaw error %.3f deg, %llu gyro-only poses\n",
+                est.size(), sum.degraded.longest_outage_s, yaw_err,
+                static_cast<unsigned long long>(sum.degraded.gyro_only_poses));
+    assert_true(std::fabs(yaw_err) < 0.5);  // 103 deg turned in the outage
+    assert_int_equal(sum.degraded.outages, 1);
+    assert_true(std::fabs(sum.degraded.longest_outage_s - 6.0) < 0.05);
+    assert_true(std::fabs(sum.degraded.longest_outage_at_s - 1.0) < 0.05);
+    assert_true(sum.degraded.gyro_only_poses >= 100);  // every 50 ms of the 6 s, but the first few
+}
+
+// The same drive from an IMU at 50 Hz to 10 kHz (the 100 Hz samples
+// resampled): the heading within 0.1 deg of the 100 Hz one. The rest
+// windows (calibration, zero-rate updates) and the angle history are spans
+// of time: counted in samples, 10 kHz calibrated on 2 ms of data.
+static void test_imu_rate_does_not_change_the_heading(void**) {
+    double yaw100 = NAN;
+    for (double hz : {100.0, 50.0, 1000.0, 10000.0}) {
+        test::TempDir dir;
+        test::DriveSpec d;
+        d.duration_s = 1.5;
+        d.imu_hz = hz;
+        d.gyro_noise = 0.004;
+        const auto w = test::write_dataset(dir.path(), d);
+        ReplaySummary sum;
+        assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+        const auto est = read_tum(dir.file("out.tum"));
+        assert_int_equal(est.size(), w.t.size());
+        const double yaw = est.back().yaw * 180 / M_PI;
+        if (std::isnan(yaw100)) yaw100 = yaw;
+        std::printf("# IMU at %5.0f Hz: final yaw %.3f deg (%+.3f from 100 Hz)\n", hz, yaw,
+                    yaw - yaw100);
+        assert_true(std::fabs(yaw - yaw100) < 0.1);
+    }
+}
+
 static void test_bad_frames_are_skipped_and_counted(void**) {
     test::TempDir dir;
     test::DriveSpec d;
@@ -313,6 +366,8 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_replay_follows_the_drive),
         cmocka_unit_test(test_replay_is_deterministic),
+        cmocka_unit_test(test_camera_outage_in_a_turn_keeps_the_gyro_heading),
+        cmocka_unit_test(test_imu_rate_does_not_change_the_heading),
         cmocka_unit_test(test_bad_frames_are_skipped_and_counted),
         cmocka_unit_test(test_bad_index_rows_are_reported_with_lines),
         cmocka_unit_test(test_bad_camera_yaml_and_missing_parts),

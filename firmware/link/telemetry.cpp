@@ -111,8 +111,11 @@ void Telemetry::pose(const fusion::PoseSample& p) {
     // MAVLink's ODOMETRY.quality: 1..100, -1 failed. A pose the motion
     // model bridged (a stall) is the worst that is still a pose: 1; a frame
     // no motion was found for: -1. Measured: the inliers' share, at least 1.
+    // No frame at all (a camera outage: the last pose turned by the gyro,
+    // position held): 0, MAVLink's "unknown".
     const int quality = p.valid_increment
                             ? std::clamp(100 * p.inliers / std::max(1, params_.max_patches), 1, 100)
+                        : (p.flags & fusion::kPoseGyroOnly)  ? 0
                         : (p.flags & fusion::kPosePredicted) ? 1
                                                              : -1;
     if (mavlink_.any()) {

@@ -84,7 +84,7 @@ void Pipeline::add_loops(Scheduler& sched) {
     LoopSpec frame;
     frame.name = "frame";
     frame.kind = LoopKind::kEvent;
-    frame.period = 11 * hal::kNsPerMs;
+    frame.period = params_.frame_interval;
     frame.fifo_priority = l.frame_priority;
     frame.cpu = l.frame_cpu;
     sched.add(frame, frame_task_);
@@ -101,18 +101,24 @@ void Pipeline::add_loops(Scheduler& sched) {
     sched.add(out, output_task_);
 }
 
+// The gyro integrator and the AHRS advance here, at the IMU's rate, so a
+// camera outage of any length loses no sample and no turn; the frame loop
+// reads the states they leave in state_ring_.
 bool Pipeline::ImuTask::run(hal::TimeNs) {
     if (!p_.imu_) return true;
+    hal::MagSample m;
+    bool have_mag = false;
+    while (p_.imu_->poll_mag(m) > 0) {
+        p_.mag_ring_.push(m);  // the thesis's chain on the integrator tick
+        have_mag = true;       // the AHRS takes the newest with the next sample
+    }
     hal::ImuSample s;
     while (p_.imu_->poll(s) > 0) {  // a full ring counts the drop
-        p_.imu_ring_.push(s);
         p_.tick_imu_ring_.push(s);
+        p_.advance_imu(s, have_mag ? &m : nullptr);
+        have_mag = false;
     }
-    hal::MagSample m;
-    while (p_.imu_->poll_mag(m) > 0) {
-        p_.mag_ring_.push(m);        // the thesis's chain on the integrator tick
-        p_.frame_mag_ring_.push(m);  // the AHRS in the frame loop
-    }
+    p_.publish_imu_health();
     return true;
 }
 
@@ -129,6 +135,7 @@ bool Pipeline::TickTask::run(hal::TimeNs deadline) {
 }
 
 bool Pipeline::FrameTask::run(hal::TimeNs wait) {
+    p_.take_inertial_states();
     bool any = false;
     for (;;) {
         hal::Frame f;
@@ -149,6 +156,7 @@ bool Pipeline::FrameTask::run(hal::TimeNs wait) {
         }
         p_.process_frame(f);  // gives the buffer back once decoded
     }
+    if (!any) p_.bridge_outage();
     return any;
 }
 
@@ -172,32 +180,35 @@ bool Pipeline::raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const {
                           static_cast<size_t>(params_.width * bytes_per_pixel);
 }
 
-// Gyro samples up to now (the IMU loop runs ahead of the frames) into the
-// integrator, and the attitude: the quaternion AHRS, started once the gyro
-// is calibrated, with the magnetometer's newest reading when one came in.
-void Pipeline::take_imu_samples() {
-    hal::ImuSample s;
-    hal::MagSample mag;
-    bool have_mag = false;
-    while (imu_ring_.pop(s)) {
-        while (frame_mag_ring_.pop(mag))
-            have_mag = true;
-        gyro_.add(s.t, s.gyro, s.accel_valid ? s.accel : nullptr);
-        imu_samples_.fetch_add(1, std::memory_order_relaxed);
-        if (!gyro_.calibrated()) continue;
-        double corrected[3];
-        for (int i = 0; i < 3; ++i)
-            corrected[i] = s.accel[i] - gyro_.accel_offset()[i];
-        const double* acc = s.accel_valid ? corrected : nullptr;
-        if (!ahrs_.initialized()) {
-            if (acc) ahrs_.init(acc, have_mag ? mag.field : nullptr, gyro_.bias());
-        } else {
-            ahrs_.update(1e-9 * static_cast<double>(s.t - last_ahrs_t_), s.gyro, acc,
-                         have_mag ? mag.field : nullptr, gyro_.still());
-        }
-        last_ahrs_t_ = s.t;
-        have_mag = false;
+// One IMU sample into the integrator, then the attitude: the quaternion
+// AHRS, started once the gyro is calibrated, with the magnetometer's newest
+// reading when one came in; the state goes to the frame loop.
+void Pipeline::advance_imu(const hal::ImuSample& s, const hal::MagSample* mag) {
+    gyro_.add(s.t, s.gyro, s.accel_valid ? s.accel : nullptr);
+    imu_samples_.fetch_add(1, std::memory_order_relaxed);
+    if (!gyro_.calibrated() || gyro_.last_time() != s.t) return;  // collecting, or out of order
+    double corrected[3];
+    for (int i = 0; i < 3; ++i)
+        corrected[i] = s.accel[i] - gyro_.accel_offset()[i];
+    const double* acc = s.accel_valid ? corrected : nullptr;
+    const double* field = mag ? mag->field : nullptr;
+    if (!ahrs_.initialized()) {
+        if (acc) ahrs_.init(acc, field, gyro_.bias());
+    } else {
+        ahrs_.update(1e-9 * static_cast<double>(s.t - last_ahrs_t_), s.gyro, acc, field,
+                     gyro_.still());
     }
+    last_ahrs_t_ = s.t;
+    InertialState st;
+    st.t = s.t;
+    st.angles = gyro_.angles();
+    st.tilt = ahrs_.initialized();
+    st.roll = ahrs_.roll();
+    st.pitch = ahrs_.pitch();
+    state_ring_.push(st);  // a full ring counts the drop (imu_dropped)
+}
+
+void Pipeline::publish_imu_health() {
     mag_used_.store(ahrs_.mag_used(), std::memory_order_relaxed);
     mag_rejected_.store(ahrs_.mag_rejected(), std::memory_order_relaxed);
     calibration_.store(gyro_.calibrated()                 ? CalibrationState::kDone
@@ -208,6 +219,50 @@ void Pipeline::take_imu_samples() {
         refusals_seen_ = gyro_.calibration_refusals();
         LOG_WARN_RL("imu", "calibration refused, the robot is moving (%s): keep it still",
                     gyro_.last_refusal());
+    }
+}
+
+// Frame loop: the IMU loop's states since the last call, into the history
+// frames are read against. Called whether a frame came or not.
+void Pipeline::take_inertial_states() {
+    InertialState st;
+    while (state_ring_.pop(st)) {
+        frame_angles_.push(st.t, st.angles);
+        newest_state_ = st;
+    }
+}
+
+// A camera outage: no frame for outage_frames intervals. The stream keeps
+// going with the last frame's pose turned by the gyro since (position held:
+// nothing measures it), flagged gyro-only, every bridge_period.
+void Pipeline::bridge_outage() {
+    if (!have_prev_frame_ || !have_prev_yaw_ || frame_angles_.empty()) return;
+    if (params_.heading != HeadingSource::kFused && params_.heading != HeadingSource::kGyro) return;
+    const hal::TimeNs t = frame_angles_.newest_time();
+    const hal::TimeNs since = t - pose_.pose().t;
+    if (since < params_.outage_frames * params_.frame_interval) return;
+    if (last_bridge_t_ > pose_.pose().t && t - last_bridge_t_ < params_.bridge_period) return;
+    fusion::BodyAngles a;
+    frame_angles_.at(t, a);
+    const double raw = a.z - prev_angles_.z;
+    const double dyaw = params_.heading == HeadingSource::kGyro
+                            ? raw
+                            : heading_.bridge(1e-9 * static_cast<double>(since), raw);
+    if (pose_ring_.push(pose_.turned(t, dyaw))) gyro_only_.fetch_add(1, std::memory_order_relaxed);
+    last_bridge_t_ = t;
+}
+
+void Pipeline::count_outage(hal::TimeNs frame_t) {
+    if (!have_prev_frame_) {
+        first_frame_t_ = frame_t;
+        return;
+    }
+    const hal::TimeNs gap = frame_t - pose_.pose().t;
+    if (gap < params_.outage_frames * params_.frame_interval) return;
+    outages_.fetch_add(1, std::memory_order_relaxed);
+    if (gap > longest_outage_ns_.load(std::memory_order_relaxed)) {
+        longest_outage_ns_.store(gap, std::memory_order_relaxed);
+        longest_outage_at_ns_.store(pose_.pose().t - first_frame_t_, std::memory_order_relaxed);
     }
 }
 
@@ -267,13 +322,14 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         have_thesis_ = true;
     }
     fusion::BodyAngles angles;
-    const bool have_gyro = imu_ && gyro_.angles_at(f.timestamp, angles);
+    const bool have_gyro = imu_ && frame_angles_.at(f.timestamp, angles);
     fusion::InertialStep in;
     in.have_angles = have_gyro && have_prev_yaw_;
     in.gyro_dyaw = in.have_angles ? angles.z - prev_angles_.z : NAN;
     // The time since the previous frame scales VO's motion model over a gap
     // (a camera stall): VO searches the predicted shift, or stands it in.
     in.dt = have_prev_frame_ ? 1e-9 * static_cast<double>(f.timestamp - pose_.pose().t) : NAN;
+    count_outage(f.timestamp);
     const vo::FrameMotion m = vo_.process(grey, in.gyro_dyaw, in.dt);
     frames_.fetch_add(1, std::memory_order_relaxed);
     masked_cells_.store(vo_.fixed_pattern().flagged(), std::memory_order_relaxed);
@@ -327,7 +383,7 @@ uint8_t Pipeline::pose_flags(const vo::FrameMotion& m) const {
 }
 
 void Pipeline::process_frame(const hal::Frame& f) {
-    take_imu_samples();
+    take_inertial_states();  // those the IMU loop left while the frame was dequeued
     const hal::TimeNs t0 = wall_.now();
     // Straight into VO's next frame buffer: no copy between decode and VO.
     uint8_t* grey = vo_.next_frame_buffer();
@@ -350,7 +406,7 @@ void Pipeline::process_frame(const hal::Frame& f) {
     // Roll and pitch of the output attitude from the AHRS (absolute, against
     // gravity); the frame-to-frame tilt changes above come from the gyro
     // integrator, which interpolates to the exposure time.
-    if (ahrs_.initialized()) pose_.set_tilt(ahrs_.roll(), ahrs_.pitch());
+    if (newest_state_.tilt) pose_.set_tilt(newest_state_.roll, newest_state_.pitch);
     fusion::PoseSample out = pose_.pose();
     if (map_) feed_map(view, out);
     pose_ring_.push(out);
@@ -404,7 +460,11 @@ PipelineStats Pipeline::stats() const {
     s.imu_samples = imu_samples_.load();
     s.mag_used = mag_used_.load();
     s.mag_rejected = mag_rejected_.load();
-    s.imu_dropped = imu_ring_.dropped();
+    s.imu_dropped = state_ring_.dropped();
+    s.outages = outages_.load();
+    s.longest_outage_s = 1e-9 * static_cast<double>(longest_outage_ns_.load());
+    s.longest_outage_at_s = 1e-9 * static_cast<double>(longest_outage_at_ns_.load());
+    s.gyro_only_poses = gyro_only_.load();
     s.pose_dropped = pose_ring_.dropped();
     s.decode_ns = decode_ns_.load();
     s.vo_ns = vo_ns_.load();

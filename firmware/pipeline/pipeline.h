@@ -1,8 +1,11 @@
 // The odometry pipeline as the scheduler runs it, the same on the robot,
 // in replay and in the simulator:
-//   IMU loop (periodic)   ImuSource -> imu ring
+//   IMU loop (periodic)   ImuSource -> gyro integrator + AHRS, at the IMU's
+//                         own rate whatever the camera does -> state ring
 //   frame loop (event)    Camera -> MJPEG decode -> VO (gyro yaw as the
-//                         prediction hint) -> heading + pose -> pose ring
+//                         prediction hint) -> heading + pose -> pose ring;
+//                         in a camera outage, the last pose turned by the
+//                         gyro (flagged gyro-only) every bridge_period
 //   output loop (periodic) pose ring -> PoseSink (trajectory file, telemetry)
 // Loops talk only through the SPSC rings, so each may run on its own
 // thread. Everything is allocated in the constructor.
@@ -62,6 +65,12 @@ struct PipelineParams {
     // The pipeline's own output loop (20 Hz) feeds the PoseSink; false when
     // the caller drains the poses itself with flush() (firmware/robot.h).
     bool output_loop = true;
+    // The camera's frame interval (1 / camera.fps): the frame loop's
+    // expected interval; a frame later than outage_frames of them starts an
+    // outage, in which a gyro-only pose goes out every bridge_period.
+    hal::TimeNs frame_interval = hal::kNsPerSec / 90;
+    int outage_frames = 5;
+    hal::TimeNs bridge_period = 50 * hal::kNsPerMs;
     // The floor map's feed (set_map): a floor sample every this much travel or turn.
     double map_node_spacing_m = 0.004;
     double map_node_yaw_deg = 5.0;
@@ -104,6 +113,12 @@ struct PipelineStats {
     uint64_t map_fed = 0, map_dropped = 0;  // floor samples given to the map / dropped by it
     int64_t map_ns = 0;                     // wall time sampling the floor for it
     uint64_t imu_samples = 0;
+    // Camera outages: frames later than PipelineParams::outage_frames
+    // intervals, the longest (s) and when it began (s, stream time), and the
+    // gyro-only poses sent meanwhile.
+    uint64_t outages = 0;
+    double longest_outage_s = 0, longest_outage_at_s = 0;
+    uint64_t gyro_only_poses = 0;
     uint64_t mag_used = 0;      // AHRS: magnetometer readings trusted...
     uint64_t mag_rejected = 0;  // ...and ignored as disturbed
     uint64_t imu_dropped = 0;
@@ -173,8 +188,19 @@ class Pipeline {
         Pipeline& p_;
     };
 
+    // The IMU's state the frame loop reads: angles, and the AHRS tilt.
+    struct InertialState {
+        hal::TimeNs t = 0;
+        fusion::BodyAngles angles;
+        bool tilt = false;  // roll and pitch valid (the AHRS has started)
+        double roll = 0, pitch = 0;
+    };
+    void advance_imu(const hal::ImuSample& s, const hal::MagSample* mag);
+    void publish_imu_health();
+    void take_inertial_states();
+    void bridge_outage();
+    void count_outage(hal::TimeNs frame_t);
     void process_frame(const hal::Frame& f);
-    void take_imu_samples();
     int decode_frame(const hal::Frame& f, uint8_t* grey, const char*& why);
     void skip_undecodable(const hal::Frame& f, const char* why);
     void track_and_compose(const hal::Frame& f, const vo::ImageView& grey);
@@ -195,10 +221,13 @@ class Pipeline {
     fusion::HeadingFusion heading_;
     fusion::FrameStepParams step_params_;
     fusion::PlanarPose pose_;
-    SpscRing<hal::ImuSample, 512> imu_ring_;
-    SpscRing<hal::ImuSample, 512> tick_imu_ring_;  // IMU loop -> integrator tick
+    SpscRing<hal::ImuSample, 2048> tick_imu_ring_;  // IMU loop -> integrator tick (2 kHz)
     SpscRing<hal::MagSample, 128> mag_ring_;
-    SpscRing<hal::MagSample, 128> frame_mag_ring_;  // IMU loop -> frame loop (AHRS)
+    // IMU loop -> frame loop, a state per sample: 41 s at 100 Hz, 0.4 s at
+    // 10 kHz; the frame loop empties it whether frames come or not.
+    SpscRing<InertialState, 4096> state_ring_;
+    fusion::AngleHistory frame_angles_;  // the frame loop's copy, to read at exposure times
+    InertialState newest_state_;
     fusion::MahonyAhrs ahrs_;
     hal::TimeNs last_ahrs_t_ = 0;
     std::atomic<uint64_t> mag_used_{0}, mag_rejected_{0};
@@ -217,6 +246,10 @@ class Pipeline {
     uint64_t refusals_seen_ = 0;
     bool have_prev_yaw_ = false;
     fusion::BodyAngles prev_angles_;
+    hal::TimeNs last_bridge_t_ = 0;
+    std::atomic<uint64_t> outages_{0}, gyro_only_{0};
+    std::atomic<int64_t> longest_outage_ns_{0}, longest_outage_at_ns_{0};
+    hal::TimeNs first_frame_t_ = 0;
     // Frame-loop counters (read by others through stats()).
     std::atomic<uint64_t> frames_{0}, skipped_{0}, invalid_{0}, gated_{0}, imu_samples_{0},
         predicted_{0}, after_gap_{0}, low_texture_{0}, light_steps_{0};

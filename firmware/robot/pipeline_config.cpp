@@ -54,6 +54,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     if (p.heading_fusion.estimate_scale)
         p.heading_fusion.scale.time_constant_s = cfg.fusion.gyro_scale_time_constant_s;
     p.loops.imu_period = hal::kNsPerSec / cfg.scheduler.imu_rate_hz;
+    p.frame_interval = hal::kNsPerSec / cfg.camera.fps;
     p.loops.integrator_period =
         static_cast<hal::TimeNs>(cfg.scheduler.integrator_period_ms) * hal::kNsPerMs;
     p.loops.imu_priority = cfg.scheduler.imu_priority;

@@ -185,6 +185,7 @@ size_t format_vo_quality(const PipelineStats& now, const PipelineStats& before, 
         {"stall", now.after_gap - before.after_gap},    // measured across a gap
         {"low_texture", now.low_texture - before.low_texture},
         {"light_step", now.light_steps - before.light_steps},
+        {"gyro_only", now.gyro_only_poses - before.gyro_only_poses},  // a camera outage
     };
     const char* sep = " vo=";
     for (const auto& w : why) {

@@ -47,6 +47,37 @@ Pose2 drive_pose(const DriveSpec& d, double t) {
     return Pose2{r * std::sin(yaw), r * (1 - std::cos(yaw)), yaw};
 }
 
+namespace {
+
+// Gyro z at 100 Hz (the drive's rate, the bias, seeded white noise), then
+// linearly resampled to d.imu_hz.
+void write_imu(const std::string& path, const DriveSpec& d) {
+    std::vector<double> z;
+    uint32_t rng = d.seed * 2654435761u + 1;
+    for (int k = 0; k <= static_cast<int>(d.duration_s * 100) + 2; ++k) {
+        double noise = 0;  // the sum of 12 uniforms: near-Gaussian, unit variance
+        for (int i = 0; i < 12; ++i) {
+            rng = rng * 1664525u + 1013904223u;
+            noise += rng / 4294967296.0;
+        }
+        const double t = k * 0.01;
+        z.push_back((t > d.rest_s ? d.yaw_rate : 0.0) + d.gyro_bias + d.gyro_noise * (noise - 6));
+    }
+    std::ofstream imu(path);
+    imu << "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
+    char line[200];
+    const long long step = std::llround(1e9 / d.imu_hz);
+    for (long long t = 0; t <= static_cast<long long>(z.size() - 1) * 10000000LL; t += step) {
+        const size_t k = static_cast<size_t>(t / 10000000LL);
+        const double f = static_cast<double>(t % 10000000LL) / 1e7;
+        const double rate = k + 1 < z.size() ? z[k] + f * (z[k + 1] - z[k]) : z[k];
+        std::snprintf(line, sizeof line, "%lld,0.0,0.0,%.9f,0.0,0.0,9.80665\n", t, rate);
+        imu << line;
+    }
+}
+
+}  // namespace
+
 WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
     WrittenDataset w;
     CameraGeometry& cam = w.camera;
@@ -76,6 +107,7 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
     const int n = static_cast<int>(d.duration_s * d.fps);
     for (int k = 0; k < n; ++k) {
         const double t = 0.005 + k / d.fps;
+        if (t >= d.gap_from_s && t < d.gap_until_s) continue;  // the camera's outage
         const Pose2 p = drive_pose(d, t);
         render_view(tex, p, cam, img);
         const long long ns = std::llround(t * 1e9);
@@ -137,16 +169,7 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
             gt << row;
         }
     }
-    std::ofstream imu(base + "/imu0/data.csv");
-    imu << "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n";
-    char line[200];
-    for (int k = 0; k <= static_cast<int>(d.duration_s * 100) + 2; ++k) {
-        const double t = k * 0.01;
-        const double rate = (t > d.rest_s ? d.yaw_rate : 0.0) + d.gyro_bias;
-        std::snprintf(line, sizeof line, "%lld,0.0,0.0,%.9f,0.0,0.0,9.80665\n",
-                      static_cast<long long>(k) * 10000000LL, rate);
-        imu << line;
-    }
+    write_imu(base + "/imu0/data.csv", d);
     return w;
 }
 

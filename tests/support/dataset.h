@@ -26,6 +26,13 @@ struct DriveSpec {
     bool write_groundtruth = false;  // mav0/state_groundtruth_estimate0 at 200 Hz: the drive
     double mag_offset[3] = {0, 0, 0};
     uint32_t seed = 31;
+    // The IMU: white gyro noise (rad/s) on 100 Hz samples, resampled
+    // linearly to imu_hz (an IMU faster than the thesis's, as seen by a
+    // recording resampled to it).
+    double imu_hz = 100.0;
+    double gyro_noise = 0.0;
+    // A camera outage: no frame in [gap_from_s, gap_until_s) (the IMU whole).
+    double gap_from_s = 0.0, gap_until_s = 0.0;
 };
 
 struct WrittenDataset {
