@@ -255,6 +255,17 @@ static void test_what_the_programs_refuse_the_check_refuses(void**) {
     assert_false(validate_config(cfg, errors));
     assert_int_equal(errors.size(), 1);
     assert_string_equal(errors[0].key.c_str(), "sim.relief_mm");
+    cfg.sim.relief_mm = 0.0;
+    cfg.camera.height_above_floor_m = 0.05;
+    cfg.sim.stall_every_s = 20;  // a stall as long as its period never ends
+    cfg.sim.stall_s = 20;
+    errors.clear();
+    assert_false(validate_config(cfg, errors));
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].key.c_str(), "sim.stall_s");
+    cfg.sim.stall_s = 8;
+    errors.clear();
+    assert_true(validate_config(cfg, errors));
 }
 
 static void test_missing_file(void**) {

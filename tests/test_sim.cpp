@@ -205,6 +205,29 @@ static void test_camera_frames(void**) {
     assert_int_equal(f.data[1], 0xd8);
 }
 
+// A stall that never ends (stall_s >= stall_every_s: the config refuses
+// it, this is the camera's own guard) keeps no call from returning: each
+// skips the frames due up to now and says -EAGAIN, the clock goes on.
+static void test_endless_stall_never_hangs_dequeue(void**) {
+    hal::ManualClock clock(hal::kNsPerSec);
+    SimWorld world(ideal(), clock.now());
+    const FloorRaster floor = FloorRaster::procedural(FloorTexture(3, 0.0004), 256, 0.0001);
+    CameraParams p = small_camera();
+    p.mjpeg = false;
+    p.stall_every_s = 0.1;
+    p.stall_s = 0.2;
+    SimCamera cam(p, world, floor, clock, clock.now());
+    assert_int_equal(cam.start(), 0);
+    hal::Frame f;
+    int frames = 0;
+    for (int k = 0; k < 100; ++k) {  // 5 s
+        if (cam.dequeue(f, 50 * hal::kNsPerMs) == 0) ++frames;
+        clock.advance(50 * hal::kNsPerMs);
+    }
+    assert_true(frames >= 1 && frames <= 3);  // in the first 0.1 s: then the stall begins
+    assert_true(clock.now() > 5 * hal::kNsPerSec);
+}
+
 static void test_floor_tiles_and_relief(void**) {
     const FloorRaster floor = FloorRaster::procedural(FloorTexture(3, 0.0004), 256, 0.0001);
     const FloorRaster tiles = floor.tiled(40);  // 4 mm tiles
@@ -451,6 +474,7 @@ int main() {
         cmocka_unit_test(test_world_follows_the_bridge_inputs),
         cmocka_unit_test(test_imu_emulators_through_the_real_drivers),
         cmocka_unit_test(test_camera_frames),
+        cmocka_unit_test(test_endless_stall_never_hangs_dequeue),
         cmocka_unit_test(test_floor_tiles_and_relief),
         cmocka_unit_test(test_routes),
         cmocka_unit_test(test_follower_steers_back_from_far_off_the_side),

@@ -678,6 +678,10 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
                         "larger than the pixels in a patch: nothing could be selected"});
     validate_endpoints(cfg, errors);
     if (cfg.motors.enabled) validate_motor_lines(cfg, errors);
+    if (cfg.sim.stall_every_s > 0 && cfg.sim.stall_s >= cfg.sim.stall_every_s)
+        errors.push_back(ConfigError{"config", 0, "sim.stall_s",
+                                     "must be shorter than sim.stall_every_s (a stall that never "
+                                     "ends: the camera would send no frame again)"});
     const int n = cfg.sim.texture_size;  // suelo sim's procedural floor
     if ((n & (n - 1)) != 0)
         errors.push_back(ConfigError{"config", 0, "sim.texture_size",

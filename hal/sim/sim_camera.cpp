@@ -193,11 +193,15 @@ int SimCamera::dequeue(hal::Frame& out, hal::TimeNs timeout) {
         next_ += period_;
         ++sequence_;
     }
-    while (in_stall(next_)) {  // a stall swallows its frames (sequence numbers go on)
+    // A stall swallows its frames (sequence numbers go on), up to now: the
+    // rest of it on later calls, so no stall, however long, keeps this loop
+    // (and the clock that the caller would advance) from returning.
+    while (next_ <= now && in_stall(next_)) {
         next_ += period_;
         ++sequence_;
         ++stalled_;
     }
+    if (in_stall(next_)) return -EAGAIN;
     while (dropped()) {  // a frame lost on the bus: the next one comes
         next_ += period_;
         ++sequence_;
