@@ -1,10 +1,12 @@
 #include "app/parallel_jobs.h"
 
 #include <poll.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <vector>
@@ -52,6 +54,7 @@ int start(size_t k, const std::function<bool(size_t, std::string&)>& job,
     }
     std::fflush(stdout);  // or the child would print what the parent had buffered
     std::fflush(stderr);
+    const pid_t parent = ::getpid();
     const pid_t pid = ::fork();
     if (pid < 0) {
         const int e = errno;
@@ -61,6 +64,10 @@ int start(size_t k, const std::function<bool(size_t, std::string&)>& job,
         return -e;
     }
     if (pid == 0) {
+        // A job never outlives its parent, however the parent ends (SIGKILL
+        // included); a parent already gone before this line: end now.
+        ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (::getppid() != parent) ::_exit(1);
         ::close(p[0]);
         child_main(k, p[1], job);
     }
@@ -130,8 +137,10 @@ int run_parallel_jobs(size_t count, int jobs,
             error = start(next++, job, running);
         if (running.empty()) break;
         if (!collect(running, done)) {
-            for (const Child& c : running)  // not left behind as zombies
+            for (const Child& c : running) {  // not left running, nor as zombies
+                ::kill(c.pid, SIGKILL);
                 ::waitpid(c.pid, nullptr, 0);
+            }
             return -EIO;
         }
     }

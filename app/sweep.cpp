@@ -193,9 +193,26 @@ bool mean_loop_error(const SweepReport& rep, size_t cell, double& mean) {
     return !rep.results.empty();
 }
 
+bool grid_within_bounds(const std::vector<SweepAxis>& axes, size_t datasets) {
+    size_t replays = datasets;
+    for (const SweepAxis& a : axes) {
+        if (a.steps.empty()) return true;  // an empty axis: no cell
+        if (replays > kMaxSweepReplays / a.steps.size()) {
+            std::fprintf(stderr,
+                         "suelo sweep: the grid makes more than %zu replays (datasets x the values "
+                         "of every --set); give fewer values or fewer datasets, or sweep in parts\n",
+                         kMaxSweepReplays);
+            return false;
+        }
+        replays *= a.steps.size();
+    }
+    return true;
+}
+
 int run_sweep(const SweepOptions& opt, const Config& base, SweepReport& rep) {
     rep = SweepReport{};
     rep.axes = opt.axes.empty() ? default_sweep_axes() : opt.axes;
+    if (!grid_within_bounds(rep.axes, opt.datasets.size())) return 1;
     rep.keys = sweep_keys(rep.axes);
     rep.cells = sweep_cells(base, rep.axes);
     rep.datasets = dataset_labels(opt.datasets);

@@ -58,6 +58,12 @@ struct SweepReport {
     double wall_s = 0;
 };
 
+// The most replays (datasets x cells) one sweep runs: about a day of two
+// cores at half a minute a replay. A larger grid is refused before anything
+// is planned, with the count (grid_within_bounds, which says so on stderr).
+constexpr size_t kMaxSweepReplays = 5000;
+bool grid_within_bounds(const std::vector<SweepAxis>& axes, size_t datasets);
+
 // Runs the sweep; progress on stderr; with opt.out, the trajectories go to
 // OUT/trajectories/<dataset>-<test>.tum (app/sweep_report.h writes the
 // rest). Returns 0 when every cell that could run did (skipped cells are

@@ -3,6 +3,7 @@
 // crashing job reported, not dropped), and a whole sweep on a small circuit
 // the simulator records here: the tables, the best cell, sweep.csv.
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -144,6 +145,66 @@ static void test_jobs_that_fail_or_crash_are_reported(void**) {
     assert_true(test::contains(got[2].why, "killed by signal 9"));
 }
 
+// A grid of more than kMaxSweepReplays replays is refused before any cell
+// is made (161 k cells took 100 s before the first replay).
+static void test_a_grid_too_large_is_refused_before_planning(void**) {
+    const SweepAxis a = axis("vo.patch_size=16,18,20,22,24,26,28,30,32,34");
+    const SweepAxis b = axis("vo.search_area=60,62,64,66,68,70,72,74,76,78");
+    const SweepAxis c = axis("vo.max_patches=8,10,12,14,16,18,20,22,24,26");
+    assert_true(grid_within_bounds({a, b}, 5));       // 500 replays
+    assert_true(grid_within_bounds({a, b, c}, 5));    // 5000: the bound
+    assert_false(grid_within_bounds({a, b, c}, 6));   // 6000
+    assert_false(grid_within_bounds({a, b, c, c, c}, 1));  // 10^5, not multiplied out to overflow
+}
+
+// Running or sleeping: not gone, nor a zombie nobody reaped (init in a
+// container may not).
+bool alive(pid_t pid) {
+    std::FILE* f = std::fopen(("/proc/" + std::to_string(pid) + "/stat").c_str(), "r");
+    if (!f) return false;
+    char state = 'Z';
+    const int n = std::fscanf(f, "%*d (%*[^)]) %c", &state);
+    std::fclose(f);
+    return n == 1 && state != 'Z' && state != 'X';
+}
+
+// A killed sweep leaves no replay running: each job dies with its parent
+// (SIGKILL included), where they used to go on for minutes.
+static void test_jobs_die_with_a_killed_parent(void**) {
+    int pids[2];
+    assert_int_equal(::pipe(pids), 0);
+    const pid_t parent = ::fork();
+    assert_true(parent >= 0);
+    if (parent == 0) {
+        ::close(pids[0]);
+        run_parallel_jobs(
+            2, 2,
+            [&](size_t, std::string&) {
+                const pid_t me = ::getpid();
+                if (::write(pids[1], &me, sizeof me) != sizeof me) ::_exit(2);
+                ::pause();  // a replay that takes long
+                return true;
+            },
+            [](size_t, const JobOutcome&) {});
+        ::_exit(0);
+    }
+    ::close(pids[1]);
+    pid_t job[2];
+    for (pid_t& j : job)
+        assert_int_equal(::read(pids[0], &j, sizeof j), static_cast<ssize_t>(sizeof j));
+    ::close(pids[0]);
+    ::kill(parent, SIGKILL);
+    ::waitpid(parent, nullptr, 0);
+    for (pid_t j : job) {
+        bool gone = false;
+        for (int k = 0; k < 200 && !gone; ++k) {  // up to 2 s for the kernel to deliver it
+            gone = !alive(j);
+            if (!gone) ::usleep(10000);
+        }
+        assert_true(gone);
+    }
+}
+
 static void test_a_sweep_of_a_recorded_circuit(void**) {
     test::TempDir dir;
     // A 3 cm right triangle driven on the robot's own estimate, recorded.
@@ -243,6 +304,8 @@ int main() {
         cmocka_unit_test(test_axes_parse_and_refuse_what_the_config_refuses),
         cmocka_unit_test(test_cells_cross_the_axes_first_fastest_and_keep_the_refused),
         cmocka_unit_test(test_jobs_that_fail_or_crash_are_reported),
+        cmocka_unit_test(test_a_grid_too_large_is_refused_before_planning),
+        cmocka_unit_test(test_jobs_die_with_a_killed_parent),
         cmocka_unit_test(test_a_sweep_of_a_recorded_circuit),
         cmocka_unit_test(test_a_dataset_that_does_not_load_stops_the_sweep),
         cmocka_unit_test(test_sweep_usage_errors),
