@@ -26,13 +26,18 @@ BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find base vo fusion protocol hal drivers dataset firmware station app tests bench -name '*.cpp' -o -name '*.h')
 
 .PHONY: demo deploy all host arm arm-main check-layers test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
-        bench-arm-budget envelope probe setup format format-check clean
+        bench-arm-budget envelope probe setup setup-host format format-check clean
 .DEFAULT_GOAL := host
 
 all: host arm
 
 setup:
 	@bash toolchain/setup.sh
+
+# The host build's packages alone: `make demo` waits for no cross compiler,
+# browser, clang or OpenCV (`make test` installs those).
+setup-host:
+	@bash toolchain/setup.sh host
 
 host: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host all
@@ -43,7 +48,8 @@ arm: setup
 # The README's first command: set up, build, and run `suelo sim` on the
 # rectangle circuit (20 x 12 cm). DEMO_ROUTE=square etc. for another.
 DEMO_ROUTE ?= rect
-demo: host
+demo: setup-host
+	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@mkdir -p build/demo
 	@./build/host/suelo sim --route $(DEMO_ROUTE) \
 	    --trajectory build/demo/$(DEMO_ROUTE).tum --truth build/demo/$(DEMO_ROUTE)-truth.tum \
@@ -101,13 +107,13 @@ bench-arm-budget: setup
 
 # The attacks found by probing from outside (issue 24), replayed against the
 # built binaries: fails if any comes back (tests/probe/run.sh; loopback only).
-probe: setup
+probe: setup-host
 	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@bash tests/probe/run.sh
 
 # The odometry's envelope on the simulator's floor zoo (bench/envelope/run.sh).
 ENVELOPE_ROUTE ?= square
-envelope: setup
+envelope: setup-host
 	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@bash bench/envelope/run.sh $(ENVELOPE_ROUTE)
 

@@ -1,17 +1,30 @@
 #!/usr/bin/env bash
 # Installs everything a fresh Debian bookworm machine needs to build and test
 # suelo, host and armhf. Idempotent: does nothing when all is already there.
+#   toolchain/setup.sh          everything (make test, make arm, the benches)
+#   toolchain/setup.sh host     the host build alone (make demo, make host):
+#                               a newcomer's first command waits for no more
 set -euo pipefail
+profile=${1:-all}
 
-host_pkgs=(make g++ pkg-config file qemu-user-static clang-format
-           g++-arm-linux-gnueabihf libc6-dev-armhf-cross
-           libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
-           libeigen3-dev nettle-dev libpng-dev zlib1g-dev
-           libwebsockets-dev nlohmann-json3-dev chromium
+# The host build: the firmware, the simulator, the station, the host tests.
+build_pkgs=(make g++ pkg-config file
+            libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
+            libeigen3-dev nettle-dev libpng-dev zlib1g-dev
+            libwebsockets-dev nlohmann-json3-dev)
+# The rest of make test and make arm: the cross build and qemu, the
+# station's browser test, the fuzz targets, bench_orb.
+test_pkgs=(qemu-user-static clang-format
+           g++-arm-linux-gnueabihf libc6-dev-armhf-cross chromium
            libopencv-dev  # bench_orb alone: selection against ORB (thesis Table 6.1)
            clang-14 libclang-rt-14-dev llvm-14)  # the fuzz targets: clang, libFuzzer, llvm-symbolizer
 arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
           libcmocka-dev:armhf nettle-dev:armhf libpng-dev:armhf zlib1g-dev:armhf)
+case $profile in
+  host) host_pkgs=("${build_pkgs[@]}"); arm_pkgs=() ;;
+  all) host_pkgs=("${build_pkgs[@]}" "${test_pkgs[@]}") ;;
+  *) echo "toolchain/setup.sh: unknown profile '$profile' (host or all)" >&2; exit 2 ;;
+esac
 
 # node-mavlink, the independent decoder the MAVLink test checks against, and
 # puppeteer-core, which drives Debian's chromium in the station's test.
@@ -33,7 +46,7 @@ for p in "${host_pkgs[@]}" "${arm_pkgs[@]}"; do
     || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
-  install_node_mavlink
+  [ "$profile" = host ] || install_node_mavlink
   echo "toolchain: all packages present"
   exit 0
 fi
@@ -41,11 +54,11 @@ fi
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO=sudo
 echo "toolchain: installing ${missing[*]}"
-if ! dpkg --print-foreign-architectures | grep -qx armhf; then
+if [ ${#arm_pkgs[@]} -gt 0 ] && ! dpkg --print-foreign-architectures | grep -qx armhf; then
   $SUDO dpkg --add-architecture armhf
 fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
-install_node_mavlink
+[ "$profile" = host ] || install_node_mavlink
 echo "toolchain: done"
