@@ -396,6 +396,11 @@ static void test_ahrs_ignores_a_disturbed_magnetometer(void**) {
     assert_true(std::fabs(ahrs.yaw()) < 0.01 * kDeg);  // not pulled towards the fake north
 }
 
+// A knock beyond the gyro's range: the clipped rate leaves the attitude
+// behind the truth, and gravity, which sees the truth, pulls it back. While
+// the gyro is clipped that pull is no bias of the gyro's: the bias must not
+// learn from it (mahony_ahrs.cpp's `else if (!sat)`; without that line the
+// bias moves here during the knock and the test fails).
 static void test_ahrs_saturated_gyro_is_counted_and_recovered(void**) {
     MahonyAhrs ahrs;
     double acc[3], mag[3];
@@ -403,26 +408,29 @@ static void test_ahrs_saturated_gyro_is_counted_and_recovered(void**) {
     to_body(0, 0, 0, kEarth, mag);
     const double bias0[3] = {0, 0, 0};
     ahrs.init(acc, mag, bias0);
-    // A knock: 3000 deg/s about x for 20 ms, clipped at 2000 by the sensor.
+    // 3000 deg/s about x for 20 ms, clipped at 2000 by the sensor: the robot
+    // tips 60 deg, the gyro says 40; the accelerometer sees the 60.
     double truth_roll = 0;
     for (int k = 0; k < 2; ++k) {
         truth_roll += 3000 * kDeg * 0.01;
         const double g[3] = {2000 * kDeg, 0, 0};
-        ahrs.update(0.01, g, nullptr, nullptr, false);
+        to_body(0, 0, truth_roll, kUp, acc);
+        to_body(0, 0, truth_roll, kEarth, mag);
+        ahrs.update(0.01, g, acc, mag, false);
     }
-    for (int k = 0; k < 2; ++k) {  // and back
-        truth_roll -= 3000 * kDeg * 0.01;
-        const double g[3] = {-2000 * kDeg, 0, 0};
-        ahrs.update(0.01, g, nullptr, nullptr, false);
-    }
-    assert_int_equal(ahrs.saturated(), 4);
-    // Gravity and the magnetometer bring the attitude back.
+    assert_int_equal(ahrs.saturated(), 2);
+    assert_true(std::fabs(ahrs.roll() - truth_roll) > 15 * kDeg);  // left behind
+    for (int i = 0; i < 3; ++i)
+        assert_true(ahrs.bias()[i] == 0.0);  // learned nothing from the clipped samples
+    // Gravity and the magnetometer bring the attitude back (and unwind what
+    // the bias took from that pull meanwhile: the PI loop's slow mode is 9 s).
     const double zero[3] = {0, 0, 0};
-    for (int k = 0; k < 1500; ++k)
+    for (int k = 0; k < 6000; ++k)
         ahrs.update(0.01, zero, acc, mag, false);
+    std::printf("# after the knock: roll %.3f deg (truth %.1f), bias x %.4f deg/s\n",
+                ahrs.roll() / kDeg, truth_roll / kDeg, ahrs.bias()[0] / kDeg);
+    assert_int_equal(ahrs.saturated(), 2);
     assert_true(std::fabs(ahrs.roll() - truth_roll) < 0.2 * kDeg);
-    assert_true(std::fabs(ahrs.bias()[0]) <
-                0.2 * kDeg);  // the clipped samples did not teach a bias
 }
 
 static void test_ahrs_zero_rate_update_at_rest(void**) {

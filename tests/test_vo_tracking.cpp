@@ -174,6 +174,12 @@ static void test_large_motion_needs_the_prediction(void**) {
     const FrameMotion fm = run_pair(a, b, MotionModel::kSe2, ps, tracks, 0.0, 20.0);
     assert_true(fm.valid);
     assert_true(std::fabs(fm.dx - 22.4 * mpp) < 0.03 * mpp);
+    // Without it the shift lies outside the search: not found, or found
+    // wrong (so the prediction above is what found it).
+    const FrameMotion blind = run_pair(a, b, MotionModel::kSe2, ps, tracks, 0.0, 0.0);
+    std::printf("# without the prediction: valid %d, dx %.1f px (truth 22.4)\n", blind.valid,
+                blind.dx / mpp);
+    assert_true(!blind.valid || std::fabs(blind.dx - 22.4 * mpp) > 1.0 * mpp);
 }
 
 static void test_outliers_are_rejected(void**) {
