@@ -24,6 +24,7 @@
 #include "firmware/robot/pipeline_config.h"
 #include "firmware/robot/robot.h"
 #include "hal/linux/clock_linux.h"
+#include "hal/linux/stop_signals.h"
 #include "hal/linux/gpio_gpiod.h"
 #include "hal/linux/i2c_linux.h"
 #include "hal/linux/pwm_sysfs.h"
@@ -237,14 +238,13 @@ RobotDevices robot_devices(RobotHardware& hw, Recorder* recorder, const mavlink:
 }
 
 // Runs until a stop signal or --duration, the status on stderr every 10 s.
-void wait_for_stop(const sigset_t& stop_signals, const RunOptions& opt, hal::Clock& clock,
+void wait_for_stop(hal::StopSignals& stop_signals, const RunOptions& opt, hal::Clock& clock,
                    const Robot& robot) {
     const hal::TimeNs t0 = clock.now();
     hal::TimeNs next_print = t0 + 10 * hal::kNsPerSec;
     int sig = 0;
     for (;;) {
-        const timespec wait{0, 200 * 1000 * 1000};
-        sig = sigtimedwait(&stop_signals, nullptr, &wait);
+        sig = stop_signals.wait_for(200 * hal::kNsPerMs);
         if (sig > 0) break;
         const hal::TimeNs now = clock.now();
         if (opt.duration_s > 0 && now - t0 >= static_cast<hal::TimeNs>(opt.duration_s * 1e9)) break;
@@ -291,14 +291,9 @@ void print_run_map(const MapWorker& map, const PipelineStats& st) {
 }  // namespace
 
 int run_robot(const Config& cfg, const RunOptions& opt) {
-    // Signals are taken synchronously by this thread (sigtimedwait below);
-    // blocked before any thread starts, so every loop thread inherits it.
-    sigset_t stop_signals;
-    sigemptyset(&stop_signals);
-    sigaddset(&stop_signals, SIGINT);
-    sigaddset(&stop_signals, SIGTERM);
-    sigaddset(&stop_signals, SIGHUP);
-    pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+    // Taken synchronously by this thread (wait_for_stop), blocked before any
+    // thread starts.
+    hal::StopSignals stop_signals;
 
     hal::Sys& sys = hal::linux_sys();
     hal::LinuxClock clock;

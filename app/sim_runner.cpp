@@ -27,6 +27,7 @@
 #include "firmware/robot/route_follower.h"
 #include "hal/emu/manual_clock.h"
 #include "hal/linux/clock_linux.h"
+#include "hal/linux/stop_signals.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
 #include "hal/sim/floor_texture.h"
@@ -66,39 +67,6 @@ class StdoutStream final : public hal::ByteStream {
     bool closed_ = false;
 };
 
-// SIGINT, SIGTERM and SIGHUP end a run early with its metrics and files:
-// they are blocked from construction (before any thread starts, so every
-// thread inherits the mask: the recorder's writer, the loops) and taken
-// synchronously by taken(). SIGPIPE is ignored for good (the caller prints
-// the summary to the same stdout). The destructor restores the mask.
-class StopSignals {
-  public:
-    StopSignals() {
-        sigemptyset(&set_);
-        for (int sig : {SIGINT, SIGTERM, SIGHUP})
-            sigaddset(&set_, sig);
-        pthread_sigmask(SIG_BLOCK, &set_, &old_mask_);
-        struct sigaction ignore {};
-        ignore.sa_handler = SIG_IGN;
-        sigaction(SIGPIPE, &ignore, nullptr);
-    }
-    ~StopSignals() {
-        // The run is over and its files are written: a late signal is
-        // already answered.
-        while (taken()) {
-        }
-        pthread_sigmask(SIG_SETMASK, &old_mask_, nullptr);
-    }
-    StopSignals(const StopSignals&) = delete;
-    StopSignals& operator=(const StopSignals&) = delete;
-    bool taken() {
-        const timespec zero{0, 0};
-        return sigtimedwait(&set_, nullptr, &zero) > 0;
-    }
-
-  private:
-    sigset_t set_, old_mask_;
-};
 
 bool write_tum(const std::string& path, const char* what,
                const std::vector<fusion::PoseSample>& poses) {
@@ -361,7 +329,7 @@ struct SimRun {
     const Robot& robot;
     const RouteFollower& follower;
     sim::SimWorld& world;
-    StopSignals& stop_signals;
+    hal::StopSignals& stop_signals;
     bool interrupted = false;
     hal::TimeNs next_progress = 0, done_at = 0;
 
@@ -377,7 +345,7 @@ struct SimRun {
     bool finished() {
         const hal::TimeNs now = clock.now();
         if (now >= end) return true;
-        if (stop_signals.taken()) interrupted = true;
+        if (stop_signals.taken() > 0) interrupted = true;
         if (interrupted) return true;
         if (opt.duration_s > 0 || !drive_route) return false;
         if (robot.route_done() && done_at == 0) done_at = now;
@@ -601,7 +569,7 @@ bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& rout
 }  // namespace
 
 int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
-    StopSignals signals;  // first: before any thread
+    hal::StopSignals signals;  // first: before any thread
     Route route;
     const bool drive_route = opt.route != "none";
     if (!load_sim_route(opt, route, sum)) return 1;
