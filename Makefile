@@ -62,8 +62,11 @@ deploy: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@bash toolchain/deploy.sh "$(SDROOT)" build/armhf/suelo build/host/suelo
 
+# The probe last, on the host binary test-host built (a second make
+# building build/host beside it would race on its objects).
 test: check-layers test-host test-san test-arm test-fuzz
-	@echo "make test: layers, host, sanitizer, ARM and fuzz test runs all passed"
+	@bash tests/probe/run.sh
+	@echo "make test: layers, host, sanitizer, ARM, fuzz and probe runs all passed"
 
 check-layers:
 	@bash toolchain/check_layers.sh
