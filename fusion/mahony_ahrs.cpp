@@ -61,43 +61,56 @@ void MahonyAhrs::init(const double a[3], const double* m, const double gyro_bias
     init_ = true;
 }
 
+void MahonyAhrs::add_gravity_error(const double a[3], double e[3]) const {
+    const double an = norm3(a);
+    if (!(std::fabs(an - 9.80665) < p_.accel_norm_tol * 9.80665)) return;  // accelerating
+    const double up_w[3] = {0, 0, 1};
+    double v[3], am[3] = {a[0] / an, a[1] / an, a[2] / an}, ea[3];
+    rotate_to_body(up_w, v);
+    cross(am, v, ea);
+    for (int i = 0; i < 3; ++i)
+        e[i] += p_.kp * ea[i];
+}
+
+void MahonyAhrs::add_mag_error(const double m[3], double e[3]) {
+    const double mn = norm3(m);
+    double w[3];
+    rotate_to_world(m, w);
+    const double incl = std::atan2(w[2], std::hypot(w[0], w[1]));
+    if (!(std::fabs(mn - mag_ref_norm_) < p_.mag_norm_tol * mag_ref_norm_ &&
+          std::fabs(incl - mag_ref_incl_) < p_.mag_incl_tol)) {
+        ++mag_rejected_;
+        return;
+    }
+    // Heading error in the world frame, about the vertical.
+    const double d = std::atan2(w[1], w[0]) - mag_ref_heading_;
+    const double err = std::atan2(std::sin(d), std::cos(d));
+    const double up_w[3] = {0, 0, 1};
+    double up_b[3];
+    rotate_to_body(up_w, up_b);
+    for (int i = 0; i < 3; ++i)
+        e[i] += p_.kp_mag * (-err) * up_b[i];
+    ++mag_used_;
+}
+
+// q += 0.5 q (x) (0, w) dt, normalized.
+void MahonyAhrs::integrate(double dt, const double w[3]) {
+    const double qw = q_[0], qx = q_[1], qy = q_[2], qz = q_[3];
+    q_[0] += 0.5 * dt * (-qx * w[0] - qy * w[1] - qz * w[2]);
+    q_[1] += 0.5 * dt * (qw * w[0] + qy * w[2] - qz * w[1]);
+    q_[2] += 0.5 * dt * (qw * w[1] - qx * w[2] + qz * w[0]);
+    q_[3] += 0.5 * dt * (qw * w[2] + qx * w[1] - qy * w[0]);
+    const double n = std::sqrt(q_[0] * q_[0] + q_[1] * q_[1] + q_[2] * q_[2] + q_[3] * q_[3]);
+    for (double& c : q_)
+        c /= n;
+}
+
 void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const double* m,
                         bool still) {
     if (!init_ || dt <= 0) return;
     double e[3] = {0, 0, 0};
-    // Gravity: measured direction against the one the attitude predicts.
-    if (a) {
-        const double an = norm3(a);
-        if (std::fabs(an - 9.80665) < p_.accel_norm_tol * 9.80665) {
-            const double up_w[3] = {0, 0, 1};
-            double v[3], am[3] = {a[0] / an, a[1] / an, a[2] / an}, ea[3];
-            rotate_to_body(up_w, v);
-            cross(am, v, ea);
-            for (int i = 0; i < 3; ++i)
-                e[i] += p_.kp * ea[i];
-        }
-    }
-    // Magnetometer: yaw only, and only while the field looks undisturbed.
-    if (m && have_mag_ref_) {
-        const double mn = norm3(m);
-        double w[3];
-        rotate_to_world(m, w);
-        const double incl = std::atan2(w[2], std::hypot(w[0], w[1]));
-        if (std::fabs(mn - mag_ref_norm_) < p_.mag_norm_tol * mag_ref_norm_ &&
-            std::fabs(incl - mag_ref_incl_) < p_.mag_incl_tol) {
-            // Heading error in the world frame, about the vertical.
-            const double d = std::atan2(w[1], w[0]) - mag_ref_heading_;
-            const double err = std::atan2(std::sin(d), std::cos(d));
-            const double up_w[3] = {0, 0, 1};
-            double up_b[3];
-            rotate_to_body(up_w, up_b);
-            for (int i = 0; i < 3; ++i)
-                e[i] += p_.kp_mag * (-err) * up_b[i];
-            ++mag_used_;
-        } else {
-            ++mag_rejected_;
-        }
-    }
+    if (a) add_gravity_error(a, e);
+    if (m && have_mag_ref_) add_mag_error(m, e);
     double w[3];
     bool sat = false;
     for (int i = 0; i < 3; ++i) {
@@ -110,21 +123,13 @@ void MahonyAhrs::update(double dt, const double gyro[3], const double* a, const 
             bias_[i] += std::fmin(1.0, 2.0 * dt) * (gyro[i] - bias_[i]);
             w[i] = 0.0;
         }
-    } else if (!sat) {
+    } else if (!sat) {  // a clipped rate's error is no bias of the gyro's
         for (int i = 0; i < 3; ++i)
             bias_[i] -= p_.ki * e[i] * dt;
     }
     for (int i = 0; i < 3; ++i)
         w[i] += e[i];
-    // q += 0.5 q (x) (0, w) dt
-    const double qw = q_[0], qx = q_[1], qy = q_[2], qz = q_[3];
-    q_[0] += 0.5 * dt * (-qx * w[0] - qy * w[1] - qz * w[2]);
-    q_[1] += 0.5 * dt * (qw * w[0] + qy * w[2] - qz * w[1]);
-    q_[2] += 0.5 * dt * (qw * w[1] - qx * w[2] + qz * w[0]);
-    q_[3] += 0.5 * dt * (qw * w[2] + qx * w[1] - qy * w[0]);
-    const double n = std::sqrt(q_[0] * q_[0] + q_[1] * q_[1] + q_[2] * q_[2] + q_[3] * q_[3]);
-    for (double& c : q_)
-        c /= n;
+    integrate(dt, w);
 }
 
 double MahonyAhrs::roll() const {

@@ -46,6 +46,11 @@ class MahonyAhrs {
     uint64_t saturated() const { return saturated_; }
 
   private:
+    // The feedback terms, added to e: gravity's (roll, pitch) and the
+    // magnetometer's (yaw, while the field looks undisturbed).
+    void add_gravity_error(const double a[3], double e[3]) const;
+    void add_mag_error(const double m[3], double e[3]);
+    void integrate(double dt, const double w[3]);
     void rotate_to_world(const double v[3], double out[3]) const;
     void rotate_to_body(const double v[3], double out[3]) const;
 

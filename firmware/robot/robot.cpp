@@ -198,84 +198,107 @@ size_t format_vo_quality(const PipelineStats& now, const PipelineStats& before, 
     return a.len;
 }
 
-size_t Robot::format_status(char* out, size_t cap, bool live) const {
-    Appender a{out, cap};
-    const hal::TimeNs now = clock_.now();
-    a("t=%.3f", 1e-9 * static_cast<double>(now));
-    // Loop rates over the last status period (live) or since the start;
-    // jitter p99, overruns, misses since the start.
-    if (sched_) {
-        const hal::TimeNs since = live ? last_status_t_ : std::max<hal::TimeNs>(0, started_.load());
-        const double dt = 1e-9 * static_cast<double>(std::max<hal::TimeNs>(1, now - since));
-        const auto& loops = sched_->loops();
-        for (size_t i = 0; i < loops.size() && i < 16; ++i) {
-            const LoopSpec& spec = loops[i]->spec();
-            if (std::strcmp(spec.name, "softpwm") == 0) continue;
-            const LoopSummary s = loops[i]->stats().summary();
-            a(" %s=%.1fHz/p99=%lldus/ovr=%llu/miss=%llu", spec.name,
-              static_cast<double>(s.activations - (live ? last_activations_[i] : 0)) / dt,
-              static_cast<long long>(s.jitter_p99 / 1000),
-              static_cast<unsigned long long>(s.overruns),
-              static_cast<unsigned long long>(s.missed_deadlines));
-            if (live) last_activations_[i] = s.activations;
-        }
-        if (live) last_status_t_ = now;
-    }
-    const PipelineStats p = pipeline_.stats();
-    a.len += format_vo_quality(p, live ? last_vo_ : PipelineStats{}, out + a.len, cap - a.len);
-    if (live) last_vo_ = p;
+namespace {
+
+void append_frames(Appender& a, const PipelineStats& p) {
     a(" frames=%llu skipped=%llu decode_fail=%llu invalid=%llu predicted=%llu calib=%s",
       static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.skipped),
       static_cast<unsigned long long>(p.decode_failures),
       static_cast<unsigned long long>(p.invalid_motion),
       static_cast<unsigned long long>(p.predicted), calibration_state_name(p.calibration));
-    if (dev_.watchdog) {
-        const drivers::CameraHealth h = dev_.watchdog->health();
+}
+
+void append_camera(Appender& a, const RobotDevices& dev) {
+    if (dev.watchdog) {
+        const drivers::CameraHealth h = dev.watchdog->health();
         a(" cam=%s cam_timeouts=%llu cam_lost=%llu cam_reopens=%llu", h.healthy ? "ok" : "down",
           static_cast<unsigned long long>(h.timeouts),
           static_cast<unsigned long long>(h.device_errors),
           static_cast<unsigned long long>(h.reopens));
     }
-    if (dev_.capture) {
-        const hal::CaptureStats v = dev_.capture->stats();
+    if (dev.capture) {
+        const hal::CaptureStats v = dev.capture->stats();
         a(" cam_drops=%llu cam_bad=%llu cam_io=%llu cam_restamped=%llu",
           static_cast<unsigned long long>(v.dropped),
           static_cast<unsigned long long>(v.error_buffers),
           static_cast<unsigned long long>(v.io_errors),
           static_cast<unsigned long long>(v.restamped));
     }
+}
+
+void append_imu(Appender& a, const PipelineStats& p, const RobotDevices& dev) {
     a(" imu_samples=%llu imu_dropped=%llu mag_used=%llu mag_disturbed=%llu",
       static_cast<unsigned long long>(p.imu_samples),
       static_cast<unsigned long long>(p.imu_dropped), static_cast<unsigned long long>(p.mag_used),
       static_cast<unsigned long long>(p.mag_rejected));
-    if (dev_.chips) {
-        const drivers::ChipImuSource::Health h = dev_.chips->health();
-        a(" gyro=%s/%llu accel=%s/%llu mag=%s/%llu", chip_state(h.gyro),
-          static_cast<unsigned long long>(chip_faults(h.gyro)), chip_state(h.accel),
-          static_cast<unsigned long long>(chip_faults(h.accel)), chip_state(h.mag),
-          static_cast<unsigned long long>(chip_faults(h.mag)));
-    }
-    if (commands_) {
-        const CommandStats c = commands_->stats();
-        using ull = unsigned long long;
-        a(" cmd=%s cmd_ok=%llu cmd_unsigned=%llu cmd_badsig=%llu cmd_replayed=%llu "
-          "cmd_future=%llu cmd_malformed=%llu",
-          commands_->enabled() ? "signed" : "disabled", static_cast<ull>(c.accepted),
-          static_cast<ull>(c.unsigned_rejected), static_cast<ull>(c.bad_signature),
-          static_cast<ull>(c.replayed), static_cast<ull>(c.future),
-          static_cast<ull>(c.malformed + c.wrong_target));
-        a(" cmd_empty=%llu cmd_junk=%llu cmd_junk_bytes=%llu cmd_rx=%lluHz flood=%s",
-          static_cast<ull>(c.empty), static_cast<ull>(c.junk), static_cast<ull>(c.junk_bytes),
-          static_cast<ull>(c.rate), c.flood ? "yes" : "no");
-    }
-    if (dev_.drive) {
-        const drivers::DriveStatus s = dev_.drive->status();
+    if (!dev.chips) return;
+    const drivers::ChipImuSource::Health h = dev.chips->health();
+    a(" gyro=%s/%llu accel=%s/%llu mag=%s/%llu", chip_state(h.gyro),
+      static_cast<unsigned long long>(chip_faults(h.gyro)), chip_state(h.accel),
+      static_cast<unsigned long long>(chip_faults(h.accel)), chip_state(h.mag),
+      static_cast<unsigned long long>(chip_faults(h.mag)));
+}
+
+void append_commands(Appender& a, const CommandLink& commands) {
+    const CommandStats c = commands.stats();
+    using ull = unsigned long long;
+    a(" cmd=%s cmd_ok=%llu cmd_unsigned=%llu cmd_badsig=%llu cmd_replayed=%llu "
+      "cmd_future=%llu cmd_malformed=%llu",
+      commands.enabled() ? "signed" : "disabled", static_cast<ull>(c.accepted),
+      static_cast<ull>(c.unsigned_rejected), static_cast<ull>(c.bad_signature),
+      static_cast<ull>(c.replayed), static_cast<ull>(c.future),
+      static_cast<ull>(c.malformed + c.wrong_target));
+    a(" cmd_empty=%llu cmd_junk=%llu cmd_junk_bytes=%llu cmd_rx=%lluHz flood=%s",
+      static_cast<ull>(c.empty), static_cast<ull>(c.junk), static_cast<ull>(c.junk_bytes),
+      static_cast<ull>(c.rate), c.flood ? "yes" : "no");
+}
+
+void append_drive(Appender& a, const RobotDevices& dev, const TelemetryStats& t) {
+    if (dev.drive) {
+        const drivers::DriveStatus s = dev.drive->status();
         a(" v=%.3f w=%.3f deadman=%llu motor_faults=%llu", s.current.v, s.current.omega,
           static_cast<unsigned long long>(s.deadman_stops),
           static_cast<unsigned long long>(s.motor_faults));
     }
-    const TelemetryStats t = telemetry_.stats();
     a(" tx_dropped=%llu", static_cast<unsigned long long>(t.udp_dropped + t.serial_dropped));
+}
+
+}  // namespace
+
+// Loop rates over the last status period (live) or since the start; jitter
+// p99, overruns, misses since the start.
+size_t Robot::format_loops(char* out, size_t cap, hal::TimeNs now, bool live) const {
+    Appender a{out, cap};
+    const hal::TimeNs since = live ? last_status_t_ : std::max<hal::TimeNs>(0, started_.load());
+    const double dt = 1e-9 * static_cast<double>(std::max<hal::TimeNs>(1, now - since));
+    const auto& loops = sched_->loops();
+    for (size_t i = 0; i < loops.size() && i < 16; ++i) {
+        const LoopSpec& spec = loops[i]->spec();
+        if (std::strcmp(spec.name, "softpwm") == 0) continue;
+        const LoopSummary s = loops[i]->stats().summary();
+        a(" %s=%.1fHz/p99=%lldus/ovr=%llu/miss=%llu", spec.name,
+          static_cast<double>(s.activations - (live ? last_activations_[i] : 0)) / dt,
+          static_cast<long long>(s.jitter_p99 / 1000), static_cast<unsigned long long>(s.overruns),
+          static_cast<unsigned long long>(s.missed_deadlines));
+        if (live) last_activations_[i] = s.activations;
+    }
+    if (live) last_status_t_ = now;
+    return a.len;
+}
+
+size_t Robot::format_status(char* out, size_t cap, bool live) const {
+    Appender a{out, cap};
+    const hal::TimeNs now = clock_.now();
+    a("t=%.3f", 1e-9 * static_cast<double>(now));
+    if (sched_) a.len += format_loops(out + a.len, cap - a.len, now, live);
+    const PipelineStats p = pipeline_.stats();
+    a.len += format_vo_quality(p, live ? last_vo_ : PipelineStats{}, out + a.len, cap - a.len);
+    if (live) last_vo_ = p;
+    append_frames(a, p);
+    append_camera(a, dev_);
+    append_imu(a, p, dev_);
+    if (commands_) append_commands(a, *commands_);
+    append_drive(a, dev_, telemetry_.stats());
     return a.len;
 }
 

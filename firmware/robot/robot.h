@@ -114,6 +114,7 @@ class Robot {
     };
     // live: called by the link loop, loop rates over the last period.
     size_t format_status(char* out, size_t cap, bool live) const;
+    size_t format_loops(char* out, size_t cap, hal::TimeNs now, bool live) const;
 
     RobotParams params_;
     hal::Clock& clock_;
