@@ -1,5 +1,7 @@
 #include "app/dataset_frames.h"
 
+#include "base/input_file.h"
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -11,18 +13,12 @@ namespace suelo {
 bool load_dataset_frame(const hal::EurocDataset& ds, size_t k, drivers::MjpegDecoder& dec,
                         const vo::FlatField& flat, vo::Image& img, const char* tool) {
     const std::string& path = ds.frames[k].path;
-    FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) {
-        std::fprintf(stderr, "suelo %s: %s: %s\n", tool, path.c_str(), std::strerror(errno));
+    std::string bytes, error;
+    if (!read_input_file(path, InputKind::kFrame, bytes, error)) {
+        std::fprintf(stderr, "suelo %s: %s\n", tool, error.c_str());
         return false;
     }
-    std::vector<uint8_t> bytes;
-    uint8_t buf[65536];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
-        bytes.insert(bytes.end(), buf, buf + n);
-    std::fclose(f);
-    if (dec.decode(bytes.data(), bytes.size(), img.data()) != 0) {
+    if (dec.decode(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), img.data()) != 0) {
         std::fprintf(stderr, "suelo %s: %s: %s\n", tool, path.c_str(), dec.last_error());
         return false;
     }

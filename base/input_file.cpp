@@ -38,33 +38,56 @@ bool InputFile::missing() const {
     return refusal_ == Refusal::kCannotOpen && errno_ == ENOENT;
 }
 
-bool InputFile::open(const std::string& path, InputKind kind, uint64_t max_bytes) {
-    path_ = path;
-    limits_ = input_limits(kind);
-    max_bytes_ = max_bytes > 0 && max_bytes < limits_.max_bytes ? max_bytes : limits_.max_bytes;
+InputOpen open_input(const char* path, InputKind kind, uint64_t max_bytes) {
+    const uint64_t bound = input_limits(kind).max_bytes;
+    InputOpen r;
     // O_NONBLOCK: opening a FIFO for reading would wait for a writer, for
     // ever; the fstat of the descriptor (not of the name: no race) then
     // refuses anything but a regular file. O_NOCTTY: a terminal given as a
     // file never becomes ours.
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
-    if (fd_ < 0) {
-        errno_ = errno;
-        return refuse(Refusal::kCannotOpen, std::string("cannot open: ") + std::strerror(errno_));
-    }
+    const int fd = ::open(path, O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
     struct stat st {};
-    if (::fstat(fd_, &st) != 0) {
-        errno_ = errno;
-        return refuse(Refusal::kCannotOpen, std::string("fstat: ") + std::strerror(errno_));
+    if (fd < 0 || ::fstat(fd, &st) != 0) {
+        r.sys_errno = errno;
+        r.refusal = InputRefusal::kCannotOpen;
+        if (fd >= 0) ::close(fd);
+        return r;
     }
+    r.mode = st.st_mode;
+    r.size = static_cast<uint64_t>(st.st_size);
     if (!S_ISREG(st.st_mode))
-        return refuse(Refusal::kNotRegular,
-                      std::string("not a regular file (") + file_type_name(st.st_mode) + ")");
-    size_ = static_cast<uint64_t>(st.st_size);
-    if (size_ > max_bytes_)
-        return refuse(Refusal::kTooLarge, std::string("too large for ") + limits_.what + " (" +
-                                              std::to_string(size_) + " bytes, the limit " +
-                                              std::to_string(max_bytes_) + ")");
-    return true;
+        r.refusal = InputRefusal::kNotRegular;
+    else if (r.size > (max_bytes > 0 && max_bytes < bound ? max_bytes : bound))
+        r.refusal = InputRefusal::kTooLarge;
+    if (r.refusal == InputRefusal::kNone) {
+        r.fd = fd;
+        return r;
+    }
+    ::close(fd);
+    return r;
+}
+
+bool InputFile::open(const std::string& path, InputKind kind, uint64_t max_bytes) {
+    path_ = path;
+    limits_ = input_limits(kind);
+    max_bytes_ = max_bytes > 0 && max_bytes < limits_.max_bytes ? max_bytes : limits_.max_bytes;
+    const InputOpen r = open_input(path.c_str(), kind, max_bytes);
+    fd_ = r.fd;
+    errno_ = r.sys_errno;
+    size_ = r.size;
+    switch (r.refusal) {
+        case Refusal::kNone:
+            return true;
+        case Refusal::kCannotOpen:
+            return refuse(r.refusal, std::string("cannot open: ") + std::strerror(errno_));
+        case Refusal::kNotRegular:
+            return refuse(r.refusal,
+                          std::string("not a regular file (") + file_type_name(r.mode) + ")");
+        default:
+            return refuse(r.refusal, std::string("too large for ") + limits_.what + " (" +
+                                         std::to_string(size_) + " bytes, the limit " +
+                                         std::to_string(max_bytes_) + ")");
+    }
 }
 
 ptrdiff_t InputFile::read(void* buf, size_t n) {
@@ -111,10 +134,12 @@ bool InputFile::next_line(std::string& line) {
     for (;;) {
         const size_t nl = buf_.find('\n', from);
         const size_t end = nl == std::string::npos ? buf_.size() : nl;
-        if (limit > 0 && end - pos_ > limit)
-            return refuse(Refusal::kLineTooLong, std::to_string(line_ + 1) + ": a line over " +
-                                                     std::to_string(limit) +
-                                                     " bytes (the limit for " + limits_.what + ")");
+        if (limit > 0 && end - pos_ > limit) {
+            refuse(Refusal::kLineTooLong, "");
+            error_ = path_ + ":" + std::to_string(line_ + 1) + ": a line over " +
+                     std::to_string(limit) + " bytes (the limit for " + limits_.what + ")";
+            return false;
+        }
         if (nl == std::string::npos) {
             const size_t unread = buf_.size() - pos_;
             if (fill()) {

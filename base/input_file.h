@@ -64,17 +64,31 @@ constexpr InputLimits input_limits(InputKind kind) {
     return {"a file", 0, 0};
 }
 
+enum class InputRefusal : uint8_t {
+    kNone,
+    kCannotOpen,   // open(2) failed: its errno says why (ENOENT: missing)
+    kNotRegular,   // a FIFO, device, directory or socket
+    kTooLarge,     // over the kind's max_bytes (or the caller's tighter bound)
+    kLineTooLong,  // a line over max_line bytes
+    kReadError,    // read(2) failed, or the file grew past its bound while read
+};
+
+struct InputOpen {
+    int fd = -1;  // the caller's to close; -1 when refused
+    InputRefusal refusal = InputRefusal::kNone;
+    int sys_errno = 0;
+    unsigned mode = 0;  // of what was opened (for file_type_name)
+    uint64_t size = 0;
+};
+
+// The checks of InputFile::open without allocating (the replay's frame
+// loop reads its frames through it). max_bytes 0: the kind's bound.
+InputOpen open_input(const char* path, InputKind kind, uint64_t max_bytes = 0);
+
 // A file read from outside, open for reading; closed by the destructor.
 class InputFile {
   public:
-    enum class Refusal : uint8_t {
-        kNone,
-        kCannotOpen,   // open(2) failed: sys_errno() says why (ENOENT: missing)
-        kNotRegular,   // a FIFO, device, directory or socket
-        kTooLarge,     // over the kind's max_bytes (or the caller's tighter bound)
-        kLineTooLong,  // a line over max_line bytes
-        kReadError,    // read(2) failed, or the file grew past its bound while read
-    };
+    using Refusal = InputRefusal;
 
     InputFile() = default;
     ~InputFile();

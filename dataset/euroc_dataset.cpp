@@ -1,7 +1,10 @@
 #include "dataset/euroc_dataset.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 
+#include "base/input_file.h"
 #include "base/rotation.h"
 
 #include <cerrno>
@@ -9,7 +12,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -55,10 +57,10 @@ std::vector<std::string> split(const std::string& line, char sep) {
 
 // The tiny subset of YAML the camera file uses: "key: scalar",
 // "key: [a, b, c]", and T_BS's nested "data: [...]". Values by key.
-std::map<std::string, std::string> read_flat_yaml(std::ifstream& in) {
+std::map<std::string, std::string> read_flat_yaml(InputFile& in) {
     std::map<std::string, std::string> kv;
     std::string line, parent;
-    while (std::getline(in, line)) {
+    while (in.next_line(line)) {
         const size_t hash = line.find('#');
         if (hash != std::string::npos) line = line.substr(0, hash);
         if (trim(line).empty()) continue;
@@ -177,12 +179,10 @@ bool check_camera(const std::string& path, const std::vector<double>& intr,
 }
 
 bool load_camera_yaml(const std::string& path, EurocDataset& ds, std::string& error) {
-    std::ifstream in(path);
-    if (!in) {
-        error = path + ": cannot open: " + std::strerror(errno);
-        return false;
-    }
+    InputFile in;
+    if (!in.open(path, InputKind::kCameraYaml)) return error = in.error(), false;
     const auto kv = read_flat_yaml(in);
+    if (!in.error().empty()) return error = in.error(), false;
     auto need = [&](const char* key, size_t n, std::vector<double>& vals) {
         auto it = kv.find(key);
         if (it == kv.end()) {
@@ -253,13 +253,10 @@ std::string imu_row_absurd(const double* v) {
 // skipped and reported). Fields from `nan_from` on may also be "nan" (a
 // sensor that was not delivering: suelo record writes the accelerometer so).
 template <typename Add>
-bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& error, Add add,
-              int nan_from = 1 << 30) {
-    std::ifstream in(path);
-    if (!in) {
-        error = path + ": cannot open: " + std::strerror(errno);
-        return false;
-    }
+bool read_csv(const std::string& path, InputKind kind, int n, EurocDataset& ds, std::string& error,
+              Add add, int nan_from = 1 << 30) {
+    InputFile in;
+    if (!in.open(path, kind)) return error = in.error(), false;
     std::string line;
     int lineno = 0;
     TimeNs last = INT64_MIN;
@@ -267,7 +264,7 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
         ds.problems.push_back(path + ":" + std::to_string(lineno) + ": " + why);
         ++ds.skipped_rows;
     };
-    while (std::getline(in, line)) {
+    while (in.next_line(line)) {
         ++lineno;
         if (trim(line).empty() || trim(line)[0] == '#') continue;
         const auto f = split(line, ',');
@@ -315,6 +312,7 @@ bool read_csv(const std::string& path, int n, EurocDataset& ds, std::string& err
         }
         last = t;
     }
+    if (!in.error().empty()) return error = in.error(), false;
     return true;
 }
 
@@ -339,6 +337,52 @@ bool ranges_overlap(const std::string& base, const EurocDataset& ds, std::string
     return false;
 }
 
+// The optional files are optional only when absent: one that is there but
+// refused (a FIFO, /dev/zero, 20 GB) stops the load with the reason.
+bool absent(const std::string& path) {
+    struct stat st {};
+    return ::lstat(path.c_str(), &st) != 0 && errno == ENOENT;
+}
+
+// Ground truth rows beyond this (m) are no floor robot's: a corrupt row,
+// which would make the loop error 0 % over thousands of km driven.
+constexpr double kMaxTruthPositionM = 1000.0;
+
+// The magnetometer and the ground truth, when there.
+bool read_optional(const std::string& base, EurocDataset& ds, std::string& error) {
+    const std::string mag_path = base + "/mag0/data.csv";
+    if (!absent(mag_path) && !read_csv(mag_path, InputKind::kIndexCsv, 3, ds, error,
+                                       [&](TimeNs t, const double* v, const std::string&) {
+                                           if (norm3(v) > kMaxFieldGauss)
+                                               return "field " + num(norm3(v)) +
+                                                      " gauss out of range (|m| <= 100)";
+                                           MagSample m;
+                                           m.t = t;
+                                           for (int i = 0; i < 3; ++i)
+                                               m.field[i] = v[i];
+                                           ds.mag.push_back(m);
+                                           return std::string();
+                                       }))
+        return false;
+    const std::string gt_path = base + "/state_groundtruth_estimate0/data.csv";
+    if (absent(gt_path)) return true;
+    return read_csv(gt_path, InputKind::kGroundTruthCsv, 16, ds, error,
+                    [&](TimeNs t, const double* v, const std::string&) {
+                        if (norm3(v) > kMaxTruthPositionM)
+                            return "position " + num(norm3(v)) +
+                                   " m out of range (within 1000 m of the origin)";
+                        // p_x p_y p_z q_w q_x q_y q_z ...
+                        GroundTruthPose g;
+                        g.t = t;
+                        g.x = v[0];
+                        g.y = v[1];
+                        g.z = v[2];
+                        g.yaw = yaw_of(Quaternion{v[3], v[4], v[5], v[6]});
+                        ds.groundtruth.push_back(g);
+                        return std::string();
+                    });
+}
+
 }  // namespace
 
 bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
@@ -347,7 +391,7 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
     const std::string base = root + "/mav0";
     if (!load_camera_yaml(base + "/cam0/sensor.yaml", ds, error)) return false;
     const std::string data_dir = base + "/cam0/data/";
-    if (!read_csv(base + "/cam0/data.csv", -1, ds, error,
+    if (!read_csv(base + "/cam0/data.csv", InputKind::kIndexCsv, -1, ds, error,
                   [&](TimeNs t, const double*, const std::string& name) {
                       ds.frames.push_back(DatasetFrame{t, data_dir + name});
                       return std::string();
@@ -358,8 +402,9 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
                 std::to_string(ds.frames.size());
         return false;
     }
+    const std::string imu_path = base + "/imu0/data.csv";
     if (!read_csv(
-            base + "/imu0/data.csv", 6, ds, error,
+            imu_path, InputKind::kImuCsv, 6, ds, error,
             [&](TimeNs t, const double* v, const std::string&) {
                 if (const std::string why = imu_row_absurd(v); !why.empty()) return why;
                 ImuSample s;
@@ -377,42 +422,13 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
             },
             3)) {
         // An IMU is optional for vision-only replays; say so, do not fail.
+        // One that is there but refused (a device, too large) stops the load.
+        if (!absent(imu_path)) return false;
         ds.problems.push_back(error + " (no IMU: vision only)");
         error.clear();
     }
     if (!ranges_overlap(base, ds, error)) return false;
-    std::string mag_error;
-    std::ifstream probe(base + "/mag0/data.csv");
-    if (probe) {
-        read_csv(base + "/mag0/data.csv", 3, ds, mag_error,
-                 [&](TimeNs t, const double* v, const std::string&) {
-                     if (norm3(v) > kMaxFieldGauss)
-                         return "field " + num(norm3(v)) + " gauss out of range (|m| <= 100)";
-                     MagSample m;
-                     m.t = t;
-                     for (int i = 0; i < 3; ++i)
-                         m.field[i] = v[i];
-                     ds.mag.push_back(m);
-                     return std::string();
-                 });
-    }
-    const std::string gt_path = base + "/state_groundtruth_estimate0/data.csv";
-    std::ifstream gt_probe(gt_path);
-    if (gt_probe) {
-        std::string gt_error;
-        read_csv(gt_path, 16, ds, gt_error, [&](TimeNs t, const double* v, const std::string&) {
-            // p_x p_y p_z q_w q_x q_y q_z ...
-            GroundTruthPose g;
-            g.t = t;
-            g.x = v[0];
-            g.y = v[1];
-            g.z = v[2];
-            g.yaw = yaw_of(Quaternion{v[3], v[4], v[5], v[6]});
-            ds.groundtruth.push_back(g);
-            return std::string();
-        });
-    }
-    return true;
+    return read_optional(base, ds, error);
 }
 
 namespace {

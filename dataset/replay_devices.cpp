@@ -1,7 +1,7 @@
 #include "dataset/replay_devices.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
+#include "base/input_file.h"
+
 #include <unistd.h>
 
 #include <cerrno>
@@ -26,21 +26,23 @@ int ReplayCamera::stop() {
 // Reads one frame file whole into the buffer. 0, or a negative errno /
 // kNotRegular / kTooBig.
 int ReplayCamera::read_frame(const std::string& path, size_t& len) {
-    // O_NONBLOCK: a FIFO (or a device) in place of a frame must not block
-    // the replay; only regular files are read.
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-    if (fd < 0) return -errno;
-    struct stat st {};
-    int r = ::fstat(fd, &st) < 0 ? -errno : S_ISREG(st.st_mode) ? 0 : kNotRegular;
+    // Through the checks of every outside file (base/input_file.h), without
+    // allocating: a FIFO (or a device) in place of a frame never blocks the
+    // replay; only regular files within the frame bound are read.
     len = 0;
+    const InputOpen in = open_input(path.c_str(), InputKind::kFrame);
+    if (in.refusal == InputRefusal::kNotRegular) return kNotRegular;
+    if (in.refusal == InputRefusal::kTooLarge) return kTooBig;
+    if (in.fd < 0) return -in.sys_errno;
+    int r = 0;
     while (r == 0 && len < buffer_.size()) {
-        const ssize_t n = ::read(fd, buffer_.data() + len, buffer_.size() - len);
+        const ssize_t n = ::read(in.fd, buffer_.data() + len, buffer_.size() - len);
         if (n == 0) break;
         if (n < 0 && errno != EINTR) r = -errno;
         if (n > 0) len += static_cast<size_t>(n);
     }
-    if (r == 0 && len == buffer_.size()) r = kTooBig;
-    ::close(fd);
+    if (r == 0 && len == buffer_.size()) r = kTooBig;  // grew while read
+    ::close(in.fd);
     return r;
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "base/input_file.h"
 #include "dataset/euroc_dataset.h"
 #include "hal/camera.h"
 #include "hal/clock.h"
@@ -18,7 +19,8 @@ namespace suelo::hal {
 
 class ReplayCamera final : public Camera {
   public:
-    static constexpr size_t kMaxFrameBytes = 4 << 20;
+    // The frame bound of every outside file (base/input_file.h).
+    static constexpr size_t kMaxFrameBytes = input_limits(InputKind::kFrame).max_bytes;
 
     ReplayCamera(const EurocDataset& ds, Clock& clock);
     int start() override;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "base/input_file.h"
 #include "base/rotation.h"
 
 namespace suelo::hal {
@@ -39,18 +40,10 @@ std::string parse_line(const std::string& line, TumPose& p) {
 
 bool read_tum(const std::string& path, std::vector<TumPose>& out, std::string& error) {
     out.clear();
-    struct stat st {};
-    if (stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {  // a FIFO would block
-        error = path + ": not a regular file";
-        return false;
-    }
-    std::ifstream in(path);
-    if (!in) {
-        error = path + ": " + std::strerror(errno);
-        return false;
-    }
+    InputFile in;
+    if (!in.open(path, InputKind::kTrajectory)) return error = in.error(), false;
     std::string line;
-    for (int n = 1; std::getline(in, line); ++n) {
+    for (int n = 1; in.next_line(line); ++n) {
         const size_t start = line.find_first_not_of(" \t\r");
         if (start == std::string::npos || line[start] == '#') continue;
         TumPose p;
@@ -62,10 +55,7 @@ bool read_tum(const std::string& path, std::vector<TumPose>& out, std::string& e
         }
         out.push_back(p);
     }
-    if (in.bad()) {
-        error = path + ": read error";
-        return false;
-    }
+    if (!in.error().empty()) return error = in.error(), false;
     return true;
 }
 

@@ -110,7 +110,7 @@ static void test_input_refuses_a_line_over_its_bound(void**) {
     assert_true(f.next_line(line));
     assert_false(f.next_line(line));
     assert_true(contains(f.error(),
-                         "long.csv: 3: a line over 4096 bytes (the limit for an index "
+                         "long.csv:3: a line over 4096 bytes (the limit for an index "
                          "file)"));
     assert_int_equal(static_cast<int>(f.refusal()),
                      static_cast<int>(InputFile::Refusal::kLineTooLong));
@@ -123,15 +123,15 @@ static void test_output_path_absent_or_regular_else_refused(void**) {
     dir.write("old.tum", "x");
     assert_true(check_output_path(dir.file("old.tum"), error));
     assert_false(check_output_path(dir.path(), error));
-    assert_true(contains(error, dir.path() + ": a directory, not a regular file: refused"));
+    assert_true(contains(error, dir.path() + ": cannot write: a directory, not a regular file"));
     const std::string fifo = dir.file("fifo");
     assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
     assert_false(check_output_path(fifo, error));
-    assert_true(contains(error, fifo + ": a FIFO, not a regular file"));
+    assert_true(contains(error, fifo + ": cannot write: a FIFO, not a regular file"));
     assert_false(check_output_path("/dev/null", error));
-    assert_true(contains(error, "/dev/null: a character device, not a regular file"));
+    assert_true(contains(error, "/dev/null: cannot write: a character device, not a regular file"));
     assert_false(check_output_path(dir.file("no/such/dir.png"), error));
-    assert_true(contains(error, "cannot create: its directory"));
+    assert_true(contains(error, "no/such/dir.png: cannot write: its directory"));
     assert_false(check_output_path("", error));
     // Writing refuses what checking refuses: the FIFO stays a FIFO.
     assert_false(write_file_durably(fifo, "abc", 3, error));

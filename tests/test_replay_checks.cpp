@@ -403,6 +403,61 @@ static void test_every_skipped_frame_is_named_with_its_reason(void**) {
                                   name(35) + "\n"));
 }
 
+// Issue 24 item 5: dataset files were read without a bound (/dev/zero as
+// imu0/data.csv grew to 8.4 GB), a FIFO as cam0/data.csv blocked for ever,
+// a 300 MB yaml line was taken; a ground truth row at 1e6 m scored 0 %.
+static void test_dataset_files_are_bounded_and_never_waited_on(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.4;
+    d.write_groundtruth = true;
+    test::write_dataset(dir.path(), d);
+    const std::string base = dir.path() + "/mav0/";
+    auto refused = [&](const std::string& file, const std::string& why) {
+        hal::EurocDataset ds;
+        std::string error;
+        alarm(20);
+        const bool loaded = hal::load_euroc(dir.path(), ds, error);
+        alarm(0);
+        if (loaded || !contains(error, base + file + ": " + why))
+            std::printf("# %s: %s\n", file.c_str(), error.c_str());
+        assert_false(loaded);
+        assert_true(contains(error, base + file + ": " + why));
+    };
+    for (const char* file : {"imu0/data.csv", "cam0/sensor.yaml", "cam0/data.csv",
+                             "state_groundtruth_estimate0/data.csv"}) {
+        const std::string path = base + file, keep = path + ".keep";
+        assert_int_equal(std::rename(path.c_str(), keep.c_str()), 0);
+        assert_int_equal(symlink("/dev/zero", path.c_str()), 0);
+        refused(file, "not a regular file (a character device)");
+        std::remove(path.c_str());
+        assert_int_equal(mkfifo(path.c_str(), 0600), 0);
+        refused(file, "not a regular file (a FIFO)");
+        std::remove(path.c_str());
+        assert_int_equal(std::rename(keep.c_str(), path.c_str()), 0);
+    }
+    const std::string yaml = base + "cam0/sensor.yaml";
+    const std::string good = test::read_file(yaml);
+    assert_int_equal(truncate(yaml.c_str(), off_t{20} << 30), 0);  // sparse
+    refused("cam0/sensor.yaml", "too large for a camera file (21474836480 bytes");
+    test::write_file(yaml, good + "note: " + std::string(5000, 'x') + "\n");
+    refused("cam0/sensor.yaml:13", "a line over 4096 bytes (the limit for a camera file)");
+    test::write_file(yaml, good);
+    const std::string gt = base + "state_groundtruth_estimate0/data.csv";
+    edit_lines(gt, [](int n, std::string line) {
+        if (n != 5) return line;
+        const size_t a = line.find(',') + 1, b = line.find(',', a);
+        return line.replace(a, b - a, "1000000");  // p_x
+    });
+    hal::EurocDataset ds;
+    std::string error;
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    bool named = false;
+    for (const std::string& p : ds.problems)
+        named |= contains(p, gt + ":5: ") && contains(p, "m out of range (within 1000 m");
+    assert_true(named);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_yaml_out_of_range_names_file_key_and_range),
@@ -414,6 +469,7 @@ int main() {
         cmocka_unit_test(test_non_finite_poses_are_not_written),
         cmocka_unit_test(test_a_fifo_in_place_of_a_frame_is_skipped_and_named),
         cmocka_unit_test(test_every_skipped_frame_is_named_with_its_reason),
+        cmocka_unit_test(test_dataset_files_are_bounded_and_never_waited_on),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

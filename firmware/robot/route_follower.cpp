@@ -1,8 +1,9 @@
 #include "firmware/robot/route_follower.h"
 
+#include "base/input_file.h"
+
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 namespace suelo {
@@ -59,17 +60,19 @@ bool load_route(const std::string& name, Route& route, std::string& error) {
         const double leg = std::hypot((a - b) / 2, h), base = std::atan2(h, (a - b) / 2);
         route = polygon(name, {a, leg, b, leg}, {M_PI - base, base, base, M_PI - base});
     } else {
-        std::ifstream in(name);
-        if (!in) {
-            error = "'" + name + "' is neither a built-in route (" + builtin_routes() +
-                    ") nor a readable waypoint file";
+        InputFile in;
+        if (!in.open(name, InputKind::kRoute)) {
+            error = in.refusal() == InputFile::Refusal::kCannotOpen
+                        ? "'" + name + "' is neither a built-in route (" + builtin_routes() +
+                              ") nor a readable waypoint file"
+                        : in.error();
             return false;
         }
         route = Route{};
         route.name = name;
         std::string line;
         int lineno = 0;
-        while (std::getline(in, line)) {
+        while (in.next_line(line)) {
             ++lineno;
             const size_t hash = line.find('#');
             if (hash != std::string::npos) line.resize(hash);
@@ -88,6 +91,7 @@ bool load_route(const std::string& name, Route& route, std::string& error) {
             }
             route.points.push_back(Waypoint{x, y});
         }
+        if (!in.error().empty()) return error = in.error(), false;
         if (route.points.empty()) {
             error = name + ": no waypoints";
             return false;
