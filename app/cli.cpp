@@ -3,6 +3,7 @@
 #include <getopt.h>
 
 #include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +19,7 @@
 #include "app/sim_runner.h"
 #include "app/sweep.h"
 #include "app/sweep_report.h"
+#include "base/durable_file.h"
 #include "base/log.h"
 #include "firmware/config/config.h"
 #include "protocol/signing_key.h"
@@ -57,12 +59,64 @@ bool parse_count(const char* text, long long lo, long long hi, long long& out) {
     return *text != '\0' && *end == '\0' && errno == 0 && out >= lo && out <= hi;
 }
 
+// "X,Y", two whole numbers within int (sscanf's %d overflows silently).
+bool parse_pair(const char* text, int& x, int& y) {
+    const char* comma = std::strchr(text, ',');
+    if (!comma) return false;
+    const std::string first(text, comma);
+    long long a = 0, b = 0;
+    if (!parse_count(first.c_str(), INT_MIN, INT_MAX, a) ||
+        !parse_count(comma + 1, INT_MIN, INT_MAX, b))
+        return false;
+    x = static_cast<int>(a);
+    y = static_cast<int>(b);
+    return true;
+}
+
 int usage_error(const Command& c, const char* fmt, const char* arg) {
     std::fprintf(stderr, "suelo %s: ", c.name);
     std::fprintf(stderr, fmt, arg);
     std::fprintf(stderr, "\nusage: suelo %s %s\n", c.name, c.usage);
     std::fprintf(stderr, "Try 'suelo %s --help'.\n", c.name);
     return kExitUsage;
+}
+
+// A command's output files, checked before its work starts: none an empty
+// path, no two the same (one would overwrite the other): usage errors;
+// each absent or a regular file, never a directory, FIFO or device
+// (base/durable_file.h): a failure. 0, or the exit code, printed.
+int check_outputs(const Command& c,
+                  std::initializer_list<std::pair<const char*, const char*>> files) {
+    for (auto a = files.begin(); a != files.end(); ++a) {
+        if (!a->second) continue;
+        if (*a->second == '\0') {
+            std::fprintf(stderr, "suelo %s: %s: an empty path\n", c.name, a->first);
+            return kExitUsage;
+        }
+        for (auto b = a + 1; b != files.end(); ++b)
+            if (b->second && std::strcmp(a->second, b->second) == 0) {
+                std::fprintf(stderr, "suelo %s: %s and %s are the same file '%s'\n", c.name,
+                             a->first, b->first, a->second);
+                return kExitUsage;
+            }
+    }
+    for (const auto& f : files) {
+        std::string why;
+        if (f.second && !check_output_path(f.second, why)) {
+            std::fprintf(stderr, "suelo %s: %s %s\n", c.name, f.first, why.c_str());
+            return kExitFailure;
+        }
+    }
+    return 0;
+}
+
+// An output directory (--record, --out DIR), checked the same way: absent
+// or a directory. 0, or the exit code, printed.
+int check_output_dir(const Command& c, const char* option, const char* path) {
+    std::string why;
+    if (!path || check_output_directory(path, why)) return 0;
+    std::fprintf(stderr, "suelo %s: %s %s\n", c.name, option, why.c_str());
+    return path[0] == '\0' ? kExitUsage : kExitFailure;
 }
 
 void print_help(const Command& c) {
@@ -300,6 +354,9 @@ int cmd_run(int argc, char** argv, const Command& c) {
     const int r = parse_options(argc, argv, c, "ctDMO", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    if (const int d = check_outputs(c, {{"--trajectory", o.trajectory}, {"--map-out", o.map_out}});
+        d != 0)
+        return d;
     RunOptions ro;
     ro.trajectory = o.trajectory;
     ro.map = map_options(o);
@@ -390,6 +447,8 @@ int cmd_record(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
     if (!o.out) return usage_error(c, "%s", "--out DIR is required");
+    if (const int d = check_output_dir(c, "--out", o.out); d != 0) return d;
+    if (const int d = check_outputs(c, {{"--trajectory", o.trajectory}}); d != 0) return d;
     RunOptions ro;
     ro.record = o.out;
     ro.trajectory = o.trajectory;
@@ -427,20 +486,6 @@ int cmd_keygen(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
-// Two of a command's output files the same path: one would overwrite the
-// other. 0, or the usage error naming both.
-int distinct_outputs(const Command& c,
-                     std::initializer_list<std::pair<const char*, const char*>> files) {
-    for (auto a = files.begin(); a != files.end(); ++a)
-        for (auto b = a + 1; b != files.end(); ++b)
-            if (a->second && b->second && std::strcmp(a->second, b->second) == 0) {
-                std::fprintf(stderr, "suelo %s: %s and %s are the same file '%s'\n", c.name,
-                             a->first, b->first, a->second);
-                return kExitUsage;
-            }
-    return 0;
-}
-
 // --from / --until: the part of the recording replayed. 0, or the usage error.
 int replay_window(const CommonOptions& o, const Command& c, ReplayOptions& ro) {
     if (o.from && !parse_nonnegative(o.from, ro.from_s))
@@ -458,10 +503,10 @@ int cmd_replay(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.trajectory) return usage_error(c, "%s", "--trajectory OUT.tum is required");
-    if (const int d = distinct_outputs(c, {{"--trajectory", o.trajectory},
-                                           {"--map-out", o.map_out},
-                                           {"--map-trajectory", o.map_trajectory},
-                                           {"--plot", o.plot}});
+    if (const int d = check_outputs(c, {{"--trajectory", o.trajectory},
+                                        {"--map-out", o.map_out},
+                                        {"--map-trajectory", o.map_trajectory},
+                                        {"--plot", o.plot}});
         d != 0)
         return d;
     ReplayOptions ro;
@@ -491,9 +536,9 @@ int cmd_map(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (!o.out) return usage_error(c, "%s", "--out FLOOR.map is required");
-    if (const int d = distinct_outputs(c, {{"--out", o.out},
-                                           {"--trajectory", o.trajectory},
-                                           {"--map-trajectory", o.map_trajectory}});
+    if (const int d = check_outputs(c, {{"--out", o.out},
+                                        {"--trajectory", o.trajectory},
+                                        {"--map-trajectory", o.map_trajectory}});
         d != 0)
         return d;
     ReplayOptions ro;
@@ -519,6 +564,14 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     const int r = parse_options(argc, argv, c, "cRrtTPWSDLMOJ", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    if (const int d = check_outputs(c, {{"--trajectory", o.trajectory},
+                                        {"--truth", o.truth},
+                                        {"--plot", o.plot},
+                                        {"--map-out", o.map_out},
+                                        {"--map-trajectory", o.map_trajectory}});
+        d != 0)
+        return d;
+    if (const int d = check_output_dir(c, "--record", o.record); d != 0) return d;
     SimOptions so;
     long long laps = 1;
     if (o.laps && !parse_count(o.laps, 1, 1000, laps))
@@ -555,19 +608,16 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
     if (!o.frame) return usage_error(c, "%s", "--frame K is required");
     ErrorSurfaceOptions eo;
     eo.dataset = o.positional[0];
-    char* end = nullptr;
-    eo.frame = static_cast<int>(std::strtol(o.frame, &end, 10));
-    if (*o.frame == '\0' || *end != '\0')
-        return usage_error(c, "--frame '%s' is not a number", o.frame);
+    long long frame = 0;
+    if (!parse_count(o.frame, 0, INT_MAX, frame))
+        return usage_error(c, "--frame '%s' is not a frame number (0 or more)", o.frame);
+    eo.frame = static_cast<int>(frame);
     if (o.patch) {
-        int x = 0, y = 0;
-        char tail = 0;
-        if (std::sscanf(o.patch, "%d,%d%c", &x, &y, &tail) != 2)
-            return usage_error(c, "--patch '%s' is not X,Y", o.patch);
+        if (!parse_pair(o.patch, eo.patch_x, eo.patch_y))
+            return usage_error(c, "--patch '%s' is not X,Y (whole numbers)", o.patch);
         eo.have_patch = true;
-        eo.patch_x = x;
-        eo.patch_y = y;
     }
+    if (const int d = check_outputs(c, {{"--out", o.out}}); d != 0) return d;
     if (o.out) eo.out = o.out;
     eo.paths = o.paths;
     Config cfg;
@@ -580,13 +630,14 @@ int cmd_optimizers(int argc, char** argv, const Command& c) {
     const int r = parse_options(argc, argv, c, "coNQs", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
+    if (const int d = check_output_dir(c, "--out", o.out); d != 0) return d;
     OptimizersOptions oo;
     oo.dataset = o.positional[0];
     if (o.out) oo.out = o.out;
     long long v = 0;
     if (o.frames) {
         if (!parse_count(o.frames, 1, 100000, v))
-            return usage_error(c, "--frames '%s' is not a number from 1", o.frames);
+            return usage_error(c, "--frames '%s' is not a number from 1 to 100000", o.frames);
         oo.frames = static_cast<int>(v);
     }
     if (o.patches) {
@@ -623,7 +674,7 @@ std::string take_sweep_option(int ch, const char* arg, SweepOptions& so, const c
         }
         case 'o':
             so.out = arg;
-            return "";
+            return *arg ? "" : "--out: an empty path";
         case 'c':
             config = arg;
             return "";
@@ -646,6 +697,9 @@ int cmd_sweep(int argc, char** argv, const Command& c) {
     if (r >= 0) return r;
     if (optind >= argc) return usage_error(c, "%s", "expects one or more DATASET directories");
     so.datasets.assign(argv + optind, argv + argc);
+    if (const int d = check_output_dir(c, "--out", so.out.empty() ? nullptr : so.out.c_str());
+        d != 0)
+        return d;
     Config cfg;
     if (!load_config(config, cfg)) return kExitFailure;
     SweepReport rep;
@@ -688,17 +742,20 @@ int cmd_mosaic(int argc, char** argv, const Command& c) {
                         mo.mm_per_px > 1000)
                         return std::string("--mm-per-px '") + arg + "' is not a number 0.001..1000";
                     break;
-                case 's':
-                    mo.step = static_cast<int>(std::strtol(arg, &end, 10));
-                    if (*arg == '\0' || *end != '\0' || mo.step < 1 || mo.step > 100000)
+                case 's': {
+                    long long step = 0;
+                    if (!parse_count(arg, 1, 100000, step))
                         return std::string("--step '") + arg + "' is not a whole number 1..100000";
+                    mo.step = static_cast<int>(step);
                     break;
+                }
             }
             return "";
         });
     if (r >= 0) return r;
     if (argc - optind != 1) return usage_error(c, "%s", "expects one DATASET directory");
     if (mo.out.empty()) return usage_error(c, "%s", "--out FILE.png is required");
+    if (const int d = check_outputs(c, {{"--out", mo.out.c_str()}}); d != 0) return d;
     mo.dataset = argv[optind];
     Config cfg;
     if (!load_config(config, cfg)) return kExitFailure;
@@ -749,21 +806,13 @@ int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
     cfg.imu.mag_offset_x = std::round(off[0] * 1e5) / 1e5;
     cfg.imu.mag_offset_y = std::round(off[1] * 1e5) / 1e5;
     cfg.imu.mag_offset_z = std::round(off[2] * 1e5) / 1e5;
-    // Written whole (every key, documented) to a temporary file, then renamed
-    // over the old one, so an interrupted save never leaves half a config.
-    const std::string tmp = std::string(o.config) + ".tmp";
-    FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f) {
-        std::fprintf(stderr, "suelo calibrate-mag: %s: %s\n", tmp.c_str(), std::strerror(errno));
-        return kExitFailure;
-    }
-    print_config(cfg, f);
-    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
-    std::fclose(f);
-    if (!ok || std::rename(tmp.c_str(), o.config) != 0) {
-        std::fprintf(stderr, "suelo calibrate-mag: cannot write %s: %s\n", o.config,
-                     std::strerror(errno));
-        std::remove(tmp.c_str());
+    // Written whole (every key, documented) through the durable writer, so
+    // an interrupted save never leaves half a config.
+    DurableFile f;
+    std::string error_out;
+    if (f.open(o.config, error_out)) print_config(cfg, f.stream());
+    if (!f.stream() || !f.commit(error_out)) {
+        std::fprintf(stderr, "suelo calibrate-mag: %s\n", error_out.c_str());
         return kExitFailure;
     }
     std::printf("saved to %s\n", o.config);

@@ -27,15 +27,17 @@ bool choose_patch(const ErrorSurfaceOptions& opt, const Config& cfg, const hal::
                   const vo::Image& a, vo::Patch& patch) {
     const int m = cfg.vo.patch_size, r = (cfg.vo.search_area - m) / 2;
     if (opt.have_patch) {
-        patch = vo::score_patch(a.view(), opt.patch_x, opt.patch_y, m, cfg.vo.sobel_threshold);
-        if (opt.patch_x - r < 1 || opt.patch_y - r < 1 || opt.patch_x + m + r >= ds.width ||
-            opt.patch_y + m + r >= ds.height) {
+        // Bounds first, in 64 bits (--patch takes any int): the patch is
+        // scored from the image only once it lies inside it.
+        const long long x = opt.patch_x, y = opt.patch_y;
+        if (x - r < 1 || y - r < 1 || x + m + r >= ds.width || y + m + r >= ds.height) {
             std::fprintf(stderr,
                          "suelo error-surface: --patch %d,%d: the patch and its +/-%d px search "
                          "must lie inside the %dx%d image\n",
                          opt.patch_x, opt.patch_y, r, ds.width, ds.height);
             return false;
         }
+        patch = vo::score_patch(a.view(), opt.patch_x, opt.patch_y, m, cfg.vo.sobel_threshold);
         return true;
     }
     vo::SelectorParams sp;

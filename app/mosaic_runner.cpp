@@ -12,6 +12,8 @@
 
 #include "app/png_writer.h"
 #include "app/replay_runner.h"
+#include "base/durable_file.h"
+#include "base/input_file.h"
 #include "dataset/euroc_dataset.h"
 #include "dataset/tum_file.h"
 #include "drivers/image_file.h"
@@ -131,10 +133,18 @@ bool fits(const mosaic::MosaicGrid& g) {
 // steps of 10 %) until the mosaic fits. False (reported) when the one asked
 // for does not.
 bool choose_grid(const MosaicOptions& opt, const hal::EurocDataset& ds, const Plan& plan,
-                 mosaic::MosaicGrid& grid) {
+                 mosaic::MosaicGrid& grid, const MosaicSummary& sum) {
     mosaic::FloorBox box;
     for (const RobotPose& p : plan.poses)
         box.add(mosaic::frame_footprint(ds.camera, ds.width, ds.height, p));
+    const double span_x = box.max_x - box.min_x, span_y = box.max_y - box.min_y;
+    if (!(span_x <= kMosaicMaxExtentM && span_y <= kMosaicMaxExtentM)) {
+        std::fprintf(stderr,
+                     "suelo mosaic: %s: the frames' poses span %.4g x %.4g m, more than a mosaic "
+                     "covers (%.0f m each way): a pose far off the floor?\n",
+                     sum.poses_from.c_str(), span_x, span_y, kMosaicMaxExtentM);
+        return false;
+    }
     double m_per_px = opt.mm_per_px > 0 ? 1e-3 * opt.mm_per_px : ds.camera.metres_per_pixel();
     grid = mosaic::grid_covering(box, m_per_px);
     while (opt.mm_per_px <= 0 && !fits(grid)) {
@@ -163,21 +173,16 @@ class FrameReader {
         : jpeg_(ds.width, ds.height, cfg.camera.jpeg_fast_idct), png_(ds.width, ds.height) {}
     // False with the reason in error().
     bool read(const std::string& path, uint8_t* grey) {
-        FILE* f = std::fopen(path.c_str(), "rb");
-        if (!f) {
-            error_ = path + ": " + std::strerror(errno);
+        std::string why;
+        if (!read_input_file(path, InputKind::kFrame, bytes_, why)) {
+            error_ = why;
             return false;
         }
-        bytes_.clear();
-        uint8_t buf[65536];
-        size_t n;
-        while ((n = std::fread(buf, 1, sizeof buf, f)) > 0)
-            bytes_.insert(bytes_.end(), buf, buf + n);
-        std::fclose(f);
+        const uint8_t* data = reinterpret_cast<const uint8_t*>(bytes_.data());
         const bool png =
-            drivers::image_file_kind(bytes_.data(), bytes_.size()) == drivers::ImageFileKind::kPng;
-        const int r = png ? png_.decode(bytes_.data(), bytes_.size(), grey)
-                          : jpeg_.decode(bytes_.data(), bytes_.size(), grey);
+            drivers::image_file_kind(data, bytes_.size()) == drivers::ImageFileKind::kPng;
+        const int r =
+            png ? png_.decode(data, bytes_.size(), grey) : jpeg_.decode(data, bytes_.size(), grey);
         if (r == 0) return true;
         error_ = path + ": " + (png ? png_.last_error() : jpeg_.last_error());
         return false;
@@ -187,7 +192,7 @@ class FrameReader {
   private:
     drivers::MjpegDecoder jpeg_;
     drivers::PngDecoder png_;
-    std::vector<uint8_t> bytes_;
+    std::string bytes_;
     std::string error_;
 };
 
@@ -296,18 +301,6 @@ PngText png_text(const MosaicOptions& opt, const mosaic::MosaicGrid& g, const Mo
     };
 }
 
-int fail_and_remove(FILE* f, const std::string& path) {
-    std::fclose(f);
-    std::remove(path.c_str());
-    return 1;
-}
-
-// The PNG is written next to --out and renamed over it when complete: a
-// failed run leaves the old file as it was.
-std::string temporary_path(const std::string& out) {
-    return out + ".tmp";
-}
-
 }  // namespace
 
 int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) {
@@ -320,20 +313,20 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
         return 1;
     }
     sum.frames_in_dataset = ds.frames.size();
-    // Opened now so that a bad --out is told before the work, not after.
-    const std::string tmp = temporary_path(opt.out);
-    FILE* out = std::fopen(tmp.c_str(), "wb");
-    if (!out) {
-        std::fprintf(stderr, "suelo mosaic: %s: cannot write: %s\n", opt.out.c_str(),
-                     std::strerror(errno));
+    // Opened now so that a bad --out is told before the work, not after; the
+    // PNG is written beside it and renamed over it when complete, so a
+    // failed run leaves the old file as it was (base/durable_file.h).
+    DurableFile out;
+    if (!out.open(opt.out, error)) {
+        std::fprintf(stderr, "suelo mosaic: %s\n", error.c_str());
         return 1;
     }
     std::vector<StampedPose> track;
     Plan plan;
     mosaic::MosaicGrid grid;
     if (!load_poses(opt, cfg, track, sum) || !plan_frames(opt, ds, track, plan, sum) ||
-        !choose_grid(opt, ds, plan, grid))
-        return fail_and_remove(out, tmp);
+        !choose_grid(opt, ds, plan, grid, sum))
+        return 1;
     if (!opt.quiet)
         std::fprintf(stderr, "suelo mosaic: %zu frames onto %d x %d px at %.3f mm/px (%.0f MB)\n",
                      plan.frames.size(), grid.width, grid.height, 1e3 * grid.m_per_px,
@@ -342,7 +335,7 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
     stitch(opt, ds, cfg, plan, m, sum);
     if (sum.frames_used == 0) {
         std::fprintf(stderr, "suelo mosaic: %s: no frame could be read\n", opt.dataset.c_str());
-        return fail_and_remove(out, tmp);
+        return 1;
     }
     sum.width = grid.width;
     sum.height = grid.height;
@@ -351,15 +344,13 @@ int run_mosaic(const MosaicOptions& opt, const Config& cfg, MosaicSummary& sum) 
     mosaic::RgbImage img = mosaic::render(m, kBackground);
     sum.memory_mb = 1e-6 * static_cast<double>(m.memory_bytes() + img.pixels.size());
     draw_trajectories(ds, plan, track, img, grid, sum);
-    if (!write_rgb_png(out, img.width, img.height, img.pixels.data(), png_text(opt, grid, sum),
-                       error)) {
+    if (!write_rgb_png(out.stream(), img.width, img.height, img.pixels.data(),
+                       png_text(opt, grid, sum), error)) {
         std::fprintf(stderr, "suelo mosaic: %s: %s\n", opt.out.c_str(), error.c_str());
-        return fail_and_remove(out, tmp);
+        return 1;
     }
-    if (std::fclose(out) != 0 || std::rename(tmp.c_str(), opt.out.c_str()) != 0) {
-        std::fprintf(stderr, "suelo mosaic: %s: cannot write: %s\n", opt.out.c_str(),
-                     std::strerror(errno));
-        std::remove(tmp.c_str());
+    if (!out.commit(error)) {
+        std::fprintf(stderr, "suelo mosaic: %s\n", error.c_str());
         return 1;
     }
     sum.wall_s = 1e-9 * static_cast<double>(wall.now() - wall0);

@@ -27,6 +27,9 @@ struct MosaicOptions {
 // peak: the blend's sum and weight, the RGB image).
 constexpr int kMosaicMaxSide = 8000;
 constexpr double kMosaicMaxPixels = 24e6;
+// The largest floor a mosaic covers (m, each way): at 8000 px a side that
+// is already 12.5 cm a pixel; beyond it a pose is a wild one, not a floor.
+constexpr double kMosaicMaxExtentM = 1000.0;
 
 struct MosaicSummary {
     std::string poses_from;  // "suelo replay" or the TUM file

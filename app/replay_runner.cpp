@@ -9,6 +9,7 @@
 
 #include "app/run_metrics.h"
 #include "app/svg_plot.h"
+#include "base/durable_file.h"
 #include "dataset/euroc_dataset.h"
 #include "dataset/replay_devices.h"
 #include "firmware/pipeline/pipeline.h"
@@ -48,16 +49,14 @@ class TumWriter final : public PoseSink {
 
 // The map-corrected trajectory's file, when asked for; false (printed) when
 // it cannot be written.
-bool open_map_trajectory(const ReplayOptions& opt, FILE*& f) {
-    f = nullptr;
+bool open_map_trajectory(const ReplayOptions& opt, DurableFile& f) {
     if (opt.map.trajectory.empty()) return true;
-    f = std::fopen(opt.map.trajectory.c_str(), "w");
-    if (!f) {
-        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.map.trajectory.c_str(),
-                     std::strerror(errno));
+    std::string error;
+    if (!f.open(opt.map.trajectory, error)) {
+        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
         return false;
     }
-    std::fprintf(f, "# suelo replay %s, map-corrected\n# t x y z qx qy qz qw\n",
+    std::fprintf(f.stream(), "# suelo replay %s, map-corrected\n# t x y z qx qy qz qw\n",
                  opt.dataset.c_str());
     return true;
 }
@@ -271,7 +270,7 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
 // summarized after. Inline unless the replay runs on threads.
 struct ReplayMap {
     std::unique_ptr<MapWorker> worker;
-    FILE* trajectory = nullptr;
+    DurableFile trajectory;  // removed unless committed at close()
     bool open(const ReplayOptions& opt, const Config& cfg, const PipelineParams& params) {
         if (!opt.map.wanted()) return true;
         worker = open_map(opt.map, cfg, params, opt.realtime, "suelo replay");
@@ -282,17 +281,14 @@ struct ReplayMap {
               ReplaySummary& sum) {
         if (!worker) return 0;
         int r = close_map(*worker, opt.map, "suelo replay");
-        if (trajectory && (std::fclose(trajectory) != 0)) {
-            std::fprintf(stderr, "suelo replay: %s: write failed\n", opt.map.trajectory.c_str());
+        std::string error;
+        if (trajectory.stream() && !trajectory.commit(error)) {
+            std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
             r = 1;
         }
-        trajectory = nullptr;
         sum.mapped = true;
         sum.map = map_summary(*worker, st, travelled_m(ds), 0);
         return r;
-    }
-    ~ReplayMap() {
-        if (trajectory) std::fclose(trajectory);
     }
 };
 
@@ -325,14 +321,19 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     ReplayMap map;
     if (!map.open(opt, cfg, params)) return 1;
     // No odometry file asked for (`suelo map`): the poses go nowhere.
-    FILE* out = std::fopen(opt.trajectory.empty() ? "/dev/null" : opt.trajectory.c_str(), "w");
+    DurableFile out_file;
+    FilePtr discard;
+    if (opt.trajectory.empty()) discard.reset(std::fopen("/dev/null", "w"));
+    FILE* out = opt.trajectory.empty()                 ? discard.get()
+                : out_file.open(opt.trajectory, error) ? out_file.stream()
+                                                       : nullptr;
     if (!out) {
-        std::fprintf(stderr, "suelo replay: %s: cannot write: %s\n", opt.trajectory.c_str(),
-                     std::strerror(errno));
+        std::fprintf(stderr, "suelo replay: %s\n",
+                     opt.trajectory.empty() ? "/dev/null: cannot write" : error.c_str());
         return 1;
     }
     std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
-    TumWriter writer(out, opt.plot.empty() ? nullptr : &track, map.trajectory);
+    TumWriter writer(out, opt.plot.empty() ? nullptr : &track, map.trajectory.stream());
     Pipeline pipeline(params, clock, wall, camera, &imu, writer);
     if (map.worker) {
         pipeline.set_map(map.worker.get());
@@ -342,7 +343,6 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     pipeline.add_loops(sched);
     if (const int r = camera.start(); r < 0) {
         std::fprintf(stderr, "suelo replay: %s: %s\n", opt.dataset.c_str(), std::strerror(-r));
-        std::fclose(out);
         return 1;
     }
 
@@ -350,25 +350,17 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     const hal::TimeNs wall0 = wall.now();
     ReplayRun run{opt, ds, pipeline, camera, skips};
     if (opt.realtime) {
-        if (run.on_threads(sched, wall, cfg.scheduler.lock_memory) < 0) {
-            std::fclose(out);
-            return 1;
-        }
+        if (run.on_threads(sched, wall, cfg.scheduler.lock_memory) < 0) return 1;
     } else {
         run.inline_until(sched, replay_clock, end + hal::kNsPerSec,
                          [&] { return params.use_imu ? imu.next_index() : ds.imu.size(); });
     }
     pipeline.flush();
     camera.stop();
-    if (map.close(opt, ds, pipeline.stats(), sum) != 0) {
-        std::fclose(out);
-        return 1;
-    }
+    if (map.close(opt, ds, pipeline.stats(), sum) != 0) return 1;
     skips.finish(camera, ds, pipeline, sum);
-    const bool write_ok = std::fflush(out) == 0 && !std::ferror(out);
-    std::fclose(out);
-    if (!write_ok) {
-        std::fprintf(stderr, "suelo replay: %s: write failed\n", opt.trajectory.c_str());
+    if (!opt.trajectory.empty() && !out_file.commit(error)) {
+        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
         return 1;
     }
 

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "app/robot_devices.h"
+#include "base/durable_file.h"
 #include "base/log.h"
 #include "base/ring.h"
 #include "dataset/recorder.h"
@@ -38,12 +39,26 @@ constexpr int kFailure = 1;
 
 // Writes every pose as a TUM line from its own thread: the link loop only
 // pushes into a ring (a full ring drops and counts), file I/O never blocks it.
+// The file is durable (base/durable_file.h): written beside --trajectory and
+// renamed over it by finish(); destroyed unfinished (a start-up failure),
+// the writer is stopped and the old file left as it was.
 class TumFile final : public PoseSink {
   public:
-    explicit TumFile(FILE* f) : f_(f) {
-        if (f_) thread_ = std::thread([this] { loop(); });
-    }
+    TumFile() = default;
     ~TumFile() override { close(); }
+    // No path: nothing is written. 0, or -1 (reported).
+    int open(const char* path) {
+        if (!path) return 0;
+        std::string error;
+        if (!file_.open(path, error)) {
+            std::fprintf(stderr, "suelo run: %s\n", error.c_str());
+            return -1;
+        }
+        std::fprintf(file_.stream(), "# suelo run\n# t x y z qx qy qz qw\n");
+        thread_ = std::thread([this] { loop(); });
+        return 0;
+    }
+    bool active() const { return file_.stream() != nullptr; }
     void write(const fusion::PoseSample& p) override { ring_.push(p); }
     // Drains the ring and stops the writer. The number of poses dropped.
     uint64_t close() {
@@ -53,6 +68,16 @@ class TumFile final : public PoseSink {
         }
         return ring_.dropped();
     }
+    // close(), then the file renamed into place; 0, or -1 (reported).
+    int finish(const char* path) {
+        if (const uint64_t lost = close(); lost > 0)
+            std::fprintf(stderr, "suelo run: %s: %llu poses dropped (the writer fell behind)\n",
+                         path, static_cast<unsigned long long>(lost));
+        std::string error;
+        if (!active() || file_.commit(error)) return 0;
+        std::fprintf(stderr, "suelo run: %s\n", error.c_str());
+        return -1;
+    }
 
   private:
     void loop() {
@@ -60,12 +85,12 @@ class TumFile final : public PoseSink {
         for (;;) {
             const bool more = running_.load();
             while (ring_.pop(p))
-                write_tum_line(f_, p);
+                write_tum_line(file_.stream(), p);
             if (!more) break;
             std::this_thread::sleep_for(std::chrono::milliseconds(20));
         }
     }
-    FILE* f_;
+    DurableFile file_;
     SpscRing<fusion::PoseSample, 4096> ring_;
     std::atomic<bool> running_{true};
     std::thread thread_;
@@ -201,20 +226,6 @@ int open_hardware(const Config& cfg, hal::Sys& sys, hal::Clock& clock, RobotHard
     return 0;
 }
 
-// --trajectory: the TUM file with its header, written by TumFile. 0, or -1
-// (reported).
-int open_trajectory(const RunOptions& opt, FILE*& tum) {
-    tum = nullptr;
-    if (!opt.trajectory) return 0;
-    tum = std::fopen(opt.trajectory, "w");
-    if (!tum) {
-        std::fprintf(stderr, "suelo run: %s: %s\n", opt.trajectory, std::strerror(errno));
-        return -1;
-    }
-    std::fprintf(tum, "# suelo run\n# t x y z qx qy qz qw\n");
-    return 0;
-}
-
 RobotDevices robot_devices(RobotHardware& hw, Recorder* recorder, const mavlink::SigningKey* key,
                            const hal::Clock& utc) {
     RobotDevices dev;
@@ -270,18 +281,6 @@ int close_recorder(Recorder& recorder, const char* dir) {
     return r < 0 ? -1 : 0;
 }
 
-// Stops the writer and closes the file; 0, or -1 when the file is incomplete.
-int close_trajectory(TumFile& sink, FILE* tum, const RunOptions& opt) {
-    if (const uint64_t lost = sink.close(); lost > 0)
-        std::fprintf(stderr, "suelo run: %s: %llu poses dropped (the writer fell behind)\n",
-                     opt.trajectory, static_cast<unsigned long long>(lost));
-    if (tum && (std::fclose(tum) != 0)) {
-        std::fprintf(stderr, "suelo run: %s: write failed\n", opt.trajectory);
-        return -1;
-    }
-    return 0;
-}
-
 void print_run_map(const MapWorker& map, const PipelineStats& st) {
     print_map_summary(map_summary(map, st, 0, 0), stderr);
 }
@@ -311,26 +310,22 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
 
     RobotHardware hw(cfg, sys, clock);
     if (open_hardware(cfg, sys, clock, hw) < 0) return kFailure;
-    FILE* tum = nullptr;
-    if (open_trajectory(opt, tum) < 0) return kFailure;
-    TumFile tum_sink(tum);
+    // Every return below stops the trajectory's writer (its destructor).
+    TumFile tum_sink;
+    if (tum_sink.open(opt.trajectory) < 0) return kFailure;
     std::unique_ptr<Recorder> recorder;
     if (opt.record &&
-        !(recorder = open_recorder(cfg, opt.record, /*lossless=*/false, "suelo record: --out"))) {
-        close_trajectory(tum_sink, tum, opt);
+        !(recorder = open_recorder(cfg, opt.record, /*lossless=*/false, "suelo record: --out")))
         return kFailure;
-    }
 
     const RobotParams rp =
         robot_params(cfg, camera_from_config(cfg), cfg.camera.width, cfg.camera.height);
     const RobotDevices dev = robot_devices(hw, recorder.get(), have_key ? &key : nullptr, utc);
-    Robot robot(rp, clock, clock, dev, tum ? &tum_sink : nullptr);
+    Robot robot(rp, clock, clock, dev, tum_sink.active() ? &tum_sink : nullptr);
     std::unique_ptr<MapWorker> map;  // on its own thread, below the loops
     if (opt.map.wanted()) {
-        if (!(map = open_map(opt.map, cfg, rp.pipeline, /*threaded=*/true, "suelo run"))) {
-            close_trajectory(tum_sink, tum, opt);
+        if (!(map = open_map(opt.map, cfg, rp.pipeline, /*threaded=*/true, "suelo run")))
             return kFailure;
-        }
         robot.set_map(map.get());
         map->start();
     }
@@ -338,7 +333,6 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     if (const int r = hw.camera.start(); r < 0) {
         std::fprintf(stderr, "suelo run: camera.device: %s\n", hw.camera.last_error());
         robot.stop_motors();
-        close_trajectory(tum_sink, tum, opt);
         return kFailure;
     }
     Scheduler sched(clock);
@@ -347,7 +341,6 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
         robot.stop_motors();
         hw.camera.stop();
-        close_trajectory(tum_sink, tum, opt);
         return kFailure;
     }
     LOG_INFO("run", "running; SIGINT or SIGTERM stops (status every 10 s on stderr)");
@@ -362,7 +355,7 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
     if (map && close_map(*map, opt.map, "suelo run") != 0) rc = kFailure;
     if (map) print_run_map(*map, robot.pipeline().stats());
     if (recorder && close_recorder(*recorder, opt.record) < 0) rc = kFailure;
-    if (close_trajectory(tum_sink, tum, opt) < 0) return kFailure;
+    if (tum_sink.finish(opt.trajectory) < 0) return kFailure;
     return rc;
 }
 

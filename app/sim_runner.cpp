@@ -14,6 +14,7 @@
 #include "app/robot_devices.h"
 #include "app/run_metrics.h"
 #include "app/svg_plot.h"
+#include "base/durable_file.h"
 #include "base/log.h"
 #include "base/rotation.h"
 #include "dataset/groundtruth_file.h"
@@ -98,18 +99,16 @@ class StopSignals {
 
 bool write_tum(const std::string& path, const char* what,
                const std::vector<fusion::PoseSample>& poses) {
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) {
-        std::fprintf(stderr, "suelo sim: %s: %s\n", path.c_str(), std::strerror(errno));
-        return false;
+    DurableFile f;
+    std::string error;
+    if (f.open(path, error)) {
+        std::fprintf(f.stream(), "# suelo sim: %s\n# t x y z qx qy qz qw\n", what);
+        for (const auto& p : poses)
+            write_tum_line(f.stream(), p);
+        if (f.commit(error)) return true;
     }
-    std::fprintf(f, "# suelo sim: %s\n# t x y z qx qy qz qw\n", what);
-    for (const auto& p : poses)
-        write_tum_line(f, p);
-    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
-    std::fclose(f);
-    if (!ok) std::fprintf(stderr, "suelo sim: %s: write failed\n", path.c_str());
-    return ok;
+    std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
+    return false;
 }
 
 fusion::PoseSample truth_pose(const sim::FrameTruth& t) {
@@ -556,21 +555,16 @@ bool write_plot(const SimOptions& opt, const SimSummary& sum, const Route& route
 }
 
 bool write_map_tum(const std::string& path, const std::vector<fusion::PoseSample>& est) {
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) {
-        std::fprintf(stderr, "suelo sim: %s: cannot write: %s\n", path.c_str(),
-                     std::strerror(errno));
-        return false;
+    DurableFile f;
+    std::string error;
+    if (f.open(path, error)) {
+        std::fprintf(f.stream(), "# suelo sim, map-corrected\n# t x y z qx qy qz qw\n");
+        for (const auto& p : est)
+            write_map_tum_line(f.stream(), p);
+        if (f.commit(error)) return true;
     }
-    std::fprintf(f, "# suelo sim, map-corrected\n# t x y z qx qy qz qw\n");
-    for (const auto& p : est)
-        write_map_tum_line(f, p);
-    const bool ok = std::fflush(f) == 0 && !std::ferror(f);
-    if (std::fclose(f) != 0 || !ok) {
-        std::fprintf(stderr, "suelo sim: %s: write failed\n", path.c_str());
-        return false;
-    }
-    return true;
+    std::fprintf(stderr, "suelo sim: %s\n", error.c_str());
+    return false;
 }
 
 // The truth next to a recording, so that its replays are scored against it.

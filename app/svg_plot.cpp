@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "base/durable_file.h"
+
 namespace suelo {
 namespace {
 
@@ -154,8 +156,11 @@ bool write_line_chart_svg(const std::string& path, const std::string& title,
     const double x0 = 70, y0 = 40, h = 300;
     const double w = std::max(480.0, 36.0 * static_cast<double>(categories.size()));
     const double legend_y = y0 + h + 110, height = legend_y + 18.0 * lines.size() + 10;
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return false;
+    // Durably, never over a device or a FIFO (base/durable_file.h).
+    DurableFile out;
+    std::string error;
+    if (!out.open(path, error)) return false;
+    FILE* f = out.stream();
     std::fprintf(f,
                  "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" "
                  "font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%%\" "
@@ -183,7 +188,7 @@ bool write_line_chart_svg(const std::string& path, const std::string& title,
         std::fprintf(f, "<text x=\"%.0f\" y=\"%.0f\">ringed: the best</text>\n", x0 + w - 100,
                      legend_y);
     std::fprintf(f, "</svg>\n");
-    return std::fclose(f) == 0;
+    return out.commit(error);
 }
 
 bool write_trajectory_svg(const std::string& path, const std::string& title,
@@ -199,8 +204,11 @@ bool write_trajectory_svg(const std::string& path, const std::string& title,
     if (minx > maxx) minx = maxx = miny = maxy = 0;
     const double span = std::max({maxx - minx, maxy - miny, 1e-3});
     const double size = 560, pad = 40, k = size / span;
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return false;
+    // Durably, never over a device or a FIFO (base/durable_file.h).
+    DurableFile out;
+    std::string error;
+    if (!out.open(path, error)) return false;
+    FILE* f = out.stream();
     // Screen: right = -y (robot's right), up = +x (forward at start).
     auto sx = [&](const XY& p) { return pad + (maxy - p.y) * k; };
     auto sy = [&](const XY& p) { return pad + (maxx - p.x) * k; };
@@ -233,7 +241,7 @@ bool write_trajectory_svg(const std::string& path, const std::string& title,
                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"black\" "
                  "stroke-width=\"2\"/><text x=\"%.1f\" y=\"%.1f\">%g mm</text>\n</svg>\n",
                  bx, by, bx + bar * k, by, bx, by - 5, bar * 1e3);
-    return std::fclose(f) == 0;
+    return out.commit(error);
 }
 
 bool write_surface_svg(const std::string& path, const std::string& title,
@@ -243,8 +251,11 @@ bool write_surface_svg(const std::string& path, const std::string& title,
     const double lo = *std::min_element(cost.begin(), cost.end());
     const double hi = *std::max_element(cost.begin(), cost.end());
     const double range = hi > lo ? hi - lo : 1;
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return false;
+    // Durably, never over a device or a FIFO (base/durable_file.h).
+    DurableFile out;
+    std::string error;
+    if (!out.open(path, error)) return false;
+    FILE* f = out.stream();
     const double cell = 360.0 / std::max(w, h), ox = 20, oy = 40;
     std::fprintf(f,
                  "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"900\" height=\"440\" "
@@ -289,7 +300,7 @@ bool write_surface_svg(const std::string& path, const std::string& title,
                  "<text x=\"20\" y=\"425\">cost %.0f .. %.0f; red: the aligner's optimum</text>\n"
                  "</svg>\n",
                  lo, hi);
-    return std::fclose(f) == 0;
+    return out.commit(error);
 }
 
 namespace {
@@ -324,8 +335,11 @@ bool write_chart_svg(const std::string& path, const std::string& title, const Ch
         }
     rx.finish(axes.log_x);
     ry.finish(false);
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return false;
+    // Durably, never over a device or a FIFO (base/durable_file.h).
+    DurableFile out;
+    std::string error;
+    if (!out.open(path, error)) return false;
+    FILE* f = out.stream();
     const double x0 = 70, y0 = 40, pw = 520, ph = 360;
     auto tx = [&](double x) {
         const double t = axes.log_x
@@ -373,7 +387,7 @@ bool write_chart_svg(const std::string& path, const std::string& title, const Ch
                      ly, ly, s.colour.c_str(), dash, ly + 4, escape(s.label).c_str());
     }
     std::fprintf(f, "</svg>\n");
-    return std::fclose(f) == 0;
+    return out.commit(error);
 }
 
 }  // namespace suelo

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "app/svg_plot.h"
+#include "base/durable_file.h"
 
 namespace suelo {
 namespace {
@@ -151,8 +152,11 @@ void write_csv_row(const SweepReport& rep, size_t d, size_t k, FILE* f) {
 }
 
 bool write_csv(const SweepReport& rep, const std::string& path) {
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) return false;
+    // Durably, never over a device or a FIFO (base/durable_file.h).
+    DurableFile out;
+    std::string error;
+    if (!out.open(path, error)) return false;
+    FILE* f = out.stream();
     std::fprintf(f, "dataset,test");
     for (const std::string& k : rep.keys)
         std::fprintf(f, ",%s", csv(k).c_str());
@@ -162,7 +166,7 @@ bool write_csv(const SweepReport& rep, const std::string& path) {
     for (size_t d = 0; d < rep.datasets.size(); ++d)
         for (size_t k = 0; k < rep.cells.size(); ++k)
             write_csv_row(rep, d, k, f);
-    return std::fclose(f) == 0;
+    return out.commit(error);
 }
 
 const char* colour(size_t i) {

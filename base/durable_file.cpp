@@ -45,18 +45,37 @@ bool check_output_path(const std::string& path, std::string& error) {
     struct stat st {};
     if (::stat(path.c_str(), &st) == 0) {
         if (S_ISREG(st.st_mode)) return true;
-        error = path + ": " + file_type_name(st.st_mode) +
-                ", not a regular file: refused (an output is never written over one)";
+        error = path + ": cannot write: " + file_type_name(st.st_mode) +
+                ", not a regular file (an output never replaces one)";
         return false;
     }
     if (errno != ENOENT) return error = why_errno(path, "cannot write", errno), false;
     const std::string dir = directory_of(path);
     if (::stat(dir.c_str(), &st) != 0)
-        return error = why_errno(path, "cannot create: its directory", errno), false;
+        return error = why_errno(path, ("cannot write: its directory " + dir).c_str(), errno),
+               false;
     if (!S_ISDIR(st.st_mode))
-        return error = path + ": cannot create: " + dir + " is not a directory", false;
+        return error = path + ": cannot write: " + dir + " is not a directory", false;
     if (::access(dir.c_str(), W_OK | X_OK) != 0)
-        return error = why_errno(path, ("cannot create in " + dir).c_str(), errno), false;
+        return error = why_errno(path, ("cannot write in " + dir).c_str(), errno), false;
+    return true;
+}
+
+bool check_output_directory(const std::string& path, std::string& error) {
+    if (path.empty()) return error = "an empty path is no output directory", false;
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+        if (errno != ENOENT) return error = why_errno(path, "cannot write", errno), false;
+        std::string parent = path;
+        while (parent.size() > 1 && parent.back() == '/')
+            parent.pop_back();
+        return check_output_path(parent, error);  // absent: created in its parent
+    }
+    if (!S_ISDIR(st.st_mode))
+        return error = path + ": cannot write: " + file_type_name(st.st_mode) + ", not a directory",
+               false;
+    if (::access(path.c_str(), W_OK | X_OK) != 0)
+        return error = why_errno(path, "cannot write", errno), false;
     return true;
 }
 

@@ -32,6 +32,10 @@ using FilePtr = std::unique_ptr<FILE, FileCloser>;
 // "path: reason" (a directory, a FIFO, a character device, an empty path).
 bool check_output_path(const std::string& path, std::string& error);
 
+// The same for an output directory (suelo record --out, sweep --out):
+// absent (its parent writable) or a directory.
+bool check_output_directory(const std::string& path, std::string& error);
+
 // A file written durably; destroyed before commit() (an error path, an
 // exception), the temporary is removed and the target left as it was.
 class DurableFile {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "base/durable_file.h"
 #include "base/rotation.h"
 
 namespace suelo::hal {
@@ -18,12 +19,9 @@ int write_groundtruth(const std::string& root, const std::vector<GroundTruthPose
         error = dir + ": " + std::strerror(e);
         return -e;
     }
-    FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) {
-        const int e = errno;
-        error = path + ": " + std::strerror(e);
-        return -e;
-    }
+    DurableFile out;  // base/durable_file.h: whole or not at all
+    if (!out.open(path, error)) return -EIO;
+    FILE* f = out.stream();
     std::fprintf(f,
                  "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
                  "q_RS_y [], q_RS_z [], v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], "
@@ -34,12 +32,7 @@ int write_groundtruth(const std::string& root, const std::vector<GroundTruthPose
         std::fprintf(f, "%lld,%.9f,%.9f,%.9f,%.9f,0,0,%.9f,0,0,0,0,0,0,0,0,0\n",
                      static_cast<long long>(p.t), p.x, p.y, p.z, q.w, q.z);
     }
-    const bool written = std::fflush(f) == 0 && !std::ferror(f);
-    if (std::fclose(f) != 0 || !written) {
-        error = path + ": write failed: " + std::strerror(errno);
-        return -EIO;
-    }
-    return 0;
+    return out.commit(error) ? 0 : -EIO;
 }
 
 }  // namespace suelo::hal

@@ -1,5 +1,8 @@
 #include "map/map_file.h"
 
+#include "base/durable_file.h"
+#include "base/input_file.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -79,68 +82,21 @@ uint32_t crc_of(const uint8_t* p, size_t n) {
     return static_cast<uint32_t>(crc32(crc32(0L, Z_NULL, 0), p, static_cast<uInt>(n)));
 }
 
-// A regular file of at most max_bytes: never a FIFO, a device (/dev/zero
-// would be read forever) or a directory, never more than a map can be.
+// A floor map's bytes, through the one reader of outside files: a regular
+// file of at most max_bytes, never a FIFO, a device (/dev/zero would be
+// read forever) or a directory, never more than a map can be.
 bool read_file(const std::string& path, uint64_t max_bytes, std::vector<uint8_t>& out,
                std::string& error) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-    if (fd < 0) return error = path + ": " + std::strerror(errno), false;
-    std::unique_ptr<FILE, int (*)(FILE*)> f(::fdopen(fd, "rb"), std::fclose);
-    if (!f) {
-        ::close(fd);
-        return error = path + ": " + std::strerror(errno), false;
-    }
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) return error = path + ": " + std::strerror(errno), false;
-    if (!S_ISREG(st.st_mode)) return error = path + ": not a regular file", false;
-    if (static_cast<uint64_t>(st.st_size) > max_bytes)
-        return error = path + ": " + std::to_string(st.st_size) +
-                       " bytes, more than a floor map of the keyframes allowed can be (" +
-                       std::to_string(max_bytes) + ")",
-               false;
-    out.reserve(static_cast<size_t>(st.st_size));
-    uint8_t buf[65536];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0 && uint64_t{out.size()} <= max_bytes)
-        out.insert(out.end(), buf, buf + n);
-    if (std::ferror(f.get())) return error = path + ": read error", false;
-    if (uint64_t{out.size()} > max_bytes) return error = path + ": grew while read", false;
-    return true;
-}
-
-// Writes all of `bytes` to a new file at `tmp` (a symlink or file there is
-// removed first, never followed), flushed to the disk.
-bool write_new_file(const std::string& tmp, const std::vector<uint8_t>& bytes, std::string& error) {
-    ::unlink(tmp.c_str());
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0) return error = tmp + ": " + std::strerror(errno), false;
+    InputFile in;
+    if (!in.open(path, InputKind::kFloorMap, max_bytes)) return error = in.error(), false;
+    out.resize(static_cast<size_t>(in.size()));
     size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) break;
-        done += static_cast<size_t>(w);
-    }
-    const bool ok = done == bytes.size() && ::fsync(fd) == 0;
-    if (::close(fd) != 0 || !ok) {
-        ::unlink(tmp.c_str());
-        return error = tmp + ": write failed", false;
-    }
+    ptrdiff_t n = 0;
+    while (done < out.size() && (n = in.read(out.data() + done, out.size() - done)) > 0)
+        done += static_cast<size_t>(n);
+    if (n < 0) return error = in.error(), false;
+    out.resize(done);  // shrunk while read: the checksum refuses it
     return true;
-}
-
-// The directory a file at `path` is created in.
-std::string directory_of(const std::string& path) {
-    const size_t slash = path.rfind('/');
-    return slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
-}
-
-// The directory entry of a rename made durable.
-void sync_directory(const std::string& path) {
-    const int fd = ::open(directory_of(path).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0) return;
-    ::fsync(fd);
-    ::close(fd);
 }
 
 // The header after the magic; false with the reason.
@@ -191,22 +147,11 @@ int save_map(const std::string& path, const SavedMap& map, std::string& error) {
     w.u32(crc_of(w.bytes.data(), w.bytes.size()));
     // Written to a temporary, flushed and renamed: a crash or a power cut
     // leaves the old map whole.
-    const std::string tmp = path + ".tmp";
-    if (!write_new_file(tmp, w.bytes, error)) return -1;
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        error = path + ": " + std::strerror(errno);
-        ::unlink(tmp.c_str());
-        return -1;
-    }
-    sync_directory(path);
-    return 0;
+    return write_file_durably(path, w.bytes.data(), w.bytes.size(), error) ? 0 : -1;
 }
 
 int check_map_writable(const std::string& path, std::string& error) {
-    const std::string dir = directory_of(path);
-    if (::access(dir.c_str(), W_OK | X_OK) == 0) return 0;
-    error = dir + ": " + std::strerror(errno);
-    return -1;
+    return check_output_path(path, error) ? 0 : -1;
 }
 
 int load_map(const std::string& path, SavedMap& map, std::string& error, uint32_t max_keyframes) {

@@ -1,6 +1,7 @@
 #include "mosaic/floor_mosaic.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <utility>
 
@@ -82,14 +83,27 @@ FloorBox frame_footprint(const CameraGeometry& level, int width, int height,
     return box;
 }
 
+namespace {
+
+// Pixels across `extent_m` with a pixel of margin each side, in double
+// first: a far pose (1e6 m at 0.1 mm/px) would overflow int, and a cast
+// out of range is undefined (it gave a negative size). INT_MAX stands for
+// "too many", which the caller refuses.
+int pixels_across(double extent_m, double m_per_px) {
+    const double px = std::ceil(extent_m / m_per_px) + 2;
+    return px >= 0 && px < static_cast<double>(INT_MAX) ? static_cast<int>(px) : INT_MAX;
+}
+
+}  // namespace
+
 MosaicGrid grid_covering(const FloorBox& box, double m_per_px) {
     MosaicGrid g;
     g.m_per_px = m_per_px;
     // One pixel of margin on every side.
     g.top_x = box.max_x + m_per_px;
     g.left_y = box.max_y + m_per_px;
-    g.height = static_cast<int>(std::ceil((box.max_x - box.min_x) / m_per_px)) + 2;
-    g.width = static_cast<int>(std::ceil((box.max_y - box.min_y) / m_per_px)) + 2;
+    g.height = pixels_across(box.max_x - box.min_x, m_per_px);
+    g.width = pixels_across(box.max_y - box.min_y, m_per_px);
     return g;
 }
 
@@ -262,6 +276,11 @@ RgbImage render(const FloorMosaic& m, Rgb background) {
 namespace {
 
 void paint(RgbImage& img, double col, double row, Rgb colour, int width_px) {
+    // Off the image (a wild pose far away): nothing to paint, and no cast
+    // of a value beyond int.
+    if (!(col > -width_px && col < img.width + width_px && row > -width_px &&
+          row < img.height + width_px))
+        return;
     const int c0 = static_cast<int>(std::lround(col - 0.5 * (width_px - 1)));
     const int r0 = static_cast<int>(std::lround(row - 0.5 * (width_px - 1)));
     for (int r = std::max(0, r0); r < std::min(img.height, r0 + width_px); ++r)

@@ -3,6 +3,8 @@
 // poses of the second stay on the truth, the saved map reads back and
 // localizes a second replay, and bad map files and options are refused
 // with the reason.
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -177,7 +179,7 @@ static void test_bad_maps_refused(void**) {
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --map " +
                         dir.file("none.map"));
     assert_int_equal(r.exit_code, 1);
-    assert_true(contains(r.output, "none.map: No such file"));
+    assert_true(contains(r.output, "none.map: cannot open: No such file"));
     // A map that cannot be loaded leaves an existing trajectory as it was.
     dir.write("keep.tum", "# an earlier run\n1 0 0 0 0 0 0 1\n");
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("keep.tum") + " --map " +
@@ -197,7 +199,7 @@ static void test_bad_maps_refused(void**) {
     r = test::run_suelo("map " + ds + " --out /nonexistent/dir/f.map");
     assert_int_equal(r.exit_code, 1);  // before the run, not after it
     assert_true(contains(r.output,
-                         "cannot save the floor map to /nonexistent/dir/f.map: "
+                         "--out /nonexistent/dir/f.map: cannot write: its directory "
                          "/nonexistent/dir: No such file"));
     assert_false(contains(r.output, "frames "));
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from 1000");
@@ -261,11 +263,47 @@ static void test_replay_window(void**) {
     assert_true(std::hypot(est.front().x, est.front().y) < 1e-3);
 }
 
+// Issue 24 item 4: --map-out renamed over a FIFO or a character device, and
+// a directory was refused only after the whole run; '' printed a map line.
+static void test_map_out_that_is_no_file_is_refused_before_the_run(void**) {
+    const test::TempDir dir;
+    const std::string ds = dir.file("ds");
+    test::DriveSpec d;
+    test::write_dataset(ds, d);
+    const std::string fifo = dir.file("fifo");
+    assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
+    for (const std::string& out : {fifo, dir.path(), std::string("/dev/null")}) {
+        const auto r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") +
+                                       " --map-out " + out);
+        if (r.exit_code != 1) std::printf("%s", r.output.c_str());
+        assert_int_equal(r.exit_code, 1);
+        assert_true(contains(r.output, out + ": cannot write: a"));
+        assert_false(contains(r.output, "frames "));  // before the run
+        assert_true(test::read_file(dir.file("t.tum")).empty());
+    }
+    struct stat st {};
+    assert_int_equal(lstat(fifo.c_str(), &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(stat("/dev/null", &st), 0);
+    assert_true(S_ISCHR(st.st_mode));
+    auto r = test::run_suelo("map " + ds + " --out " + fifo);
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "suelo map: --out " + fifo + ": cannot write: a FIFO"));
+    r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --map-out ''");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--map-out: an empty path"));
+    assert_false(contains(r.output, "floor map"));
+    r = test::run_suelo("sim --duration 0.1 --plot " + fifo);
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "--plot " + fifo + ": cannot write: a FIFO"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_map_replay_closes_and_reloads),
         cmocka_unit_test(test_bad_maps_refused),
         cmocka_unit_test(test_replay_window),
+        cmocka_unit_test(test_map_out_that_is_no_file_is_refused_before_the_run),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

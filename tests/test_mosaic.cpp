@@ -4,6 +4,8 @@
 // and vignetting are compensated; the command's PNG has the size of the
 // trajectory's extent, the trajectories drawn and where it lies on the floor
 // in its text chunk; bad inputs are refused with the reason.
+#include <sys/stat.h>
+
 #include <png.h>
 
 #include <cmath>
@@ -364,6 +366,37 @@ static void test_mosaic_command_and_bad_inputs(void**) {
     assert_true(test::read_file(out + ".tmp").empty());
 }
 
+// Issue 24 item 6: one pose far away (x = 1e6 or 1e300) made a negative
+// grid size from an unchecked cast and aborted; item 4: --out over a FIFO.
+static void test_mosaic_far_pose_and_odd_out_are_refused(void**) {
+    Recording rec;
+    const std::string ds = rec.dir.path(), out = rec.dir.file("floor.png");
+    for (const char* far : {"1000000", "1e300"}) {
+        write_tum(rec.dir.file("far.tum"), rec.w, 1);
+        std::string text = test::read_file(rec.dir.file("far.tum"));
+        const size_t line = text.find('\n', text.find('\n', text.find('\n') + 1) + 1) + 1;
+        const size_t x = text.find(' ', line) + 1;
+        text.replace(x, text.find(' ', x) - x, far);
+        test::write_file(rec.dir.file("far.tum"), text);
+        const test::CommandResult r = test::run_suelo("mosaic " + ds + " --out " + out +
+                                                      " --trajectory " + rec.dir.file("far.tum"));
+        if (r.exit_code != 1) std::printf("%s", r.output.c_str());
+        assert_int_equal(r.exit_code, 1);
+        assert_true(test::contains(r.output, "more than a mosaic covers (1000 m each way)"));
+    }
+    const std::string fifo = rec.dir.file("fifo.png");
+    assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
+    write_tum(rec.dir.file("truth.tum"), rec.w, 1);
+    const test::CommandResult r = test::run_suelo("mosaic " + ds + " --out " + fifo +
+                                                  " --trajectory " + rec.dir.file("truth.tum"));
+    assert_int_equal(r.exit_code, 1);
+    assert_true(test::contains(r.output, fifo + ": cannot write: a FIFO, not a regular file"));
+    assert_false(test::contains(r.output, "frames "));  // refused before the work
+    struct stat st {};
+    assert_int_equal(lstat(fifo.c_str(), &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_grid_and_poses_between_samples),
@@ -372,6 +405,7 @@ int main() {
         cmocka_unit_test(test_draw_path_paints_the_line),
         cmocka_unit_test(test_mosaic_by_the_ground_truth),
         cmocka_unit_test(test_mosaic_command_and_bad_inputs),
+        cmocka_unit_test(test_mosaic_far_pose_and_odd_out_are_refused),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -124,11 +124,38 @@ static void test_error_surface_paths(void**) {
     assert_false(contains(test::read_file(dir.file("n.svg")), ">pso</text>"));
 }
 
+// Issue 24 item 7: a --patch outside the image was scored (read) before the
+// bounds check (a segfault), and --frame 99999999999 was cut to 1215752191.
+static void test_error_surface_bounds_before_reading(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.4;
+    test::write_dataset(dir.path(), d);
+    const std::string es = "error-surface " + dir.path() + " --out " + dir.file("s.svg");
+    for (const char* patch : {"-99999,-99999", "100,2000", "2147483647,2147483647"}) {
+        const auto r = test::run_suelo(es + " --frame 5 --patch " + patch);
+        if (r.exit_code != 1) std::printf("%s", r.output.c_str());
+        assert_int_equal(r.exit_code, 1);
+        assert_true(contains(r.output, "px search must lie inside the"));
+    }
+    auto r = test::run_suelo(es + " --frame 99999999999");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--frame '99999999999' is not a frame number"));
+    assert_false(contains(r.output, "1215752191"));
+    r = test::run_suelo(es + " --frame 5 --patch 99999999999,5");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--patch '99999999999,5' is not X,Y"));
+    r = test::run_suelo("optimizers " + dir.path() + " --frames 1000000");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "is not a number from 1 to 100000"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_optimizers_tool),
         cmocka_unit_test(test_optimizers_bad_input),
         cmocka_unit_test(test_error_surface_paths),
+        cmocka_unit_test(test_error_surface_bounds_before_reading),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
