@@ -62,6 +62,15 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
         why =
             std::string("the signing key must be a regular file; this is ") + file_type(st.st_mode);
         err = -EINVAL;
+    } else if (st.st_size > static_cast<off_t>(sizeof text)) {
+        // Before the owner and mode: a file that cannot be a key (/etc/shadow
+        // named as the key, as root) is refused as no key, never with a
+        // chmod to run on it.
+        // 64 digits and line ends fit in 80 bytes; more is not a key file
+        // (tests/fuzz/found/signing_key/junk-after-80-bytes).
+        why = "a signing key file is 64 hex digits and a line end; this one has " +
+              std::to_string(static_cast<long long>(st.st_size)) + " bytes";
+        err = -EINVAL;
     } else if (st.st_uid != geteuid()) {
         why = "the signing key belongs to uid " + std::to_string(st.st_uid) +
               ", not to this user (uid " + std::to_string(geteuid()) + ")";
@@ -72,12 +81,6 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
         why = std::string("the signing key is accessible to others (mode ") + mode +
               "); run: chmod 600 " + path;
         err = -EPERM;
-    } else if (st.st_size > static_cast<off_t>(sizeof text)) {
-        // 64 digits and line ends fit in 80 bytes; more is not a key file
-        // (tests/fuzz/found/signing_key/junk-after-80-bytes).
-        why = "a signing key file is 64 hex digits and a line end; this one has " +
-              std::to_string(static_cast<long long>(st.st_size)) + " bytes";
-        err = -EINVAL;
     } else {
         n = ::read(fd, text, sizeof text);
         if (n < 0) {

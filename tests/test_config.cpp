@@ -335,6 +335,39 @@ static void test_aligner_keys(void**) {
     assert_string_equal(bad.vo.aligner.c_str(), "default");  // unchanged
 }
 
+// Issue 24 item 11: CR-only line ends lost every setting ("valid"), text
+// after a section header was ignored, ';' comments were taken and '#' ones
+// refused, and float keys read hex.
+static void test_line_ends_headers_comments_and_decimal_floats(void**) {
+    Config cfg;
+    auto errors = load("[camera]\rfps = 30\r", cfg);
+    assert_int_equal(errors.size(), 1);
+    assert_string_equal(errors[0].str().c_str(),
+                        "t.conf:1: a carriage return without a line feed: line ends must be "
+                        "'\\n' or '\\r\\n'");
+    Config crlf;
+    assert_int_equal(load("[camera]\r\nfps = 30\r\n", crlf).size(), 0);
+    assert_int_equal(crlf.camera.fps, 30);
+    errors = load("[camera] junk\nfps = 30\n", cfg);
+    assert_true(errors.size() >= 1);  // and fps then outside any section
+    assert_int_equal(errors[0].line, 1);
+    assert_true(test::contains(errors[0].reason, "text after the section header"));
+    Config c;
+    assert_int_equal(load("[camera] ; why\nfps = 45 ; a comment\n[imu] # too\n", c).size(), 0);
+    assert_int_equal(c.camera.fps, 45);
+    Config h;
+    assert_int_equal(load("[camera]\nfps = 60 # a comment\n", h).size(), 0);
+    assert_int_equal(h.camera.fps, 60);
+    for (const char* v : {"0x10", "0x1p-3", "infinity", "1e1x"}) {
+        errors = load(std::string("[camera]\nheight_above_floor_m = ") + v + "\n", cfg);
+        assert_int_equal(errors.size(), 1);
+        assert_true(test::contains(errors[0].reason, "not a decimal number"));
+    }
+    Config d;
+    assert_int_equal(load("[camera]\nheight_above_floor_m = 5.5e-2\n", d).size(), 0);
+    assert_true(d.camera.height_above_floor_m == 5.5e-2);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_are_valid_and_from_the_thesis),
@@ -352,6 +385,7 @@ int main() {
         cmocka_unit_test(test_print_round_trips),
         cmocka_unit_test(test_camera_mounting_from_config),
         cmocka_unit_test(test_aligner_keys),
+        cmocka_unit_test(test_line_ends_headers_comments_and_decimal_floats),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -1,5 +1,6 @@
 #include "firmware/config/config.h"
 
+#include "base/input_file.h"
 #include "hal/datagram.h"
 
 #include <ini.h>
@@ -9,7 +10,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -416,6 +416,10 @@ std::string apply(const ConfigKey& k, Config& cfg, const char* value) {
             return "";
         }
         case KeyType::kDouble: {
+            // Decimal only: strtod also reads hex floats (0x10, 0x1p-3) and
+            // "infinity", which no setting of suelo is written as.
+            if (std::strspn(value, "0123456789.eE+-") != std::strlen(value))
+                return std::string("not a decimal number: '") + value + "'";
             const double v = std::strtod(value, &end);
             if (*value == '\0' || *end != '\0' || errno == ERANGE || !std::isfinite(v))
                 return std::string("not a number: '") + value + "'";
@@ -463,6 +467,30 @@ struct ParseState {
     std::set<std::string> seen;
 };
 
+// What inih would take silently and suelo refuses, in one raw line of n
+// characters: text after a section header ("[camera] junk" read as
+// [camera]). An inline comment starts with ';' or '#' after whitespace: inih
+// strips the ';' one itself, the '#' one is cut here, so both read alike.
+// "" or the reason.
+std::string check_line(char* str, int& n) {
+    int i = 0;
+    while (i < n && (str[i] == ' ' || str[i] == '\t'))
+        ++i;
+    if (i == n || str[i] == ';' || str[i] == '#') return "";  // blank or a comment
+    for (int k = i + 1; k < n; ++k)
+        if (str[k] == '#' && (str[k - 1] == ' ' || str[k - 1] == '\t')) {
+            n = k;
+            break;
+        }
+    if (str[i] != '[') return "";
+    const char* close = static_cast<const char*>(std::memchr(str + i, ']', n - i));
+    if (!close) return "";  // inih reports the syntax error
+    for (const char* c = close + 1; c < str + n && *c != ';'; ++c)
+        if (*c != ' ' && *c != '\t' && *c != '\r')
+            return "text after the section header: expected only '[section]' on its line";
+    return "";
+}
+
 char* string_reader(char* str, int num, void* stream) {
     auto* st = static_cast<ParseState*>(stream);
     if (st->pos >= st->text->size() || num <= 1) return nullptr;
@@ -486,6 +514,10 @@ char* string_reader(char* str, int num, void* stream) {
         // the parser an empty line instead.
         st->errors->push_back(ConfigError{
             st->name, st->line, "", "line longer than " + std::to_string(num - 2) + " characters"});
+        n = 0;
+    }
+    if (const std::string why = check_line(str, n); !why.empty()) {
+        st->errors->push_back(ConfigError{st->name, st->line, "", why});
         n = 0;
     }
     (void)ended;
@@ -633,6 +665,16 @@ bool load_config_string(const std::string& text, const std::string& name, Config
         errors.push_back(ConfigError{name, line, "", "a NUL byte: not a text file"});
         return false;
     }
+    // CR-only line ends (an old Mac editor) make the file one line, every
+    // setting after the first header silently lost: refused, naming where.
+    for (size_t i = 0; i < text.size(); ++i)
+        if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) {
+            const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + i, '\n'));
+            errors.push_back(ConfigError{name, line, "",
+                                         "a carriage return without a line feed: line ends must "
+                                         "be '\\n' or '\\r\\n'"});
+            return false;
+        }
     ParseState st;
     st.text = &text;
     st.name = name;
@@ -656,15 +698,13 @@ bool load_config_string(const std::string& text, const std::string& name, Config
 }
 
 bool load_config_file(const std::string& path, Config& cfg, std::vector<ConfigError>& errors) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        errors.push_back(
-            ConfigError{path, 0, "", std::string("cannot open: ") + std::strerror(errno)});
+    std::string text, error;
+    if (!read_input_file(path, InputKind::kConfig, text, error)) {
+        // error is "path: reason"; the ConfigError carries the path itself.
+        errors.push_back(ConfigError{path, 0, "", error.substr(path.size() + 2)});
         return false;
     }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return load_config_string(ss.str(), path, cfg, errors);
+    return load_config_string(text, path, cfg, errors);
 }
 
 bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
