@@ -201,8 +201,8 @@ std::string grid_mismatch(const FloorGrid& a, const FloorGrid& b) {
     if (a.cells != b.cells || std::fabs(a.resolution_m - b.resolution_m) > 1e-9 ||
         std::fabs(a.centre_x - b.centre_x) > 1e-6 || std::fabs(a.centre_y - b.centre_y) > 1e-6) {
         std::snprintf(buf, sizeof buf,
-                      "the map's floor grid (%d cells of %.4g mm about %.4g, %.4g mm) is not "
-                      "this camera's (%d cells of %.4g mm about %.4g, %.4g mm): it was made "
+                      "the map's floor grid (%d cells of %.9g mm about %.9g, %.9g mm) is not "
+                      "this camera's (%d cells of %.9g mm about %.9g, %.9g mm): it was made "
                       "with another camera geometry",
                       a.cells, 1e3 * a.resolution_m, 1e3 * a.centre_x, 1e3 * a.centre_y, b.cells,
                       1e3 * b.resolution_m, 1e3 * b.centre_x, 1e3 * b.centre_y);

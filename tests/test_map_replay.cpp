@@ -4,6 +4,7 @@
 // localizes a second replay, and bad map files and options are refused
 // with the reason.
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -219,6 +220,13 @@ static void test_bad_maps_refused(void**) {
     r = test::run_suelo("replay " + ds + " --trajectory " + dir.file("t.tum") + " --from -1");
     assert_int_equal(r.exit_code, 2);
     assert_true(contains(r.output, "--from '-1' is not a number of seconds, 0 or more"));
+    // A window too short for two keyframes is not saved (--map refused such
+    // a file after it was written).
+    r = test::run_suelo("map " + ds + " --out " + dir.file("tiny.map") + " --from 0.5 --until 0.56");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "not saved: "));
+    assert_true(contains(r.output, "localizing in a map needs at least two"));
+    assert_int_not_equal(access(dir.file("tiny.map").c_str(), F_OK), 0);
     // 320 x 240: too small a floor grid to search a map from an unknown start.
     r = test::run_suelo("map " + ds + " --out " + dir.file("small.map"));
     assert_int_equal(r.exit_code, 0);

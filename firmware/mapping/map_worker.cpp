@@ -70,6 +70,13 @@ int MapWorker::save(const std::string& path, std::string& error) const {
     for (const map::Keyframe& k : map_.keyframes())
         out.keyframes.push_back(map::SavedKeyframe{k.t_ns == kSavedKeyframeTime ? 0 : k.t_ns,
                                                    map_.graph().node(k.node), k.image});
+    // load() refuses what no robot could localize in: not saved either.
+    if (out.keyframes.size() < 2)
+        return error = path + ": not saved: " + std::to_string(out.keyframes.size()) +
+                       (out.keyframes.size() == 1 ? " keyframe" : " keyframes") +
+                       " (localizing in a map needs at least two: drive more of the floor, or "
+                       "a longer --from/--until window)",
+               -1;
     return map::save_map(path, out, error);
 }
 
