@@ -222,7 +222,8 @@ static void test_bad_maps_refused(void**) {
     assert_true(contains(r.output, "--from '-1' is not a number of seconds, 0 or more"));
     // A window too short for two keyframes is not saved (--map refused such
     // a file after it was written).
-    r = test::run_suelo("map " + ds + " --out " + dir.file("tiny.map") + " --from 0.5 --until 0.56");
+    r = test::run_suelo("map " + ds + " --out " + dir.file("tiny.map") +
+                        " --from 0.5 --until 0.56");
     assert_int_equal(r.exit_code, 1);
     assert_true(contains(r.output, "not saved: "));
     assert_true(contains(r.output, "localizing in a map needs at least two"));
