@@ -542,6 +542,7 @@ int cmd_map(int argc, char** argv, const Command& c) {
         d != 0)
         return d;
     ReplayOptions ro;
+    ro.command = "suelo map";
     if (const int w = replay_window(o, c, ro); w != 0) return w;
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;

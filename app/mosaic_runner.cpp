@@ -60,6 +60,7 @@ bool replay_poses(const MosaicOptions& opt, const Config& cfg, std::vector<hal::
     if (!opt.quiet)
         std::fprintf(stderr, "suelo mosaic: replaying %s for its poses\n", opt.dataset.c_str());
     ReplayOptions ro;
+    ro.command = "suelo mosaic";
     ro.dataset = opt.dataset;
     ro.trajectory = path;
     ro.quiet = opt.quiet;

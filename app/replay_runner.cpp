@@ -54,7 +54,7 @@ bool open_map_trajectory(const ReplayOptions& opt, DurableFile& f) {
     if (opt.map.trajectory.empty()) return true;
     std::string error;
     if (!f.open(opt.map.trajectory, error)) {
-        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
+        std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
         return false;
     }
     std::fprintf(f.stream(), "# suelo replay %s, map-corrected\n# t x y z qx qy qz qw\n",
@@ -128,12 +128,12 @@ class SkipLog {
     std::vector<Skip> skips_;
 };
 
-void print_problems(const hal::EurocDataset& ds) {
+void print_problems(const hal::EurocDataset& ds, const char* command) {
     const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
     for (size_t i = 0; i < shown; ++i)
-        std::fprintf(stderr, "suelo replay: %s\n", ds.problems[i].c_str());
+        std::fprintf(stderr, "%s: %s\n", command, ds.problems[i].c_str());
     if (ds.problems.size() > shown)
-        std::fprintf(stderr, "suelo replay: ... and %zu more problems\n",
+        std::fprintf(stderr, "%s: ... and %zu more problems\n", command,
                      ds.problems.size() - shown);
 }
 
@@ -162,7 +162,7 @@ bool write_plot(const ReplayOptions& opt, const hal::EurocDataset& ds,
     }
     series.push_back(Series{opt.vision_only ? "suelo (vision only)" : "suelo", "#d62728", track});
     if (write_trajectory_svg(opt.plot, opt.dataset, series)) return true;
-    std::fprintf(stderr, "suelo replay: %s: cannot write plot: %s\n", opt.plot.c_str(),
+    std::fprintf(stderr, "%s: %s: cannot write plot: %s\n", opt.command, opt.plot.c_str(),
                  std::strerror(errno));
     return false;
 }
@@ -181,7 +181,7 @@ struct ReplayRun {
         const int decile = static_cast<int>(10 * camera.next_index() / ds.frames.size());
         if (!opt.quiet && decile > last_decile) {
             last_decile = decile;
-            std::fprintf(stderr, "suelo replay: %3d%% (%zu/%zu frames)\n", decile * 10,
+            std::fprintf(stderr, "%s: %3d%% (%zu/%zu frames)\n", opt.command, decile * 10,
                          camera.next_index(), ds.frames.size());
         }
     }
@@ -198,7 +198,8 @@ struct ReplayRun {
     // On threads, paced by the recording. 0, or a negative errno (reported).
     int on_threads(Scheduler& sched, hal::Clock& wall, bool lock_memory) {
         if (const int r = sched.start(lock_memory); r < 0) {
-            std::fprintf(stderr, "suelo replay: cannot start the loops: %s\n", std::strerror(-r));
+            std::fprintf(stderr, "%s: cannot start the loops: %s\n", opt.command,
+                         std::strerror(-r));
             return r;
         }
         while (!pipeline.finished()) {
@@ -274,17 +275,17 @@ struct ReplayMap {
     DurableFile trajectory;  // removed unless committed at close()
     bool open(const ReplayOptions& opt, const Config& cfg, const PipelineParams& params) {
         if (!opt.map.wanted()) return true;
-        worker = open_map(opt.map, cfg, params, opt.realtime, "suelo replay");
+        worker = open_map(opt.map, cfg, params, opt.realtime, opt.command);
         return worker && open_map_trajectory(opt, trajectory);
     }
     // 0, or 1 (printed).
     int close(const ReplayOptions& opt, const hal::EurocDataset& ds, const PipelineStats& st,
               ReplaySummary& sum) {
         if (!worker) return 0;
-        int r = close_map(*worker, opt.map, "suelo replay");
+        int r = close_map(*worker, opt.map, opt.command);
         std::string error;
         if (trajectory.stream() && !trajectory.commit(error)) {
-            std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
+            std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
             r = 1;
         }
         sum.mapped = true;
@@ -299,10 +300,10 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     if (!hal::load_euroc(opt.dataset, ds, error) ||
         ((opt.from_s > 0 || opt.until_s > 0) &&
          !hal::trim_euroc(ds, opt.from_s, opt.until_s, error))) {
-        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
+        std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
         return 1;
     }
-    if (opt.list_problems) print_problems(ds);
+    if (opt.list_problems) print_problems(ds, opt.command);
 
     PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
@@ -331,7 +332,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
                 : out_file.open(opt.trajectory, error) ? out_file.stream()
                                                        : nullptr;
     if (!out) {
-        std::fprintf(stderr, "suelo replay: %s\n",
+        std::fprintf(stderr, "%s: %s\n", opt.command,
                      opt.trajectory.empty() ? "/dev/null: cannot write" : error.c_str());
         return 1;
     }
@@ -345,7 +346,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     Scheduler sched(clock);
     pipeline.add_loops(sched);
     if (const int r = camera.start(); r < 0) {
-        std::fprintf(stderr, "suelo replay: %s: %s\n", opt.dataset.c_str(), std::strerror(-r));
+        std::fprintf(stderr, "%s: %s: %s\n", opt.command, opt.dataset.c_str(), std::strerror(-r));
         return 1;
     }
 
@@ -363,7 +364,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     if (map.close(opt, ds, pipeline.stats(), sum) != 0) return 1;
     skips.finish(camera, ds, pipeline, sum);
     if (!opt.trajectory.empty() && !out_file.commit(error)) {
-        std::fprintf(stderr, "suelo replay: %s\n", error.c_str());
+        std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
         return 1;
     }
 
@@ -374,7 +375,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
     sum.map.run_s = sum.wall_s;
     score_loop(ds, writer, sum);
     if (writer.nonfinite > 0)
-        std::fprintf(stderr, "suelo replay: %s: %llu poses with non-finite values not written\n",
+        std::fprintf(stderr, "%s: %s: %llu poses with non-finite values not written\n", opt.command,
                      opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
     return 0;
 }

@@ -15,6 +15,7 @@
 namespace suelo {
 
 struct ReplayOptions {
+    const char* command = "suelo replay";  // who replays: the prefix of every message
     std::string dataset;
     std::string trajectory;  // TUM output
     bool realtime = false;

@@ -225,6 +225,8 @@ static void test_bad_maps_refused(void**) {
     r = test::run_suelo("map " + ds + " --out " + dir.file("tiny.map") +
                         " --from 0.5 --until 0.56");
     assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "suelo map: "));  // its own name, not replay's
+    assert_false(contains(r.output, "suelo replay"));
     assert_true(contains(r.output, "not saved: "));
     assert_true(contains(r.output, "localizing in a map needs at least two"));
     assert_int_not_equal(access(dir.file("tiny.map").c_str(), F_OK), 0);
