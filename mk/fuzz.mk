@@ -40,8 +40,8 @@ SRCS_signing_key     := protocol/signing_key.cpp
 LIBS_signing_key     :=
 SRCS_tum             := dataset/tum_file.cpp
 LIBS_tum             :=
-SRCS_mosaic_file     := station/mosaic_file.cpp
-LIBS_mosaic_file     :=
+SRCS_mosaic_file     := station/mosaic_file.cpp station/bounded_json.cpp
+LIBS_mosaic_file     := -lpng16 -lz
 SRCS_map_file        := map/map_file.cpp
 LIBS_map_file        := -lz
 

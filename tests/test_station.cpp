@@ -296,11 +296,11 @@ static void test_station_serves_the_mosaic(void**) {
     assert_int_equal(http_get(st.url, "/mosaic.json", body), 404);
     kill(st.pid, SIGTERM);
     assert_int_equal(wait_exit(st.pid, 10), 0);
-    // A PNG that is no mosaic.
-    test::write_file(dir.file("plain.png"), test::read_file(png).substr(0, 33));
-    const test::CommandResult r = test::run_suelo("station --mosaic " + dir.file("plain.png"));
+    // A PNG cut after its header: libpng finds it truncated.
+    test::write_file(dir.file("cut.png"), test::read_file(png).substr(0, 33));
+    const test::CommandResult r = test::run_suelo("station --mosaic " + dir.file("cut.png"));
     assert_int_equal(r.exit_code, 1);
-    assert_true(contains(r.output, "plain.png: no \"suelo-mosaic\" text chunk"));
+    assert_true(contains(r.output, "cut.png: not a valid PNG: truncated"));
 }
 
 // The serial path: text lines on a pseudo-terminal, as a robot's serial
