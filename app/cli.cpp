@@ -325,6 +325,7 @@ int cmd_station(int argc, char** argv, const Command& c) {
         {"record-status", required_argument, nullptr, 'S'},
         {"duration", required_argument, nullptr, 'D'},
         {"mosaic", required_argument, nullptr, 'M'},
+        {"allow-origin", required_argument, nullptr, 'A'},
         {nullptr, 0, nullptr, 0},
     };
     station::StationOptions so;
@@ -369,6 +370,9 @@ int cmd_station(int argc, char** argv, const Command& c) {
                     break;
                 case 'M':
                     so.mosaic = arg;
+                    break;
+                case 'A':
+                    so.allow_origins.push_back(arg);
                     break;
                 case 'D':
                     if (!number(arg, 0.001, 1e7, v))
@@ -791,10 +795,13 @@ const Command kCommands[] = {
     {"station",
      "Watch the robot live and drive it from a web page: receives the pose stream, serves the "
      "page on --http, sends the page's drive controls as signed MANUAL_CONTROL; --mosaic "
-     "draws a floor mosaic (suelo mosaic) under the trajectory.",
+     "draws a floor mosaic (suelo mosaic) under the trajectory. Only the page's own origin "
+     "(http://IP:PORT of --http; localhost too on 127.0.0.1) may open its WebSocket; "
+     "--allow-origin adds another (repeatable).",
      "[--listen IP:PORT (0.0.0.0:14550)] [--http IP:PORT (127.0.0.1:8080)] [--key KEY_FILE] "
      "[--robot IP:PORT] [--serial DEV [--baud N]] [--target-system N] [--record-tum OUT.tum] "
-     "[--record-status OUT.csv] [--mosaic FLOOR.png] [--duration S]",
+     "[--record-status OUT.csv] [--mosaic FLOOR.png] [--allow-origin http://HOST[:PORT]]... "
+     "[--duration S]",
      cmd_station},
 #endif
     {"replay",

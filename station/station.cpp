@@ -1,6 +1,9 @@
 #include "station/station.h"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
 #include <libwebsockets.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <sys/time.h>
 
@@ -18,13 +21,17 @@
 #include <string>
 #include <vector>
 
+#include "base/log.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/serial_termios.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
 #include "protocol/mavlink.h"
 #include "protocol/signing_key.h"
+#include "station/drive_control.h"
 #include "station/mosaic_file.h"
+#include "station/origin_policy.h"
+#include "station/page_message.h"
 #include "station/robot_address.h"
 #include "station/telemetry_reader.h"
 
@@ -56,6 +63,23 @@ std::string csv_field(const std::string& s) {
     return q + "\"";
 }
 
+// The IPv4 addresses the page is served on: `iface`, or for 0.0.0.0
+// every address the machine has now.
+std::vector<std::string> served_addresses(const std::string& iface) {
+    if (iface != "0.0.0.0") return {iface};
+    std::vector<std::string> out{"127.0.0.1"};
+    ifaddrs* list = nullptr;
+    if (getifaddrs(&list) != 0) return out;
+    for (const ifaddrs* a = list; a; a = a->ifa_next) {
+        if (!a->ifa_addr || a->ifa_addr->sa_family != AF_INET) continue;
+        char b[INET_ADDRSTRLEN];
+        const auto* in = reinterpret_cast<const sockaddr_in*>(a->ifa_addr);
+        if (inet_ntop(AF_INET, &in->sin_addr, b, sizeof b)) out.push_back(b);
+    }
+    freeifaddrs(list);
+    return out;
+}
+
 class Station final : private TelemetryReader::Sink {
   public:
     Station(const StationOptions& o, const sigset_t& stop_signals)
@@ -63,6 +87,7 @@ class Station final : private TelemetryReader::Sink {
     ~Station();
     int start();
     void run();
+    bool failed() const { return failed_; }
 
     // libwebsockets callbacks.
     static int http_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len);
@@ -73,6 +98,7 @@ class Station final : private TelemetryReader::Sink {
     int open_records();
     int open_mosaic();
     int start_server();
+    int allow_origins();
     // One HTTP response: a body the station holds for its whole run.
     struct HttpSession {
         const char* body;
@@ -90,7 +116,16 @@ class Station final : private TelemetryReader::Sink {
     struct WsSession {
         uint64_t next;  // next outbox message to send
         bool history_sent;
+        bool origin_ok;            // passed the origin check at the handshake
+        bool partial;              // a frame that came in pieces is being skipped
+        DriveControl::Session id;  // a page (0: not, or not yet)
     };
+    static int ws_event(lws* wsi, lws_callback_reasons reason, WsSession* ws, void* in, size_t len);
+    bool handshake_allowed(lws* wsi);
+    void ws_established(lws* wsi, WsSession* ws);
+    int ws_writeable(lws* wsi, WsSession* ws);
+    void ws_receive(lws* wsi, WsSession* ws, const char* in, size_t len);
+    void refuse_frame(const std::string& why);
 
     static void tick_cb(lws_sorted_usec_list_t* sul);
     static const lws_protocols kProtocols[];
@@ -103,7 +138,7 @@ class Station final : private TelemetryReader::Sink {
     void heartbeat() override { ++heartbeats_; }
     void send_command();
     void publish(const json& j);
-    void on_page_message(const char* data, size_t len);
+    void on_page_message(DriveControl::Session s, const char* data, size_t len);
     std::string history_json() const;
     hal::TimeNs now() const { return clock_.now(); }
 
@@ -129,10 +164,12 @@ class Station final : private TelemetryReader::Sink {
     hal::TimeNs last_rx_ = 0;
     hal::TimeNs last_link_msg_ = 0;
     uint64_t rx_datagrams_ = 0, heartbeats_ = 0;
-    // Drive command from the page.
-    int16_t cmd_x_ = 0, cmd_r_ = 0;
-    hal::TimeNs cmd_updated_ = 0, last_cmd_sent_ = 0, zero_until_ = 0;
+    // Drive commands from the pages, and who may send them.
+    OriginPolicy origins_;
+    DriveControl drive_;
+    DriveControl::Session next_session_ = 1;
     uint64_t commands_sent_ = 0, command_errors_ = 0;
+    uint64_t refused_handshakes_ = 0, refused_frames_ = 0;
     uint64_t last_ts_ = 0;
     uint8_t cmd_seq_ = 0;
     std::string command_problem_;
@@ -141,6 +178,7 @@ class Station final : private TelemetryReader::Sink {
     MosaicFile mosaic_;
     std::vector<std::string> csv_keys_;
     bool stopping_ = false;
+    bool failed_ = false;  // an unexpected exception in the tick: exit 1
     hal::TimeNs started_ = 0;
 };
 
@@ -157,8 +195,21 @@ Station::~Station() {
 }
 
 int Station::start() {
-    if (open_links() != 0 || open_records() != 0 || open_mosaic() != 0) return 1;
+    if (allow_origins() != 0 || open_links() != 0 || open_records() != 0 || open_mosaic() != 0)
+        return 1;
     return start_server();
+}
+
+// --allow-origin, each checked to be an origin. 0, or 1 (reported).
+int Station::allow_origins() {
+    for (const std::string& o : opt_.allow_origins) {
+        std::string error;
+        if (!origins_.allow(o, error)) {
+            std::fprintf(stderr, "suelo station: --allow-origin %s\n", error.c_str());
+            return 1;
+        }
+    }
+    return 0;
 }
 
 // The robot's stream (UDP, serial) and the drive key. 0, or 1 (reported).
@@ -260,6 +311,8 @@ int Station::start_server() {
     }
     lws_vhost* vh = lws_get_vhost_by_name(ctx_, "default");
     const int port = vh ? lws_get_vhost_listen_port(vh) : http.port;
+    for (const std::string& a : served_addresses(iface))
+        origins_.add_served(a, port);
     std::printf("suelo station: http://%s:%d/  (telemetry on udp %s)\n",
                 iface == "0.0.0.0" ? "127.0.0.1" : iface.c_str(), port,
                 endpoint_str(udp_.local()).c_str());
@@ -281,7 +334,16 @@ void Station::run() {
 }
 
 void Station::tick_cb(lws_sorted_usec_list_t* sul) {
-    reinterpret_cast<Timer*>(sul)->self->tick();  // sul is the Timer's first member
+    Station* st = reinterpret_cast<Timer*>(sul)->self;  // sul is the Timer's first member
+    // The last line of defence: an exception must not unwind through
+    // libwebsockets' C frames. Nothing in the tick should throw but
+    // std::bad_alloc; the station then stops (the robot's deadman stops it).
+    try {
+        st->tick();
+    } catch (const std::exception& e) {
+        LOG_ERROR("station", "stopping: %s", e.what());
+        st->failed_ = st->stopping_ = true;
+    }
 }
 
 void Station::tick() {
@@ -304,6 +366,8 @@ void Station::tick() {
                      {"heartbeats", heartbeats_},
                      {"commands", commands_sent_},
                      {"command_errors", command_errors_},
+                     {"refused_handshakes", refused_handshakes_},
+                     {"refused_frames", refused_frames_},
                      {"problem", command_problem_}});
     }
     if (!outbox_.empty()) lws_callback_on_writable_all_protocol(ctx_, &kProtocols[1]);
@@ -382,15 +446,8 @@ void Station::status(const std::string& text) {
 }
 
 void Station::send_command() {
-    const hal::TimeNs t = now();
-    // The page refreshes a held control every 100 ms; silence means release.
-    if ((cmd_x_ || cmd_r_) && t - cmd_updated_ > 400 * hal::kNsPerMs) {
-        cmd_x_ = cmd_r_ = 0;
-        zero_until_ = t + hal::kNsPerSec;
-    }
-    const bool active = cmd_x_ || cmd_r_ || t < zero_until_;
-    if (!active || t - last_cmd_sent_ < 100 * hal::kNsPerMs) return;
-    last_cmd_sent_ = t;
+    int16_t x = 0, r = 0;
+    if (!drive_.due(now(), x, r)) return;
     if (!have_key_ || !robot_.known()) {
         ++command_errors_;
         command_problem_ = !have_key_
@@ -403,8 +460,8 @@ void Station::send_command() {
         payload[off] = static_cast<uint8_t>(v);
         payload[off + 1] = static_cast<uint8_t>(v >> 8);
     };
-    put16(0, cmd_x_);
-    put16(6, cmd_r_);
+    put16(0, x);
+    put16(6, r);
     payload[10] = static_cast<uint8_t>(opt_.target_system);
     // Signing timestamps must grow on every frame (the robot rejects replays).
     last_ts_ = std::max(last_ts_ + 1, mavlink::signing_timestamp(unix_us()));
@@ -428,21 +485,18 @@ void Station::publish(const json& j) {
     }
 }
 
-void Station::on_page_message(const char* data, size_t len) {
-    const json j = json::parse(data, data + len, nullptr, false);
-    if (j.is_discarded() || !j.is_object() || !j.contains("type")) return;
-    const std::string type = j.value("type", "");
-    if (type == "drive") {
-        cmd_x_ = static_cast<int16_t>(std::clamp(j.value("x", 0), -1000, 1000));
-        cmd_r_ = static_cast<int16_t>(std::clamp(j.value("r", 0), -1000, 1000));
-        cmd_updated_ = now();
-        if (!cmd_x_ && !cmd_r_) zero_until_ = now() + hal::kNsPerSec;
-    } else if (type == "stop") {
-        cmd_x_ = cmd_r_ = 0;
-        cmd_updated_ = now();
-        zero_until_ = now() + hal::kNsPerSec;
-        last_cmd_sent_ = 0;  // at once
-    }
+// A frame from a page: a drive command (page_message.h) or a refusal.
+void Station::on_page_message(DriveControl::Session s, const char* data, size_t len) {
+    PageCommand c;
+    std::string why;
+    if (!parse_page_message(data, len, c, why)) return refuse_frame(why);
+    if (!drive_.command(s, c, now())) refuse_frame("not from a page that passed the origin check");
+}
+
+void Station::refuse_frame(const std::string& why) {
+    ++refused_frames_;
+    LOG_WARN_RL("station", "page frame ignored: %s (%llu so far)", why.c_str(),
+                static_cast<unsigned long long>(refused_frames_));
 }
 
 std::string Station::history_json() const {
@@ -521,50 +575,123 @@ int Station::http_write(lws* wsi, HttpSession* hs) {
 
 int Station::http_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
     auto* hs = static_cast<HttpSession*>(user);
-    switch (reason) {
-        case LWS_CALLBACK_HTTP:
-            return http_request(wsi, hs, static_cast<const char*>(in));
-        case LWS_CALLBACK_HTTP_WRITEABLE:
-            if (!hs || !hs->body) break;
-            return http_write(wsi, hs);
-        default:
-            break;
+    // The last line of defence (see tick_cb): the request ends, the station runs on.
+    try {
+        switch (reason) {
+            case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
+                return 1;  // a WebSocket without the page's protocol: none here
+            case LWS_CALLBACK_HTTP:
+                return http_request(wsi, hs, static_cast<const char*>(in));
+            case LWS_CALLBACK_HTTP_WRITEABLE:
+                if (!hs || !hs->body) break;
+                return http_write(wsi, hs);
+            default:
+                break;
+        }
+        return lws_callback_http_dummy(wsi, reason, user, in, len);
+    } catch (const std::exception& e) {
+        LOG_ERROR_RL("station", "http request closed: %s", e.what());
+        return -1;
     }
-    return lws_callback_http_dummy(wsi, reason, user, in, len);
+}
+
+// The handshake's Origin against origin_policy.h; every refusal counted
+// and logged (rate-limited: a page can retry in a loop).
+bool Station::handshake_allowed(lws* wsi) {
+    char origin[256];
+    const bool present = lws_hdr_total_length(wsi, WSI_TOKEN_ORIGIN) > 0;
+    const bool fits = present && lws_hdr_copy(wsi, origin, sizeof origin, WSI_TOKEN_ORIGIN) > 0;
+    if (fits && origins_.accepts(origin)) return true;
+    ++refused_handshakes_;
+    LOG_WARN_RL("station", "WebSocket refused: %s (%llu so far; --allow-origin adds one)",
+                !present ? "no Origin header"
+                : !fits  ? "Origin too long"
+                         : "a foreign Origin",
+                static_cast<unsigned long long>(refused_handshakes_));
+    return false;
+}
+
+void Station::ws_established(lws* wsi, WsSession* ws) {
+    ws->history_sent = false;
+    ws->next = outbox_first_ + outbox_.size();  // history covers the rest
+    ws->partial = false;
+    ws->id = next_session_++;
+    drive_.opened(ws->id);
+    lws_callback_on_writable(wsi);
+}
+
+int Station::ws_writeable(lws* wsi, WsSession* ws) {
+    if (!ws->history_sent) {
+        ws->history_sent = true;
+        if (write_text(wsi, history_json(), LWS_WRITE_TEXT) < 0) return -1;
+        lws_callback_on_writable(wsi);
+        return 0;
+    }
+    if (ws->next < outbox_first_) ws->next = outbox_first_;  // fell behind
+    const uint64_t end = outbox_first_ + outbox_.size();
+    if (ws->next >= end) return 0;
+    if (write_text(wsi, outbox_[ws->next - outbox_first_], LWS_WRITE_TEXT) < 0) return -1;
+    ++ws->next;
+    if (ws->next < end) lws_callback_on_writable(wsi);
+    return 0;
+}
+
+// A page's frame, whole: the page's are far below the 4 KB receive
+// buffer, so one in pieces (or binary) is not the page's and is skipped.
+void Station::ws_receive(lws* wsi, WsSession* ws, const char* in, size_t len) {
+    const bool ends = lws_is_final_fragment(wsi) && lws_remaining_packet_payload(wsi) == 0;
+    if (!ends || !lws_is_first_fragment(wsi) || ws->partial) {
+        ws->partial = !ends;
+        if (ends) refuse_frame("a frame in pieces");
+        return;
+    }
+    if (lws_frame_is_binary(wsi)) return refuse_frame("a binary frame");
+    on_page_message(ws->id, in, len);
+}
+
+int Station::ws_event(lws* wsi, lws_callback_reasons reason, WsSession* ws, void* in, size_t len) {
+    Station* st = static_cast<Station*>(lws_context_user(lws_get_context(wsi)));
+    switch (reason) {
+        case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
+            if (!st->handshake_allowed(wsi)) {
+                // A plain 403 tells a client why; returning 1 closes it.
+                lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN, "origin not allowed");
+                return 1;
+            }
+            if (ws) ws->origin_ok = true;
+            return 0;
+        case LWS_CALLBACK_ESTABLISHED:
+            if (!ws || !ws->origin_ok) return -1;  // never past the filter: not a page
+            st->ws_established(wsi, ws);
+            return 0;
+        case LWS_CALLBACK_SERVER_WRITEABLE:
+            return ws && ws->id ? st->ws_writeable(wsi, ws) : 0;
+        case LWS_CALLBACK_RECEIVE:
+            if (ws && ws->id) st->ws_receive(wsi, ws, static_cast<const char*>(in), len);
+            return 0;
+        case LWS_CALLBACK_CLOSED:
+            if (ws && ws->id) st->drive_.closed(ws->id, st->now());
+            return 0;
+        default:
+            return 0;
+    }
 }
 
 int Station::ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
-    Station* st = static_cast<Station*>(lws_context_user(lws_get_context(wsi)));
-    auto* ws = static_cast<WsSession*>(user);
-    switch (reason) {
-        case LWS_CALLBACK_ESTABLISHED:
-            ws->history_sent = false;
-            ws->next = st->outbox_first_ + st->outbox_.size();  // history covers the rest
-            lws_callback_on_writable(wsi);
-            break;
-        case LWS_CALLBACK_SERVER_WRITEABLE: {
-            if (!ws->history_sent) {
-                ws->history_sent = true;
-                if (write_text(wsi, st->history_json(), LWS_WRITE_TEXT) < 0) return -1;
-                lws_callback_on_writable(wsi);
-                break;
-            }
-            if (ws->next < st->outbox_first_) ws->next = st->outbox_first_;  // fell behind
-            const uint64_t end = st->outbox_first_ + st->outbox_.size();
-            if (ws->next >= end) break;
-            if (write_text(wsi, st->outbox_[ws->next - st->outbox_first_], LWS_WRITE_TEXT) < 0)
-                return -1;
-            ++ws->next;
-            if (ws->next < end) lws_callback_on_writable(wsi);
-            break;
+    // The last line of defence, not the validation (page_message.h is): an
+    // exception must not unwind through libwebsockets' C frames. This
+    // connection is closed; a page that drove through it stops driving.
+    try {
+        return ws_event(wsi, reason, static_cast<WsSession*>(user), in, len);
+    } catch (const std::exception& e) {
+        LOG_ERROR_RL("station", "WebSocket closed: %s", e.what());
+        if (auto* ws = static_cast<WsSession*>(user); ws && ws->id) {
+            Station* st = static_cast<Station*>(lws_context_user(lws_get_context(wsi)));
+            st->drive_.closed(ws->id, st->now());
+            ws->id = 0;
         }
-        case LWS_CALLBACK_RECEIVE:
-            st->on_page_message(static_cast<const char*>(in), len);
-            break;
-        default:
-            break;
+        return -1;
     }
-    return 0;
 }
 
 }  // namespace
@@ -581,6 +708,7 @@ int run_station(const StationOptions& opt) {
         Station st(opt, stop_signals);
         rc = st.start();
         if (rc == 0) st.run();
+        if (st.failed()) rc = 1;
     }
     pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
     return rc;

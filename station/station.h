@@ -9,6 +9,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace suelo::station {
 
@@ -22,8 +23,11 @@ struct StationOptions {
     std::string key_file;  // MAVLink signing key: without it the page cannot drive
     int target_system = 1;
     std::string record_tum, record_status;
-    std::string mosaic;     // a floor mosaic PNG (suelo mosaic) the page draws under the trajectory
-    double duration_s = 0;  // 0: until SIGINT/SIGTERM
+    std::string mosaic;  // a floor mosaic PNG (suelo mosaic) the page draws under the trajectory
+    // Origins (http://host[:port]) besides the station's own whose pages may
+    // open the drive WebSocket (station/origin_policy.h).
+    std::vector<std::string> allow_origins;
+    double duration_s = 0;   // 0: until SIGINT/SIGTERM
     double silence_s = 1.5;  // no telemetry this long: "the robot stopped answering"
 };
 
