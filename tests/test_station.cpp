@@ -4,6 +4,8 @@
 // holds "forward", and the simulated robot moves; a screenshot is saved
 // under build/; the floor mosaic it serves is drawn under the trajectory.
 // Then the station's recordings are checked, and the mosaic's endpoints.
+// And its door, from outside as an attacker's page would knock: the
+// WebSocket handshake's Origin, malformed drive frames, a page that goes.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <pty.h>
@@ -17,11 +19,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "protocol/mavlink.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
 #include "tests/support/util.h"
@@ -229,6 +233,105 @@ void check_station_recordings(const test::TempDir& dir) {
     assert_true(std::count(csv.begin(), csv.end(), '\n') >= 3);
 }
 
+// A WebSocket client for the tests (the station's side is libwebsockets):
+// the handshake's status line, and masked text frames.
+struct WsClient {
+    int fd = -1;
+    std::string status;  // "HTTP/1.1 101 Switching Protocols", "HTTP/1.0 403 Forbidden"
+    ~WsClient() {
+        if (fd >= 0) close(fd);
+    }
+};
+
+int connect_loopback(int port) {
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    timeval tv{5, 0};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    return fd;
+}
+
+int port_of(const std::string& url) {
+    return std::atoi(url.c_str() + url.rfind(':') + 1);
+}
+
+// Opens the page's WebSocket with this Origin ("": none).
+void ws_open(WsClient& ws, const std::string& url, const std::string& origin) {
+    ws.fd = connect_loopback(port_of(url));
+    std::string req = "GET /ws HTTP/1.1\r\nHost: " + url.substr(7, url.size() - 8) +
+                      "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+                      "Sec-WebSocket-Protocol: suelo\r\n";
+    if (!origin.empty()) req += "Origin: " + origin + "\r\n";
+    req += "\r\n";
+    assert_int_equal(write(ws.fd, req.data(), req.size()), static_cast<ssize_t>(req.size()));
+    std::string reply;
+    char c;
+    while (reply.find("\r\n\r\n") == std::string::npos && read(ws.fd, &c, 1) == 1)
+        reply += c;
+    ws.status = reply.substr(0, reply.find("\r\n"));
+}
+
+void ws_text(const WsClient& ws, const std::string& text) {
+    assert_true(text.size() < 126);
+    const uint8_t mask[4] = {0x12, 0x34, 0x56, 0x78};
+    std::string f{'\x81', static_cast<char>(0x80 | text.size())};
+    f.append(reinterpret_cast<const char*>(mask), 4);
+    for (size_t i = 0; i < text.size(); ++i)
+        f += static_cast<char>(text[i] ^ mask[i % 4]);
+    // The station may have closed a refused connection already.
+    (void)!send(ws.fd, f.data(), f.size(), MSG_NOSIGNAL);
+}
+
+// The robot's side of the command link: a UDP socket on loopback that
+// collects MANUAL_CONTROL's x with the time it came.
+struct FakeRobot {
+    int fd = -1, port = 0;
+    struct Command {
+        std::chrono::steady_clock::time_point at;
+        int x;
+    };
+    std::vector<Command> got;
+    FakeRobot() {
+        fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+        sockaddr_in a{};
+        a.sin_family = AF_INET;
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        assert_int_equal(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+        socklen_t len = sizeof a;
+        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+        port = ntohs(a.sin_port);
+    }
+    ~FakeRobot() { close(fd); }
+    // Reads what arrives for `seconds`.
+    void listen(double seconds) {
+        const auto until = std::chrono::steady_clock::now() +
+                           std::chrono::milliseconds(static_cast<int>(seconds * 1000));
+        uint8_t f[600];
+        while (std::chrono::steady_clock::now() < until) {
+            const ssize_t n = recv(fd, f, sizeof f, 0);
+            if (n <= 0) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                continue;
+            }
+            if (n < 23 || f[0] != mavlink::kStx || f[7] != mavlink::kMsgManualControl) continue;
+            uint8_t payload[mavlink::kMaxPayload] = {};
+            std::memcpy(payload, f + mavlink::kHeaderLen, f[1]);
+            mavlink::ManualControl mc;
+            assert_true(mavlink::decode_manual_control(payload, sizeof payload, mc));
+            got.push_back({std::chrono::steady_clock::now(), mc.x});
+        }
+    }
+};
+
+bool alive(pid_t pid) {
+    return waitpid(pid, nullptr, WNOHANG) == 0;
+}
+
 }  // namespace
 
 static void test_station_against_the_simulator_in_chromium(void**) {
@@ -303,6 +406,128 @@ static void test_station_serves_the_mosaic(void**) {
     assert_true(contains(r.output, "cut.png: not a valid PNG: truncated"));
 }
 
+// Issue 24.3: any web page could drive the robot: the WebSocket took a
+// handshake with Origin http://evil.example. Now only the page's own
+// origin (and localhost for 127.0.0.1) and --allow-origin's get in.
+static void test_station_refuses_a_foreign_origin(void**) {
+    const char* suelo = getenv("SUELO_CMD");
+    assert_non_null(suelo);
+    const test::TempDir dir;
+    Station st = start_station(suelo, dir, "--allow-origin http://laptop.example:9000");
+    const std::string own = st.url.substr(0, st.url.size() - 1);  // no trailing '/'
+    const std::string localhost = "http://localhost:" + std::to_string(port_of(st.url));
+    struct Case {
+        std::string origin;
+        const char* status;
+    };
+    const Case cases[] = {
+        {"http://evil.example", "HTTP/1.0 403 Forbidden"},
+        {"", "HTTP/1.0 403 Forbidden"},  // no Origin header
+        {"http://evil.example:" + std::to_string(port_of(st.url)), "HTTP/1.0 403 Forbidden"},
+        {own, "HTTP/1.1 101 Switching Protocols"},
+        {localhost, "HTTP/1.1 101 Switching Protocols"},
+        {"http://laptop.example:9000", "HTTP/1.1 101 Switching Protocols"},
+    };
+    for (const Case& c : cases) {
+        WsClient ws;
+        ws_open(ws, st.url, c.origin);
+        std::printf("# Origin '%s': %s\n", c.origin.c_str(), ws.status.c_str());
+        assert_string_equal(ws.status.c_str(), c.status);
+    }
+    kill(st.pid, SIGTERM);
+    assert_int_equal(wait_exit(st.pid, 10), 0);
+    assert_true(contains(test::read_file(st.log), "WebSocket refused: a foreign Origin"));
+    assert_true(contains(test::read_file(st.log), "WebSocket refused: no Origin header"));
+    // A value that is no origin is refused at start.
+    const test::CommandResult r = test::run_suelo(
+        "station --http 127.0.0.1:0 --listen 127.0.0.1:0 "
+        "--allow-origin evil.example");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "--allow-origin 'evil.example' is not an origin"));
+}
+
+// Issue 24.3: `{"type":5}`, `"x":"1"`, `"x":null` and `"r":[1]` each aborted
+// the station (rc 134). They are ignored and counted; the station runs on,
+// drives on the page's next good frame, and a refused connection's frames
+// never reach the robot.
+static void test_station_survives_malformed_drive_frames(void**) {
+    const char* suelo = getenv("SUELO_CMD");
+    assert_non_null(suelo);
+    const test::TempDir dir;
+    const std::string key = dir.file("key");
+    assert_int_equal(system((std::string(suelo) + " keygen " + key + " > /dev/null").c_str()), 0);
+    FakeRobot robot;
+    Station st = start_station(suelo, dir,
+                               "--key " + key + " --robot 127.0.0.1:" + std::to_string(robot.port));
+    {
+        WsClient evil;
+        ws_open(evil, st.url, "http://evil.example");
+        ws_text(evil, R"({"type":"drive","x":1,"r":0})");
+    }
+    WsClient page;
+    ws_open(page, st.url, st.url.substr(0, st.url.size() - 1));
+    assert_string_equal(page.status.c_str(), "HTTP/1.1 101 Switching Protocols");
+    for (const char* frame :
+         {R"({"type":5})", R"({"type":"drive","x":"1","r":0})",
+          R"({"type":"drive","x":null,"r":0})", R"({"type":"drive","x":0,"r":[1]})"})
+        ws_text(page, frame);
+    robot.listen(0.6);
+    assert_true(alive(st.pid));
+    assert_int_equal(robot.got.size(), 0);  // neither the evil page nor the bad frames drove
+    ws_text(page, R"({"type":"drive","x":0.5,"r":0})");
+    robot.listen(0.3);
+    assert_true(alive(st.pid));
+    assert_true(!robot.got.empty());
+    assert_int_equal(robot.got.front().x, 500);
+    kill(st.pid, SIGTERM);
+    assert_int_equal(wait_exit(st.pid, 10), 0);
+    const std::string log = test::read_file(st.log);
+    std::printf("# station log:\n%s", log.c_str());
+    assert_true(contains(log, "page frame ignored: no \"type\" string (1 so far)"));
+    assert_true(contains(log, "page frame ignored: \"x\" is string, not a number (2 so far)"));
+    assert_true(contains(log, "page frame ignored: \"x\" is null, not a number (3 so far)"));
+    assert_true(contains(log, "page frame ignored: nested deeper than 1 (4 so far)"));
+}
+
+// A page drives, then goes away without letting go (tab closed, network
+// lost): the station sends zeros at once, for a second, then nothing.
+static void test_station_stops_driving_when_the_page_disconnects(void**) {
+    const char* suelo = getenv("SUELO_CMD");
+    assert_non_null(suelo);
+    const test::TempDir dir;
+    const std::string key = dir.file("key");
+    assert_int_equal(system((std::string(suelo) + " keygen " + key + " > /dev/null").c_str()), 0);
+    FakeRobot robot;
+    Station st = start_station(suelo, dir,
+                               "--key " + key + " --robot 127.0.0.1:" + std::to_string(robot.port));
+    auto page = std::make_unique<WsClient>();
+    ws_open(*page, st.url, st.url.substr(0, st.url.size() - 1));
+    assert_string_equal(page->status.c_str(), "HTTP/1.1 101 Switching Protocols");
+    for (int i = 0; i < 5; ++i) {
+        ws_text(*page, R"({"type":"drive","x":-0.25,"r":0})");
+        robot.listen(0.1);
+    }
+    assert_true(!robot.got.empty());
+    assert_int_equal(robot.got.back().x, -250);
+    const size_t driving = robot.got.size();
+    page.reset();  // the connection closes, no stop sent
+    const auto gone = std::chrono::steady_clock::now();
+    robot.listen(2.5);
+    kill(st.pid, SIGTERM);
+    assert_int_equal(wait_exit(st.pid, 10), 0);
+    std::vector<FakeRobot::Command> after(robot.got.begin() + driving, robot.got.end());
+    // A command already on its way may still come; then zeros, the first
+    // within 200 ms (not at the 400 ms release), none after 1.3 s.
+    const auto zero =
+        std::find_if(after.begin(), after.end(), [](const auto& c) { return c.x == 0; });
+    assert_true(zero != after.end());
+    assert_true(zero->at - gone < std::chrono::milliseconds(200));
+    for (auto c = zero; c != after.end(); ++c) {
+        assert_int_equal(c->x, 0);
+        assert_true(c->at - gone < std::chrono::milliseconds(1300));
+    }
+}
+
 // The serial path: text lines on a pseudo-terminal, as a robot's serial
 // telemetry arrives on a USB-serial adapter.
 static void test_station_reads_a_serial_port(void**) {
@@ -346,6 +571,9 @@ int main() {
         cmocka_unit_test(test_station_against_the_simulator_in_chromium),
         cmocka_unit_test(test_station_reads_a_serial_port),
         cmocka_unit_test(test_station_serves_the_mosaic),
+        cmocka_unit_test(test_station_refuses_a_foreign_origin),
+        cmocka_unit_test(test_station_survives_malformed_drive_frames),
+        cmocka_unit_test(test_station_stops_driving_when_the_page_disconnects),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
