@@ -17,7 +17,9 @@ void DriveControl::closed(Session s, TimeNs t) {
     if (it == pages_.end()) return;
     pages_.erase(it);
     // The hand on the controls is gone: nobody is left to release them.
-    if (s == driver_ || pages_.empty()) stop(t);
+    // A page that never drove leaves nothing to stop (and sends nothing).
+    const bool active = moving() || t < zero_until_;
+    if ((s == driver_ || pages_.empty()) && active) stop(t);
 }
 
 void DriveControl::stop(TimeNs t) {

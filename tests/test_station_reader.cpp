@@ -403,19 +403,22 @@ static void test_driving_stops_when_the_page_disconnects(void**) {
     assert_int_equal(drive.pages(), 0);
 }
 
-// Two pages: the one that drives leaves, the other stays: the robot stops
-// (nobody is left holding the control); a held motion not refreshed for
-// 400 ms is released.
+// A page that only watched leaves: nothing is sent. Two pages: the one
+// that drives leaves, the other stays: the robot stops (nobody is left
+// holding the control). A held motion not refreshed for 400 ms is released.
 static void test_the_driving_page_leaving_or_falling_silent_stops(void**) {
     const hal::TimeNs ms = hal::kNsPerMs, t0 = 10 * hal::kNsPerSec;
     station::DriveControl drive;
     station::PageCommand turn;
     turn.kind = station::PageCommand::Kind::kDrive;
     turn.r = -0.25;
+    int16_t x = 0, r = 0;
+    drive.opened(3);  // a page that only watches comes and goes: nothing is sent
+    drive.closed(3, t0 - 100 * ms);
+    assert_false(drive.due(t0 - 100 * ms, x, r));
     drive.opened(1);
     drive.opened(2);
     assert_true(drive.command(1, turn, t0));
-    int16_t x = 0, r = 0;
     assert_true(drive.due(t0, x, r));
     assert_int_equal(r, -250);
     drive.closed(1, t0 + 50 * ms);
@@ -473,13 +476,14 @@ std::string be32(uint32_t v) {
     return {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
             static_cast<char>(v)};
 }
-std::string png_of(const std::vector<Chunk>& chunks) {
+// The chunks as a PNG; the CRC of chunk `bad_crc` off by one bit.
+std::string png_of(const std::vector<Chunk>& chunks, const char* bad_crc = "") {
     std::string png = "\x89PNG\r\n\x1a\n";
     for (const Chunk& c : chunks) {
         const std::string body = c.type + c.data;
+        const uLong crc = crc32(0, reinterpret_cast<const Bytef*>(body.data()), body.size());
         png += be32(static_cast<uint32_t>(c.data.size())) + body +
-               be32(static_cast<uint32_t>(
-                   crc32(0, reinterpret_cast<const Bytef*>(body.data()), body.size())));
+               be32(static_cast<uint32_t>(crc ^ (c.type == bad_crc)));
     }
     return png;
 }
@@ -527,8 +531,6 @@ static void test_bad_mosaics_are_refused_with_the_reason(void**) {
         std::string bytes;
         const char* reason;
     };
-    std::string bad_crc = good;
-    bad_crc[bad_crc.size() - 16] ^= 1;  // in the IDAT's CRC (before IEND's 12 bytes)
     const Case cases[] = {
         {mosaic_png(40, 30, std::string(3000000, '[')),
          "suelo-mosaic chunk longer than 4096 bytes"},
@@ -536,7 +538,9 @@ static void test_bad_mosaics_are_refused_with_the_reason(void**) {
         {with_size(good, 50000, 50000), "50000 x 50000 px, larger than 16384 x 16384"},
         {with_size(good, 0, 0), "not a valid PNG: Invalid IHDR data"},
         {without(good, "IDAT"), "not a valid PNG: IEND: out of place"},
-        {bad_crc, "CRC error"},
+        {with_size(good, 40, 60), "not a valid PNG: Not enough image data"},  // 30 rows of 60
+        {png_of(chunks_of(good), "IDAT"), "not a valid PNG: IDAT: CRC error"},
+        {png_of(chunks_of(good), "tEXt"), "not a valid PNG: tEXt: CRC error"},
         {mosaic_png(40, 30, placement(40, 30, "5e-324")),
          "\"m_per_px\" 4.94065646e-324 is outside 1e-06..1"},
         {mosaic_png(40, 30, placement(40, 30, "2")), "\"m_per_px\" 2 is outside"},
