@@ -132,6 +132,11 @@ bool png_pass(PngPass& p) {
     // A CRC error in any chunk is an error, the text chunks' too (libpng's
     // default drops a bad ancillary chunk with a warning).
     png_set_crc_action(png, PNG_CRC_ERROR_QUIT, PNG_CRC_ERROR_QUIT);
+    // libpng allocates what a chunk declares before reading it: no chunk
+    // (but the image data) beyond 1 MB, and its "benign" errors, which it
+    // would only warn about and read on (that limit among them), are errors.
+    png_set_chunk_malloc_max(png, 1u << 20);
+    png_set_benign_errors(png, 0);
     png_read_info(png, info);
     p.width = png_get_image_width(png, info);
     p.height = png_get_image_height(png, info);

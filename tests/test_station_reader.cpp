@@ -533,7 +533,8 @@ static void test_bad_mosaics_are_refused_with_the_reason(void**) {
     };
     const Case cases[] = {
         {mosaic_png(40, 30, std::string(3000000, '[')),
-         "suelo-mosaic chunk longer than 4096 bytes"},
+         "not a valid PNG: tEXt: chunk data is too large"},
+        {mosaic_png(40, 30, std::string(5000, '[')), "suelo-mosaic chunk longer than 4096 bytes"},
         {mosaic_png(40, 30, std::string(2000, '[')), "suelo-mosaic chunk: nested deeper than 1"},
         {with_size(good, 50000, 50000), "50000 x 50000 px, larger than 16384 x 16384"},
         {with_size(good, 0, 0), "not a valid PNG: Invalid IHDR data"},
