@@ -44,9 +44,13 @@ SRCS_mosaic_file     := station/mosaic_file.cpp station/bounded_json.cpp
 LIBS_mosaic_file     := -lpng16 -lz
 SRCS_map_file        := map/map_file.cpp
 LIBS_map_file        := -lz
+SRCS_page_message    := station/page_message.cpp station/drive_control.cpp station/bounded_json.cpp
+LIBS_page_message    :=
+SRCS_mosaic_chunk    := station/mosaic_file.cpp station/bounded_json.cpp
+LIBS_mosaic_chunk    := -lpng16 -lz
 
 TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key tum \
-           mosaic_file map_file
+           mosaic_file map_file page_message mosaic_chunk
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
 
 ifeq ($(V),1)

@@ -1,7 +1,8 @@
 // Writes the seed corpora of the fuzz targets (tests/fuzz/corpus/<name>/)
 // with the project's own encoders: MAVLink frames from mavlink::pack and the
 // firmware's Telemetry, the default configuration from print_config, frames
-// from TurboJPEG and libpng, a small dataset, a route file and key files. Run once by hand
+// from TurboJPEG and libpng, a small dataset, a route file and key files,
+// the station's page frames and mosaic chunk. Run once by hand
 // (`make -f mk/fuzz.mk seeds`); the seeds are committed, and the fuzz runs
 // merge what they find next to them.
 //   make_seeds DIR      writes DIR/<name>/seed-*
@@ -333,6 +334,22 @@ void map_seeds() {
     }
 }
 
+// The station's page frames as page.html sends them, and the mosaic's
+// placement chunk as suelo mosaic writes it (app/mosaic_runner.cpp), for
+// an image of 335 x 289 px (the size in the input's first four bytes).
+void station_seeds() {
+    write("page_message", "drive", text(R"({"type":"drive","x":0.5,"r":0})"));
+    write("page_message", "turn", text(R"({"type":"drive","x":0,"r":-0.35})"));
+    write("page_message", "stop", text(R"({"type":"stop"})"));
+    const std::string size("\x01\x4f\x01\x21", 4);
+    write("mosaic_chunk", "suelo-mosaic",
+          text(size +
+               R"({"top_x_m":0.0168326164,"left_y_m":0.0168304721,"m_per_px":0.0001,"width":335,)"
+               R"("height":289,"poses":"file","frames":45,"residual":6.690})"));
+    write("mosaic_chunk", "bare",
+          text(size + R"({"top_x_m":0,"left_y_m":0,"m_per_px":1e-06,"width":335,"height":289})"));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -350,5 +367,6 @@ int main(int argc, char** argv) {
     telemetry_reader_seeds();
     file_seeds();
     map_seeds();
+    station_seeds();
     return 0;
 }

@@ -26,6 +26,7 @@ command -v llvm-symbolizer-14 >/dev/null && export ASAN_SYMBOLIZER_PATH=${ASAN_S
 max_len() {
     case $1 in
         mavlink | signing_key) echo 600 ;;
+        page_message) echo 1200 ;;
         route | tum) echo 1024 ;;
         png) echo 8192 ;;
         *) echo 4096 ;;
@@ -34,7 +35,7 @@ max_len() {
 # make test's number of fuzzed inputs per target: about 5-10 s each here.
 test_runs() {
     case $1 in
-        route | signing_key | tum | mosaic_file | map_file) echo 20000 ;;
+        route | signing_key | tum | mosaic_file | map_file | page_message | mosaic_chunk) echo 20000 ;;
         mavlink) echo 150000 ;;
         command_link | telemetry_reader) echo 60000 ;;
         mjpeg | png) echo 50000 ;;
