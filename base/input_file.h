@@ -24,6 +24,7 @@ enum class InputKind : uint8_t {
     kSigningKey,      // the drive-command key
     kFrame,           // one frame image (JPEG, PNG)
     kFloorMap,        // --map (its own bound from map.max_keyframes, below this)
+    kMosaic,          // suelo station --mosaic: a PNG of the floor
 };
 
 struct InputLimits {
@@ -60,6 +61,8 @@ constexpr InputLimits input_limits(InputKind kind) {
             return {"a frame", 4 * kMiB, 0};
         case InputKind::kFloorMap:
             return {"a floor map", 40 * kGiB, 0};
+        case InputKind::kMosaic:
+            return {"a mosaic", 256 * kMiB, 0};
     }
     return {"a file", 0, 0};
 }

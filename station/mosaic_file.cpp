@@ -10,41 +10,13 @@
 #include <cstdio>
 #include <cstring>
 
+#include "base/input_file.h"
 #include "station/bounded_json.h"
 
 namespace suelo::station {
 namespace {
 
 using json = nlohmann::json;
-
-// A regular file of at most kMaxMosaicBytes: opened without blocking (a
-// FIFO would wait for a writer) and checked on the descriptor it is read
-// from, so nothing can be swapped in between.
-bool read_whole(const std::string& path, std::string& bytes, std::string& error) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
-    if (fd < 0) return error = std::strerror(errno), false;
-    struct stat st {};
-    bool ok = ::fstat(fd, &st) == 0;
-    if (!ok)
-        error = std::strerror(errno);
-    else if (!S_ISREG(st.st_mode))
-        ok = false, error = "not a regular file";
-    else if (static_cast<uint64_t>(st.st_size) > kMaxMosaicBytes)
-        ok = false, error = std::to_string(st.st_size) + " bytes, more than a mosaic may be (" +
-                            std::to_string(kMaxMosaicBytes >> 20) + " MB)";
-    bytes.clear();
-    char buf[65536];
-    while (ok && bytes.size() <= kMaxMosaicBytes) {
-        const ssize_t n = ::read(fd, buf, sizeof buf);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) ok = false, error = std::string("read: ") + std::strerror(errno);
-        if (n <= 0) break;
-        bytes.append(buf, static_cast<size_t>(n));
-    }
-    if (ok && bytes.size() > kMaxMosaicBytes) ok = false, error = "grew while read";
-    ::close(fd);
-    return ok;
-}
 
 // What the libpng pass reads from and writes to: plain data only, since
 // libpng reports errors by longjmp and no C++ object may live across one.
@@ -233,10 +205,9 @@ bool load_mosaic_file(const std::string& path, MosaicFile& out, std::string& err
     std::string png, chunk, why;
     uint32_t width = 0, height = 0;
     MosaicPlacement p;
-    if (!read_whole(path, png, why)) {
-        error = path + ": " + why;
-        return false;
-    }
+    // A regular file within the mosaic's bound (base/input_file.h: never
+    // blocking on a FIFO, checked on the descriptor it is read from).
+    if (!read_input_file(path, InputKind::kMosaic, png, error)) return false;
     if (!read_mosaic_png(png, width, height, chunk, why)) {
         error = path + ": " + why + " (write it with suelo mosaic)";
         return false;

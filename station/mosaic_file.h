@@ -24,8 +24,7 @@ struct MosaicFile {
     std::string placement;  // the five numbers, as JSON, for /mosaic.json
 };
 
-// The largest mosaic file served.
-constexpr size_t kMaxMosaicBytes = 256u << 20;
+// The largest mosaic file served: base/input_file.h's InputKind::kMosaic.
 // The largest side (suelo mosaic writes at most 8000 px), and the scale:
 // 1 um to 1 m per pixel (the camera sees 0.13 mm per pixel).
 constexpr uint32_t kMaxMosaicSide = 16384;

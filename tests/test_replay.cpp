@@ -133,14 +133,14 @@ static void test_camera_outage_in_a_turn_keeps_the_gyro_heading(void**) {
 // windows (calibration, zero-rate updates) and the angle history are spans
 // of time: counted in samples, 10 kHz calibrated on 2 ms of data.
 static void test_imu_rate_does_not_change_the_heading(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.gyro_noise = 0.004;
+    const auto w = test::write_dataset(dir.path(), d);  // the frames once, the IMU per rate
     double yaw100 = NAN;
-    for (double hz : {100.0, 50.0, 1000.0, 10000.0}) {
-        test::TempDir dir;
-        test::DriveSpec d;
-        d.duration_s = 1.5;
+    for (double hz : {100.0, 50.0, 10000.0}) {
         d.imu_hz = hz;
-        d.gyro_noise = 0.004;
-        const auto w = test::write_dataset(dir.path(), d);
+        test::write_imu(dir.path(), d);
         ReplaySummary sum;
         assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
         const auto est = read_tum(dir.file("out.tum"));

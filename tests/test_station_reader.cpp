@@ -564,9 +564,9 @@ static void test_a_mosaic_that_is_no_regular_file_is_refused(void**) {
     const std::string fifo = dir.file("fifo.png");
     assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
     assert_false(station::load_mosaic_file(fifo, m, error));
-    assert_string_equal(error.c_str(), (fifo + ": not a regular file").c_str());
+    assert_true(test::contains(error, fifo + ": not a regular file (a FIFO)"));
     assert_false(station::load_mosaic_file(dir.path(), m, error));
-    assert_string_equal(error.c_str(), (dir.path() + ": not a regular file").c_str());
+    assert_true(test::contains(error, dir.path() + ": not a regular file (a directory)"));
     assert_false(station::load_mosaic_file(dir.file("none.png"), m, error));
     assert_true(test::contains(error, "No such file"));
 }

@@ -47,11 +47,10 @@ Pose2 drive_pose(const DriveSpec& d, double t) {
     return Pose2{r * std::sin(yaw), r * (1 - std::cos(yaw)), yaw};
 }
 
-namespace {
-
 // Gyro z at 100 Hz (the drive's rate, the bias, seeded white noise), then
 // linearly resampled to d.imu_hz.
-void write_imu(const std::string& path, const DriveSpec& d) {
+void write_imu(const std::string& root, const DriveSpec& d) {
+    const std::string path = root + "/mav0/imu0/data.csv";
     std::vector<double> z;
     uint32_t rng = d.seed * 2654435761u + 1;
     for (int k = 0; k <= static_cast<int>(d.duration_s * 100) + 2; ++k) {
@@ -75,8 +74,6 @@ void write_imu(const std::string& path, const DriveSpec& d) {
         imu << line;
     }
 }
-
-}  // namespace
 
 WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
     WrittenDataset w;
@@ -169,7 +166,7 @@ WrittenDataset write_dataset(const std::string& root, const DriveSpec& d) {
             gt << row;
         }
     }
-    write_imu(base + "/imu0/data.csv", d);
+    write_imu(root, d);
     return w;
 }
 

@@ -43,6 +43,9 @@ struct WrittenDataset {
 
 Pose2 drive_pose(const DriveSpec& d, double t);
 WrittenDataset write_dataset(const std::string& root, const DriveSpec& d);
+// mav0/imu0/data.csv alone, as write_dataset writes it for d (the same
+// frames with another IMU).
+void write_imu(const std::string& root, const DriveSpec& d);
 
 std::string read_file(const std::string& path);
 void write_file(const std::string& path, const std::string& bytes);
