@@ -24,6 +24,7 @@
 #include "base/log.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/serial_termios.h"
+#include "hal/linux/stop_signals.h"
 #include "hal/linux/sys.h"
 #include "hal/linux/udp_socket.h"
 #include "protocol/mavlink.h"
@@ -82,7 +83,7 @@ std::vector<std::string> served_addresses(const std::string& iface) {
 
 class Station final : private TelemetryReader::Sink {
   public:
-    Station(const StationOptions& o, const sigset_t& stop_signals)
+    Station(const StationOptions& o, hal::StopSignals& stop_signals)
         : opt_(o), stop_signals_(stop_signals), udp_(hal::linux_sys()) {}
     ~Station();
     int start();
@@ -143,7 +144,7 @@ class Station final : private TelemetryReader::Sink {
     hal::TimeNs now() const { return clock_.now(); }
 
     StationOptions opt_;
-    sigset_t stop_signals_;
+    hal::StopSignals& stop_signals_;
     hal::LinuxClock clock_;
     hal::UdpSocket udp_;
     std::unique_ptr<hal::TermiosSerial> serial_;
@@ -347,8 +348,7 @@ void Station::tick_cb(lws_sorted_usec_list_t* sul) {
 }
 
 void Station::tick() {
-    const timespec zero{0, 0};
-    if (sigtimedwait(&stop_signals_, nullptr, &zero) > 0) stopping_ = true;
+    if (stop_signals_.taken() > 0) stopping_ = true;
     read_udp();
     read_serial();
     send_command();
@@ -697,20 +697,12 @@ int Station::ws_cb(lws* wsi, lws_callback_reasons reason, void* user, void* in, 
 }  // namespace
 
 int run_station(const StationOptions& opt) {
-    // SIGINT/SIGTERM are taken synchronously by the 10 ms tick.
-    sigset_t stop_signals, old_mask;
-    sigemptyset(&stop_signals);
-    sigaddset(&stop_signals, SIGINT);
-    sigaddset(&stop_signals, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
-    int rc;
-    {
-        Station st(opt, stop_signals);
-        rc = st.start();
-        if (rc == 0) st.run();
-        if (st.failed()) rc = 1;
-    }
-    pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+    // SIGINT, SIGTERM, SIGHUP are taken synchronously by the 10 ms tick.
+    hal::StopSignals stop_signals;
+    Station st(opt, stop_signals);
+    int rc = st.start();
+    if (rc == 0) st.run();
+    if (st.failed()) rc = 1;
     return rc;
 }
 
