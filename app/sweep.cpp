@@ -83,7 +83,7 @@ bool replay_cell(const SweepOptions& opt, const SweepReport& rep, size_t d, size
                  std::string& result) {
     ReplayOptions ro;
     ro.dataset = opt.datasets[d];
-    ro.trajectory = opt.out.empty() ? "/dev/null"
+    ro.trajectory = opt.out.empty() ? ""  // none kept: the replay discards it
                                     : opt.out + "/trajectories/" + rep.datasets[d] + "-" +
                                           std::to_string(k + 1) + ".tum";
     ro.quiet = true;
@@ -198,10 +198,11 @@ bool grid_within_bounds(const std::vector<SweepAxis>& axes, size_t datasets) {
     for (const SweepAxis& a : axes) {
         if (a.steps.empty()) return true;  // an empty axis: no cell
         if (replays > kMaxSweepReplays / a.steps.size()) {
-            std::fprintf(stderr,
-                         "suelo sweep: the grid makes more than %zu replays (datasets x the values "
-                         "of every --set); give fewer values or fewer datasets, or sweep in parts\n",
-                         kMaxSweepReplays);
+            std::fprintf(
+                stderr,
+                "suelo sweep: the grid makes more than %zu replays (datasets x the values "
+                "of every --set); give fewer values or fewer datasets, or sweep in parts\n",
+                kMaxSweepReplays);
             return false;
         }
         replays *= a.steps.size();

@@ -241,6 +241,15 @@ static void test_a_sweep_of_a_recorded_circuit(void**) {
     }
     // The base cell replays what the simulator ran: the same end gap.
     assert_float_equal(res[1].n.end_gap_mm, sim.end_gap_mm, 1e-3);
+    // Without --out no trajectory is kept, and nothing fails for it (the
+    // replays were handed /dev/null, which an output may no longer be).
+    SweepOptions bare = opt;
+    bare.out.clear();
+    bare.axes = {axis("vo.patch_size=24")};
+    SweepReport bare_rep;
+    assert_int_equal(run_sweep(bare, base, bare_rep), 0);
+    assert_int_equal(bare_rep.failed, 0);
+    assert_float_equal(bare_rep.results[0][0].n.end_gap_mm, sim.end_gap_mm, 1e-3);
     assert_int_equal(static_cast<int>(res[2].status), static_cast<int>(CellStatus::kSkipped));
     assert_true(test::contains(res[2].reason, "vo.search_area: must be larger than vo.patch_size"));
     const int best = res[0].n.loop_error_pct <= res[1].n.loop_error_pct ? 0 : 1;
