@@ -94,7 +94,7 @@ int check_outputs(const Command& c,
             return kExitUsage;
         }
         for (auto b = a + 1; b != files.end(); ++b)
-            if (b->second && std::strcmp(a->second, b->second) == 0) {
+            if (b->second && same_output(a->second, b->second)) {
                 std::fprintf(stderr, "suelo %s: %s and %s are the same file '%s'\n", c.name,
                              a->first, b->first, a->second);
                 return kExitUsage;

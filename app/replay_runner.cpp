@@ -132,9 +132,10 @@ void print_problems(const hal::EurocDataset& ds, const char* command) {
     const size_t shown = ds.problems.size() < 20 ? ds.problems.size() : 20;
     for (size_t i = 0; i < shown; ++i)
         std::fprintf(stderr, "%s: %s\n", command, ds.problems[i].c_str());
-    if (ds.problems.size() > shown)
-        std::fprintf(stderr, "%s: ... and %zu more problems\n", command,
-                     ds.problems.size() - shown);
+    const uint64_t more = ds.problems.size() - shown + ds.problems_not_listed;
+    if (more > 0)
+        std::fprintf(stderr, "%s: ... and %llu more problems\n", command,
+                     static_cast<unsigned long long>(more));
 }
 
 // The loops' phase: the IMU loop's deadlines fall on the recorded IMU

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 #include "base/input_file.h"
@@ -38,26 +39,66 @@ std::string directory_of(const std::string& path) {
     return slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
 }
 
+// Whether a file can be made in `dir`, by making one (O_EXCL, removed at
+// once): access(2) says yes for root in /proc, where nothing can be made,
+// and the work would be lost at its end. 0, or the errno.
+static int probe_creatable(const std::string& dir) {
+    static unsigned counter = 0;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+        const std::string probe =
+            dir + "/.suelo-check-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+        const int fd =
+            ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0600);
+        if (fd >= 0) {
+            ::close(fd);
+            ::unlink(probe.c_str());
+            return 0;
+        }
+        if (errno != EEXIST) return errno;
+    }
+    return EEXIST;
+}
+
+namespace {
+
+std::string resolved_output(const std::string& path) {
+    const size_t slash = path.find_last_of('/');
+    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+    char* dir = ::realpath(directory_of(path).c_str(), nullptr);
+    if (!dir) return path;  // no such directory: refused by check_output_path
+    std::string out = std::string(dir) + "/" + name;
+    std::free(dir);
+    return out;
+}
+
+}  // namespace
+
+bool same_output(const std::string& a, const std::string& b) {
+    return a == b || resolved_output(a) == resolved_output(b);
+}
+
 bool check_output_path(const std::string& path, std::string& error) {
     if (path.empty()) return error = "an empty path is no output file", false;
     // stat follows a symlink: what the name leads to is what was meant. A
     // symlink itself is replaced by the rename, never written through.
     struct stat st {};
     if (::stat(path.c_str(), &st) == 0) {
-        if (S_ISREG(st.st_mode)) return true;
-        error = path + ": cannot write: " + file_type_name(st.st_mode) +
-                ", not a regular file (an output never replaces one)";
-        return false;
+        if (!S_ISREG(st.st_mode))
+            return error = path + ": cannot write: " + file_type_name(st.st_mode) +
+                           ", not a regular file (an output never replaces one)",
+                   false;
+    } else if (errno != ENOENT) {
+        return error = why_errno(path, "cannot write", errno), false;
     }
-    if (errno != ENOENT) return error = why_errno(path, "cannot write", errno), false;
+    // Absent or a regular file: the temporary is made beside it.
     const std::string dir = directory_of(path);
     if (::stat(dir.c_str(), &st) != 0)
         return error = why_errno(path, ("cannot write: its directory " + dir).c_str(), errno),
                false;
     if (!S_ISDIR(st.st_mode))
         return error = path + ": cannot write: " + dir + " is not a directory", false;
-    if (::access(dir.c_str(), W_OK | X_OK) != 0)
-        return error = why_errno(path, ("cannot write in " + dir).c_str(), errno), false;
+    if (const int e = probe_creatable(dir); e != 0)
+        return error = why_errno(path, ("cannot write in " + dir).c_str(), e), false;
     return true;
 }
 
@@ -74,8 +115,8 @@ bool check_output_directory(const std::string& path, std::string& error) {
     if (!S_ISDIR(st.st_mode))
         return error = path + ": cannot write: " + file_type_name(st.st_mode) + ", not a directory",
                false;
-    if (::access(path.c_str(), W_OK | X_OK) != 0)
-        return error = why_errno(path, "cannot write", errno), false;
+    if (const int e = probe_creatable(path); e != 0)
+        return error = why_errno(path, "cannot write", e), false;
     return true;
 }
 

@@ -32,6 +32,11 @@ using FilePtr = std::unique_ptr<FILE, FileCloser>;
 // "path: reason" (a directory, a FIFO, a character device, an empty path).
 bool check_output_path(const std::string& path, std::string& error);
 
+// Whether two output paths name the same file however they are spelled
+// (./o.tum and o.tum, a/../o.tum): their directories resolved, the names
+// compared.
+bool same_output(const std::string& a, const std::string& b);
+
 // The same for an output directory (suelo record --out, sweep --out):
 // absent (its parent writable) or a directory.
 bool check_output_directory(const std::string& path, std::string& error);

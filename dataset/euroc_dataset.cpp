@@ -261,7 +261,10 @@ bool read_csv(const std::string& path, InputKind kind, int n, EurocDataset& ds, 
     int lineno = 0;
     TimeNs last = INT64_MIN;
     auto skip = [&](const std::string& why) {
-        ds.problems.push_back(path + ":" + std::to_string(lineno) + ": " + why);
+        if (ds.problems.size() < EurocDataset::kMaxListedProblems)
+            ds.problems.push_back(path + ":" + std::to_string(lineno) + ": " + why);
+        else
+            ++ds.problems_not_listed;
         ++ds.skipped_rows;
     };
     while (in.next_line(line)) {
@@ -426,6 +429,8 @@ bool load_euroc(const std::string& root, EurocDataset& ds, std::string& error) {
         if (!absent(imu_path)) return false;
         ds.problems.push_back(error + " (no IMU: vision only)");
         error.clear();
+    } else if (ds.imu.empty()) {  // there, but not one sample in it
+        ds.problems.push_back(imu_path + ": no IMU samples in it (no IMU: vision only)");
     }
     if (!ranges_overlap(base, ds, error)) return false;
     return read_optional(base, ds, error);

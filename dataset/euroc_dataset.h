@@ -45,7 +45,11 @@ struct EurocDataset {
     std::vector<MagSample> mag;
     std::vector<GroundTruthPose> groundtruth;  // optional
 
-    std::vector<std::string> problems;  // every skipped row, "file:line: reason"
+    // Every skipped row, "file:line: reason", the first kMaxListedProblems of
+    // them (a file of junk rows must not grow memory 50 bytes a byte).
+    static constexpr size_t kMaxListedProblems = 1000;
+    std::vector<std::string> problems;
+    uint64_t problems_not_listed = 0;  // beyond kMaxListedProblems
     uint64_t skipped_rows = 0;
 };
 

@@ -3,11 +3,13 @@
 // file and the reason otherwise, never waited on; what is written replaces
 // only a regular file, through a new temporary, and a failed write leaves
 // the old file whole.
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 #include "base/durable_file.h"
@@ -30,6 +32,10 @@ std::string refusal_of(const std::string& path, InputKind kind) {
 }
 
 }  // namespace
+
+std::string base_name(const std::string& p) {
+    return p.substr(p.find_last_of('/') + 1);
+}
 
 static void test_input_regular_file_reads_lines_as_getline(void**) {
     test::TempDir dir;
@@ -140,6 +146,28 @@ static void test_output_path_absent_or_regular_else_refused(void**) {
     assert_true(S_ISFIFO(st.st_mode));
 }
 
+// A directory nothing can be made in is refused before the work, though
+// access(2) lets root pass (/proc); two spellings of one file are one
+// output (./o.tum and o.tum: --plot ./o.tum wrote the SVG over the
+// trajectory).
+static void test_output_checks_by_making_and_by_resolving(void**) {
+    std::string error;
+    assert_false(check_output_path("/proc/suelo-probe.map", error));
+    assert_true(test::contains(error, "/proc/suelo-probe.map: cannot write in /proc"));
+    const test::TempDir dir;
+    assert_true(check_output_path(dir.file("o.tum"), error));
+    DIR* d = opendir(dir.path().c_str());
+    int entries = 0;
+    while (const dirent* e = readdir(d))
+        entries += e->d_name[0] != '.' || std::strncmp(e->d_name, ".suelo", 6) == 0;
+    closedir(d);
+    assert_int_equal(entries, 0);  // the probe left nothing behind
+    assert_true(same_output(dir.file("o.tum"), dir.path() + "/./o.tum"));
+    assert_true(
+        same_output(dir.file("o.tum"), dir.path() + "/../" + base_name(dir.path()) + "/o.tum"));
+    assert_false(same_output(dir.file("o.tum"), dir.file("p.tum")));
+}
+
 static void test_durable_write_replaces_only_when_committed(void**) {
     test::TempDir dir;
     const std::string path = dir.file("map");
@@ -196,6 +224,7 @@ int main() {
         cmocka_unit_test(test_input_refuses_a_file_over_its_size_before_reading),
         cmocka_unit_test(test_input_refuses_a_line_over_its_bound),
         cmocka_unit_test(test_output_path_absent_or_regular_else_refused),
+        cmocka_unit_test(test_output_checks_by_making_and_by_resolving),
         cmocka_unit_test(test_durable_write_replaces_only_when_committed),
         cmocka_unit_test(
             test_durable_write_never_follows_a_symlink_and_keeps_the_target_on_failure),

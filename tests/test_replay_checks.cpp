@@ -458,6 +458,35 @@ static void test_dataset_files_are_bounded_and_never_waited_on(void**) {
     assert_true(named);
 }
 
+// Junk rows are listed up to a bound and counted beyond it: 100 MB of them
+// grew the list to 5 GB. An IMU file without a sample says so.
+static void test_junk_rows_are_counted_not_kept_and_an_empty_imu_is_named(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;
+    d.duration_s = 0.4;
+    test::write_dataset(dir.path(), d);
+    const std::string imu = dir.path() + "/mav0/imu0/data.csv";
+    const std::string good = test::read_file(imu);
+    std::string junk;
+    for (int i = 0; i < 5000; ++i)
+        junk += "x\n";
+    test::write_file(imu, good + junk);
+    hal::EurocDataset ds;
+    std::string error;
+    assert_true(hal::load_euroc(dir.path(), ds, error));
+    assert_int_equal(ds.skipped_rows, 5000);
+    assert_int_equal(ds.problems.size(), hal::EurocDataset::kMaxListedProblems);
+    assert_int_equal(ds.problems_not_listed, 5000 - hal::EurocDataset::kMaxListedProblems);
+    test::write_file(imu, "#timestamp [ns],w_x,w_y,w_z,a_x,a_y,a_z\n");
+    hal::EurocDataset empty;
+    assert_true(hal::load_euroc(dir.path(), empty, error));
+    assert_true(empty.imu.empty());
+    bool named = false;
+    for (const std::string& p : empty.problems)
+        named |= contains(p, "imu0/data.csv: no IMU samples in it (no IMU: vision only)");
+    assert_true(named);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_yaml_out_of_range_names_file_key_and_range),
@@ -470,6 +499,7 @@ int main() {
         cmocka_unit_test(test_a_fifo_in_place_of_a_frame_is_skipped_and_named),
         cmocka_unit_test(test_every_skipped_frame_is_named_with_its_reason),
         cmocka_unit_test(test_dataset_files_are_bounded_and_never_waited_on),
+        cmocka_unit_test(test_junk_rows_are_counted_not_kept_and_an_empty_imu_is_named),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
