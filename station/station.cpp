@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "base/durable_file.h"
 #include "base/log.h"
 #include "hal/linux/clock_linux.h"
 #include "hal/linux/serial_termios.h"
@@ -174,6 +175,9 @@ class Station final : private TelemetryReader::Sink {
     uint64_t last_ts_ = 0;
     uint8_t cmd_seq_ = 0;
     std::string command_problem_;
+    // --record-tum / --record-status: checked before the start like every
+    // output, written beside the target and renamed into place at the end.
+    DurableFile tum_file_, csv_file_;
     FILE* tum_ = nullptr;
     FILE* csv_ = nullptr;
     MosaicFile mosaic_;
@@ -191,8 +195,11 @@ const lws_protocols Station::kProtocols[] = {
 
 Station::~Station() {
     if (ctx_) lws_context_destroy(ctx_);
-    if (tum_) std::fclose(tum_);
-    if (csv_) std::fclose(csv_);
+    for (DurableFile* f : {&tum_file_, &csv_file_}) {
+        std::string error;
+        if (f->stream() && !f->commit(error))
+            std::fprintf(stderr, "suelo station: %s\n", error.c_str());
+    }
 }
 
 int Station::start() {
@@ -257,22 +264,21 @@ int Station::open_links() {
 
 // --record-tum and --record-status. 0, or 1 (reported).
 int Station::open_records() {
+    std::string error;
     if (!opt_.record_tum.empty()) {
-        tum_ = std::fopen(opt_.record_tum.c_str(), "w");
-        if (!tum_) {
-            std::fprintf(stderr, "suelo station: %s: %s\n", opt_.record_tum.c_str(),
-                         std::strerror(errno));
+        if (!tum_file_.open(opt_.record_tum, error)) {
+            std::fprintf(stderr, "suelo station: --record-tum %s\n", error.c_str());
             return 1;
         }
+        tum_ = tum_file_.stream();
         std::fprintf(tum_, "# suelo station: poses as received\n# t x y z qx qy qz qw\n");
     }
     if (!opt_.record_status.empty()) {
-        csv_ = std::fopen(opt_.record_status.c_str(), "w");
-        if (!csv_) {
-            std::fprintf(stderr, "suelo station: %s: %s\n", opt_.record_status.c_str(),
-                         std::strerror(errno));
+        if (!csv_file_.open(opt_.record_status, error)) {
+            std::fprintf(stderr, "suelo station: --record-status %s\n", error.c_str());
             return 1;
         }
+        csv_ = csv_file_.stream();
     }
     return 0;
 }
