@@ -263,6 +263,9 @@ static void test_what_the_programs_refuse_the_check_refuses(void**) {
     assert_false(validate_config(cfg, errors));
     assert_int_equal(errors.size(), 1);
     assert_string_equal(errors[0].key.c_str(), "sim.stall_s");
+    cfg.sim.stall_s = 19.99;  // windows of 10 ms between the stalls: one frame at most
+    errors.clear();
+    assert_false(validate_config(cfg, errors));
     cfg.sim.stall_s = 8;
     errors.clear();
     assert_true(validate_config(cfg, errors));

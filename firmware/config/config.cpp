@@ -718,10 +718,15 @@ bool validate_config(const Config& cfg, std::vector<ConfigError>& errors) {
                         "larger than the pixels in a patch: nothing could be selected"});
     validate_endpoints(cfg, errors);
     if (cfg.motors.enabled) validate_motor_lines(cfg, errors);
-    if (cfg.sim.stall_every_s > 0 && cfg.sim.stall_s >= cfg.sim.stall_every_s)
+    // Between two stalls the camera sends ten frames at least: a stall as
+    // long as its period never ends, one a hair shorter leaves windows of
+    // 0.1 ms that no frame falls in (the same, for ever).
+    if (cfg.sim.stall_every_s > 0 && cfg.sim.stall_s > 0 &&
+        cfg.sim.stall_every_s - cfg.sim.stall_s < 10.0 / cfg.camera.fps)
         errors.push_back(ConfigError{"config", 0, "sim.stall_s",
-                                     "must be shorter than sim.stall_every_s (a stall that never "
-                                     "ends: the camera would send no frame again)"});
+                                     "must leave ten frames (10 / camera.fps) before the next "
+                                     "stall, sim.stall_every_s after it began (else the camera "
+                                     "would send no frame again)"});
     const int n = cfg.sim.texture_size;  // suelo sim's procedural floor
     if ((n & (n - 1)) != 0)
         errors.push_back(ConfigError{"config", 0, "sim.texture_size",

@@ -106,7 +106,11 @@ bool Robot::LinkTask::run(hal::TimeNs now) {
         now - r.last_station_command_ > hal::kNsPerSec) {
         const CalibrationState c =
             r.pipeline_.calibration();  // not the whole stats, 50 times a second
-        if (c == CalibrationState::kDone || c == CalibrationState::kNoImu) {
+        // In a camera outage the position is not measured (gyro-only
+        // poses hold it): the route is not driven blind, the robot waits.
+        if (r.latest_.flags & fusion::kPoseGyroOnly) {
+            r.dev_.drive->command(drivers::DriveCommand{}, now);
+        } else if (c == CalibrationState::kDone || c == CalibrationState::kNoImu) {
             r.dev_.drive->command(r.dev_.follower->update(r.latest_), now);
             if (r.dev_.follower->done()) r.route_done_.store(true);
         }
