@@ -253,6 +253,12 @@ void fill_summary(const ReplayOptions& opt, const hal::EurocDataset& ds, const P
     sum.invalid_motion = st.invalid_motion;
     sum.predicted = st.predicted;
     sum.degraded = vo_degraded(st);
+    if (!opt.vision_only && !ds.imu.empty()) {
+        const hal::TimeNs after = ds.imu.back().t - ds.frames.back().t;
+        if (after >=
+            5 * hal::kNsPerSec / std::max(1.0, ds.rate_hz))  // PipelineParams::outage_frames
+            sum.camera_ended_early_s = 1e-9 * static_cast<double>(after);
+    }
     sum.bad_rows = ds.skipped_rows;
     sum.wall_s = wall_s;
     sum.recording_s = 1e-9 * static_cast<double>(ds.frames.back().t - ds.frames.front().t);
@@ -434,6 +440,11 @@ void print_replay_summary(const ReplaySummary& s, FILE* out) {
                      "after %.3f m)\n",
                      s.loop_error_pct, s.end_gap_mm, s.distance_m);
     print_vo_degraded(s.degraded, out);
+    if (s.camera_ended_early_s > 0)
+        std::fprintf(out,
+                     "camera end    the last frame came %.2f s before the IMU's last sample: "
+                     "that time (an outage at the end) is not in the trajectory\n",
+                     s.camera_ended_early_s);
     if (s.mapped) print_map_summary(s.map, out);
     print_skipped_files(s, out);
 }

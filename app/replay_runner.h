@@ -40,6 +40,9 @@ struct ReplaySummary {
     uint64_t invalid_motion = 0;
     uint64_t predicted = 0;  // poses from the motion model (a stall, a lost view)
     VoDegraded degraded;
+    // The IMU went on this long after the camera's last frame (0: it did
+    // not, by more than an outage): a trailing outage, not in the trajectory.
+    double camera_ended_early_s = 0;
     uint64_t bad_rows = 0;
     uint64_t nonfinite_poses = 0;  // estimates with a NaN or inf, left out of the TUM file
     std::vector<SkippedFiles> skipped_files;  // per reason, first seen first

@@ -126,6 +126,16 @@ static void test_camera_outage_in_a_turn_keeps_the_gyro_heading(void**) {
     assert_true(std::fabs(sum.degraded.longest_outage_s - 6.0) < 0.05);
     assert_true(std::fabs(sum.degraded.longest_outage_at_s - 1.0) < 0.05);
     assert_true(sum.degraded.gyro_only_poses >= 100);  // every 50 ms of the 6 s, but the first few
+    assert_true(sum.camera_ended_early_s == 0);
+    // The camera ends 0.55 s before the IMU: said, not passed over.
+    const std::string index = dir.path() + "/mav0/cam0/data.csv";
+    std::string kept;
+    std::istringstream rows(test::read_file(index));
+    for (std::string row; std::getline(rows, row);)
+        if (row[0] == '#' || std::stoll(row) < 7500000000LL) kept += row + "\n";
+    test::write_file(index, kept);
+    assert_int_equal(replay(dir.path(), dir.file("out.tum"), sum), 0);
+    assert_true(std::fabs(sum.camera_ended_early_s - 0.55) < 0.05);
 }
 
 // The same drive from an IMU at 50 Hz to 10 kHz (the 100 Hz samples
