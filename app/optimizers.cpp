@@ -15,6 +15,7 @@
 
 #include "app/dataset_frames.h"
 #include "app/svg_plot.h"
+#include "base/durable_file.h"
 #include "firmware/robot/pipeline_config.h"
 #include "vo/aligners.h"
 #include "vo/kernels.h"
@@ -294,10 +295,14 @@ int run_optimizers(const OptimizersOptions& opt, const Config& cfg) {
         std::fprintf(stderr, "suelo optimizers: %s\n", error.c_str());
         return 1;
     }
-    if (access(opt.out.c_str(), W_OK) != 0) {
-        std::fprintf(stderr, "suelo optimizers: --out %s: %s\n", opt.out.c_str(),
-                     std::strerror(errno));
-        return 1;
+    // The files it will write, checked before the work (a FIFO there was
+    // found only after every alignment had run).
+    for (const char* name : {"/optimizers-success.svg", "/optimizers-error-time.svg"}) {
+        if (opt.out.empty()) break;
+        if (!check_output_path(opt.out + name, error)) {
+            std::fprintf(stderr, "suelo optimizers: --out %s\n", error.c_str());
+            return 1;
+        }
     }
     const vo::VoParams vp = pipeline_params(cfg, ds.camera, ds.width, ds.height, false).vo;
     vo::AlignParams ap;

@@ -10,6 +10,7 @@
 
 #include "app/parallel_jobs.h"
 #include "app/replay_runner.h"
+#include "app/sweep_report.h"
 #include "dataset/euroc_dataset.h"
 #include "hal/linux/clock_linux.h"
 
@@ -221,7 +222,9 @@ int run_sweep(const SweepOptions& opt, const Config& base, SweepReport& rep) {
     rep.base_cell = find_base_cell(rep.cells, base);
     rep.jobs = opt.jobs;
     if (!datasets_load(opt.datasets)) return 1;
-    if (!opt.out.empty() && (!make_dir(opt.out) || !make_dir(opt.out + "/trajectories"))) return 1;
+    if (!opt.out.empty() && (!make_dir(opt.out) || !make_dir(opt.out + "/trajectories") ||
+                             check_sweep_files(rep.axes, opt.out) != 0))
+        return 1;
     const std::vector<Job> jobs = plan(rep);
     hal::LinuxClock clock;
     const hal::TimeNs t0 = clock.now();

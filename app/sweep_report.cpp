@@ -244,6 +244,20 @@ void print_sweep_report(const SweepReport& rep, FILE* out) {
     print_summary(rep, out);
 }
 
+int check_sweep_files(const std::vector<SweepAxis>& axes, const std::string& dir) {
+    std::vector<std::string> files = {dir + "/sweep.csv", dir + "/sweep-error.svg",
+                                      dir + "/sweep-fps.svg"};
+    for (const SweepAxis& a : axes)
+        if (a.steps.size() >= 2) files.push_back(dir + "/sweep-" + file_part(a) + ".svg");
+    for (const std::string& f : files) {
+        std::string error;
+        if (check_output_path(f, error)) continue;
+        std::fprintf(stderr, "suelo sweep: --out %s\n", error.c_str());
+        return 1;
+    }
+    return 0;
+}
+
 bool write_sweep_files(const SweepReport& rep, const std::string& dir) {
     std::vector<std::string> written;
     auto wrote = [&](bool ok, const std::string& path) {

@@ -22,5 +22,8 @@ void print_sweep_report(const SweepReport& report, FILE* out);
 // at each of its steps, averaged over the other axes). False when a file
 // cannot be written (reported).
 bool write_sweep_files(const SweepReport& report, const std::string& dir);
+// The files write_sweep_files() writes in dir, checked before the sweep
+// runs (a FIFO there was found after every replay): 0, or 1 (reported).
+int check_sweep_files(const std::vector<SweepAxis>& axes, const std::string& dir);
 
 }  // namespace suelo

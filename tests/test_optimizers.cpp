@@ -2,6 +2,8 @@
 // simulator's procedural floor along a known drive): the table's values,
 // the charts, determinism for a seed and bad input; and error-surface's
 // aligner paths on the same floor.
+#include <sys/stat.h>
+
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -101,7 +103,14 @@ static void test_optimizers_bad_input(void**) {
     test::write_dataset(dir.path(), d);
     r = test::run_suelo("optimizers " + dir.path() + " --out /nonexistent-dir");
     assert_int_equal(r.exit_code, 1);
-    assert_true(contains(r.output, "--out /nonexistent-dir: No such file or directory"));
+    assert_true(contains(r.output, "its directory /nonexistent-dir: No such file or directory"));
+    // A FIFO where a chart goes: refused before the alignments, not after.
+    const std::string od = dir.file("od");
+    assert_int_equal(mkdir(od.c_str(), 0755), 0);
+    assert_int_equal(mkfifo((od + "/optimizers-success.svg").c_str(), 0600), 0);
+    r = test::run_suelo("optimizers " + dir.path() + " --out " + od);
+    assert_int_equal(r.exit_code, 1);
+    assert_true(contains(r.output, "optimizers-success.svg: cannot write: a FIFO"));
 }
 
 static void test_error_surface_paths(void**) {
