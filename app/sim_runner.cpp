@@ -158,13 +158,17 @@ struct SimClocks {
 };
 
 // The floor the camera sees: sim.texture, or the procedural one; laid as
-// tiles of sim.tile_mm when set.
+// tiles of sim.tile_mm when set, with joints of sim.grout_mm.
 bool load_floor(const Config& cfg, sim::FloorRaster& floor) {
-    if (cfg.sim.texture.empty()) {
-        const int n = cfg.sim.texture_size;  // a power of two (validate_config)
+    const uint32_t seed = static_cast<uint32_t>(cfg.sim.seed);
+    if (cfg.sim.texture.empty() && cfg.sim.floor == "marble") {
         floor = sim::FloorRaster::procedural(
-            sim::FloorTexture(static_cast<uint32_t>(cfg.sim.seed), cfg.sim.feature_mm * 1e-3), n,
-            cfg.sim.texel_mm * 1e-3);
+            sim::MarbleTexture(seed, cfg.sim.marble_vein_mm * 1e-3, cfg.sim.marble_vein_depth),
+            cfg.sim.texture_size, cfg.sim.texel_mm * 1e-3);
+    } else if (cfg.sim.texture.empty()) {
+        const int n = cfg.sim.texture_size;  // a power of two (validate_config)
+        floor = sim::FloorRaster::procedural(sim::FloorTexture(seed, cfg.sim.feature_mm * 1e-3), n,
+                                             cfg.sim.texel_mm * 1e-3);
     } else {
         std::string error;
         floor = sim::FloorRaster::from_png(cfg.sim.texture, cfg.sim.texel_mm * 1e-3, error);
@@ -184,6 +188,11 @@ bool load_floor(const Config& cfg, sim::FloorRaster& floor) {
         }
         floor = floor.tiled(period);
     }
+    if (cfg.sim.grout_mm > 0.0)
+        floor = floor.with_joints(
+            static_cast<int>(std::lround(cfg.sim.grout_mm / cfg.sim.texel_mm)),
+            std::max(1, static_cast<int>(std::lround(cfg.sim.grout_width_mm / cfg.sim.texel_mm))),
+            cfg.sim.grout_darkness);
     return true;
 }
 
@@ -218,6 +227,7 @@ sim::CameraParams camera_params(const Config& cfg) {
     cp.contrast = cfg.sim.contrast;
     cp.drop_rate = cfg.sim.drop_rate;
     cp.specular = cfg.sim.specular;
+    cp.specular_px = cfg.sim.specular_px;
     cp.shadow = cfg.sim.shadow;
     cp.relief_m = cfg.sim.relief_mm * 1e-3;
     cp.relief_wavelength_m = cfg.sim.relief_wavelength_mm * 1e-3;

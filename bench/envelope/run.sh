@@ -10,13 +10,16 @@
 # 360) at which tracking holds, i.e. loop error <= 0.5 % and no frame
 # without a pose. A benchmark: numbers, never pass/fail.
 #   bench/envelope/run.sh [ROUTE]          (default square)
+# ENVELOPE_ONLY=REGEX: only the rows whose condition matches (no speed
+# search); ENVELOPE_SET="[vo] frame_align = weak": settings added to every
+# row, to compare a configuration row by row.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/../.." && pwd)
 cd "$top"
 route=${1:-square}
 bin=${SUELO_BIN:-build/host/suelo}  # SUELO_BIN: another build to measure (an absolute path)
 [ -x "$bin" ] || { echo "envelope: $bin missing (make envelope builds it)" >&2; exit 1; }
-out=build/envelope
+out=${ENVELOPE_OUT:-build/envelope}  # ENVELOPE_OUT: another directory for the configs and logs
 mkdir -p "$out"
 
 # name | magnitude | [section] key = value; ... (the condition's settings)
@@ -41,11 +44,14 @@ rows=(
   "floor relief|+-3 mm bumps, 30 mm apart|[sim] relief_mm = 3; relief_wavelength_mm = 30"
   "tiles|20 mm period|[sim] tile_mm = 20"
   "tiles|10 mm period|[sim] tile_mm = 10"
+  "polished tiles, 90 fps|marble, 205 mm joints, lamp|[sim] floor = marble; grout_mm = 204.8; grout_width_mm = 3; grout_darkness = 0.5; specular = 40; specular_px = 120"
+  "polished tiles, 30 fps|marble, 205 mm joints, lamp|[camera] fps = 30; [sim] floor = marble; grout_mm = 204.8; grout_width_mm = 3; grout_darkness = 0.5; specular = 40; specular_px = 120"
+  "faint marble, no joints|veins 35 grey levels deep|[sim] floor = marble"
 )
 
 # run NAME MAGNITUDE SETTINGS: one row of the table; sets $holds.
 run() {
-  local name=$1 mag=$2 settings=$3 cfg
+  local name=$1 mag=$2 settings="${ENVELOPE_SET:+$ENVELOPE_SET; }$3" cfg
   cfg=$out/$(echo "$name $mag" | tr -c 'A-Za-z0-9' '_').ini
   # No UDP: the bench must not collide with a station or robot on this host.
   { printf '[telemetry]\nudp_bind =\nudp_peer =\n'
@@ -85,8 +91,10 @@ echo "== suelo sim, route $route, one condition per row (configs and logs in $ou
 header
 for r in "${rows[@]}"; do
   IFS='|' read -r name mag settings <<< "$r"
+  [ -n "${ENVELOPE_ONLY:-}" ] && ! [[ $name =~ $ENVELOPE_ONLY ]] && continue
   run "$name" "$mag" "$settings"
 done
+[ -n "${ENVELOPE_ONLY:-}" ] && exit 0
 
 echo
 echo "== speed envelope (turn rate 400 deg/s per m/s, at most 360; exposure 2 ms; the"

@@ -62,6 +62,10 @@ struct Config {
         bool fixed_pattern_mask = true;
         std::string aligner = "default";
         std::string aligner_cost = "zero-mean";
+        std::string frame_align = "off";  // off | weak | always (vo/frame_aligner.h)
+        int frame_level = 3;
+        int frame_iterations = 8;
+        int frame_min_inliers = 12;
     } vo;
     struct Imu {
         std::string i2c_bus = "/dev/i2c-1";
@@ -137,6 +141,13 @@ struct Config {
         double relief_mm = 0.0;
         double relief_wavelength_mm = 15.0;
         double tile_mm = 0.0;
+        std::string floor = "noise";  // noise | marble (the procedural floor)
+        double marble_vein_mm = 40.0;
+        double marble_vein_depth = 35.0;
+        double grout_mm = 0.0;
+        double grout_width_mm = 3.0;
+        double grout_darkness = 0.5;
+        double specular_px = 40.0;
         double gyro_scale_error = 0.0;
         double wheel_slip = 0.02;
         double left_wheel_scale = 1.015;

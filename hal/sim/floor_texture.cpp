@@ -40,6 +40,63 @@ double FloorTexture::at(double X, double Y) const {
     return 255.0 * n;
 }
 
+double MarbleTexture::turbulence(double X, double Y) const {
+    // make_dataset.py: normal(0, 1) cells of 2048 / 2^(o+1) texels of 0.1 mm,
+    // weighted 1 / o. Value noise in [0, 1] has a standard deviation of
+    // about 0.29 (smoothstep-blended uniform nodes): scaled to 1.
+    double t = 0;
+    for (int o = 1; o <= 6; ++o) {
+        const double cell = 0.2048 / (1 << (o + 1));
+        t += (noise_.octave(X / cell, Y / cell, 17u * o) - 0.5) * 3.4 / o;
+    }
+    return t;
+}
+
+double MarbleTexture::at(double X, double Y) const {
+    const double turb = turbulence(X, Y);
+    // |sin| is zero every pi: a vein every spacing_ along (1, 0.6).
+    const double phase = M_PI * (X + 0.6 * Y) / (std::hypot(1.0, 0.6) * spacing_) + 1.2 * turb;
+    const double veins = std::pow(std::fabs(std::sin(phase)), 0.2);
+    return 210.0 - depth_ * (1.0 - veins) + 4.0 * turb;
+}
+
+namespace {
+
+template <typename Texture>
+void rasterize(const Texture& tex, int size, double texel_m, std::vector<uint8_t>& texels) {
+    texels.resize(static_cast<size_t>(size) * size);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x)
+            texels[static_cast<size_t>(y) * size + x] = static_cast<uint8_t>(
+                std::lround(std::fmin(255.0, std::fmax(0.0, tex.at(x * texel_m, y * texel_m)))));
+}
+
+}  // namespace
+
+FloorRaster FloorRaster::procedural(const MarbleTexture& tex, int size, double texel_m) {
+    FloorRaster r;
+    if (size <= 0 || (size & (size - 1)) != 0) return r;  // power of two only
+    r.size_ = size;
+    r.mask_ = size - 1;
+    r.texel_ = texel_m;
+    r.inv_texel_ = static_cast<float>(1.0 / texel_m);
+    rasterize(tex, size, texel_m, r.texels_);
+    return r;
+}
+
+FloorRaster FloorRaster::with_joints(int period, int width, double darkness) const {
+    FloorRaster r = *this;
+    if (period <= 0 || width <= 0) return r;
+    const float keep = static_cast<float>(1.0 - darkness);
+    for (int y = 0; y < size_; ++y)
+        for (int x = 0; x < size_; ++x) {
+            if (x % period >= width && y % period >= width) continue;
+            uint8_t& t = r.texels_[static_cast<size_t>(y) * size_ + x];
+            t = static_cast<uint8_t>(std::lround(t * keep));
+        }
+    return r;
+}
+
 FloorRaster FloorRaster::procedural(const FloorTexture& tex, int size, double texel_m) {
     FloorRaster r;
     if (size <= 0 || (size & (size - 1)) != 0) return r;  // power of two only
@@ -47,11 +104,7 @@ FloorRaster FloorRaster::procedural(const FloorTexture& tex, int size, double te
     r.mask_ = size - 1;
     r.texel_ = texel_m;
     r.inv_texel_ = static_cast<float>(1.0 / texel_m);
-    r.texels_.resize(static_cast<size_t>(size) * size);
-    for (int y = 0; y < size; ++y)
-        for (int x = 0; x < size; ++x)
-            r.texels_[static_cast<size_t>(y) * size + x] = static_cast<uint8_t>(
-                std::lround(std::fmin(255.0, std::fmax(0.0, tex.at(x * texel_m, y * texel_m)))));
+    rasterize(tex, size, texel_m, r.texels_);
     return r;
 }
 

@@ -18,16 +18,37 @@ class FloorTexture {
     // Grey level 0..255 at floor point (X, Y), metres.
     double at(double X, double Y) const;
 
-  private:
+    // One octave of value noise in [0, 1] at lattice point (x, y) (cells of 1).
     double octave(double x, double y, uint32_t salt) const;
+
+  private:
     uint32_t seed_;
     double cell_;
+};
+
+// Polished stone: faint veins on a pale ground, as make_dataset.py's
+// texture="marble" makes it (turbulence marble): bands |sin|^0.2 across the
+// direction (1, 0.6), vein_spacing_m apart, bent by six octaves of value
+// noise (cells of 51 mm down to 1.6 mm), a vein vein_depth grey levels
+// darker than the 210 ground, and the same noise as a faint mottle of a
+// few grey levels. Deterministic.
+class MarbleTexture {
+  public:
+    MarbleTexture(uint32_t seed, double vein_spacing_m, double vein_depth)
+        : noise_(seed, 1.0), spacing_(vein_spacing_m), depth_(vein_depth) {}
+    double at(double X, double Y) const;  // grey level at floor point (X, Y), metres
+
+  private:
+    double turbulence(double X, double Y) const;  // about +-2
+    FloorTexture noise_;  // its octaves, on a lattice of 1 m cells scaled per octave
+    double spacing_, depth_;
 };
 
 class FloorRaster {
   public:
     // size x size texels of texel_m each, rasterized from the noise.
     static FloorRaster procedural(const FloorTexture& tex, int size, double texel_m);
+    static FloorRaster procedural(const MarbleTexture& tex, int size, double texel_m);
     // A grey (or colour, converted to luma) PNG as the floor, texel_m per
     // pixel; square images only. Empty raster and `error` set on failure.
     static FloorRaster from_png(const std::string& path, double texel_m, std::string& error);
@@ -42,6 +63,11 @@ class FloorRaster {
     // The raster's own wrap leaves one seam when period does not divide its
     // size. period >= size: unchanged.
     FloorRaster tiled(int period) const;
+    // Tile joints: lines width texels wide every period texels along both
+    // axes (from texel 0), darkened by darkness (0..1), on the floor as it
+    // is. Like tiled(), a period that does not divide the size leaves one
+    // seam at the raster's wrap.
+    FloorRaster with_joints(int period, int width, double darkness) const;
 
   private:
     int size_ = 0;
