@@ -206,8 +206,34 @@ bool fit_rejecting_outliers(const Pair* pairs, bool* use, int k, double m_per_px
     return true;
 }
 
+// A patch is aligned to a few hundredths of a pixel at best (README, the
+// aligners compared: 0.03-0.04 px median): the residual's floor, so that a
+// fit that happens to leave no residual is not taken as exact.
+constexpr double kMinPatchSigmaPx = 0.05;
+
+// The information of the motion (tx, ty, theta) from the inliers: each
+// gives Q = R(-theta) (P - t) in x and y with the residual variance
+// sigma2 per component: sum J^T J / sigma2.
+void motion_information(const Pair* pairs, const bool* use, int k, double sigma2,
+                        FrameMotion& out) {
+    const double c = std::cos(out.dyaw), s = std::sin(out.dyaw);
+    double h[3][3] = {};
+    for (int i = 0; i < k; ++i) {
+        if (!use[i]) continue;
+        const double px = pairs[i].px - out.dx, py = pairs[i].py - out.dy;
+        // Rows: dQx, dQy by (tx, ty, theta).
+        const double J[2][3] = {{-c, -s, -s * px + c * py}, {s, -c, -c * px - s * py}};
+        for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+                h[a][b] += J[0][a] * J[0][b] + J[1][a] * J[1][b];
+    }
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+            out.info[a][b] = h[a][b] / sigma2;
+}
+
 // The robot's motion from the fit of the floor points, with its inliers'
-// residual.
+// residual and information.
 void rigid_motion(const Pair* pairs, const bool* use, int k, const Rigid& r, double m_per_px,
                   FrameMotion& out) {
     double rr = 0;
@@ -225,6 +251,8 @@ void rigid_motion(const Pair* pairs, const bool* use, int k, const Rigid& r, dou
     out.inliers = inl;
     out.rms_px = std::sqrt(rr / inl) / m_per_px;
     out.valid = true;
+    const double floor_m = kMinPatchSigmaPx * m_per_px;
+    motion_information(pairs, use, k, std::max(rr / inl / 2.0, floor_m * floor_m), out);
 }
 
 }  // namespace

@@ -37,6 +37,14 @@ struct FrameMotion {
     // had tracked before it (a match that weak is left to the gyro).
     bool gap_supported = false;
     bool light_step = false;  // the templates followed a light step (VoParams::min_light_step)
+    // The information matrix (inverse covariance) of (dx, dy, dyaw), per m^2
+    // and rad^2: the SE(2) fit's Gauss-Newton Hessian over its inliers'
+    // residual variance (zero when not measured).
+    double info[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    // The whole-frame estimate (vo/frame_aligner.h) was fused in...
+    bool whole_frame = false;
+    // ...or stood alone, with the prediction, where the patches had none.
+    bool whole_frame_alone = false;
 };
 
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int patch_size,

@@ -8,7 +8,10 @@
 namespace suelo::vo {
 
 VisualOdometry::VisualOdometry(const VoParams& params, int width, int height)
-    : params_(params), fixed_(params.fixed_pattern, width / 2, height / 2) {
+    : params_(params),
+      fixed_(params.fixed_pattern, width / 2, height / 2),
+      frame_aligner_(params.frame, width / 2, height / 2),
+      frame_model_(params.camera, width, height, params.frame.level) {
     params_.tracker.patch = params_.selector.patch;
     // Keep room for the full search around every patch.
     margin_ = 2 * params_.tracker.coarse_radius + 4;
@@ -167,7 +170,9 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     Se2 step{velocity_.x * scale, velocity_.y * scale, velocity_.yaw * scale};
     if (!std::isnan(dyaw_hint)) step.yaw = dyaw_hint;
     const bool trusted = velocity_known_ && scale < 2.5;
+    const bool gyro = !std::isnan(dyaw_hint);
     FrameMotion m = track(key_, cur, compose(key_to_prev_, step), trusted);
+    m = with_whole_frame(cur, compose(key_to_prev_, step), gyro, m);
     Se2 key_to_cur{m.dx, m.dy, m.dyaw};
     Se2 increment;
     if (m.valid) {
@@ -177,6 +182,7 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
         ++fallbacks_;
         make_keyframe(prev_);
         m = track(key_, cur, step, trusted);
+        m = with_whole_frame(cur, step, gyro, m);
         key_to_cur = Se2{m.dx, m.dy, m.dyaw};
         increment = key_to_cur;
     }
@@ -208,8 +214,68 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     const double shift_px =
         std::hypot(key_to_cur.x, key_to_cur.y) / params_.camera.metres_per_pixel();
     key_inliers_ = std::max(key_inliers_, m.inliers);
-    if (needs_keyframe(params_, shift_px, key_to_cur.yaw, m.inliers, key_inliers_))
+    // Held by the whole frame alone, the keyframe stays until it has moved
+    // or turned too far: re-keying for the patches' absence would chain the
+    // estimate frame to frame.
+    const int inliers = m.whole_frame_alone ? key_inliers_ : m.inliers;
+    if (needs_keyframe(params_, shift_px, key_to_cur.yaw, inliers, key_inliers_))
         make_keyframe(cur);
+    return out;
+}
+
+Estimate3 VisualOdometry::prediction_estimate(const Se2& predicted, bool gyro) const {
+    const FrameAlignParams& fp = params_.frame;
+    Estimate3 e;
+    e.x[0] = predicted.x;
+    e.x[1] = predicted.y;
+    e.x[2] = predicted.yaw;
+    const double st = fp.prior_px * params_.camera.metres_per_pixel();
+    const double sy = (gyro ? fp.prior_yaw_gyro_deg : fp.prior_yaw_deg) * M_PI / 180.0;
+    e.info[0][0] = e.info[1][1] = 1.0 / (st * st);
+    e.info[2][2] = 1.0 / (sy * sy);
+    return e;
+}
+
+FrameMotion VisualOdometry::with_whole_frame(int cur, const Se2& predicted, bool gyro,
+                                             const FrameMotion& m) {
+    const FrameAlignParams& fp = params_.frame;
+    if (fp.mode == FrameAlignMode::kOff) return m;
+    const bool weak = !m.valid || m.inliers < fp.min_inliers;
+    if (fp.mode == FrameAlignMode::kWeak && !weak) return m;
+    if (frame_reference_ != keyframes_) {
+        frame_aligner_.set_reference(level1_[key_].view(), &fixed_);
+        frame_reference_ = keyframes_;
+    }
+    const Se2 seed = m.valid ? Se2{m.dx, m.dy, m.dyaw} : predicted;
+    const FrameAlignResult r =
+        frame_aligner_.align(level1_[cur].view(), frame_model_.warp_for(seed));
+    Se2 motion;
+    double jac[3][3];
+    if (!r.ok || !frame_model_.motion_for(r.warp, seed, motion, jac)) return m;
+    Estimate3 whole;
+    whole.x[0] = motion.x;
+    whole.x[1] = motion.y;
+    whole.x[2] = motion.yaw;
+    pull_back_information(r.info, jac, whole.info);
+    Estimate3 other = prediction_estimate(predicted, gyro);
+    if (m.valid) {
+        other.x[0] = m.dx;
+        other.x[1] = m.dy;
+        other.x[2] = m.dyaw;
+        std::memcpy(other.info, m.info, sizeof other.info);
+    }
+    Estimate3 fused;
+    if (!fuse_estimates(other, whole, fused)) return m;
+    FrameMotion out = m;
+    out.dx = fused.x[0];
+    out.dy = fused.x[1];
+    out.dyaw = fused.x[2];
+    std::memcpy(out.info, fused.info, sizeof out.info);
+    out.whole_frame = true;
+    out.whole_frame_alone = !m.valid;
+    out.valid = true;
+    ++whole_frame_;
+    if (!m.valid) ++whole_frame_alone_;
     return out;
 }
 

@@ -17,6 +17,8 @@
 #include "base/camera_model.h"
 #include "base/se2.h"
 #include "vo/aligners.h"
+#include "vo/estimate_fusion.h"
+#include "vo/frame_aligner.h"
 #include "vo/image.h"
 #include "vo/motion_estimator.h"
 #include "vo/patch_selector.h"
@@ -54,6 +56,7 @@ struct VoParams {
     // than this fraction (the ratio of the frames' mean grey levels).
     double min_light_step = 0.05;
     FixedPatternParams fixed_pattern;  // no patches on what stays put in the image
+    FrameAlignParams frame;            // the whole-frame estimate (vo/frame_aligner.h)
 };
 
 // Whether a frame just measured against the keyframe becomes the next
@@ -88,6 +91,12 @@ class VisualOdometry {
     uint64_t fallbacks() const { return fallbacks_; }
     uint64_t predicted() const { return predicted_; }      // frames given the prediction
     uint64_t gap_rejects() const { return gap_rejects_; }  // post-gap matches the gyro refuted
+    uint64_t whole_frame() const {
+        return whole_frame_;
+    }  // frames the whole frame's estimate joined
+    uint64_t whole_frame_alone() const {
+        return whole_frame_alone_;
+    }  // ...stood in for the patches
     const FixedPatternMap& fixed_pattern() const { return fixed_; }
     void reset() { have_key_ = false; }
 
@@ -106,6 +115,12 @@ class VisualOdometry {
     // Grey levels patch i of the keyframe `from` is brighter by under that gain.
     int brightness_step(int from, int i, double gain) const;
     FrameMotion lost(int cur, const FrameMotion& m, const Se2& step, double dt);
+    // The whole frame's estimate of keyframe -> cur fused into the patches'
+    // m (or, where they have none, into the prediction `predicted`, its yaw
+    // the gyro's when `gyro`); m itself when it is off, not needed or fails.
+    FrameMotion with_whole_frame(int cur, const Se2& predicted, bool gyro, const FrameMotion& m);
+    // What the prediction is worth as the whole frame's partner.
+    Estimate3 prediction_estimate(const Se2& predicted, bool gyro) const;
 
     VoParams params_;
     int margin_;
@@ -123,6 +138,10 @@ class VisualOdometry {
     std::array<bool, kMaxPatches> lk_template_ok_{};
     std::vector<int16_t> lk_gradients_;
     std::unique_ptr<AlignScratch> align_scratch_;  // made when params.aligner is not kDefault
+    FrameAligner frame_aligner_;
+    FrameMotionModel frame_model_;
+    uint64_t frame_reference_ = ~0ull;  // the keyframe (its count) frame_aligner_ holds
+    uint64_t whole_frame_ = 0, whole_frame_alone_ = 0;
     std::array<Track, kMaxPatches> tracks_;
     int key_ = 0, prev_ = 0;
     int key_inliers_ = 0;  // the most inliers a frame has had against the keyframe

@@ -28,6 +28,12 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     vo::parse_aligner(cfg.vo.aligner.c_str(), p.vo.aligner);
     vo::parse_align_cost(cfg.vo.aligner_cost.c_str(), p.vo.align.cost);
     p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
+    p.vo.frame.mode = cfg.vo.frame_align == "always" ? vo::FrameAlignMode::kAlways
+                      : cfg.vo.frame_align == "weak" ? vo::FrameAlignMode::kWeak
+                                                     : vo::FrameAlignMode::kOff;
+    p.vo.frame.level = cfg.vo.frame_level;
+    p.vo.frame.iterations = cfg.vo.frame_iterations;
+    p.vo.frame.min_inliers = cfg.vo.frame_min_inliers;
     p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
     p.vignetting_exponent = cfg.camera.vignetting_exponent;
     p.jpeg_fast_idct = cfg.camera.jpeg_fast_idct;
