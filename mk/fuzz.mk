@@ -49,6 +49,10 @@ LIBS_page_message    :=
 SRCS_mosaic_chunk    := station/mosaic_file.cpp station/bounded_json.cpp
 LIBS_mosaic_chunk    := -lpng16 -lz
 
+# Every outside file is read through base/input_file and every output
+# written through base/durable_file: each target links both.
+BASE_SRCS := base/input_file.cpp base/durable_file.cpp
+
 TARGETS := mavlink command_link config dataset mjpeg png telemetry_reader route signing_key tum \
            mosaic_file map_file page_message mosaic_chunk
 BINS    := $(TARGETS:%=$(BUILD)/fuzz_%)
@@ -64,7 +68,7 @@ endif
 # The seed corpora's generator (tests/fuzz/make_seeds.cpp): a plain program.
 SEED_SRCS := tests/fuzz/make_seeds.cpp protocol/mavlink.cpp firmware/config/config.cpp hal/datagram.cpp \
              firmware/link/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp \
-             map/map_file.cpp
+             map/map_file.cpp $(BASE_SRCS)
 SEED_LIBS := -lturbojpeg -lpng16 -lz -linih -lnettle
 
 .PHONY: all fuzz test seeds
@@ -78,7 +82,8 @@ $(BUILD)/obj/%.o: %.cpp
 
 # One link rule per target: its own object plus the sources it lists.
 define fuzz_target
-$(BUILD)/fuzz_$(1): $(BUILD)/obj/tests/fuzz/fuzz_$(1).o $(SRCS_$(1):%.cpp=$(BUILD)/obj/%.o)
+$(BUILD)/fuzz_$(1): $(BUILD)/obj/tests/fuzz/fuzz_$(1).o $(SRCS_$(1):%.cpp=$(BUILD)/obj/%.o) \
+                    $(BASE_SRCS:%.cpp=$(BUILD)/obj/%.o)
 	$$(call msg,LINK,$$@)
 	$$(Q)$$(CXX) $$(CXXFLAGS) $$(LDFLAGS) $$^ $$(LIBS_$(1)) -o $$@
 endef
