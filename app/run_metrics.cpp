@@ -36,7 +36,7 @@ void print_vo_degraded(const VoDegraded& d, FILE* out) {
                  static_cast<unsigned long long>(d.after_gap),
                  static_cast<unsigned long long>(d.low_texture),
                  static_cast<unsigned long long>(d.light_steps), d.masked_cells);
- if (d.outages == 0)
+    if (d.outages == 0)
         std::fprintf(out, "camera gaps   none\n");
     else
         std::fprintf(out,

@@ -25,11 +25,11 @@
 #include "firmware/robot/pipeline_config.h"
 #include "firmware/robot/robot.h"
 #include "hal/linux/clock_linux.h"
-#include "hal/linux/stop_signals.h"
 #include "hal/linux/gpio_gpiod.h"
 #include "hal/linux/i2c_linux.h"
 #include "hal/linux/pwm_sysfs.h"
 #include "hal/linux/serial_termios.h"
+#include "hal/linux/stop_signals.h"
 #include "hal/linux/udp_socket.h"
 #include "hal/linux/v4l2_camera.h"
 

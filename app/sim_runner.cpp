@@ -68,7 +68,6 @@ class StdoutStream final : public hal::ByteStream {
     bool closed_ = false;
 };
 
-
 bool write_tum(const std::string& path, const char* what,
                const std::vector<fusion::PoseSample>& poses) {
     DurableFile f;

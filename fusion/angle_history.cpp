@@ -14,7 +14,9 @@ bool AngleHistory::push(TimeNs t, const BodyAngles& a) {
     return true;
 }
 
-TimeNs AngleHistory::newest_time() const { return count_ > 0 ? back(0).t : 0; }
+TimeNs AngleHistory::newest_time() const {
+    return count_ > 0 ? back(0).t : 0;
+}
 
 bool AngleHistory::at(TimeNs t, BodyAngles& out) const {
     if (count_ == 0) return false;

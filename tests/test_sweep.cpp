@@ -151,9 +151,9 @@ static void test_a_grid_too_large_is_refused_before_planning(void**) {
     const SweepAxis a = axis("vo.patch_size=16,18,20,22,24,26,28,30,32,34");
     const SweepAxis b = axis("vo.search_area=60,62,64,66,68,70,72,74,76,78");
     const SweepAxis c = axis("vo.max_patches=8,10,12,14,16,18,20,22,24,26");
-    assert_true(grid_within_bounds({a, b}, 5));       // 500 replays
-    assert_true(grid_within_bounds({a, b, c}, 5));    // 5000: the bound
-    assert_false(grid_within_bounds({a, b, c}, 6));   // 6000
+    assert_true(grid_within_bounds({a, b}, 5));            // 500 replays
+    assert_true(grid_within_bounds({a, b, c}, 5));         // 5000: the bound
+    assert_false(grid_within_bounds({a, b, c}, 6));        // 6000
     assert_false(grid_within_bounds({a, b, c, c, c}, 1));  // 10^5, not multiplied out to overflow
 }
 
