@@ -12,7 +12,7 @@ void accel_tilt(const double a[3], double& roll, double& pitch) {
 
 }  // namespace
 
-void GyroIntegrator::finish_calibration(TimeNs t, const double rate[3]) {
+void GyroIntegrator::finish_calibration(const double rate[3]) {
     if (!calib_.at_rest(limits_, refusal_, sizeof refusal_)) {
         ++refusals_;  // the caller reports it: fusion does no I/O
         calib_.clear();
@@ -30,8 +30,6 @@ void GyroIntegrator::finish_calibration(TimeNs t, const double rate[3]) {
     for (int i = 0; i < 3; ++i)
         last_rate_[i] = rate[i] - bias_[i];
     calibrated_ = true;
-    hist_.clear();
-    hist_.push(t, angles_);
 }
 
 void GyroIntegrator::zero_rate_update(TimeNs t, const double rate[3], const double* accel) {
@@ -67,7 +65,7 @@ void GyroIntegrator::add(TimeNs t, const double rate[3], const double* accel) {
     if (!calibrated_) {
         calib_.add(t, rate, accel);
         last_t_ = t;
-        if (calib_.full()) finish_calibration(t, rate);
+        if (calib_.full()) finish_calibration(rate);
         return;
     }
     const double dt = static_cast<double>(t - last_t_) * 1e-9;
@@ -88,11 +86,6 @@ void GyroIntegrator::add(TimeNs t, const double rate[3], const double* accel) {
     for (int i = 0; i < 3; ++i)
         last_rate_[i] = r[i];
     last_t_ = t;
-    hist_.push(t, angles_);
-}
-
-bool GyroIntegrator::angles_at(TimeNs t, BodyAngles& out) const {
-    return calibrated_ && hist_.at(t, out);
 }
 
 }  // namespace suelo::fusion

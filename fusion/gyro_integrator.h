@@ -14,15 +14,15 @@
 // mean rate agrees with the bias to within 1 deg/s, the bias is refined
 // from it and the heading is held (zero-rate update) until a sample shows
 // rotation again.
-// Keeps a short history so the angles can be read at any recent instant (a
-// frame's exposure time; fusion/angle_history.h: a span of time, whatever
-// the IMU's rate). Pure computation: no clock, no allocation.
+// The angles at each sample (angles(), last_time()); whoever reads them at
+// other instants keeps their history (fusion/angle_history.h: the
+// pipeline's frame loop does). Pure computation: no clock, no allocation.
 #pragma once
 
 #include <cstdint>
 
 #include "base/time.h"
-#include "fusion/angle_history.h"
+#include "fusion/angle_history.h"  // BodyAngles
 #include "fusion/rest_detector.h"
 
 namespace suelo::fusion {
@@ -45,9 +45,6 @@ class GyroIntegrator {
     // Accelerometer offset from the rest window (thesis Eq. 5.31): the mean
     // reading minus gravity, taking the floor the robot stood on as level.
     const double* accel_offset() const { return accel_offset_; }
-    // Integrated angles at time t: linear between stored samples, held at
-    // the ends of the history. False before calibration.
-    bool angles_at(TimeNs t, BodyAngles& out) const;
     // The newest sample's time and angles (valid once calibrated).
     TimeNs last_time() const { return last_t_; }
     const BodyAngles& angles() const { return angles_; }
@@ -58,7 +55,7 @@ class GyroIntegrator {
     uint64_t zero_rate_updates() const { return zupts_; }
 
   private:
-    void finish_calibration(TimeNs t, const double rate[3]);
+    void finish_calibration(const double rate[3]);
     void zero_rate_update(TimeNs t, const double rate[3], const double* accel);
 
     int calib_n_;
@@ -77,7 +74,6 @@ class GyroIntegrator {
     TimeNs last_t_ = INT64_MIN;
     double last_rate_[3] = {0, 0, 0};
     BodyAngles angles_;
-    AngleHistory hist_;
     uint64_t out_of_order_ = 0;
 };
 

@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "base/input_file.h"
+
 namespace suelo {
 namespace {
 
@@ -25,15 +27,6 @@ int failed(std::string& error, const std::string& path, const std::string& why, 
 }
 
 }  // namespace
-
-const char* file_type(mode_t mode) {
-    if (S_ISDIR(mode)) return "a directory";
-    if (S_ISFIFO(mode)) return "a FIFO";
-    if (S_ISSOCK(mode)) return "a socket";
-    if (S_ISCHR(mode)) return "a character device";
-    if (S_ISBLK(mode)) return "a block device";
-    return "not a regular file";
-}
 
 int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::string& error) {
     // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a
@@ -59,8 +52,8 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
     int err = 0;
     std::string why;
     if (!S_ISREG(st.st_mode)) {
-        why =
-            std::string("the signing key must be a regular file; this is ") + file_type(st.st_mode);
+        why = std::string("the signing key must be a regular file; this is ") +
+              file_type_name(st.st_mode);
         err = -EINVAL;
     } else if (st.st_size > static_cast<off_t>(sizeof text)) {
         // Before the owner and mode: a file that cannot be a key (/etc/shadow

@@ -53,12 +53,12 @@ static void test_still_robot_bias_and_no_heading_drift(void**) {
     for (int i = 0; i < 3; ++i)
         assert_true(std::fabs(gi.bias()[i] - g.bias[i]) < 0.02 * kDeg);
     BodyAngles a0, a1;
-    assert_true(gi.angles_at(t - kStep, a0));
+    a0 = gi.angles();                             // the newest sample's
     for (int k = 0; k < 6000; ++k, t += kStep) {  // one minute standing still
         g.read(zero, r);
         gi.add(t, r, acc);
     }
-    assert_true(gi.angles_at(t - kStep, a1));
+    a1 = gi.angles();
     // Target: under 0.5 deg per minute at rest after calibration.
     assert_true(std::fabs(a1.z - a0.z) < 0.5 * kDeg);
     assert_true(gi.zero_rate_updates() > 100);
@@ -136,18 +136,20 @@ static void test_constant_turn_integrates_to_the_angle(void**) {
         gi.add(t, r, acc);
     }
     BodyAngles a0, a1;
-    gi.angles_at(t - kStep, a0);
+    a0 = gi.angles();
     const double turn[3] = {0, 0, 30 * kDeg};
+    AngleHistory h;                              // as the pipeline's frame loop keeps them
     for (int k = 0; k < 300; ++k, t += kStep) {  // 3 s at 30 deg/s
         g.read(turn, r);
         gi.add(t, r, acc);
+        h.push(gi.last_time(), gi.angles());
     }
-    gi.angles_at(t - kStep, a1);
+    a1 = gi.angles();
     assert_true(std::fabs((a1.z - a0.z) - 90 * kDeg) < 0.3 * kDeg);
     assert_false(gi.still());
     // Reading between two samples interpolates.
     BodyAngles mid;
-    gi.angles_at(t - kStep - kStep / 2, mid);
+    assert_true(h.at(t - kStep - kStep / 2, mid));
     assert_true(std::fabs((a1.z - mid.z) - 0.15 * kDeg) < 0.02 * kDeg);
 }
 
@@ -164,8 +166,7 @@ static void test_tilt_follows_accelerometer_without_drift(void**) {
     r[1] = 0.01 * kDeg;  // and a small uncorrected gyro offset that must not drift it away
     for (int k = 0; k < 500; ++k, t += kStep)
         gi.add(t, r, pitched);
-    BodyAngles a;
-    gi.angles_at(t - kStep, a);
+    const BodyAngles a = gi.angles();
     assert_true(std::fabs(a.y - p) < 0.1 * kDeg);
     assert_true(std::fabs(a.x) < 0.01 * kDeg);
 }

@@ -73,7 +73,8 @@ void rasterize(const Texture& tex, int size, double texel_m, std::vector<uint8_t
 
 }  // namespace
 
-FloorRaster FloorRaster::procedural(const MarbleTexture& tex, int size, double texel_m) {
+template <typename Texture>
+FloorRaster FloorRaster::sampled(const Texture& tex, int size, double texel_m) {
     FloorRaster r;
     if (size <= 0 || (size & (size - 1)) != 0) return r;  // power of two only
     r.size_ = size;
@@ -82,6 +83,14 @@ FloorRaster FloorRaster::procedural(const MarbleTexture& tex, int size, double t
     r.inv_texel_ = static_cast<float>(1.0 / texel_m);
     rasterize(tex, size, texel_m, r.texels_);
     return r;
+}
+
+FloorRaster FloorRaster::procedural(const MarbleTexture& tex, int size, double texel_m) {
+    return sampled(tex, size, texel_m);
+}
+
+FloorRaster FloorRaster::procedural(const FloorTexture& tex, int size, double texel_m) {
+    return sampled(tex, size, texel_m);
 }
 
 FloorRaster FloorRaster::with_joints(int period, int width, double darkness) const {
@@ -94,17 +103,6 @@ FloorRaster FloorRaster::with_joints(int period, int width, double darkness) con
             uint8_t& t = r.texels_[static_cast<size_t>(y) * size_ + x];
             t = static_cast<uint8_t>(std::lround(t * keep));
         }
-    return r;
-}
-
-FloorRaster FloorRaster::procedural(const FloorTexture& tex, int size, double texel_m) {
-    FloorRaster r;
-    if (size <= 0 || (size & (size - 1)) != 0) return r;  // power of two only
-    r.size_ = size;
-    r.mask_ = size - 1;
-    r.texel_ = texel_m;
-    r.inv_texel_ = static_cast<float>(1.0 / texel_m);
-    rasterize(tex, size, texel_m, r.texels_);
     return r;
 }
 

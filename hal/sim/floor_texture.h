@@ -70,6 +70,11 @@ class FloorRaster {
     FloorRaster with_joints(int period, int width, double darkness) const;
 
   private:
+    // Either procedural texture, sampled into a raster (or an empty one for
+    // a size that is no power of two).
+    template <typename Texture>
+    static FloorRaster sampled(const Texture& tex, int size, double texel_m);
+
     int size_ = 0;
     int mask_ = 0;  // size is a power of two
     double texel_ = 0;
