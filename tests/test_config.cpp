@@ -382,6 +382,18 @@ static void test_line_ends_headers_comments_and_decimal_floats(void**) {
     assert_true(d.camera.height_above_floor_m == 5.5e-2);
 }
 
+// An indented key is a key (inih would have continued the previous value
+// with it: "sim.specular: set twice").
+static void test_indented_lines_are_keys(void**) {
+    Config c;
+    const auto errors =
+        load("[sim]\nspecular = 40\n  specular_px = 120\n\t[camera]\n\tfps = 30\n", c);
+    assert_int_equal(errors.size(), 0);
+    assert_true(c.sim.specular == 40);
+    assert_true(c.sim.specular_px == 120);
+    assert_int_equal(c.camera.fps, 30);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_are_valid_and_from_the_thesis),
@@ -400,6 +412,7 @@ int main() {
         cmocka_unit_test(test_camera_mounting_from_config),
         cmocka_unit_test(test_aligner_keys),
         cmocka_unit_test(test_line_ends_headers_comments_and_decimal_floats),
+        cmocka_unit_test(test_indented_lines_are_keys),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

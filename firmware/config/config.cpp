@@ -503,11 +503,17 @@ struct ParseState {
 // characters: text after a section header ("[camera] junk" read as
 // [camera]). An inline comment starts with ';' or '#' after whitespace: inih
 // strips the ';' one itself, the '#' one is cut here, so both read alike.
+// An indented line is an indented key, as git's config files have them
+// (inih would continue the previous key's value with it: "sim.specular:
+// set twice" for an indented "specular_px = 120" under "specular = 40").
 // "" or the reason.
 std::string check_line(char* str, int& n) {
     int i = 0;
     while (i < n && (str[i] == ' ' || str[i] == '\t'))
         ++i;
+    std::memmove(str, str + i, static_cast<size_t>(n - i));
+    n -= i;
+    i = 0;
     if (i == n || str[i] == ';' || str[i] == '#') return "";  // blank or a comment
     for (int k = i + 1; k < n; ++k)
         if (str[k] == '#' && (str[k - 1] == ' ' || str[k - 1] == '\t')) {
