@@ -314,8 +314,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
 
     PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
-    if (ds.rate_hz > 0)  // the recording's rate, not the configured camera's
-        params.frame_interval = static_cast<hal::TimeNs>(std::llround(1e9 / ds.rate_hz));
+    if (ds.rate_hz > 0) set_frame_rate(params, ds.rate_hz);  // the recording's, not the config's
     hal::LinuxClock wall;
     const hal::TimeNs start = loop_start(ds, params.loops.imu_period);
     const hal::TimeNs end = ds.frames.back().t;

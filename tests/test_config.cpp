@@ -349,6 +349,25 @@ static void test_aligner_keys(void**) {
     assert_string_equal(bad.vo.aligner.c_str(), "default");  // unchanged
 }
 
+// Issue 23 item 5: what counts frames follows camera.fps (the frame loop's
+// interval, the fixed-pattern average's span: 11.4 s at 90 and at 30 fps).
+static void test_frame_counts_follow_the_camera_rate(void**) {
+    const CameraGeometry cam;
+    Config c90;
+    PipelineParams p = pipeline_params(c90, cam, 320, 240, true);
+    assert_int_equal(p.frame_interval, 11111111);
+    assert_int_equal(p.vo.fixed_pattern.frames, 1026);
+    Config c30;
+    assert_int_equal(load("[camera]\nfps = 30\n", c30).size(), 0);
+    p = pipeline_params(c30, cam, 320, 240, true);
+    assert_int_equal(p.frame_interval, 33333333);
+    assert_int_equal(p.vo.fixed_pattern.frames, 342);
+    set_frame_rate(p, 200.0);  // a replay at its recording's rate
+    assert_int_equal(p.frame_interval, 5000000);
+    assert_int_equal(p.vo.fixed_pattern.frames, 2280);
+    assert_int_equal(vo::fixed_pattern_frames(1.0), 16);  // never below 16
+}
+
 // Issue 24 item 11: CR-only line ends lost every setting ("valid"), text
 // after a section header was ignored, ';' comments were taken and '#' ones
 // refused, and float keys read hex.
@@ -413,6 +432,7 @@ int main() {
         cmocka_unit_test(test_aligner_keys),
         cmocka_unit_test(test_line_ends_headers_comments_and_decimal_floats),
         cmocka_unit_test(test_indented_lines_are_keys),
+        cmocka_unit_test(test_frame_counts_follow_the_camera_rate),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -7,6 +7,11 @@
 
 namespace suelo::vo {
 
+int fixed_pattern_frames(double fps, double span_s) {
+    const double n = fps * span_s;
+    return n >= 16 ? static_cast<int>(std::min(n, 1048576.0)) : 16;
+}
+
 FixedPatternMap::FixedPatternMap(const FixedPatternParams& p, int w, int h)
     : p_(p),
       cols_(p.cell > 0 ? w / p.cell : 0),

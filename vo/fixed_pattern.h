@@ -19,12 +19,20 @@ namespace suelo::vo {
 
 struct FixedPatternParams {
     bool enabled = true;
-    int cell = 16;              // half-resolution pixels per cell side
-    int frames = 1024;          // frames of motion the average spans (11 s at 90 fps; a power of 2)
+    int cell = 16;  // half-resolution pixels per cell side
+    // Frames of motion the average spans (a power of 2 at or below): a
+    // time at the camera's rate, fixed_pattern_frames(fps).
+    int frames = 1024;
     double min_px = 0.25;       // a frame moved at least this much (full-res px) counts
     double threshold = 0.12;    // a cell this far from the average (fraction) is flagged...
     double max_flagged = 0.35;  // ...unless more than this share would be: then none
 };
+
+// The average's span, seconds of motion: 1024 frames at 90 fps.
+constexpr double kFixedPatternSpanS = 11.4;
+// FixedPatternParams::frames for a camera at `fps` frames a second: the
+// span's frames (at least 16).
+int fixed_pattern_frames(double fps, double span_s = kFixedPatternSpanS);
 
 class FixedPatternMap {
   public:

@@ -69,6 +69,55 @@ Track refine_lk(const ImageView& prev, const ImageView& cur, int x0, int y0, int
 
 namespace {
 
+// The template's normal equations (gradients x2) and the sums the mean
+// normalization needs.
+struct LkSystem {
+    double hxx, hxy, hyy, sgx, sgy;  // H and the gradient sums
+    double sum_t;                    // the template's pixel sum
+    double det, n;                   // det H, pixels
+};
+
+// One inverse-compositional step in Q8 from lk_patch()'s sums `acc`; false
+// when it is not finite or over two pixels (diverging). residual: the mean
+// absolute error, grey levels.
+bool lk_step(const LkSystem& h, const int64_t acc[4], int& sx, int& sy, double& residual) {
+    const double bx = static_cast<double>(acc[0]), by = static_cast<double>(acc[1]);
+    // Mean normalization: remove the brightness offset between the patches,
+    // sum(g * (e - mean_e)) = sum(g * e) - mean_e * sum(g).
+    const double mean_e = (static_cast<double>(acc[2]) - 256.0 * h.sum_t) / h.n;
+    const double bxn = bx - mean_e * h.sgx;
+    const double byn = by - mean_e * h.sgy;
+    residual = static_cast<double>(acc[3]) / (256.0 * h.n);
+    // Gradients are x2 and errors x256: the step in Q8 is 2 * H^-1 b.
+    const double step_x = 2.0 * (h.hyy * bxn - h.hxy * byn) / h.det;
+    const double step_y = 2.0 * (h.hxx * byn - h.hxy * bxn) / h.det;
+    if (!std::isfinite(step_x) || !std::isfinite(step_y) || std::fabs(step_x) > 512.0 ||
+        std::fabs(step_y) > 512.0)
+        return false;
+    sx = static_cast<int>(std::lround(step_x));
+    sy = static_cast<int>(std::lround(step_y));
+    return true;
+}
+
+// The normal equations of template `tmpl` against pixels `tp`; false when
+// H is degenerate (an edge or a flat patch).
+bool lk_system(const ImageView& prev, int x0, int y0, int m, const LkTemplate& tmpl,
+               TemplatePixels tp, LkSystem& h) {
+    const int64_t hxx = tmpl.sums[0], hxy = tmpl.sums[1], hyy = tmpl.sums[2];
+    // A shifted template's own sum (saturation can clip the shift).
+    const bool own_pixels = tp.px == prev.row(y0) + x0;
+    h.sum_t = static_cast<double>(own_pixels ? tmpl.sums[5] : block_sum(tp.px, tp.stride, m, m));
+    h.hxx = static_cast<double>(hxx);
+    h.hxy = static_cast<double>(hxy);
+    h.hyy = static_cast<double>(hyy);
+    h.sgx = static_cast<double>(tmpl.sums[3]);
+    h.sgy = static_cast<double>(tmpl.sums[4]);
+    h.det = h.hxx * h.hyy - h.hxy * h.hxy;
+    h.n = static_cast<double>(m) * m;
+    const double trace = static_cast<double>(hxx + hyy);
+    return !(h.det <= 1e-9 * trace * trace || hxx == 0);
+}
+
 Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m, int start_dx,
              int start_dy, int iterations, const LkTemplate* tmpl, TemplatePixels tp) {
     Track t;
@@ -81,20 +130,11 @@ Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m,
         make_lk_template(prev, x0, y0, m, own_gx, own_gy, own);
         tmpl = &own;
     }
-    const int16_t* gx = tmpl->gx;
-    const int16_t* gy = tmpl->gy;
-    const int64_t hxx = tmpl->sums[0], hxy = tmpl->sums[1], hyy = tmpl->sums[2],
-                  sgx = tmpl->sums[3], sgy = tmpl->sums[4];
-    // A shifted template's own sum (saturation can clip the shift).
-    const bool own_pixels = tp.px == prev.row(y0) + x0;
-    const int64_t sum_t = own_pixels ? tmpl->sums[5] : block_sum(tp.px, tp.stride, m, m);
-    const double det = static_cast<double>(hxx) * static_cast<double>(hyy) -
-                       static_cast<double>(hxy) * static_cast<double>(hxy);
-    if (det <= 1e-9 * static_cast<double>(hxx + hyy) * static_cast<double>(hxx + hyy) || hxx == 0) {
+    LkSystem h;
+    if (!lk_system(prev, x0, y0, m, *tmpl, tp, h)) {
         t.status = TrackStatus::kDegenerate;
         return t;
     }
-    const double n = static_cast<double>(m) * m;
     // Position in Q8 (1/256 px).
     int u = start_dx * 256, v = start_dy * 256;
     int last_step = 1 << 20;
@@ -103,30 +143,15 @@ Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m,
     for (int it = 0; it < iterations; ++it) {
         ++done;
         const int ix = u >> 8, iy = v >> 8;  // floor, also for negative shifts
-        const int fx = u & 255, fy = v & 255;
         if (!inside(cur, x0 + ix, y0 + iy, m + 1, m + 1)) {
             t.status = TrackStatus::kOutOfBounds;
             return t;
         }
         int64_t acc[4];
-        lk_patch(cur.row(y0 + iy) + x0 + ix, cur.stride, tp.px, tp.stride, gx, gy, m, fx, fy, acc);
-        const int64_t bx = acc[0], by = acc[1], sum_s = acc[2], sum_abs = acc[3];
-        // Mean normalization: remove the brightness offset between the patches,
-        // sum(g * (e - mean_e)) = sum(g * e) - mean_e * sum(g).
-        const double mean_e = (static_cast<double>(sum_s) - 256.0 * static_cast<double>(sum_t)) / n;
-        const double bxn = static_cast<double>(bx) - mean_e * static_cast<double>(sgx);
-        const double byn = static_cast<double>(by) - mean_e * static_cast<double>(sgy);
-        residual = static_cast<double>(sum_abs) / (256.0 * n);
-        // Gradients are x2 and errors x256: the step in Q8 is 2 * H^-1 b.
-        const double step_x =
-            2.0 * (static_cast<double>(hyy) * bxn - static_cast<double>(hxy) * byn) / det;
-        const double step_y =
-            2.0 * (static_cast<double>(hxx) * byn - static_cast<double>(hxy) * bxn) / det;
-        if (!std::isfinite(step_x) || !std::isfinite(step_y) || std::fabs(step_x) > 512.0 ||
-            std::fabs(step_y) > 512.0)
-            break;
-        const int sx = static_cast<int>(std::lround(step_x)),
-                  sy = static_cast<int>(std::lround(step_y));
+        lk_patch(cur.row(y0 + iy) + x0 + ix, cur.stride, tp.px, tp.stride, tmpl->gx, tmpl->gy, m,
+                 u & 255, v & 255, acc);
+        int sx = 0, sy = 0;
+        if (!lk_step(h, acc, sx, sy, residual)) break;
         u -= sx;
         v -= sy;
         last_step = std::max(std::abs(sx), std::abs(sy));
@@ -134,12 +159,11 @@ Track refine(const ImageView& prev, const ImageView& cur, int x0, int y0, int m,
     }
     // Noise can leave the last steps dithering by a few 1/256 px; that is
     // converged for our purpose (under 0.02 px).
-    const bool converged = last_step <= 4;
     t.dx = u / 256.0;
     t.dy = v / 256.0;
     t.residual = residual;
     t.iterations = done;
-    t.status = converged ? TrackStatus::kOk : TrackStatus::kNoConvergence;
+    t.status = last_step <= 4 ? TrackStatus::kOk : TrackStatus::kNoConvergence;
     return t;
 }
 

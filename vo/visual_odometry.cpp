@@ -139,20 +139,68 @@ int VisualOdometry::free_slot() const {
     return cur;
 }
 
-FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, double dt) {
-    const int cur = free_slot();
+void VisualOdometry::take_frame(const ImageView& frame, int cur) {
     Image& l0 = level0_[cur];
     if (frame.data != l0.data() || frame.stride != l0.width())
         for (int y = 0; y < l0.height(); ++y)
             std::memcpy(l0.row(y), frame.row(y), l0.width());
     downsample2(l0.view(), level1_[cur].data(), level1_[cur].width());
-    const ImageView l1 = level1_[cur].view();
     // The light (every 4th row) and, from a moving floor, the fixed pattern.
     const double moved_px =
         velocity_known_ ? std::hypot(velocity_.x, velocity_.y) / params_.camera.metres_per_pixel()
                         : 0.0;
-    light_[cur] = fixed_.update(l1, moved_px);
+    light_[cur] = fixed_.update(level1_[cur].view(), moved_px);
+}
 
+// The motion since the previous frame, predicted: the last velocity over
+// this frame's interval (a gap after a camera stall scales it up, and the
+// search is then not narrowed), the gyro's rotation when there is one.
+VisualOdometry::Prediction VisualOdometry::predict(double dyaw_hint, double dt) const {
+    Prediction p;
+    if (!std::isnan(dt) && !std::isnan(velocity_dt_) && velocity_dt_ > 0)
+        p.scale = dt / velocity_dt_;
+    p.step = Se2{velocity_.x * p.scale, velocity_.y * p.scale, velocity_.yaw * p.scale};
+    p.gyro = !std::isnan(dyaw_hint);
+    if (p.gyro) p.step.yaw = dyaw_hint;
+    p.trusted = velocity_known_ && p.scale < 2.5;
+    return p;
+}
+
+// Tracks the frame against the keyframe, or, when the keyframe lost the
+// view, against the previous frame made the keyframe. key_to_cur and the
+// increment since the previous frame are set when m is valid.
+FrameMotion VisualOdometry::measure(int cur, const Prediction& p, Se2& key_to_cur, Se2& increment) {
+    FrameMotion m = track(key_, cur, compose(key_to_prev_, p.step), p.trusted);
+    m = with_whole_frame(cur, compose(key_to_prev_, p.step), p.gyro, m);
+    key_to_cur = Se2{m.dx, m.dy, m.dyaw};
+    if (m.valid) {
+        increment = compose(inverse(key_to_prev_), key_to_cur);
+    } else if (prev_ != key_) {
+        ++fallbacks_;
+        make_keyframe(prev_);
+        m = track(key_, cur, p.step, p.trusted);
+        m = with_whole_frame(cur, p.step, p.gyro, m);
+        key_to_cur = Se2{m.dx, m.dy, m.dyaw};
+        increment = key_to_cur;
+    }
+    return m;
+}
+
+// Across a gap the wide search can lock onto the wrong period of a
+// repetitive floor; the gyro's rotation over the gap is good to a few
+// hundredths of a degree. A match that disagrees with it is refused and the
+// motion model stands in (flagged), as for a lost track.
+bool VisualOdometry::refused_across_gap(const Prediction& p, double dyaw_hint,
+                                        const Se2& increment) const {
+    if (p.trusted || !velocity_known_ || !p.gyro) return false;
+    return std::fabs(increment.yaw - dyaw_hint) >
+           params_.gap_yaw_tolerance_rad +
+               params_.gap_yaw_tolerance_fraction * std::fabs(dyaw_hint);
+}
+
+FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, double dt) {
+    const int cur = free_slot();
+    take_frame(frame, cur);
     if (!have_key_) {
         make_keyframe(cur);
         prev_ = cur;
@@ -161,51 +209,27 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
         velocity_known_ = false;
         return FrameMotion{};
     }
-
-    // The motion since the previous frame, predicted: the last velocity over
-    // this frame's interval (a gap after a camera stall scales it up, and
-    // the search is then not narrowed), the gyro's rotation when there is one.
-    double scale = 1.0;
-    if (!std::isnan(dt) && !std::isnan(velocity_dt_) && velocity_dt_ > 0) scale = dt / velocity_dt_;
-    Se2 step{velocity_.x * scale, velocity_.y * scale, velocity_.yaw * scale};
-    if (!std::isnan(dyaw_hint)) step.yaw = dyaw_hint;
-    const bool trusted = velocity_known_ && scale < 2.5;
-    const bool gyro = !std::isnan(dyaw_hint);
-    FrameMotion m = track(key_, cur, compose(key_to_prev_, step), trusted);
-    m = with_whole_frame(cur, compose(key_to_prev_, step), gyro, m);
-    Se2 key_to_cur{m.dx, m.dy, m.dyaw};
-    Se2 increment;
-    if (m.valid) {
-        increment = compose(inverse(key_to_prev_), key_to_cur);
-    } else if (prev_ != key_) {
-        // The keyframe lost the view: measure from the previous frame instead.
-        ++fallbacks_;
-        make_keyframe(prev_);
-        m = track(key_, cur, step, trusted);
-        m = with_whole_frame(cur, step, gyro, m);
-        key_to_cur = Se2{m.dx, m.dy, m.dyaw};
-        increment = key_to_cur;
-    }
-    if (m.valid && !trusted && velocity_known_ && !std::isnan(dyaw_hint) &&
-        std::fabs(increment.yaw - dyaw_hint) >
-            params_.gap_yaw_tolerance_rad +
-                params_.gap_yaw_tolerance_fraction * std::fabs(dyaw_hint)) {
-        // Across a gap the wide search can lock onto the wrong period of a
-        // repetitive floor; the gyro's rotation over the gap is good to a few
-        // hundredths of a degree. A match that disagrees with it is refused
-        // and the motion model stands in (flagged), as for a lost track.
+    const Prediction p = predict(dyaw_hint, dt);
+    Se2 key_to_cur, increment;
+    FrameMotion m = measure(cur, p, key_to_cur, increment);
+    if (m.valid && refused_across_gap(p, dyaw_hint, increment)) {
         ++gap_rejects_;
         m.valid = false;
     }
-    if (!m.valid) return lost(cur, m, step, dt);
-    FrameMotion out = m;
-    out.after_gap = scale >= 2.5;
-    out.gap_supported =
-        out.after_gap && 2 * m.inliers >= std::max(key_inliers_, 2 * params_.min_inliers);
-    out.dx = increment.x;
-    out.dy = increment.y;
-    out.dyaw = increment.yaw;
-    velocity_ = increment;
+    if (!m.valid) return lost(cur, m, p.step, dt);
+    m.after_gap = p.scale >= 2.5;
+    m.gap_supported =
+        m.after_gap && 2 * m.inliers >= std::max(key_inliers_, 2 * params_.min_inliers);
+    m.dx = increment.x;
+    m.dy = increment.y;
+    m.dyaw = increment.yaw;
+    accept(cur, m, key_to_cur, dt);
+    return m;
+}
+
+// A measured frame: the velocity and the keyframe's bookkeeping follow it.
+void VisualOdometry::accept(int cur, const FrameMotion& m, const Se2& key_to_cur, double dt) {
+    velocity_ = Se2{m.dx, m.dy, m.dyaw};
     velocity_dt_ = dt;
     velocity_known_ = true;
     predicted_s_ = 0.0;
@@ -220,7 +244,6 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     const int inliers = m.whole_frame_alone ? key_inliers_ : m.inliers;
     if (needs_keyframe(params_, shift_px, key_to_cur.yaw, inliers, key_inliers_))
         make_keyframe(cur);
-    return out;
 }
 
 Estimate3 VisualOdometry::prediction_estimate(const Se2& predicted, bool gyro) const {

@@ -101,7 +101,20 @@ class VisualOdometry {
     void reset() { have_key_ = false; }
 
   private:
+    // process()'s prediction of the motion since the previous frame.
+    struct Prediction {
+        Se2 step;              // the motion
+        double scale = 1.0;    // this frame's interval over the last measured one
+        bool trusted = false;  // from measured motion, no gap: the small search first
+        bool gyro = false;     // step.yaw is the gyro's
+    };
     int free_slot() const;  // the buffer that is neither keyframe nor previous frame
+    // The frame into slot cur: its half-resolution level, light, fixed pattern.
+    void take_frame(const ImageView& frame, int cur);
+    Prediction predict(double dyaw_hint, double dt) const;
+    FrameMotion measure(int cur, const Prediction& p, Se2& key_to_cur, Se2& increment);
+    bool refused_across_gap(const Prediction& p, double dyaw_hint, const Se2& increment) const;
+    void accept(int cur, const FrameMotion& m, const Se2& key_to_cur, double dt);
     void predict_shift(const Patch& p, const Se2& m, double& du, double& dv) const;
     // trusted: the prediction comes from measured motion, so the small
     // search window is tried first.

@@ -5,6 +5,11 @@
 
 namespace suelo {
 
+void set_frame_rate(PipelineParams& p, double fps) {
+    p.frame_interval = static_cast<hal::TimeNs>(std::llround(1e9 / fps));
+    p.vo.fixed_pattern.frames = vo::fixed_pattern_frames(fps);
+}
+
 PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, int width,
                                int height, bool use_imu) {
     PipelineParams p;
@@ -60,7 +65,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     if (p.heading_fusion.estimate_scale)
         p.heading_fusion.scale.time_constant_s = cfg.fusion.gyro_scale_time_constant_s;
     p.loops.imu_period = hal::kNsPerSec / cfg.scheduler.imu_rate_hz;
-    p.frame_interval = hal::kNsPerSec / cfg.camera.fps;
+    set_frame_rate(p, cfg.camera.fps);
     p.loops.integrator_period =
         static_cast<hal::TimeNs>(cfg.scheduler.integrator_period_ms) * hal::kNsPerMs;
     p.loops.imu_priority = cfg.scheduler.imu_priority;

@@ -17,6 +17,11 @@ namespace suelo {
 PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, int width,
                                int height, bool use_imu);
 
+// What follows the camera's frame rate: the frame loop's expected interval
+// (outages are counted in it) and the spans the VO counts in frames.
+// pipeline_params() applies camera.fps; a replay, the recording's rate.
+void set_frame_rate(PipelineParams& p, double fps);
+
 // Everything the Robot (suelo run, suelo sim) needs besides its devices.
 RobotParams robot_params(const Config& cfg, const CameraGeometry& camera, int width, int height);
 
