@@ -19,6 +19,10 @@ double heading_increment(const FrameStepParams& p, HeadingFusion& heading, const
             // frame to frame that cancels, across a gap it does not.
             return heading.step(imu.dt, has_gyro, imu.gyro_dyaw,
                                 v.valid && (!v.after_gap || v.gap_supported), v.dyaw);
+        case HeadingSource::kFiltered:
+            return heading.step_filtered(imu.dt, has_gyro, imu.gyro_dyaw,
+                                         v.valid && (!v.after_gap || v.gap_supported), v.dyaw,
+                                         KeyframeRotation{v.keyframe, v.key_yaw, v.key_yaw_var});
         case HeadingSource::kGyro:
             return has_gyro ? imu.gyro_dyaw : (moved ? v.dyaw : 0.0);
         case HeadingSource::kVision:

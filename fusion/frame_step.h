@@ -12,10 +12,11 @@
 namespace suelo::fusion {
 
 enum class HeadingSource {
-    kFused,   // gyro and vision rotation (fusion/heading_fusion.h)
-    kVision,  // the SE(2) fit's rotation (no IMU needed)
-    kGyro,    // integrated gyro z alone
-    kThesis,  // the thesis's filter chain on the 100 ms tick (fusion/thesis_attitude.h)
+    kFused,     // gyro and vision rotation blended frame by frame (fusion/heading_fusion.h)
+    kFiltered,  // gyro and vision's keyframe rotation in a Kalman filter (fusion/heading_filter.h)
+    kVision,    // the SE(2) fit's rotation (no IMU needed)
+    kGyro,      // integrated gyro z alone
+    kThesis,    // the thesis's filter chain on the 100 ms tick (fusion/thesis_attitude.h)
 };
 
 struct FrameStepParams {
@@ -35,6 +36,11 @@ struct VisionStep {
     bool predicted = false;           // the motion model stood in (a stall)
     bool after_gap = false;           // measured across a gap in the frames (wide search)...
     bool gap_supported = false;       // ...by at least half the keyframe's inliers
+    // For kFiltered: the rotation from the keyframe (rad), its variance
+    // (rad^2, 0: unknown) and the keyframe's number (a new one: the frame
+    // before this one).
+    double key_yaw = 0, key_yaw_var = 0;
+    uint64_t keyframe = 0;
 };
 
 // The IMU's view of the same interval.

@@ -13,6 +13,7 @@
 #include <cstdint>
 
 #include "fusion/gyro_scale.h"
+#include "fusion/heading_filter.h"
 
 namespace suelo::fusion {
 
@@ -22,14 +23,28 @@ struct HeadingFusionParams {
     double straight_rate_rps = 0.175;  // below this yaw rate (10 deg/s) the robot drives straight
     bool estimate_scale = true;
     GyroScaleParams scale;
+    HeadingFilterParams filter;  // step_filtered()
+};
+
+// Vision's rotation from its keyframe (HeadingFilter::step).
+struct KeyframeRotation {
+    uint64_t keyframe = 0;  // the keyframe's number
+    double yaw = 0;         // rad
+    double variance = 0;    // rad^2 (0: unknown, the filter's floor alone)
 };
 
 class HeadingFusion {
   public:
-    explicit HeadingFusion(const HeadingFusionParams& p) : p_(p), scale_(p.scale) {}
+    explicit HeadingFusion(const HeadingFusionParams& p)
+        : p_(p), scale_(p.scale), filter_(p.filter) {}
     // gyro_dyaw / vision_dyaw: increments over the frame interval dt (s);
     // pass has_* = false for a missing one. Returns the fused increment.
     double step(double dt, bool has_gyro, double gyro_dyaw, bool has_vision, double vision_dyaw);
+    // The same with the heading from HeadingFilter: vision's rotation from
+    // its keyframe, not frame by frame (the gyro's scale and the bias that
+    // bridges a gap are learned as in step()).
+    double step_filtered(double dt, bool has_gyro, double gyro_dyaw, bool has_vision,
+                         double vision_dyaw, const KeyframeRotation& key);
     // What step() would return for a gyro increment without vision, with
     // nothing learned from it (a pose between frames, in an outage).
     double bridge(double dt, double raw_gyro_dyaw) const {
@@ -38,12 +53,16 @@ class HeadingFusion {
     double bias() const { return bias_; }
     double straight_bias() const { return straight_bias_; }  // what bridges a gap
     double gyro_scale() const { return scale_.scale(); }     // s' (GyroScale)
+    const HeadingFilter& filter() const { return filter_; }
 
   private:
+    void learn_straight_bias(double dt, double g, double v);
+
     HeadingFusionParams p_;
     double bias_ = 0.0;           // residual gyro bias, rad/s
     double straight_bias_ = 0.0;  // the same, learned driving straight only
     GyroScale scale_;
+    HeadingFilter filter_;
 };
 
 }  // namespace suelo::fusion

@@ -10,6 +10,8 @@
 //  - kMean: the thesis's mean of the shifts (Eq. 5.20), no rotation.
 #pragma once
 
+#include <cstdint>
+
 #include "base/camera_model.h"
 #include "vo/patch_selector.h"
 #include "vo/patch_tracker.h"
@@ -45,6 +47,11 @@ struct FrameMotion {
     bool whole_frame = false;
     // ...or stood alone, with the prediction, where the patches had none.
     bool whole_frame_alone = false;
+    // The rotation from the keyframe the motion was measured against (rad),
+    // and that keyframe's number (VisualOdometry::keyframes() when it was
+    // made): a new number means a new keyframe, the frame before this one.
+    double key_yaw = 0.0;
+    uint64_t keyframe = 0;
 };
 
 FrameMotion estimate_motion(const Patch* patches, const Track* tracks, int n, int patch_size,

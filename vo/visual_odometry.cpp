@@ -223,6 +223,8 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     m.dx = increment.x;
     m.dy = increment.y;
     m.dyaw = increment.yaw;
+    m.key_yaw = key_to_cur.yaw;
+    m.keyframe = keyframes_;
     accept(cur, m, key_to_cur, dt);
     return m;
 }

@@ -187,8 +187,11 @@ const std::vector<ConfigKey> kKeys = {
     {"imu", "mag_offset_z", KeyType::kDouble, FIELD(imu.mag_offset_z), -4.0, 4.0, nullptr, "gauss",
      "Magnetometer hard-iron offset, z.", "calibration (0: none)"},
 
-    {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|thesis|gyro|vision", "",
-     "Heading source. ahrs: gyro and vision rotation fused, gyro bias tracked; thesis: the "
+    {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|kalman|thesis|gyro|vision",
+     "",
+     "Heading source. ahrs: gyro and vision rotation blended frame by frame, gyro bias tracked; "
+     "kalman: the gyro and vision's rotation from its keyframe in a Kalman filter "
+     "(fusion/heading_filter.h); thesis: the "
      "thesis's low-pass + complementary chain with magnetometer on the 100 ms tick; gyro: "
      "integrated gyro alone; vision: the SE(2) fit's rotation alone.",
      "thesis Sec. 5.4 (thesis mode)"},

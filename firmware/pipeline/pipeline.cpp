@@ -237,7 +237,9 @@ void Pipeline::take_inertial_states() {
 // nothing measures it), flagged gyro-only, every bridge_period.
 void Pipeline::bridge_outage() {
     if (!have_prev_frame_ || !have_prev_yaw_ || frame_angles_.empty()) return;
-    if (params_.heading != HeadingSource::kFused && params_.heading != HeadingSource::kGyro) return;
+    if (params_.heading != HeadingSource::kFused && params_.heading != HeadingSource::kFiltered &&
+        params_.heading != HeadingSource::kGyro)
+        return;
     const hal::TimeNs t = frame_angles_.newest_time();
     const hal::TimeNs since = t - pose_.pose().t;
     if (since < params_.outage_frames * params_.frame_interval) return;
@@ -348,6 +350,9 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         v.predicted = m.predicted;
         v.after_gap = m.after_gap;
         v.gap_supported = m.gap_supported;
+        v.key_yaw = m.key_yaw;
+        v.key_yaw_var = m.info[2][2] > 0 ? 1.0 / m.info[2][2] : 0.0;
+        v.keyframe = m.keyframe;
         const fusion::FrameStep step = fusion::frame_step(step_params_, heading_, v, in);
         gyro_scale_ppm_.store(static_cast<int>(std::lround(1e6 * heading_.gyro_scale())),
                               std::memory_order_relaxed);

@@ -50,6 +50,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
                 : cfg.fusion.mode == "thesis" ? HeadingSource::kThesis
                 : cfg.fusion.mode == "gyro"   ? HeadingSource::kGyro
                 : cfg.fusion.mode == "vision" ? HeadingSource::kVision
+                : cfg.fusion.mode == "kalman" ? HeadingSource::kFiltered
                                               : HeadingSource::kFused;
     p.heading_fusion.vision_weight = cfg.fusion.vision_weight;
     p.thesis.pb1 = cfg.fusion.lowpass_accel_alpha;
