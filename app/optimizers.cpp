@@ -288,6 +288,81 @@ constexpr int kMargin = 37;
 
 }  // namespace
 
+namespace {
+
+// The files it will write, checked before the work (a FIFO there was found
+// only after every alignment had run). False, printed, when one cannot be.
+bool check_chart_outputs(const OptimizersOptions& opt) {
+    std::string error;
+    for (const char* name : {"/optimizers-success.svg", "/optimizers-error-time.svg"}) {
+        if (opt.out.empty()) break;
+        if (!check_output_path(opt.out + name, error)) {
+            std::fprintf(stderr, "suelo optimizers: --out %s\n", error.c_str());
+            return false;
+        }
+    }
+    return true;
+}
+
+// What every sampled frame's patches are aligned with, made once.
+struct AlignSetup {
+    vo::VoParams vp;
+    vo::AlignParams ap;
+    drivers::MjpegDecoder dec;
+    vo::FlatField flat;
+    Frames f;
+    std::unique_ptr<vo::AlignScratch> scratch = std::make_unique<vo::AlignScratch>();
+
+    AlignSetup(const hal::EurocDataset& ds, const Config& cfg)
+        : vp(pipeline_params(cfg, ds.camera, ds.width, ds.height, false).vo),
+          dec(ds.width, ds.height, cfg.camera.jpeg_fast_idct),
+          flat(ds.camera, ds.width, ds.height, cfg.camera.vignetting_exponent),
+          f{vo::Image(ds.width, ds.height),         vo::Image(ds.width, ds.height),
+            vo::Image(ds.width / 2, ds.height / 2), vo::Image(ds.width, ds.height),
+            vo::Image(ds.width / 2, ds.height / 2), vo::Image(ds.width, ds.height),
+            vo::Image(ds.width / 2, ds.height / 2), {}} {
+        ap.tracker = vp.tracker;
+        ap.default_cost = false;  // not timed
+    }
+};
+
+// Every sampled frame: its shifted pair made, its patches picked and each
+// aligned by every row. The patches aligned, or -1 (printed) when a frame
+// cannot be loaded.
+int align_frames(const OptimizersOptions& opt, const hal::EurocDataset& ds, AlignSetup& a,
+                 const std::vector<size_t>& frames, std::vector<Row>& rows) {
+    Sampler smp{std::mt19937_64(opt.seed), opt.seed};
+    std::uniform_real_distribution<double> shift(-2.0, 2.0);
+    int patches = 0;
+    for (size_t i = 0; i < frames.size(); ++i) {
+        if (!load_dataset_frame(ds, frames[i], a.dec, a.flat, a.f.src, "optimizers")) return -1;
+        const double tx = shift(smp.rng), ty = shift(smp.rng);
+        make_pair(a.f, tx, ty, smp.rng);
+        const auto picked = pick_patches(a.f.tmpl, a.vp.selector, opt.patches, kMargin);
+        for (const vo::Patch& patch : picked)
+            run_patch(rows, a.f, patch, a.vp.selector.patch, tx, ty, a.ap, smp, *a.scratch);
+        patches += static_cast<int>(picked.size());
+        std::fprintf(stderr,
+                     "suelo optimizers: frame %zu/%zu (#%zu), %zu patches, true shift %.2f,%.2f\n",
+                     i + 1, frames.size(), frames[i], picked.size(), tx, ty);
+    }
+    return patches;
+}
+
+void print_summary(const std::vector<Row>& rows, int patches, size_t frames, double seconds) {
+    std::printf(
+        "summary       %d patches from %zu frames, %d starts each (+%d with a %+d grey step), "
+        "%zu aligners x costs: %.0f alignments in %.1f s\n",
+        patches, frames, kOffsetCount, 4, kBrightnessStep, rows.size(),
+        static_cast<double>(rows[0].runs + rows[0].bright_tries) * rows.size(), seconds);
+    std::printf(
+        "              success: error < %.1f px of the truth (a random shift within +/-2 px, "
+        "Lanczos-resampled, noise %.0f grey); conv: the method's own verdict; time: CPU\n",
+        kSuccessPx, kNoiseGrey);
+}
+
+}  // namespace
+
 int run_optimizers(const OptimizersOptions& opt, const Config& cfg) {
     hal::EurocDataset ds;
     std::string error;
@@ -295,59 +370,21 @@ int run_optimizers(const OptimizersOptions& opt, const Config& cfg) {
         std::fprintf(stderr, "suelo optimizers: %s\n", error.c_str());
         return 1;
     }
-    // The files it will write, checked before the work (a FIFO there was
-    // found only after every alignment had run).
-    for (const char* name : {"/optimizers-success.svg", "/optimizers-error-time.svg"}) {
-        if (opt.out.empty()) break;
-        if (!check_output_path(opt.out + name, error)) {
-            std::fprintf(stderr, "suelo optimizers: --out %s\n", error.c_str());
-            return 1;
-        }
-    }
-    const vo::VoParams vp = pipeline_params(cfg, ds.camera, ds.width, ds.height, false).vo;
-    vo::AlignParams ap;
-    ap.tracker = vp.tracker;
-    ap.default_cost = false;  // not timed
-    drivers::MjpegDecoder dec(ds.width, ds.height, cfg.camera.jpeg_fast_idct);
-    const vo::FlatField flat(ds.camera, ds.width, ds.height, cfg.camera.vignetting_exponent);
-    const int w = ds.width, h = ds.height;
-    Frames f{vo::Image(w, h),         vo::Image(w, h), vo::Image(w / 2, h / 2), vo::Image(w, h),
-             vo::Image(w / 2, h / 2), vo::Image(w, h), vo::Image(w / 2, h / 2), {}};
-    auto scratch = std::make_unique<vo::AlignScratch>();
+    if (!check_chart_outputs(opt)) return 1;
+    AlignSetup setup(ds, cfg);
     std::vector<Row> rows = make_rows();
-    Sampler smp{std::mt19937_64(opt.seed), opt.seed};
-    std::uniform_real_distribution<double> shift(-2.0, 2.0);
     const auto t0 = Clock::now();
     const std::vector<size_t> frames = sample_frames(ds.frames.size(), opt.frames);
-    int patches = 0;
-    for (size_t i = 0; i < frames.size(); ++i) {
-        if (!load_dataset_frame(ds, frames[i], dec, flat, f.src, "optimizers")) return 1;
-        const double tx = shift(smp.rng), ty = shift(smp.rng);
-        make_pair(f, tx, ty, smp.rng);
-        const auto picked = pick_patches(f.tmpl, vp.selector, opt.patches, kMargin);
-        for (const vo::Patch& patch : picked)
-            run_patch(rows, f, patch, vp.selector.patch, tx, ty, ap, smp, *scratch);
-        patches += static_cast<int>(picked.size());
-        std::fprintf(stderr,
-                     "suelo optimizers: frame %zu/%zu (#%zu), %zu patches, true shift %.2f,%.2f\n",
-                     i + 1, frames.size(), frames[i], picked.size(), tx, ty);
-    }
+    const int patches = align_frames(opt, ds, setup, frames, rows);
+    if (patches < 0) return 1;
     if (patches == 0) {
         std::fprintf(stderr, "suelo optimizers: no patch passed selection in %zu frames\n",
                      frames.size());
         return 1;
     }
     print_table(rows);
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::printf(
-        "summary       %d patches from %zu frames, %d starts each (+%d with a %+d grey step), "
-        "%zu aligners x costs: %.0f alignments in %.1f s\n",
-        patches, frames.size(), kOffsetCount, 4, kBrightnessStep, rows.size(),
-        static_cast<double>(rows[0].runs + rows[0].bright_tries) * rows.size(), s);
-    std::printf(
-        "              success: error < %.1f px of the truth (a random shift within +/-2 px, "
-        "Lanczos-resampled, noise %.0f grey); conv: the method's own verdict; time: CPU\n",
-        kSuccessPx, kNoiseGrey);
+    print_summary(rows, patches, frames.size(),
+                  std::chrono::duration<double>(Clock::now() - t0).count());
     std::string failed;
     if (!write_charts(rows, opt.out, failed)) {
         std::fprintf(stderr, "suelo optimizers: %s: cannot write: %s\n", failed.c_str(),

@@ -21,6 +21,9 @@ int hex_value(char c) {
     return -1;
 }
 
+// 64 digits and line ends fit; more is not a key file.
+constexpr size_t kMaxKeyFileBytes = 80;
+
 int failed(std::string& error, const std::string& path, const std::string& why, int err) {
     error = path + ": " + why;
     return err;
@@ -28,7 +31,43 @@ int failed(std::string& error, const std::string& path, const std::string& why, 
 
 }  // namespace
 
-int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::string& error) {
+namespace {
+
+// Why a key file's metadata refuses it (and the negative errno), or 0.
+int check_key_file(const struct stat& st, const std::string& path, std::string& why) {
+    if (!S_ISREG(st.st_mode)) {
+        why = std::string("the signing key must be a regular file; this is ") +
+              file_type_name(st.st_mode);
+        return -EINVAL;
+    }
+    if (st.st_size > static_cast<off_t>(kMaxKeyFileBytes)) {
+        // Before the owner and mode: a file that cannot be a key (/etc/shadow
+        // named as the key, as root) is refused as no key, never with a
+        // chmod to run on it.
+        // 64 digits and line ends fit in 80 bytes; more is not a key file
+        // (tests/fuzz/found/signing_key/junk-after-80-bytes).
+        why = "a signing key file is 64 hex digits and a line end; this one has " +
+              std::to_string(static_cast<long long>(st.st_size)) + " bytes";
+        return -EINVAL;
+    }
+    if (st.st_uid != geteuid()) {
+        why = "the signing key belongs to uid " + std::to_string(st.st_uid) +
+              ", not to this user (uid " + std::to_string(geteuid()) + ")";
+        return -EPERM;
+    }
+    if (st.st_mode & 077) {
+        char mode[8];
+        std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+        why = std::string("the signing key is accessible to others (mode ") + mode +
+              "); run: chmod 600 " + path;
+        return -EPERM;
+    }
+    return 0;
+}
+
+// The key file's bytes into text (at most kMaxKeyFileBytes): their count, or
+// a negative errno (error set).
+ssize_t read_key_file(const std::string& path, char* text, std::string& error) {
     // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a
     // writer, forever and with the stop signals blocked; the fstat below
     // refuses anything but a regular file (the one we opened: no race).
@@ -47,43 +86,23 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
         ::close(fd);
         return failed(error, path, std::string("fstat: ") + std::strerror(e), -e);
     }
-    char text[80];
-    ssize_t n = -1;
-    int err = 0;
     std::string why;
-    if (!S_ISREG(st.st_mode)) {
-        why = std::string("the signing key must be a regular file; this is ") +
-              file_type_name(st.st_mode);
-        err = -EINVAL;
-    } else if (st.st_size > static_cast<off_t>(sizeof text)) {
-        // Before the owner and mode: a file that cannot be a key (/etc/shadow
-        // named as the key, as root) is refused as no key, never with a
-        // chmod to run on it.
-        // 64 digits and line ends fit in 80 bytes; more is not a key file
-        // (tests/fuzz/found/signing_key/junk-after-80-bytes).
-        why = "a signing key file is 64 hex digits and a line end; this one has " +
-              std::to_string(static_cast<long long>(st.st_size)) + " bytes";
-        err = -EINVAL;
-    } else if (st.st_uid != geteuid()) {
-        why = "the signing key belongs to uid " + std::to_string(st.st_uid) +
-              ", not to this user (uid " + std::to_string(geteuid()) + ")";
-        err = -EPERM;
-    } else if (st.st_mode & 077) {
-        char mode[8];
-        std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
-        why = std::string("the signing key is accessible to others (mode ") + mode +
-              "); run: chmod 600 " + path;
-        err = -EPERM;
-    } else {
-        n = ::read(fd, text, sizeof text);
+    ssize_t n = check_key_file(st, path, why);
+    if (n == 0) {
+        n = ::read(fd, text, kMaxKeyFileBytes);
         if (n < 0) {
-            err = -errno;
+            n = -errno;
             why = std::string("read: ") + std::strerror(errno);
         }
     }
     ::close(fd);
-    if (err) return failed(error, path, why, err);
-    size_t len = static_cast<size_t>(n);
+    return n < 0 ? failed(error, path, why, static_cast<int>(n)) : n;
+}
+
+// 64 hex digits (line ends after them dropped) into the key's secret, which
+// must not be all zeros. 0, or -EINVAL (error set).
+int parse_key_text(const std::string& path, const char* text, size_t len, mavlink::SigningKey& key,
+                   std::string& error) {
     while (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r'))
         --len;
     if (len != 64)
@@ -109,6 +128,15 @@ int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::str
                       "suelo keygen",
                       -EINVAL);
     return 0;
+}
+
+}  // namespace
+
+int load_signing_key(const std::string& path, mavlink::SigningKey& key, std::string& error) {
+    char text[kMaxKeyFileBytes];
+    const ssize_t n = read_key_file(path, text, error);
+    if (n < 0) return static_cast<int>(n);
+    return parse_key_text(path, text, static_cast<size_t>(n), key, error);
 }
 
 int create_signing_key(const std::string& path, std::string& error) {
