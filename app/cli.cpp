@@ -2,17 +2,16 @@
 
 #include <getopt.h>
 
-#include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "app/error_surface.h"
 #include "app/mosaic_runner.h"
+#include "app/number_arg.h"
 #include "app/optimizers.h"
 #include "app/replay_runner.h"
 #include "app/run_robot.h"
@@ -39,38 +38,12 @@ struct Command {
     int (*handler)(int argc, char** argv, const Command& self);
 };
 
-// A finite number, 0 or more.
+// A number of seconds, 0 or more; more than 0.
 bool parse_nonnegative(const char* text, double& out) {
-    char* end = nullptr;
-    out = std::strtod(text, &end);
-    return *text != '\0' && *end == '\0' && out >= 0 && std::isfinite(out);
+    return parse_real(text, 0, HUGE_VAL, out);
 }
-
-// A positive number of seconds.
 bool parse_seconds(const char* text, double& out) {
     return parse_nonnegative(text, out) && out > 0;
-}
-
-// A whole number in [lo, hi] (64-bit: a seed spans uint32_t on ARM too).
-bool parse_count(const char* text, long long lo, long long hi, long long& out) {
-    char* end = nullptr;
-    errno = 0;
-    out = std::strtoll(text, &end, 10);
-    return *text != '\0' && *end == '\0' && errno == 0 && out >= lo && out <= hi;
-}
-
-// "X,Y", two whole numbers within int (sscanf's %d overflows silently).
-bool parse_pair(const char* text, int& x, int& y) {
-    const char* comma = std::strchr(text, ',');
-    if (!comma) return false;
-    const std::string first(text, comma);
-    long long a = 0, b = 0;
-    if (!parse_count(first.c_str(), INT_MIN, INT_MAX, a) ||
-        !parse_count(comma + 1, INT_MIN, INT_MAX, b))
-        return false;
-    x = static_cast<int>(a);
-    y = static_cast<int>(b);
-    return true;
 }
 
 int usage_error(const Command& c, const char* fmt, const char* arg) {
@@ -230,83 +203,36 @@ const option kCommonOptions[] = {
     {nullptr, 0, nullptr, 0},
 };
 
+// The options that store their value, and the flags, by getopt code.
+const std::pair<int, const char * CommonOptions::*> kValueOptions[] = {
+    {'c', &CommonOptions::config},   {'t', &CommonOptions::trajectory},
+    {'D', &CommonOptions::duration}, {'T', &CommonOptions::truth},
+    {'W', &CommonOptions::record},   {'R', &CommonOptions::route},
+    {'P', &CommonOptions::plot},     {'F', &CommonOptions::frame},
+    {'X', &CommonOptions::patch},    {'o', &CommonOptions::out},
+    {'L', &CommonOptions::laps},     {'f', &CommonOptions::from},
+    {'u', &CommonOptions::until},    {'M', &CommonOptions::map_in},
+    {'O', &CommonOptions::map_out},  {'J', &CommonOptions::map_trajectory},
+    {'N', &CommonOptions::frames},   {'Q', &CommonOptions::patches},
+    {'s', &CommonOptions::seed},
+};
+const std::pair<int, bool CommonOptions::*> kFlagOptions[] = {
+    {'p', &CommonOptions::print},       {'r', &CommonOptions::realtime},
+    {'v', &CommonOptions::vision_only}, {'S', &CommonOptions::to_stdout},
+    {'A', &CommonOptions::paths},
+};
+
+void take_common_option(int ch, const char* arg, CommonOptions& o) {
+    for (const auto& v : kValueOptions)
+        if (v.first == ch) o.*v.second = arg;
+    for (const auto& f : kFlagOptions)
+        if (f.first == ch) o.*f.second = true;
+}
+
 int parse_options(int argc, char** argv, const Command& c, const char* allowed, CommonOptions& o) {
     const int r = scan_options(argc, argv, c, kCommonOptions, ":hc:", allowed,
                                [&](int ch, const char* arg) -> std::string {
-                                   switch (ch) {
-                                       case 'c':
-                                           o.config = arg;
-                                           break;
-                                       case 'p':
-                                           o.print = true;
-                                           break;
-                                       case 'r':
-                                           o.realtime = true;
-                                           break;
-                                       case 'v':
-                                           o.vision_only = true;
-                                           break;
-                                       case 't':
-                                           o.trajectory = arg;
-                                           break;
-                                       case 'D':
-                                           o.duration = arg;
-                                           break;
-                                       case 'T':
-                                           o.truth = arg;
-                                           break;
-                                       case 'W':
-                                           o.record = arg;
-                                           break;
-                                       case 'S':
-                                           o.to_stdout = true;
-                                           break;
-                                       case 'R':
-                                           o.route = arg;
-                                           break;
-                                       case 'P':
-                                           o.plot = arg;
-                                           break;
-                                       case 'F':
-                                           o.frame = arg;
-                                           break;
-                                       case 'X':
-                                           o.patch = arg;
-                                           break;
-                                       case 'o':
-                                           o.out = arg;
-                                           break;
-                                       case 'L':
-                                           o.laps = arg;
-                                           break;
-                                       case 'f':
-                                           o.from = arg;
-                                           break;
-                                       case 'u':
-                                           o.until = arg;
-                                           break;
-                                       case 'M':
-                                           o.map_in = arg;
-                                           break;
-                                       case 'O':
-                                           o.map_out = arg;
-                                           break;
-                                       case 'J':
-                                           o.map_trajectory = arg;
-                                           break;
-                                       case 'N':
-                                           o.frames = arg;
-                                           break;
-                                       case 'Q':
-                                           o.patches = arg;
-                                           break;
-                                       case 's':
-                                           o.seed = arg;
-                                           break;
-                                       case 'A':
-                                           o.paths = true;
-                                           break;
-                                   }
+                                   take_common_option(ch, arg, o);
                                    return "";
                                });
     if (r >= 0) return r;
@@ -368,6 +294,54 @@ int cmd_run(int argc, char** argv, const Command& c) {
 }
 
 #ifdef SUELO_HAVE_STATION
+// One of the station's options into `so`; "" or what is wrong with it.
+std::string take_station_option(int ch, const char* arg, station::StationOptions& so) {
+    double v = 0;
+    switch (ch) {
+        case 'l':
+            so.listen = arg;
+            break;
+        case 'H':
+            so.http = arg;
+            break;
+        case 'r':
+            so.robot = arg;
+            break;
+        case 's':
+            so.serial = arg;
+            break;
+        case 'b':
+            if (!parse_real(arg, 9600, 921600, v)) return std::string("--baud '") + arg + "'";
+            so.baud = static_cast<int>(v);
+            break;
+        case 'k':
+            so.key_file = arg;
+            break;
+        case 'T':
+            if (!parse_real(arg, 1, 255, v)) return std::string("--target-system '") + arg + "'";
+            so.target_system = static_cast<int>(v);
+            break;
+        case 't':
+            so.record_tum = arg;
+            break;
+        case 'S':
+            so.record_status = arg;
+            break;
+        case 'M':
+            so.mosaic = arg;
+            break;
+        case 'A':
+            so.allow_origins.push_back(arg);
+            break;
+        case 'D':
+            if (!parse_real(arg, 0.001, 1e7, v))
+                return std::string("--duration '") + arg + "' is not a positive number";
+            so.duration_s = v;
+            break;
+    }
+    return "";
+}
+
 int cmd_station(int argc, char** argv, const Command& c) {
     static const option kLong[] = {
         {"help", no_argument, nullptr, 'h'},
@@ -386,59 +360,9 @@ int cmd_station(int argc, char** argv, const Command& c) {
         {nullptr, 0, nullptr, 0},
     };
     station::StationOptions so;
-    auto number = [](const char* arg, double lo, double hi, double& out) {
-        char* end = nullptr;
-        out = std::strtod(arg, &end);
-        return *arg != '\0' && *end == '\0' && out >= lo && out <= hi;
-    };
     const int r = scan_options(
-        argc, argv, c, kLong, ":h", nullptr, [&](int ch, const char* arg) -> std::string {
-            double v = 0;
-            switch (ch) {
-                case 'l':
-                    so.listen = arg;
-                    break;
-                case 'H':
-                    so.http = arg;
-                    break;
-                case 'r':
-                    so.robot = arg;
-                    break;
-                case 's':
-                    so.serial = arg;
-                    break;
-                case 'b':
-                    if (!number(arg, 9600, 921600, v)) return std::string("--baud '") + arg + "'";
-                    so.baud = static_cast<int>(v);
-                    break;
-                case 'k':
-                    so.key_file = arg;
-                    break;
-                case 'T':
-                    if (!number(arg, 1, 255, v))
-                        return std::string("--target-system '") + arg + "'";
-                    so.target_system = static_cast<int>(v);
-                    break;
-                case 't':
-                    so.record_tum = arg;
-                    break;
-                case 'S':
-                    so.record_status = arg;
-                    break;
-                case 'M':
-                    so.mosaic = arg;
-                    break;
-                case 'A':
-                    so.allow_origins.push_back(arg);
-                    break;
-                case 'D':
-                    if (!number(arg, 0.001, 1e7, v))
-                        return std::string("--duration '") + arg + "' is not a positive number";
-                    so.duration_s = v;
-                    break;
-            }
-            return "";
-        });
+        argc, argv, c, kLong, ":h", nullptr,
+        [&](int ch, const char* arg) -> std::string { return take_station_option(ch, arg, so); });
     if (r >= 0) return r;
     if (optind < argc) return usage_error(c, "unexpected argument '%s'", argv[optind]);
     return station::run_station(so) == 0 ? kExitOk : kExitFailure;
@@ -579,7 +503,7 @@ int cmd_sim(int argc, char** argv, const Command& c) {
     if (const int d = check_output_dir(c, "--record", o.record); d != 0) return d;
     SimOptions so;
     long long laps = 1;
-    if (o.laps && !parse_count(o.laps, 1, 1000, laps))
+    if (o.laps && !parse_whole(o.laps, 1, 1000, laps))
         return usage_error(c, "--laps '%s' is not a whole number from 1 to 1000", o.laps);
     so.laps = static_cast<int>(laps);
     so.map = map_options(o);
@@ -614,11 +538,11 @@ int cmd_error_surface(int argc, char** argv, const Command& c) {
     ErrorSurfaceOptions eo;
     eo.dataset = o.positional[0];
     long long frame = 0;
-    if (!parse_count(o.frame, 0, INT_MAX, frame))
+    if (!parse_whole(o.frame, 0, INT_MAX, frame))
         return usage_error(c, "--frame '%s' is not a frame number (0 or more)", o.frame);
     eo.frame = static_cast<int>(frame);
     if (o.patch) {
-        if (!parse_pair(o.patch, eo.patch_x, eo.patch_y))
+        if (!parse_int_pair(o.patch, eo.patch_x, eo.patch_y))
             return usage_error(c, "--patch '%s' is not X,Y (whole numbers)", o.patch);
         eo.have_patch = true;
     }
@@ -641,17 +565,17 @@ int cmd_optimizers(int argc, char** argv, const Command& c) {
     if (o.out) oo.out = o.out;
     long long v = 0;
     if (o.frames) {
-        if (!parse_count(o.frames, 1, 100000, v))
+        if (!parse_whole(o.frames, 1, 100000, v))
             return usage_error(c, "--frames '%s' is not a number from 1 to 100000", o.frames);
         oo.frames = static_cast<int>(v);
     }
     if (o.patches) {
-        if (!parse_count(o.patches, 1, 128, v))
+        if (!parse_whole(o.patches, 1, 128, v))
             return usage_error(c, "--patches '%s' is not a number from 1 to 128", o.patches);
         oo.patches = static_cast<int>(v);
     }
     if (o.seed) {
-        if (!parse_count(o.seed, 0, 4294967295LL, v))
+        if (!parse_whole(o.seed, 0, 4294967295LL, v))
             return usage_error(c, "--seed '%s' is not a number from 0 to 2^32-1", o.seed);
         oo.seed = static_cast<uint32_t>(v);
     }
@@ -672,7 +596,7 @@ std::string take_sweep_option(int ch, const char* arg, SweepOptions& so, const c
         }
         case 'j': {
             long long n = 0;
-            if (!parse_count(arg, 1, 256, n))
+            if (!parse_whole(arg, 1, 256, n))
                 return std::string("-j '") + arg + "' is not a number of processes (1-256)";
             so.jobs = static_cast<int>(n);
             return "";
@@ -730,7 +654,6 @@ int cmd_mosaic(int argc, char** argv, const Command& c) {
     const char* config = nullptr;
     const int r = scan_options(
         argc, argv, c, kLong, ":hc:", nullptr, [&](int ch, const char* arg) -> std::string {
-            char* end = nullptr;
             switch (ch) {
                 case 'c':
                     config = arg;
@@ -742,14 +665,12 @@ int cmd_mosaic(int argc, char** argv, const Command& c) {
                     mo.trajectory = arg;
                     break;
                 case 'm':
-                    mo.mm_per_px = std::strtod(arg, &end);
-                    if (*arg == '\0' || *end != '\0' || !(mo.mm_per_px >= 0.001) ||
-                        mo.mm_per_px > 1000)
+                    if (!parse_real(arg, 0.001, 1000, mo.mm_per_px))
                         return std::string("--mm-per-px '") + arg + "' is not a number 0.001..1000";
                     break;
                 case 's': {
                     long long step = 0;
-                    if (!parse_count(arg, 1, 100000, step))
+                    if (!parse_whole(arg, 1, 100000, step))
                         return std::string("--step '") + arg + "' is not a whole number 1..100000";
                     mo.step = static_cast<int>(step);
                     break;
