@@ -301,89 +301,151 @@ struct ReplayMap {
     }
 };
 
-int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
-    hal::EurocDataset ds;
+namespace {
+
+// The recording, trimmed to --from/--until, its problems listed when asked
+// for. False (printed) when it cannot be read.
+bool load_recording(const ReplayOptions& opt, hal::EurocDataset& ds) {
     std::string error;
     if (!hal::load_euroc(opt.dataset, ds, error) ||
         ((opt.from_s > 0 || opt.until_s > 0) &&
          !hal::trim_euroc(ds, opt.from_s, opt.until_s, error))) {
         std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
-        return 1;
+        return false;
     }
     if (opt.list_problems) print_problems(ds, opt.command);
+    return true;
+}
 
+PipelineParams replay_params(const ReplayOptions& opt, const Config& cfg,
+                             const hal::EurocDataset& ds) {
     PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());
     if (ds.rate_hz > 0)  // the recording's rate, not the configured camera's
         params.frame_interval = static_cast<hal::TimeNs>(std::llround(1e9 / ds.rate_hz));
-    hal::LinuxClock wall;
-    const hal::TimeNs start = loop_start(ds, params.loops.imu_period);
-    const hal::TimeNs end = ds.frames.back().t;
+    return params;
+}
 
-    hal::ReplayClock replay_clock(start);
-    hal::OffsetClock real_clock(wall, start);
-    hal::Clock& clock = opt.realtime ? static_cast<hal::Clock&>(real_clock) : replay_clock;
-    hal::ReplayCamera camera(ds, clock);
-    hal::ReplayImu imu(ds, clock);
-    std::vector<XY> track;
-    if (!opt.plot.empty()) track.reserve(ds.frames.size());
-    // The map first: a map that cannot be loaded leaves an existing
-    // trajectory file as it was.
-    ReplayMap map;
-    if (!map.open(opt, cfg, params)) return 1;
-    // No odometry file asked for (`suelo map`): the poses go nowhere.
-    DurableFile out_file;
-    FilePtr discard;
-    if (opt.trajectory.empty()) discard.reset(std::fopen("/dev/null", "w"));
-    FILE* out = opt.trajectory.empty()                 ? discard.get()
-                : out_file.open(opt.trajectory, error) ? out_file.stream()
-                                                       : nullptr;
-    if (!out) {
-        std::fprintf(stderr, "%s: %s\n", opt.command,
-                     opt.trajectory.empty() ? "/dev/null: cannot write" : error.c_str());
-        return 1;
+// The clocks and the recording's devices: the loops on the replay clock,
+// as fast as they go, or (--realtime) on the wall clock from the loops'
+// start.
+struct ReplayRig {
+    hal::LinuxClock wall;
+    hal::ReplayClock replay_clock;
+    hal::OffsetClock real_clock;
+    hal::Clock& clock;
+    hal::ReplayCamera camera;
+    hal::ReplayImu imu;
+
+    ReplayRig(const ReplayOptions& opt, const hal::EurocDataset& ds, hal::TimeNs start)
+        : replay_clock(start),
+          real_clock(wall, start),
+          clock(opt.realtime ? static_cast<hal::Clock&>(real_clock) : replay_clock),
+          camera(ds, clock),
+          imu(ds, clock) {}
+};
+
+// The odometry's TUM file: --trajectory's, or nowhere (/dev/null) when none
+// is asked for (`suelo map`).
+class OdometryFile {
+  public:
+    // The stream with its header written, or null (printed).
+    FILE* open(const ReplayOptions& opt) {
+        std::string error;
+        if (opt.trajectory.empty()) discard_.reset(std::fopen("/dev/null", "w"));
+        FILE* out = opt.trajectory.empty()              ? discard_.get()
+                    : file_.open(opt.trajectory, error) ? file_.stream()
+                                                        : nullptr;
+        if (!out) {
+            std::fprintf(stderr, "%s: %s\n", opt.command,
+                         opt.trajectory.empty() ? "/dev/null: cannot write" : error.c_str());
+            return nullptr;
+        }
+        std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
+        return out;
     }
-    std::fprintf(out, "# suelo replay %s\n# t x y z qx qy qz qw\n", opt.dataset.c_str());
-    TumWriter writer(out, opt.plot.empty() ? nullptr : &track, map.trajectory.stream());
-    Pipeline pipeline(params, clock, wall, camera, &imu, writer);
-    if (map.worker) {
-        pipeline.set_map(map.worker.get());
-        map.worker->start();
+    // False (printed) when the file cannot be made durable.
+    bool commit(const ReplayOptions& opt) {
+        std::string error;
+        if (opt.trajectory.empty() || file_.commit(error)) return true;
+        std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
+        return false;
     }
-    Scheduler sched(clock);
+
+  private:
+    DurableFile file_;  // removed unless committed
+    FilePtr discard_;
+};
+
+// The pipeline's loops over the whole recording, the map's thread beside
+// them, the pipeline flushed after. wall0: when the loops started. 0, or 1
+// (printed).
+int replay_loops(const ReplayOptions& opt, const Config& cfg, const hal::EurocDataset& ds,
+                 const PipelineParams& params, ReplayRig& rig, Pipeline& pipeline, MapWorker* map,
+                 SkipLog& skips, hal::TimeNs& wall0) {
+    if (map) {
+        pipeline.set_map(map);
+        map->start();
+    }
+    Scheduler sched(rig.clock);
     pipeline.add_loops(sched);
-    if (const int r = camera.start(); r < 0) {
+    if (const int r = rig.camera.start(); r < 0) {
         std::fprintf(stderr, "%s: %s: %s\n", opt.command, opt.dataset.c_str(), std::strerror(-r));
         return 1;
     }
-
-    SkipLog skips;
-    const hal::TimeNs wall0 = wall.now();
-    ReplayRun run{opt, ds, pipeline, camera, skips};
+    wall0 = rig.wall.now();
+    ReplayRun run{opt, ds, pipeline, rig.camera, skips};
     if (opt.realtime) {
-        if (run.on_threads(sched, wall, cfg.scheduler.lock_memory) < 0) return 1;
+        if (run.on_threads(sched, rig.wall, cfg.scheduler.lock_memory) < 0) return 1;
     } else {
-        run.inline_until(sched, replay_clock, end + hal::kNsPerSec,
-                         [&] { return params.use_imu ? imu.next_index() : ds.imu.size(); });
+        run.inline_until(sched, rig.replay_clock, ds.frames.back().t + hal::kNsPerSec,
+                         [&] { return params.use_imu ? rig.imu.next_index() : ds.imu.size(); });
     }
     pipeline.flush();
-    camera.stop();
-    if (map.close(opt, ds, pipeline.stats(), sum) != 0) return 1;
-    skips.finish(camera, ds, pipeline, sum);
-    if (!opt.trajectory.empty() && !out_file.commit(error)) {
-        std::fprintf(stderr, "%s: %s\n", opt.command, error.c_str());
-        return 1;
-    }
+    rig.camera.stop();
+    return 0;
+}
 
-    if (!opt.plot.empty() && !write_plot(opt, ds, track)) return 1;
-
-    fill_summary(opt, ds, pipeline.stats(), 1e-9 * static_cast<double>(wall.now() - wall0), sum);
+void summarize_replay(const ReplayOptions& opt, const hal::EurocDataset& ds,
+                      const PipelineStats& st, const TumWriter& writer, double wall_s,
+                      ReplaySummary& sum) {
+    fill_summary(opt, ds, st, wall_s, sum);
     sum.nonfinite_poses = writer.nonfinite;
     sum.map.run_s = sum.wall_s;
     score_loop(ds, writer, sum);
     if (writer.nonfinite > 0)
         std::fprintf(stderr, "%s: %s: %llu poses with non-finite values not written\n", opt.command,
                      opt.trajectory.c_str(), static_cast<unsigned long long>(writer.nonfinite));
+}
+
+}  // namespace
+
+int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) {
+    hal::EurocDataset ds;
+    if (!load_recording(opt, ds)) return 1;
+    const PipelineParams params = replay_params(opt, cfg, ds);
+    ReplayRig rig(opt, ds, loop_start(ds, params.loops.imu_period));
+    std::vector<XY> track;
+    if (!opt.plot.empty()) track.reserve(ds.frames.size());
+    // The map first: a map that cannot be loaded leaves an existing
+    // trajectory file as it was.
+    ReplayMap map;
+    if (!map.open(opt, cfg, params)) return 1;
+    OdometryFile odometry;
+    FILE* out = odometry.open(opt);
+    if (!out) return 1;
+    TumWriter writer(out, opt.plot.empty() ? nullptr : &track, map.trajectory.stream());
+    Pipeline pipeline(params, rig.clock, rig.wall, rig.camera, &rig.imu, writer);
+    SkipLog skips;
+    hal::TimeNs wall0 = 0;
+    if (replay_loops(opt, cfg, ds, params, rig, pipeline, map.worker.get(), skips, wall0) != 0)
+        return 1;
+    if (map.close(opt, ds, pipeline.stats(), sum) != 0) return 1;
+    skips.finish(rig.camera, ds, pipeline, sum);
+    if (!odometry.commit(opt)) return 1;
+    if (!opt.plot.empty() && !write_plot(opt, ds, track)) return 1;
+    summarize_replay(opt, ds, pipeline.stats(), writer,
+                     1e-9 * static_cast<double>(rig.wall.now() - wall0), sum);
     return 0;
 }
 

@@ -287,6 +287,43 @@ void print_run_map(const MapWorker& map, const PipelineStats& st) {
     print_map_summary(map_summary(map, st, 0, 0), stderr);
 }
 
+// The camera, then the loops on their threads. 0, or -1 (printed, the
+// motors stopped).
+int start_loops(const Config& cfg, RobotHardware& hw, Robot& robot, Scheduler& sched) {
+    if (const int r = hw.camera.start(); r < 0) {
+        std::fprintf(stderr, "suelo run: camera.device: %s\n", hw.camera.last_error());
+        robot.stop_motors();
+        return -1;
+    }
+    robot.add_loops(sched);
+    if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
+        std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
+        robot.stop_motors();
+        hw.camera.stop();
+        return -1;
+    }
+    return 0;
+}
+
+// The loops stopped, then the motors (before their lines are released) and
+// the camera; the status and loop summary printed; the map, the recording
+// and the trajectory closed. 0, or kFailure when one of them failed.
+int stop_robot(const RunOptions& opt, Scheduler& sched, Robot& robot, RobotHardware& hw,
+               MapWorker* map, Recorder* recorder, TumFile& tum_sink) {
+    sched.stop();
+    robot.stop_motors();
+    robot.flush();
+    hw.camera.stop();
+    std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
+    sched.print_summary(stderr);
+    int rc = 0;
+    if (map && close_map(*map, opt.map, "suelo run") != 0) rc = kFailure;
+    if (map) print_run_map(*map, robot.pipeline().stats());
+    if (recorder && close_recorder(*recorder, opt.record) < 0) rc = kFailure;
+    if (tum_sink.finish(opt.trajectory) < 0) return kFailure;
+    return rc;
+}
+
 }  // namespace
 
 int run_robot(const Config& cfg, const RunOptions& opt) {
@@ -327,33 +364,11 @@ int run_robot(const Config& cfg, const RunOptions& opt) {
         map->start();
     }
 
-    if (const int r = hw.camera.start(); r < 0) {
-        std::fprintf(stderr, "suelo run: camera.device: %s\n", hw.camera.last_error());
-        robot.stop_motors();
-        return kFailure;
-    }
     Scheduler sched(clock);
-    robot.add_loops(sched);
-    if (const int r = sched.start(cfg.scheduler.lock_memory); r < 0) {
-        std::fprintf(stderr, "suelo run: cannot start the loops: %s\n", std::strerror(-r));
-        robot.stop_motors();
-        hw.camera.stop();
-        return kFailure;
-    }
+    if (start_loops(cfg, hw, robot, sched) < 0) return kFailure;
     LOG_INFO("run", "running; SIGINT or SIGTERM stops (status every 10 s on stderr)");
     wait_for_stop(stop_signals, opt, clock, robot);
-    sched.stop();
-    robot.stop_motors();  // before the lines are released
-    robot.flush();
-    hw.camera.stop();
-    std::fprintf(stderr, "suelo run: %s\n", robot.status_line().c_str());
-    sched.print_summary(stderr);
-    int rc = 0;
-    if (map && close_map(*map, opt.map, "suelo run") != 0) rc = kFailure;
-    if (map) print_run_map(*map, robot.pipeline().stats());
-    if (recorder && close_recorder(*recorder, opt.record) < 0) rc = kFailure;
-    if (tum_sink.finish(opt.trajectory) < 0) return kFailure;
-    return rc;
+    return stop_robot(opt, sched, robot, hw, map.get(), recorder.get(), tum_sink);
 }
 
 int motors_off(const Config& cfg) {

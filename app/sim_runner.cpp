@@ -569,6 +569,43 @@ bool write_files(const SimOptions& opt, const SimSummary& sum, const Route& rout
     return opt.plot.empty() || write_plot(opt, sum, route, drive_route, truth, est);
 }
 
+// The floor map, when asked for, on its thread beside the robot's loops.
+// False (printed) when it cannot be opened.
+bool start_map(const SimOptions& opt, const Config& cfg, const RobotParams& rp, Robot& robot,
+               std::unique_ptr<MapWorker>& map) {
+    if (!opt.map.wanted()) return true;
+    map = open_map(opt.map, cfg, rp.pipeline, opt.realtime, "suelo sim");
+    if (!map) return false;
+    robot.set_map(map.get());
+    map->start();
+    return true;
+}
+
+// After the loops: the motors stopped and the pipeline flushed; the
+// recording and the map closed; the run scored against the truth; the
+// files written. 0, or 1 (printed).
+int finish_sim(const SimRun& run, SimHardware& hw, Robot& robot, SimLinks& links, MapWorker* map,
+               const std::vector<fusion::PoseSample>& est, hal::TimeNs wall0, double limit_s,
+               SimSummary& sum) {
+    const SimOptions& opt = run.opt;
+    if (run.interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
+    robot.stop_motors();
+    robot.flush();
+    const bool record_ok = !links.recorder || close_recorder(*links.recorder, opt, sum);
+    if (map && close_map(*map, opt.map, "suelo sim") != 0) return 1;
+    const std::vector<fusion::PoseSample> truth = summarize_run(run, hw, robot, est, wall0, sum);
+    if (map) summarize_map(*map, robot.pipeline().stats(), sum);
+    const bool truth_ok = !links.recorder || !record_ok || record_truth(opt.record, truth);
+
+    // The loops' timing means something on the real clock only.
+    if (!opt.quiet && opt.realtime)
+        std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
+    if (!write_files(opt, sum, run.route, run.drive_route, truth, est)) return 1;
+    if (!sum.completed && !run.interrupted)
+        std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
+    return (sum.completed || run.interrupted) && record_ok && truth_ok ? 0 : 1;
+}
+
 }  // namespace
 
 int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
@@ -596,12 +633,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     Collect collect;
     Robot robot(rp, clock, wall, dev, &collect);
     std::unique_ptr<MapWorker> map;
-    if (opt.map.wanted()) {
-        map = open_map(opt.map, cfg, rp.pipeline, opt.realtime, "suelo sim");
-        if (!map) return 1;
-        robot.set_map(map.get());
-        map->start();
-    }
+    if (!start_map(opt, cfg, rp, robot, map)) return 1;
     Scheduler sched(clock);
     robot.add_loops(sched);
     if (const int r = hw.camera.start(); r < 0) {
@@ -618,23 +650,7 @@ int run_sim(const SimOptions& opt, const Config& cfg, SimSummary& sum) {
     const hal::TimeNs end = t0 + static_cast<hal::TimeNs>(limit_s * 1e9);
     SimRun run{opt, route, drive_route, clock, wall, t0, end, robot, follower, hw.world, signals};
     if (run.run(sched, cfg.scheduler.lock_memory) < 0) return 1;
-    if (run.interrupted && !opt.quiet) std::fprintf(stderr, "suelo sim: interrupted\n");
-    robot.stop_motors();
-    robot.flush();
-    const bool record_ok = !links.recorder || close_recorder(*links.recorder, opt, sum);
-    if (map && close_map(*map, opt.map, "suelo sim") != 0) return 1;
-    const auto& est = collect.poses;
-    const std::vector<fusion::PoseSample> truth = summarize_run(run, hw, robot, est, wall0, sum);
-    if (map) summarize_map(*map, robot.pipeline().stats(), sum);
-    const bool truth_ok = !links.recorder || !record_ok || record_truth(opt.record, truth);
-
-    // The loops' timing means something on the real clock only.
-    if (!opt.quiet && opt.realtime)
-        std::fprintf(stderr, "suelo sim: %s\n", robot.status_line().c_str());
-    if (!write_files(opt, sum, route, drive_route, truth, est)) return 1;
-    if (!sum.completed && !run.interrupted)
-        std::fprintf(stderr, "suelo sim: the route was not completed in %.0f s\n", limit_s);
-    return (sum.completed || run.interrupted) && record_ok && truth_ok ? 0 : 1;
+    return finish_sim(run, hw, robot, links, map.get(), collect.poses, wall0, limit_s, sum);
 }
 
 namespace {
