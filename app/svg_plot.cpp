@@ -322,32 +322,39 @@ struct Range {
     }
 };
 
-}  // namespace
-
-bool write_chart_svg(const std::string& path, const std::string& title, const ChartAxes& axes,
-                     const std::vector<Series>& series) {
+// Where a chart's values land in its plot area.
+struct ChartArea {
     Range rx, ry;
-    ry.add(0);
+    bool log_x = false;
+    static constexpr double x0 = 70, y0 = 40, pw = 520, ph = 360;
+
+    double tx(double x) const {
+        const double t = log_x ? std::log10(std::max(x, rx.lo) / rx.lo) / std::log10(rx.hi / rx.lo)
+                               : (x - rx.lo) / (rx.hi - rx.lo);
+        return x0 + t * pw;
+    }
+    double ty(double y) const { return y0 + ph - (y - ry.lo) / (ry.hi - ry.lo) * ph; }
+};
+
+// The x range over every point (positive ones on a log axis), the y range
+// from 0 over every point.
+ChartArea chart_area(const ChartAxes& axes, const std::vector<Series>& series) {
+    ChartArea a;
+    a.log_x = axes.log_x;
+    a.ry.add(0);
     for (const auto& s : series)
         for (const auto& p : s.points) {
-            if (!axes.log_x || p.x > 0) rx.add(p.x);
-            ry.add(p.y);
+            if (!axes.log_x || p.x > 0) a.rx.add(p.x);
+            a.ry.add(p.y);
         }
-    rx.finish(axes.log_x);
-    ry.finish(false);
-    // Durably, never over a device or a FIFO (base/durable_file.h).
-    DurableFile out;
-    std::string error;
-    if (!out.open(path, error)) return false;
-    FILE* f = out.stream();
-    const double x0 = 70, y0 = 40, pw = 520, ph = 360;
-    auto tx = [&](double x) {
-        const double t = axes.log_x
-                             ? std::log10(std::max(x, rx.lo) / rx.lo) / std::log10(rx.hi / rx.lo)
-                             : (x - rx.lo) / (rx.hi - rx.lo);
-        return x0 + t * pw;
-    };
-    auto ty = [&](double y) { return y0 + ph - (y - ry.lo) / (ry.hi - ry.lo) * ph; };
+    a.rx.finish(axes.log_x);
+    a.ry.finish(false);
+    return a;
+}
+
+// The title, the frame, five ticks per axis and the axes' labels.
+void draw_chart_axes(FILE* f, const ChartArea& a, const std::string& title, const ChartAxes& axes) {
+    const double x0 = a.x0, y0 = a.y0, pw = a.pw, ph = a.ph;
     std::fprintf(f,
                  "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"860\" height=\"460\" "
                  "font-family=\"sans-serif\" font-size=\"13\">\n<rect width=\"100%%\" "
@@ -355,6 +362,7 @@ bool write_chart_svg(const std::string& path, const std::string& title, const Ch
                  "<rect x=\"%.0f\" y=\"%.0f\" width=\"%.0f\" height=\"%.0f\" fill=\"none\" "
                  "stroke=\"black\"/>\n",
                  x0, escape(title).c_str(), x0, y0, pw, ph);
+    const Range &rx = a.rx, &ry = a.ry;
     for (int i = 0; i <= 4; ++i) {
         const double vx = axes.log_x ? rx.lo * std::pow(rx.hi / rx.lo, i / 4.0)
                                      : rx.lo + (rx.hi - rx.lo) * i / 4.0;
@@ -362,31 +370,48 @@ bool write_chart_svg(const std::string& path, const std::string& title, const Ch
         std::fprintf(f,
                      "<text x=\"%.1f\" y=\"%.0f\" text-anchor=\"middle\">%.3g</text>\n"
                      "<text x=\"%.0f\" y=\"%.1f\" text-anchor=\"end\">%.3g</text>\n",
-                     tx(vx), y0 + ph + 16, vx, x0 - 5, ty(vy) + 4, vy);
+                     a.tx(vx), y0 + ph + 16, vx, x0 - 5, a.ty(vy) + 4, vy);
     }
     std::fprintf(f,
                  "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"middle\">%s</text>\n<text x=\"15\" "
                  "y=\"%.0f\" transform=\"rotate(-90 15 %.0f)\" text-anchor=\"middle\">%s</text>\n",
                  x0 + pw / 2, y0 + ph + 36, escape(axes.x_label).c_str(), y0 + ph / 2, y0 + ph / 2,
                  escape(axes.y_label).c_str());
+}
+
+// Each series a line with a dot per point, and its entry in the legend.
+void draw_chart_series(FILE* f, const ChartArea& a, const std::vector<Series>& series) {
     int row = 0;
     for (const auto& s : series) {
         const char* dash = s.dashed ? " stroke-dasharray=\"5,3\"" : "";
         std::fprintf(f, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.8\"%s points=\"",
                      s.colour.c_str(), dash);
         for (const auto& p : s.points)
-            std::fprintf(f, "%.1f,%.1f ", tx(p.x), ty(p.y));
+            std::fprintf(f, "%.1f,%.1f ", a.tx(p.x), a.ty(p.y));
         std::fprintf(f, "\"/>\n");
         for (const auto& p : s.points)
-            std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3.5\" fill=\"%s\"/>\n", tx(p.x),
-                         ty(p.y), s.colour.c_str());
-        const double ly = y0 + 10 + 16 * row++;
+            std::fprintf(f, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3.5\" fill=\"%s\"/>\n", a.tx(p.x),
+                         a.ty(p.y), s.colour.c_str());
+        const double ly = a.y0 + 10 + 16 * row++;
         std::fprintf(f,
                      "<line x1=\"610\" y1=\"%.0f\" x2=\"635\" y2=\"%.0f\" stroke=\"%s\" "
                      "stroke-width=\"3\"%s/><text x=\"640\" y=\"%.0f\">%s</text>\n",
                      ly, ly, s.colour.c_str(), dash, ly + 4, escape(s.label).c_str());
     }
-    std::fprintf(f, "</svg>\n");
+}
+
+}  // namespace
+
+bool write_chart_svg(const std::string& path, const std::string& title, const ChartAxes& axes,
+                     const std::vector<Series>& series) {
+    const ChartArea area = chart_area(axes, series);
+    // Durably, never over a device or a FIFO (base/durable_file.h).
+    DurableFile out;
+    std::string error;
+    if (!out.open(path, error)) return false;
+    draw_chart_axes(out.stream(), area, title, axes);
+    draw_chart_series(out.stream(), area, series);
+    std::fprintf(out.stream(), "</svg>\n");
     return out.commit(error);
 }
 

@@ -247,6 +247,32 @@ std::string imu_row_absurd(const double* v) {
     return "";
 }
 
+// A CSV row's fields: the timestamp (after `last`, in range) into t, then
+// `n` numbers into v (from `nan_from` on "nan" too), or with n < 0 one
+// file name. "", or why the row cannot be read.
+std::string parse_row(const std::vector<std::string>& f, int n, int nan_from, TimeNs last,
+                      int64_t& t, double* v) {
+    const size_t want = n < 0 ? 2 : static_cast<size_t>(n) + 1;
+    if (f.size() != want)
+        return "expected " + std::to_string(want) + " fields, got " + std::to_string(f.size());
+    if (!parse_i64(f[0], t)) return "timestamp is not an integer: '" + trim(f[0]) + "'";
+    if (t < 0 || t >= kMaxTimestampNs)
+        return "timestamp " + std::to_string(t) + " out of range (0 <= t < 2^62 ns)";
+    if (t <= last)
+        return "timestamp " + std::to_string(t) + " does not increase (previous " +
+               std::to_string(last) + ")";
+    for (int i = 0; n > 0 && i < n; ++i) {
+        if (i >= nan_from && trim(f[i + 1]) == "nan") {
+            v[i] = std::nan("");
+            continue;
+        }
+        if (!parse_double(f[i + 1], v[i]))
+            return "field " + std::to_string(i + 2) + " is not a number: '" + trim(f[i + 1]) + "'";
+    }
+    if (n < 0 && trim(f[1]).empty()) return "empty file name";
+    return "";
+}
+
 // Reads a numeric CSV: the first field a timestamp in ns, then `n` numbers
 // (or, with n < 0, one file name). Calls add(t, fields, name) for each good
 // row; add returns "", or why the values are absurd (the row is then
@@ -260,60 +286,23 @@ bool read_csv(const std::string& path, InputKind kind, int n, EurocDataset& ds, 
     std::string line;
     int lineno = 0;
     TimeNs last = INT64_MIN;
-    auto skip = [&](const std::string& why) {
+    while (in.next_line(line)) {
+        ++lineno;
+        if (trim(line).empty() || trim(line)[0] == '#') continue;
+        const auto f = split(line, ',');
+        int64_t t = 0;
+        double v[16] = {};
+        std::string why = parse_row(f, n, nan_from, last, t, v);
+        if (why.empty()) why = add(t, v, trim(f[1]));
+        if (why.empty()) {
+            last = t;
+            continue;
+        }
         if (ds.problems.size() < EurocDataset::kMaxListedProblems)
             ds.problems.push_back(path + ":" + std::to_string(lineno) + ": " + why);
         else
             ++ds.problems_not_listed;
         ++ds.skipped_rows;
-    };
-    while (in.next_line(line)) {
-        ++lineno;
-        if (trim(line).empty() || trim(line)[0] == '#') continue;
-        const auto f = split(line, ',');
-        const size_t want = n < 0 ? 2 : static_cast<size_t>(n) + 1;
-        if (f.size() != want) {
-            skip("expected " + std::to_string(want) + " fields, got " + std::to_string(f.size()));
-            continue;
-        }
-        int64_t t;
-        if (!parse_i64(f[0], t)) {
-            skip("timestamp is not an integer: '" + trim(f[0]) + "'");
-            continue;
-        }
-        if (t < 0 || t >= kMaxTimestampNs) {
-            skip("timestamp " + std::to_string(t) + " out of range (0 <= t < 2^62 ns)");
-            continue;
-        }
-        if (t <= last) {
-            skip("timestamp " + std::to_string(t) + " does not increase (previous " +
-                 std::to_string(last) + ")");
-            continue;
-        }
-        double v[16] = {};
-        bool ok = true;
-        for (int i = 0; n > 0 && i < n; ++i) {
-            if (i >= nan_from && trim(f[i + 1]) == "nan") {
-                v[i] = std::nan("");
-                continue;
-            }
-            if (!parse_double(f[i + 1], v[i])) {
-                skip("field " + std::to_string(i + 2) + " is not a number: '" + trim(f[i + 1]) +
-                     "'");
-                ok = false;
-                break;
-            }
-        }
-        if (!ok) continue;
-        if (n < 0 && trim(f[1]).empty()) {
-            skip("empty file name");
-            continue;
-        }
-        if (const std::string why = add(t, v, trim(f[1])); !why.empty()) {
-            skip(why);
-            continue;
-        }
-        last = t;
     }
     if (!in.error().empty()) return error = in.error(), false;
     return true;

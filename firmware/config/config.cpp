@@ -421,70 +421,86 @@ bool choice_ok(const char* choices, const std::string& v) {
     return false;
 }
 
+// Each apply_*: "" when the value is accepted and stored in `field`, else
+// the reason.
+std::string apply_int(const ConfigKey& k, int* field, const char* value) {
+    // Base 10 (strtoll's base 0 read "010" as 8); addresses also in hex with
+    // 0x, as --print writes them.
+    const bool hex = k.choices && std::strcmp(k.choices, "hex") == 0 &&
+                     (std::strncmp(value, "0x", 2) == 0 || std::strncmp(value, "0X", 2) == 0);
+    char* end = nullptr;
+    errno = 0;
+    const long long v = std::strtoll(hex ? value + 2 : value, &end, hex ? 16 : 10);
+    if (hex && (value[2] == '\0' || value[2] == '+' || value[2] == '-' || value[2] == ' '))
+        return std::string("not an integer: '") + value + "'";
+    if (*value == '\0' || *end != '\0' || errno == ERANGE)
+        return std::string("not an integer: '") + value + "'";
+    if (v < k.min || v > k.max) {
+        std::ostringstream os;
+        os << v << " out of range [" << static_cast<long long>(k.min) << ", "
+           << static_cast<long long>(k.max) << "]";
+        return os.str();
+    }
+    *field = static_cast<int>(v);
+    return "";
+}
+
+std::string apply_double(const ConfigKey& k, double* field, const char* value) {
+    // Decimal only: strtod also reads hex floats (0x10, 0x1p-3) and
+    // "infinity", which no setting of suelo is written as.
+    if (std::strspn(value, "0123456789.eE+-") != std::strlen(value))
+        return std::string("not a decimal number: '") + value + "'";
+    char* end = nullptr;
+    errno = 0;
+    const double v = std::strtod(value, &end);
+    if (*value == '\0' || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+        return std::string("not a number: '") + value + "'";
+    if (v < k.min || v > k.max) {
+        std::ostringstream os;
+        os << value << " out of range [" << k.min << ", " << k.max << "]";
+        return os.str();
+    }
+    *field = v;
+    return "";
+}
+
+std::string apply_bool(bool* field, const char* value) {
+    static const char* kTrue[] = {"true", "yes", "on", "1"};
+    static const char* kFalse[] = {"false", "no", "off", "0"};
+    for (const char* t : kTrue)
+        if (std::strcmp(value, t) == 0) return *field = true, "";
+    for (const char* f : kFalse)
+        if (std::strcmp(value, f) == 0) return *field = false, "";
+    return std::string("not a boolean (true/false): '") + value + "'";
+}
+
+std::string apply_string(std::string* field, const char* value) {
+    // `key = ;x` reads back as an empty value with a comment, so a value
+    // starting a comment could not survive --print
+    // (tests/fuzz/found/config/semicolon-value).
+    if (value[0] == ';' || value[0] == '#')
+        return "a value may not start with ';' or '#' (it would read as a comment)";
+    *field = value;
+    return "";
+}
+
 // Returns "" when the value is accepted and stored, else the reason.
 std::string apply(const ConfigKey& k, Config& cfg, const char* value) {
     void* field = k.field(cfg);
-    char* end = nullptr;
-    errno = 0;
     switch (k.type) {
-        case KeyType::kInt: {
-            // Base 10 (strtoll's base 0 read "010" as 8); addresses also in hex
-            // with 0x, as --print writes them.
-            const bool hex =
-                k.choices && std::strcmp(k.choices, "hex") == 0 &&
-                (std::strncmp(value, "0x", 2) == 0 || std::strncmp(value, "0X", 2) == 0);
-            const long long v = std::strtoll(hex ? value + 2 : value, &end, hex ? 16 : 10);
-            if (hex && (value[2] == '\0' || value[2] == '+' || value[2] == '-' || value[2] == ' '))
-                return std::string("not an integer: '") + value + "'";
-            if (*value == '\0' || *end != '\0' || errno == ERANGE)
-                return std::string("not an integer: '") + value + "'";
-            if (v < k.min || v > k.max) {
-                std::ostringstream os;
-                os << v << " out of range [" << static_cast<long long>(k.min) << ", "
-                   << static_cast<long long>(k.max) << "]";
-                return os.str();
-            }
-            *static_cast<int*>(field) = static_cast<int>(v);
-            return "";
-        }
-        case KeyType::kDouble: {
-            // Decimal only: strtod also reads hex floats (0x10, 0x1p-3) and
-            // "infinity", which no setting of suelo is written as.
-            if (std::strspn(value, "0123456789.eE+-") != std::strlen(value))
-                return std::string("not a decimal number: '") + value + "'";
-            const double v = std::strtod(value, &end);
-            if (*value == '\0' || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-                return std::string("not a number: '") + value + "'";
-            if (v < k.min || v > k.max) {
-                std::ostringstream os;
-                os << value << " out of range [" << k.min << ", " << k.max << "]";
-                return os.str();
-            }
-            *static_cast<double*>(field) = v;
-            return "";
-        }
-        case KeyType::kBool: {
-            static const char* kTrue[] = {"true", "yes", "on", "1"};
-            static const char* kFalse[] = {"false", "no", "off", "0"};
-            for (const char* t : kTrue)
-                if (std::strcmp(value, t) == 0) return *static_cast<bool*>(field) = true, "";
-            for (const char* f : kFalse)
-                if (std::strcmp(value, f) == 0) return *static_cast<bool*>(field) = false, "";
-            return std::string("not a boolean (true/false): '") + value + "'";
-        }
+        case KeyType::kInt:
+            return apply_int(k, static_cast<int*>(field), value);
+        case KeyType::kDouble:
+            return apply_double(k, static_cast<double*>(field), value);
+        case KeyType::kBool:
+            return apply_bool(static_cast<bool*>(field), value);
         case KeyType::kChoice:
             if (!choice_ok(k.choices, value))
                 return std::string("'") + value + "' is not one of " + k.choices;
             *static_cast<std::string*>(field) = value;
             return "";
         case KeyType::kString:
-            // `key = ;x` reads back as an empty value with a comment, so a
-            // value starting a comment could not survive --print
-            // (tests/fuzz/found/config/semicolon-value).
-            if (value[0] == ';' || value[0] == '#')
-                return "a value may not start with ';' or '#' (it would read as a comment)";
-            *static_cast<std::string*>(field) = value;
-            return "";
+            return apply_string(static_cast<std::string*>(field), value);
     }
     return "unsupported key type";
 }

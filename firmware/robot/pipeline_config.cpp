@@ -5,38 +5,39 @@
 
 namespace suelo {
 
-PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, int width,
-                               int height, bool use_imu) {
-    PipelineParams p;
-    p.width = width;
-    p.height = height;
-    p.vo.camera = camera;
-    p.vo.selector.patch = cfg.vo.patch_size;
-    p.vo.selector.area = cfg.vo.search_area;
-    p.vo.selector.sobel_threshold = cfg.vo.sobel_threshold;
-    p.vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
-    p.vo.selector.min_eigen = cfg.vo.min_eigen;
-    p.vo.selector.max_patches = cfg.vo.max_patches;
-    p.vo.forward_backward = cfg.vo.forward_backward;
-    p.vo.rekey_shift_px = cfg.vo.rekey_shift_px;
-    p.vo.rekey_yaw_deg = cfg.vo.rekey_yaw_deg;
-    p.vo.fixed_pattern.enabled = cfg.vo.fixed_pattern_mask;
-    p.vo.tracker.patch = cfg.vo.patch_size;
+namespace {
+
+// vo.* and the camera's model: what the visual odometry runs with.
+void set_vo_params(const Config& cfg, const CameraGeometry& camera, vo::VoParams& vo) {
+    vo.camera = camera;
+    vo.selector.patch = cfg.vo.patch_size;
+    vo.selector.area = cfg.vo.search_area;
+    vo.selector.sobel_threshold = cfg.vo.sobel_threshold;
+    vo.selector.min_edge_pixels = cfg.vo.min_edge_pixels;
+    vo.selector.min_eigen = cfg.vo.min_eigen;
+    vo.selector.max_patches = cfg.vo.max_patches;
+    vo.forward_backward = cfg.vo.forward_backward;
+    vo.rekey_shift_px = cfg.vo.rekey_shift_px;
+    vo.rekey_yaw_deg = cfg.vo.rekey_yaw_deg;
+    vo.fixed_pattern.enabled = cfg.vo.fixed_pattern_mask;
+    vo.tracker.patch = cfg.vo.patch_size;
     // The search area's slack, (n - m) / 2 at full resolution, searched at half.
-    p.vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
+    vo.tracker.coarse_radius = (cfg.vo.search_area - cfg.vo.patch_size) / 4;
     // The key table admits only their names.
-    vo::parse_aligner(cfg.vo.aligner.c_str(), p.vo.aligner);
-    vo::parse_align_cost(cfg.vo.aligner_cost.c_str(), p.vo.align.cost);
-    p.vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
-    p.vo.frame.mode = cfg.vo.frame_align == "always" ? vo::FrameAlignMode::kAlways
-                      : cfg.vo.frame_align == "weak" ? vo::FrameAlignMode::kWeak
-                                                     : vo::FrameAlignMode::kOff;
-    p.vo.frame.level = cfg.vo.frame_level;
-    p.vo.frame.iterations = cfg.vo.frame_iterations;
-    p.vo.frame.min_inliers = cfg.vo.frame_min_inliers;
-    p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
-    p.vignetting_exponent = cfg.camera.vignetting_exponent;
-    p.jpeg_fast_idct = cfg.camera.jpeg_fast_idct;
+    vo::parse_aligner(cfg.vo.aligner.c_str(), vo.aligner);
+    vo::parse_align_cost(cfg.vo.aligner_cost.c_str(), vo.align.cost);
+    vo.model = cfg.vo.motion_model == "mean" ? vo::MotionModel::kMean : vo::MotionModel::kSe2;
+    vo.frame.mode = cfg.vo.frame_align == "always" ? vo::FrameAlignMode::kAlways
+                    : cfg.vo.frame_align == "weak" ? vo::FrameAlignMode::kWeak
+                                                   : vo::FrameAlignMode::kOff;
+    vo.frame.level = cfg.vo.frame_level;
+    vo.frame.iterations = cfg.vo.frame_iterations;
+    vo.frame.min_inliers = cfg.vo.frame_min_inliers;
+}
+
+// fusion.* and the IMU's: where the heading comes from, the filters'
+// constants, the tilt.
+void set_fusion_params(const Config& cfg, bool use_imu, PipelineParams& p) {
     p.tilt_compensation = cfg.fusion.tilt_compensation;
     p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
     p.calibration_samples = cfg.imu.calibration_samples;
@@ -55,10 +56,13 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.thesis.mag_offset[1] = cfg.imu.mag_offset_y;
     p.thesis.mag_offset[2] = cfg.imu.mag_offset_z;
     p.heading_fusion.bias_time_constant_s = cfg.fusion.bias_time_constant_s;
-    p.map_node_spacing_m = 1e-3 * cfg.map.node_spacing_mm;
     p.heading_fusion.estimate_scale = cfg.fusion.gyro_scale_time_constant_s > 0;
     if (p.heading_fusion.estimate_scale)
         p.heading_fusion.scale.time_constant_s = cfg.fusion.gyro_scale_time_constant_s;
+}
+
+// scheduler.* and the camera's rate: the loops' periods, priorities, CPUs.
+void set_loop_params(const Config& cfg, PipelineParams& p) {
     p.loops.imu_period = hal::kNsPerSec / cfg.scheduler.imu_rate_hz;
     p.frame_interval = hal::kNsPerSec / cfg.camera.fps;
     p.loops.integrator_period =
@@ -69,6 +73,22 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.loops.output_priority = cfg.scheduler.telemetry_priority;
     p.loops.imu_cpu = cfg.scheduler.imu_cpu;
     p.loops.frame_cpu = cfg.scheduler.frame_cpu;
+}
+
+}  // namespace
+
+PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, int width,
+                               int height, bool use_imu) {
+    PipelineParams p;
+    p.width = width;
+    p.height = height;
+    set_vo_params(cfg, camera, p.vo);
+    p.rotation_gate_dps = cfg.vo.rotation_gate_dps;
+    p.vignetting_exponent = cfg.camera.vignetting_exponent;
+    p.jpeg_fast_idct = cfg.camera.jpeg_fast_idct;
+    set_fusion_params(cfg, use_imu, p);
+    p.map_node_spacing_m = 1e-3 * cfg.map.node_spacing_mm;
+    set_loop_params(cfg, p);
     return p;
 }
 
