@@ -352,59 +352,59 @@ int usage() {
     return 2;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    if (argc < 2) return usage();
-    const char* path = argv[1];
+struct Args {
+    const char* path = nullptr;
     uint32_t marker = 0xffffffffu;
     int skip = 3, top = 25;
     long per_call = 0;
     std::string only, symbols, leaf;
     std::vector<std::pair<std::string, std::string>> libs;
+};
+
+// The command line into `args`; false when it is not one.
+bool parse_args(int argc, char** argv, Args& args) {
+    if (argc < 2) return false;
+    args.path = argv[1];
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
-        if (i + 1 >= argc) return usage();
+        if (i + 1 >= argc) return false;
         const char* v = argv[++i];
         if (a == "--marker")
-            marker = static_cast<uint32_t>(std::strtoul(v, nullptr, 16));
+            args.marker = static_cast<uint32_t>(std::strtoul(v, nullptr, 16));
         else if (a == "--skip")
-            skip = std::atoi(v);
+            args.skip = std::atoi(v);
         else if (a == "--top")
-            top = std::atoi(v);
+            args.top = std::atoi(v);
         else if (a == "--per-call")
-            per_call = std::atol(v);
+            args.per_call = std::atol(v);
         else if (a == "--leaf")
-            leaf = v;
+            args.leaf = v;
         else if (a == "--symbols")
-            symbols = v;
+            args.symbols = v;
         else if (a == "--only")
-            only = v;
+            args.only = v;
         else if (a == "--lib") {
             const char* eq = std::strchr(v, '=');
-            if (!eq) return usage();
-            libs.emplace_back(std::string(v, eq), std::string(eq + 1));
+            if (!eq) return false;
+            args.libs.emplace_back(std::string(v, eq), std::string(eq + 1));
         } else
-            return usage();
+            return false;
     }
-    Counter c(marker, leaf);
-    if (!symbols.empty()) c.load_symbols(symbols);
-    for (const auto& l : libs)
-        c.add_library(l.first, l.second);
-    const int fd = std::strcmp(path, "-") == 0 ? 0 : open(path, O_RDONLY);
-    if (fd < 0) {
-        std::perror(path);
-        return 2;
-    }
+    return true;
+}
+
+// Every line of the log on fd into the counter, read in 4 MiB blocks.
+// False (printed) on a read error.
+bool count_lines(int fd, Counter& c) {
     std::vector<char> buf(1 << 22);
     size_t have = 0;
     for (;;) {
         const ssize_t r = read(fd, buf.data() + have, buf.size() - have);
         if (r < 0) {
             std::perror("read");
-            return 2;
+            return false;
         }
-        if (r == 0) break;
+        if (r == 0) return true;
         have += static_cast<size_t>(r);
         size_t start = 0;
         for (;;) {
@@ -417,6 +417,23 @@ int main(int argc, char** argv) {
         std::memmove(buf.data(), buf.data() + start, have - start);
         have -= start;
     }
-    c.report(skip, top, per_call, only);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Args args;
+    if (!parse_args(argc, argv, args)) return usage();
+    Counter c(args.marker, args.leaf);
+    if (!args.symbols.empty()) c.load_symbols(args.symbols);
+    for (const auto& l : args.libs)
+        c.add_library(l.first, l.second);
+    const int fd = std::strcmp(args.path, "-") == 0 ? 0 : open(args.path, O_RDONLY);
+    if (fd < 0) {
+        std::perror(args.path);
+        return 2;
+    }
+    if (!count_lines(fd, c)) return 2;
+    c.report(args.skip, args.top, args.per_call, args.only);
     return 0;
 }
