@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/replay_runner.h"
+#include "base/camera_model.h"
 #include "dataset/euroc_dataset.h"
 #include "drivers/png_decoder.h"
 #include "tests/support/cmocka.h"
@@ -273,23 +274,79 @@ static void test_cli_replay(void**) {
     assert_true(contains(r.output, "/nonexistent-dir/o.tum: cannot write"));
 }
 
+// The image shift of the patch with top-left (x, y), m pixels square,
+// between frames k - 1 and k of a written dataset: its centre on the floor
+// from the first pose, seen from the second.
+static void true_shift(const test::WrittenDataset& w, int k, int x, int y, int m, double& dx,
+                       double& dy) {
+    const double u = x + (m - 1) / 2.0, v = y + (m - 1) / 2.0;
+    const sim::Pose2 &p0 = w.truth[static_cast<size_t>(k - 1)],
+                     &p1 = w.truth[static_cast<size_t>(k)];
+    double bx = 0, by = 0, u1 = 0, v1 = 0;
+    assert_true(pixel_to_floor(w.camera, u, v, bx, by));
+    const double wx = p0.x + std::cos(p0.yaw) * bx - std::sin(p0.yaw) * by;
+    const double wy = p0.y + std::sin(p0.yaw) * bx + std::cos(p0.yaw) * by;
+    const double c = std::cos(p1.yaw), s = std::sin(p1.yaw);
+    const double qx = c * (wx - p1.x) + s * (wy - p1.y), qy = -s * (wx - p1.x) + c * (wy - p1.y);
+    assert_true(floor_to_pixel(w.camera, qx, qy, u1, v1));
+    dx = u1 - u;
+    dy = v1 - v;
+}
+
+// The shift the surface's red ring marks (its centre, in cells of the
+// +/-r grid drawn 360 px wide from (20, 40)).
+static bool marked_shift(const std::string& svg, int r, double& dx, double& dy) {
+    const size_t ring = svg.find("fill=\"none\" stroke=\"red\" stroke-width=\"2\"");
+    const size_t at = ring == std::string::npos ? ring : svg.rfind("<circle cx=", ring);
+    double cx = 0, cy = 0;
+    if (at == std::string::npos ||
+        std::sscanf(svg.c_str() + at, "<circle cx=\"%lf\" cy=\"%lf\"", &cx, &cy) != 2)
+        return false;
+    const double cell = 360.0 / (2 * r + 1);
+    dx = (cx - 20) / cell - r - 0.5;
+    dy = (cy - 40) / cell - r - 0.5;
+    return true;
+}
+
+// The tool finds and marks where the patch went: the aligner's shift, the
+// ring on the heat map and the surface's minimum all at the true shift
+// (about 2.3 px a frame forward: the sub-pixel part counts).
 static void test_error_surface_tool(void**) {
     test::TempDir dir;
     test::DriveSpec d;
     d.duration_s = 0.5;
-    test::write_dataset(dir.path(), d);
+    d.speed = 0.0225;
+    const test::WrittenDataset w = test::write_dataset(dir.path(), d);
+    const int m = 24, radius = 14;  // vo.patch_size, (vo.search_area - m) / 2
+    double tx = 0, ty = 0;
+    true_shift(w, 35, 100, 80, m, tx, ty);
+    std::printf("# true shift %.3f,%.3f px\n", tx, ty);
+    auto r0 = test::run_suelo("error-surface " + dir.path() + " --frame 35 --patch 100,80 --out " +
+                              dir.file("s.svg"));
+    assert_int_equal(r0.exit_code, 0);
+    assert_true(contains(r0.output, "top-left 100,80"));
+    double ax = 0, ay = 0, mx = 0, my = 0;
+    int sx = 0, sy = 0;
+    const size_t al = r0.output.find("aligner       ok, shift ");
+    assert_true(al != std::string::npos);
+    assert_int_equal(
+        std::sscanf(r0.output.c_str() + al, "aligner       ok, shift %lf,%lf", &ax, &ay), 2);
+    const size_t su = r0.output.find("SSD minimum ");
+    assert_true(su != std::string::npos);
+    assert_int_equal(
+        std::sscanf(r0.output.c_str() + su, "SSD minimum %*f at shift %d,%d", &sx, &sy), 2);
+    assert_true(marked_shift(test::read_file(dir.file("s.svg")), radius, mx, my));
+    std::printf("# aligner %.3f,%.3f, marked %.3f,%.3f, SSD minimum %d,%d\n", ax, ay, mx, my, sx,
+                sy);
+    assert_true(std::fabs(ax - tx) < 0.1 && std::fabs(ay - ty) < 0.1);
+    assert_true(std::fabs(mx - ax) < 0.01 && std::fabs(my - ay) < 0.01);
+    assert_int_equal(sx, std::lround(tx));
+    assert_int_equal(sy, std::lround(ty));
+
     auto r =
         test::run_suelo("error-surface " + dir.path() + " --frame 35 --out " + dir.file("s.svg"));
     assert_int_equal(r.exit_code, 0);
-    assert_true(contains(r.output, "aligner       ok, shift"));
-    const std::string svg = test::read_file(dir.file("s.svg"));
-    assert_true(contains(svg, "<svg"));
-    assert_true(contains(svg, "stroke=\"red\""));  // the optimum is marked
-    assert_true(svg.size() > 10000);               // 29 x 29 cells and the wireframe
-    r = test::run_suelo("error-surface " + dir.path() + " --frame 35 --patch 100,80 --out " +
-                        dir.file("p.svg"));
-    assert_int_equal(r.exit_code, 0);
-    assert_true(contains(r.output, "top-left 100,80"));
+    assert_true(contains(r.output, "selected "));
     r = test::run_suelo("error-surface " + dir.path() + " --frame 9999");
     assert_int_equal(r.exit_code, 1);
     assert_true(contains(r.output, "--frame 9999: the dataset has frames 1..44"));
