@@ -112,6 +112,18 @@ bool load_config(const char* file, Config& cfg) {
     return ok;
 }
 
+// The configuration written back whole to `file` (firmware/config's
+// writer: every key, documented, durably). The exit code, printed.
+int save_config_file(const Command& c, const Config& cfg, const char* file) {
+    std::string error;
+    if (!save_config(cfg, file, error)) {
+        std::fprintf(stderr, "suelo %s: %s\n", c.name, error.c_str());
+        return kExitFailure;
+    }
+    std::printf("saved to %s\n", file);
+    return kExitOk;
+}
+
 // The getopt loop of every command: -h/--help prints the command's help; an
 // option unknown, not in `allowed` (nullptr: any of longopts) or without
 // its value is a usage error; `take(ch, optarg)` stores each other one and
@@ -147,6 +159,7 @@ int scan_options(int argc, char** argv, const Command& c, const option* longopts
 struct CommonOptions {
     const char* config = nullptr;
     bool print = false;
+    bool save = false;  // --save: the configuration written back
     bool realtime = false;
     bool vision_only = false;
     const char* trajectory = nullptr;
@@ -177,7 +190,7 @@ const option kCommonOptions[] = {
     {"help", no_argument, nullptr, 'h'},
     {"config", required_argument, nullptr, 'c'},
     {"print", no_argument, nullptr, 'p'},
-    {"save", no_argument, nullptr, 'p'},
+    {"save", no_argument, nullptr, 'Y'},
     {"realtime", no_argument, nullptr, 'r'},
     {"vision-only", no_argument, nullptr, 'v'},
     {"trajectory", required_argument, nullptr, 't'},
@@ -217,9 +230,9 @@ const std::pair<int, const char * CommonOptions::*> kValueOptions[] = {
     {'s', &CommonOptions::seed},
 };
 const std::pair<int, bool CommonOptions::*> kFlagOptions[] = {
-    {'p', &CommonOptions::print},       {'r', &CommonOptions::realtime},
-    {'v', &CommonOptions::vision_only}, {'S', &CommonOptions::to_stdout},
-    {'A', &CommonOptions::paths},
+    {'p', &CommonOptions::print},     {'Y', &CommonOptions::save},
+    {'r', &CommonOptions::realtime},  {'v', &CommonOptions::vision_only},
+    {'S', &CommonOptions::to_stdout}, {'A', &CommonOptions::paths},
 };
 
 void take_common_option(int ch, const char* arg, CommonOptions& o) {
@@ -243,9 +256,10 @@ int parse_options(int argc, char** argv, const Command& c, const char* allowed, 
 
 int cmd_config(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "cp", o);
+    const int r = parse_options(argc, argv, c, "cpY", o);
     if (r >= 0) return r;
     if (!o.positional.empty()) return usage_error(c, "unexpected argument '%s'", o.positional[0]);
+    if (o.save && !o.config) return usage_error(c, "%s", "--save needs --config FILE to write to");
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
     // The key file as suelo run and sim load it (on the robot, the check
@@ -264,7 +278,7 @@ int cmd_config(int argc, char** argv, const Command& c) {
     } else {
         std::printf("%s: configuration is valid\n", o.config ? o.config : "defaults");
     }
-    return kExitOk;
+    return o.save ? save_config_file(c, cfg, o.config) : kExitOk;
 }
 
 MapOptions map_options(const CommonOptions& o) {
@@ -696,10 +710,10 @@ int cmd_mosaic(int argc, char** argv, const Command& c) {
 // turn (issue 5 wires `suelo run`).
 int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
     CommonOptions o;
-    const int r = parse_options(argc, argv, c, "cp", o);
+    const int r = parse_options(argc, argv, c, "cY", o);
     if (r >= 0) return r;
     if (o.positional.size() != 1) return usage_error(c, "%s", "expects one DATASET directory");
-    const bool save = o.print;  // --save shares the flag slot of --print
+    const bool save = o.save;
     if (save && !o.config) return usage_error(c, "%s", "--save needs --config FILE to write to");
     Config cfg;
     if (!load_config(o.config, cfg)) return kExitFailure;
@@ -732,17 +746,7 @@ int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
     cfg.imu.mag_offset_x = std::round(off[0] * 1e5) / 1e5;
     cfg.imu.mag_offset_y = std::round(off[1] * 1e5) / 1e5;
     cfg.imu.mag_offset_z = std::round(off[2] * 1e5) / 1e5;
-    // Written whole (every key, documented) through the durable writer, so
-    // an interrupted save never leaves half a config.
-    DurableFile f;
-    std::string error_out;
-    if (f.open(o.config, error_out)) print_config(cfg, f.stream());
-    if (!f.stream() || !f.commit(error_out)) {
-        std::fprintf(stderr, "suelo calibrate-mag: %s\n", error_out.c_str());
-        return kExitFailure;
-    }
-    std::printf("saved to %s\n", o.config);
-    return kExitOk;
+    return save_config_file(c, cfg, o.config);
 }
 
 const Command kCommands[] = {
@@ -824,8 +828,10 @@ const Command kCommands[] = {
      cmd_mosaic},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
      "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
-    {"config", "Checks a configuration file; --print shows the effective configuration.",
-     "[--config FILE] [--print]", cmd_config},
+    {"config",
+     "Checks a configuration file; --print shows the effective configuration; --save writes it "
+     "back to FILE whole (every key, documented).",
+     "[--config FILE] [--print] [--save]", cmd_config},
 };
 
 void print_main_usage(FILE* out) {

@@ -5,6 +5,7 @@
 
 #include "base/log.h"
 #include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
 #include "tests/support/util.h"
 
 using namespace suelo;
@@ -182,12 +183,44 @@ static void test_cli_run_names_the_config_key_of_each_failure(void**) {
     assert_true(contains(r.output, "not a positive number"));
 }
 
+// --save writes the effective configuration back to its file, whole: every
+// key, documented, the file's own values kept; it loads back to the same
+// configuration. An invalid file is left as it was; without --config there
+// is nothing to write to.
+static void test_cli_config_save_writes_the_file_whole(void**) {
+    test::TempDir dir;
+    dir.write("robot.conf", "[vo]\npatch_size = 40\n");
+    auto r = run_suelo("config --config " + dir.file("robot.conf") + " --save");
+    assert_int_equal(r.exit_code, 0);
+    assert_true(contains(r.output, "saved to " + dir.file("robot.conf")));
+    const std::string saved = test::read_file(dir.file("robot.conf"));
+    assert_true(contains(saved, "patch_size = 40\n"));
+    assert_true(contains(saved, "[telemetry]\n"));
+    assert_true(contains(saved, "Table 5.1: PB3 = 0.6"));
+    const auto printed = run_suelo("config --print --config " + dir.file("robot.conf"));
+    assert_int_equal(printed.exit_code, 0);
+    assert_true(contains(printed.output, saved));
+    // Saving again changes nothing.
+    r = run_suelo("config --config " + dir.file("robot.conf") + " --save");
+    assert_int_equal(r.exit_code, 0);
+    assert_true(test::read_file(dir.file("robot.conf")) == saved);
+
+    dir.write("bad.conf", "[vo]\npatch_size = 500\n");
+    r = run_suelo("config --config " + dir.file("bad.conf") + " --save");
+    assert_int_equal(r.exit_code, 1);
+    assert_true(test::read_file(dir.file("bad.conf")) == "[vo]\npatch_size = 500\n");
+    r = run_suelo("config --save");
+    assert_int_equal(r.exit_code, 2);
+    assert_true(contains(r.output, "--save needs --config FILE"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_levels_filter, setup, teardown),
         cmocka_unit_test_setup_teardown(test_repeated_errors_are_rate_limited, setup, teardown),
         cmocka_unit_test(test_cli_help_and_usage_errors),
         cmocka_unit_test(test_cli_config_print_and_errors),
+        cmocka_unit_test(test_cli_config_save_writes_the_file_whole),
         cmocka_unit_test(test_cli_run_names_the_config_key_of_each_failure),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

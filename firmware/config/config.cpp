@@ -1,5 +1,6 @@
 #include "firmware/config/config.h"
 
+#include "base/durable_file.h"
 #include "base/input_file.h"
 #include "hal/datagram.h"
 
@@ -823,6 +824,13 @@ void print_config(const Config& cfg_in, FILE* out) {
         }
         std::fprintf(out, "\n%s = %s\n", k.name, value.str().c_str());
     }
+}
+
+bool save_config(const Config& cfg, const std::string& path, std::string& error) {
+    DurableFile f;
+    if (!f.open(path, error)) return false;
+    print_config(cfg, f.stream());
+    return f.commit(error);
 }
 
 }  // namespace suelo

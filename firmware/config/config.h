@@ -214,5 +214,11 @@ int telemetry_endpoints(const Config& cfg, hal::Endpoint& local, hal::Endpoint& 
 // Writes the effective configuration as a commented INI file that loads back
 // to the same values.
 void print_config(const Config& cfg, FILE* out);
+// The same, saved to `path` whole (every key, documented) through the
+// durable writer (base/durable_file.h: the output checked first, a
+// temporary, fsync, rename), so an interrupted save never leaves half a
+// configuration and a failed one leaves the file as it was. False, with
+// `error` naming the file, when it cannot be written.
+bool save_config(const Config& cfg, const std::string& path, std::string& error);
 
 }  // namespace suelo
