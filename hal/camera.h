@@ -34,6 +34,7 @@ struct CaptureStats {
     uint64_t io_errors = 0;      // failed dequeue/requeue/poll
     uint64_t opens = 0;          // successful start()s
     uint64_t restamped = 0;      // frames stamped at dequeue (kernel stamp not monotonic)
+    uint64_t repeated = 0;       // frames whose sequence number did not advance
 };
 
 class CaptureCounters {

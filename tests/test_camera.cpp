@@ -173,6 +173,28 @@ static void test_sequence_gaps_count_as_drops(void**) {
     assert_int_equal(cam.stats().dropped, 2);
 }
 
+// Found by the kernel test (issue 26): vivid hands out two buffers with one
+// sequence number; the unsigned gap once counted that as 2^32 - 1 drops.
+static void test_a_repeated_sequence_number_is_no_drop(void**) {
+    Rig rig;
+    V4l2Camera cam = rig.camera();
+    assert_int_equal(cam.start(), 0);
+    const auto p = payload(4);
+    rig.dev->deliver(p.data(), p.size(), 11 * kNsPerMs);  // sequence 0
+    rig.dev->repeat_sequence();
+    rig.dev->deliver(p.data(), p.size(), 22 * kNsPerMs);  // 0 again
+    rig.dev->deliver(p.data(), p.size(), 33 * kNsPerMs);  // 1
+    Frame f;
+    const uint32_t want[3] = {0, 0, 1};
+    for (uint32_t w : want) {
+        assert_int_equal(cam.dequeue(f, 0), 0);
+        assert_int_equal(f.sequence, w);
+        assert_int_equal(cam.requeue(f), 0);
+    }
+    assert_int_equal(cam.stats().dropped, 0);
+    assert_int_equal(cam.stats().repeated, 1);
+}
+
 static void test_error_buffers_are_requeued_and_counted(void**) {
     Rig rig;
     V4l2Camera cam = rig.camera();
@@ -428,6 +450,7 @@ int main() {
         cmocka_unit_test(test_frames_carry_data_timestamp_sequence),
         cmocka_unit_test(test_a_non_monotonic_timestamp_is_replaced_at_dequeue),
         cmocka_unit_test(test_sequence_gaps_count_as_drops),
+        cmocka_unit_test(test_a_repeated_sequence_number_is_no_drop),
         cmocka_unit_test(test_error_buffers_are_requeued_and_counted),
         cmocka_unit_test(test_io_errors_are_reported),
         cmocka_unit_test(test_format_fallbacks),

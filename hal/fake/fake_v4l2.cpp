@@ -249,6 +249,8 @@ void FakeV4l2Device::closed() {
 
 int FakeV4l2Device::deliver(const uint8_t* data, size_t len, TimeNs t, bool error_flag) {
     if (!streaming_ || unplugged_) return -1;
+    if (repeat_sequence_ && sequence_ > 0) --sequence_;
+    repeat_sequence_ = false;
     const uint32_t seq = sequence_++;
     if (queue_.empty()) {
         ++dropped_;

@@ -5,7 +5,9 @@
 // codes. The test delivers frames; a frame that finds no queued buffer is
 // dropped and its sequence number skipped, as in the kernel. Faults: the
 // next N calls of one ioctl fail with an errno, buffers flagged
-// V4L2_BUF_FLAG_ERROR, and unplug (ENODEV everywhere, POLLERR).
+// V4L2_BUF_FLAG_ERROR, unplug (ENODEV everywhere, POLLERR), and a sequence
+// number handed out twice (vivid does it, seen by the kernel test: its
+// capture thread fills two buffers with one number when it catches up).
 #pragma once
 
 #include <cstdint>
@@ -45,6 +47,8 @@ class FakeV4l2Device final : public FakeNode {
     // The next `count` calls of ioctl `request` fail with err (negative errno).
     void fail_next(unsigned long request, int count, int err);
     void unplug() { unplugged_ = true; }
+    // The next frame delivered carries the previous frame's sequence number.
+    void repeat_sequence() { repeat_sequence_ = true; }
 
     bool streaming() const { return streaming_; }
     size_t buffer_count() const { return buffers_.size(); }
@@ -89,6 +93,7 @@ class FakeV4l2Device final : public FakeNode {
     std::deque<uint32_t> done_;   // filled, in capture order
     bool streaming_ = false;
     bool unplugged_ = false;
+    bool repeat_sequence_ = false;
     uint32_t sequence_ = 0;
     uint64_t dropped_ = 0;
     std::map<uint32_t, int> control_values_;

@@ -259,6 +259,7 @@ V4l2Stats V4l2Camera::stats() const {
     s.io_errors = stats_.io_errors.load(std::memory_order_relaxed);
     s.opens = stats_.opens.load(std::memory_order_relaxed);
     s.restamped = stats_.restamped.load(std::memory_order_relaxed);
+    s.repeated = stats_.repeated.load(std::memory_order_relaxed);
     return s;
 }
 
@@ -283,27 +284,58 @@ int V4l2Camera::stop() {
     return 0;
 }
 
+// 1: readable, -EAGAIN: nothing within the timeout, else a negative errno.
+int V4l2Camera::wait_readable(TimeNs timeout) {
+    pollfd p{fd_, POLLIN, 0};
+    const int timeout_ms = static_cast<int>((timeout + kNsPerMs - 1) / kNsPerMs);
+    const int r = sys_.poll(&p, 1, timeout_ms);
+    if (r == -EINTR || r == 0) return -EAGAIN;
+    if (r < 0) {
+        ++stats_.io_errors;
+        return fail(r, "poll");
+    }
+    // An unplugged UVC device reports POLLERR; DQBUF then says ENODEV.
+    if ((p.revents & (POLLERR | POLLHUP | POLLNVAL)) && !(p.revents & POLLIN)) {
+        ++stats_.io_errors;
+        std::snprintf(error_, sizeof error_, "%s: device error (poll revents 0x%x)",
+                      settings_.device.c_str(), p.revents);
+        return -ENODEV;
+    }
+    return 1;
+}
+
+// A gap in the driver's sequence numbers is frames it dropped. The step is
+// taken modulo 2^32 as a signed number: the counter wraps, and a driver may
+// hand out two buffers with one number (vivid does when its capture thread
+// catches up), which is no drop and must not count as 2^32 - 1 of them.
+void V4l2Camera::account_sequence(uint32_t sequence) {
+    const int32_t step = static_cast<int32_t>(sequence - last_sequence_);
+    if (have_sequence_ && step > 1)
+        stats_.dropped.fetch_add(static_cast<uint64_t>(step - 1), std::memory_order_relaxed);
+    else if (have_sequence_ && step <= 0)
+        stats_.repeated.fetch_add(1, std::memory_order_relaxed);
+    have_sequence_ = true;
+    last_sequence_ = sequence;
+}
+
+void V4l2Camera::fill_frame(const v4l2_buffer& b, Frame& out) {
+    out.data = static_cast<const uint8_t*>(maps_[b.index].addr);
+    out.bytes = b.bytesused;
+    out.width = static_cast<uint16_t>(settings_.width);
+    out.height = static_cast<uint16_t>(settings_.height);
+    out.stride = stride_;
+    out.format = format_;
+    out.timestamp = frame_time(b.flags, b.timestamp);
+    out.sequence = b.sequence;
+    out.buffer_index = static_cast<int>(b.index);
+    ++stats_.frames;
+}
+
 int V4l2Camera::dequeue(Frame& out, TimeNs timeout) {
     if (fd_ < 0 || !streaming_) return -ENODEV;
     for (;;) {
-        pollfd p{fd_, POLLIN, 0};
-        const int timeout_ms = static_cast<int>((timeout + kNsPerMs - 1) / kNsPerMs);
-        int r = sys_.poll(&p, 1, timeout_ms);
-        if (r == -EINTR) return -EAGAIN;
-        if (r < 0) {
-            ++stats_.io_errors;
-            return fail(r, "poll");
-        }
-        if (r == 0) return -EAGAIN;
-        if (p.revents & (POLLERR | POLLHUP | POLLNVAL)) {
-            // An unplugged UVC device reports POLLERR; DQBUF then says ENODEV.
-            if (!(p.revents & POLLIN)) {
-                ++stats_.io_errors;
-                std::snprintf(error_, sizeof error_, "%s: device error (poll revents 0x%x)",
-                              settings_.device.c_str(), p.revents);
-                return -ENODEV;
-            }
-        }
+        int r = wait_readable(timeout);
+        if (r < 0) return r;
         v4l2_buffer b{};
         b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         b.memory = V4L2_MEMORY_MMAP;
@@ -325,11 +357,7 @@ int V4l2Camera::dequeue(Frame& out, TimeNs timeout) {
         }
         Mapping& m = maps_[b.index];
         m.queued = false;
-        if (have_sequence_ && b.sequence != last_sequence_ + 1)
-            stats_.dropped.fetch_add(b.sequence - last_sequence_ - 1,
-                                     std::memory_order_relaxed);  // wraps like the counter
-        have_sequence_ = true;
-        last_sequence_ = b.sequence;
+        account_sequence(b.sequence);
         if ((b.flags & V4L2_BUF_FLAG_ERROR) || b.bytesused == 0 || b.bytesused > m.length) {
             ++stats_.error_buffers;
             Frame bad;
@@ -339,16 +367,7 @@ int V4l2Camera::dequeue(Frame& out, TimeNs timeout) {
             timeout = 0;  // look for a good one already waiting, else return
             continue;
         }
-        out.data = static_cast<const uint8_t*>(m.addr);
-        out.bytes = b.bytesused;
-        out.width = static_cast<uint16_t>(settings_.width);
-        out.height = static_cast<uint16_t>(settings_.height);
-        out.stride = stride_;
-        out.format = format_;
-        out.timestamp = frame_time(b.flags, b.timestamp);
-        out.sequence = b.sequence;
-        out.buffer_index = static_cast<int>(b.index);
-        ++stats_.frames;
+        fill_frame(b, out);
         return 0;
     }
 }

@@ -19,6 +19,7 @@
 // does that with back-off).
 #pragma once
 
+#include <linux/videodev2.h>
 #include <sys/time.h>
 
 #include <atomic>
@@ -76,6 +77,9 @@ class V4l2Camera final : public Camera, public CaptureCounters {
     int map_buffers();
     void release();
     TimeNs frame_time(uint32_t flags, const timeval& stamp);  // see the top
+    int wait_readable(TimeNs timeout);
+    void account_sequence(uint32_t sequence);
+    void fill_frame(const v4l2_buffer& b, Frame& out);
 
     Sys& sys_;
     V4l2Settings settings_;
@@ -97,7 +101,7 @@ class V4l2Camera final : public Camera, public CaptureCounters {
     uint32_t last_sequence_ = 0;
     struct Counters {
         std::atomic<uint64_t> frames{0}, dropped{0}, error_buffers{0}, io_errors{0}, opens{0},
-            restamped{0};
+            restamped{0}, repeated{0};
     } stats_;
     char error_[200] = "";
 };
