@@ -5,7 +5,9 @@
 #   make test       every test: host, ASan+UBSan, ARM under qemu-arm-static, and a
 #                   short, seeded run of each libFuzzer target (tests/fuzz/)
 #   make check-layers   fails on an #include that points up (README, Layout)
-#   make test-host | test-san | test-arm | test-fuzz    one part alone
+#   make test-kernel    the Linux backends against the robot's own kernel (Debian's
+#                   armmp 6.1) and real drivers under qemu-system-arm (~2 min)
+#   make test-host | test-san | test-arm | test-fuzz | test-kernel    one part alone
 #                   (test-fuzz: a short, fixed run of each libFuzzer target)
 #   make fuzz       each fuzz target for FUZZ_SECONDS (60), then the committed corpus
 #                   (tests/fuzz/corpus/) minimized again; FUZZ_TARGETS="config dataset" for some
@@ -25,7 +27,7 @@ SHELL := /bin/bash
 BUILD_MK = --no-print-directory -f mk/build.mk
 SOURCES = $(shell git ls-files --cached --others --exclude-standard '*.cpp' '*.h' 2>/dev/null || find base vo fusion protocol hal drivers dataset firmware station app tests bench -name '*.cpp' -o -name '*.h')
 
-.PHONY: demo deploy all host arm arm-main check-layers test test-host test-san test-arm test-fuzz fuzz bench bench-arm \
+.PHONY: demo deploy all host arm arm-main check-layers test test-host test-san test-arm test-fuzz test-kernel fuzz bench bench-arm \
         bench-arm-budget envelope probe setup setup-host format format-check clean
 .DEFAULT_GOAL := host
 
@@ -62,10 +64,13 @@ deploy: setup
 	@$(MAKE) $(BUILD_MK) VARIANT=host main
 	@bash toolchain/deploy.sh "$(SDROOT)" build/armhf/suelo build/host/suelo
 
-# The probe last, on the host binary test-host built (a second make
-# building build/host beside it would race on its objects).
+# The probe and the kernel test last, on the binaries the runs before built
+# (a second make building build/host or build/armhf beside them would race
+# on their objects).
 test: check-layers test-host test-san test-arm test-fuzz
 	@bash tests/probe/run.sh
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf kernel-helpers
+	@bash tests/kernel/run.sh build/host/suelo build/armhf/kernel
 	@echo "make test: layers, host, sanitizer, ARM, fuzz and probe runs all passed"
 
 check-layers:
@@ -85,6 +90,13 @@ test-san: setup arm-main
 
 test-arm: setup arm-main
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf test
+
+# One boot of Debian's armhf kernel with the firmware and its helpers
+# (tests/kernel/run.sh; README: The kernel in the loop).
+test-kernel: setup arm-main
+	@$(MAKE) $(BUILD_MK) VARIANT=host main
+	@$(MAKE) $(BUILD_MK) VARIANT=armhf kernel-helpers
+	@bash tests/kernel/run.sh build/host/suelo build/armhf/kernel
 
 FUZZ_MK = --no-print-directory -f mk/fuzz.mk
 test-fuzz: setup

@@ -67,6 +67,12 @@ MAIN := $(BUILD)/suelo
 # Host tools: the ARM instruction counter (make bench-arm-budget).
 TOOL_BINS := $(if $(filter host,$(VARIANT)),$(BUILD)/tools/qemu_icount)
 
+# The kernel test's static ARM helpers (tests/kernel/run.sh, make test-kernel):
+# each kt_*.cpp a program, linked with the library and the other sources there.
+KT_MAINS := $(wildcard tests/kernel/kt_*.cpp)
+KT_SUPPORT_OBJS := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(filter-out $(KT_MAINS),$(wildcard tests/kernel/*.cpp)))
+KT_BINS := $(KT_MAINS:tests/kernel/%.cpp=$(BUILD)/kernel/%)
+
 # Quiet by default; `make V=1` shows the full commands.
 ifeq ($(V),1)
 Q :=
@@ -76,7 +82,7 @@ Q := @
 msg = @printf '  %-6s %s\n' $(1) $(2)
 endif
 
-.PHONY: all main tests benches tools test bench
+.PHONY: all main tests benches tools test bench kernel-helpers
 .SECONDARY:
 all: main tests benches tools
 main: $(MAIN)
@@ -138,6 +144,13 @@ $(BUILD)/tools/qemu_icount: $(BUILD)/obj/bench/arm_budget/qemu_icount.o
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ -o $@
+
+kernel-helpers: $(KT_BINS)
+
+$(BUILD)/kernel/%: $(BUILD)/obj/tests/kernel/%.o $(KT_SUPPORT_OBJS) $(LIB)
+	@mkdir -p $(@D)
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
 
 # The test runner needs the main binary too (CLI tests run it).
 test: $(TEST_BINS) $(MAIN)

@@ -17,8 +17,10 @@ build_pkgs=(make g++ pkg-config file
 test_pkgs=(qemu-user-static clang-format
            g++-arm-linux-gnueabihf libc6-dev-armhf-cross chromium
            libopencv-dev  # bench_orb alone: selection against ORB (thesis Table 6.1)
-           clang-14 libclang-rt-14-dev llvm-14)  # the fuzz targets: clang, libFuzzer, llvm-symbolizer
-arm_pkgs=(libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
+           clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: clang, libFuzzer, llvm-symbolizer
+           qemu-system-arm cpio kmod)  # make test-kernel: the VM, its initramfs, depmod/modprobe
+arm_pkgs=(busybox-static:armhf  # make test-kernel: the VM's shell and tools
+          libc6:armhf libstdc++6:armhf libturbojpeg0-dev:armhf libgpiod-dev:armhf libinih-dev:armhf
           libcmocka-dev:armhf nettle-dev:armhf libpng-dev:armhf zlib1g-dev:armhf)
 case $profile in
   host) host_pkgs=("${build_pkgs[@]}"); arm_pkgs=() ;;
@@ -45,8 +47,14 @@ for p in "${host_pkgs[@]}" "${arm_pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' \
     || missing+=("$p")
 done
+# make test-kernel's kernel: linux-image-armmp:armhf extracted (dpkg -x), not
+# installed, under /var/cache/suelo/kernel (tests/kernel/kernel_tree.sh).
+install_test_kernel() {
+  bash "$(dirname "$0")/../tests/kernel/kernel_tree.sh" install >/dev/null
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
-  [ "$profile" = host ] || install_node_mavlink
+  [ "$profile" = host ] || { install_node_mavlink; install_test_kernel; }
   echo "toolchain: all packages present"
   exit 0
 fi
@@ -60,5 +68,5 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
-[ "$profile" = host ] || install_node_mavlink
+[ "$profile" = host ] || { install_node_mavlink; install_test_kernel; }
 echo "toolchain: done"

@@ -1,0 +1,18 @@
+#!/bin/sh
+# The checks inside the VM (run by tests/kernel/init.sh as /test/inside.sh).
+# Each prints "KT: pass|fail <name> <detail>" lines; tests/kernel/run.sh
+# reads them off the console.
+cd /test || exit 1
+
+wait_for() {  # PATH [TENTHS]: until the device node exists
+  i=0
+  while [ ! -e "$1" ] && [ $i -lt "${2:-50}" ]; do sleep 0.1; i=$((i + 1)); done
+  [ -e "$1" ]
+}
+
+# vivid with node_types=0x101: video0 is its capture node, video1 its output.
+if wait_for /dev/video1; then
+  ./kt_camera dataset /dev/video0 /dev/video1 || echo "KT: fail camera kt_camera exited $?"
+else
+  echo "KT: fail camera no /dev/video1 (vivid did not load)"
+fi
