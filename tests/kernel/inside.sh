@@ -16,3 +16,18 @@ if wait_for /dev/video1; then
 else
   echo "KT: fail camera no /dev/video1 (vivid did not load)"
 fi
+
+# The ACM pair: the gadget's end and, once dummy_hcd's host side has
+# enumerated it, cdc-acm's.
+if wait_for /dev/ttyGS0 && wait_for /dev/ttyACM0; then
+  ./kt_link /dev/ttyGS0 /dev/ttyACM0 || echo "KT: fail serial kt_link exited $?"
+else
+  echo "KT: fail serial no /dev/ttyGS0 + /dev/ttyACM0 (the ACM gadget did not bind)"
+fi
+
+# The PL061: lines 0, 1, 2, 4, 5, 6 as the motor driver's IN1..IN4, ENA, ENB.
+if wait_for /dev/gpiochip0; then
+  ./kt_gpio gpiochip0 ./suelo motors.conf || echo "KT: fail gpio kt_gpio exited $?"
+else
+  echo "KT: fail gpio no /dev/gpiochip0"
+fi

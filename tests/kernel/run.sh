@@ -25,7 +25,7 @@ printf '[telemetry]\nudp_peer =\n' > "$out/sim.conf"
   > "$out/sim.log" 2>&1 || { cat "$out/sim.log" >&2; echo "kernel: suelo sim --record failed" >&2; exit 1; }
 mkdir -p "$out/stage/dataset/mav0"
 cp -r "$out/dataset/mav0/cam0" "$out/stage/dataset/mav0/"
-cp build/armhf/suelo "$helpers"/kt_* tests/kernel/inside.sh "$out/stage/"
+cp build/armhf/suelo "$helpers"/kt_* tests/kernel/inside.sh tests/kernel/motors.conf "$out/stage/"
 bash tests/kernel/build_initramfs.sh "$out/initramfs.cpio.gz" "$tree" "$out/stage"
 
 # -nic none: the VM's network is its loopback alone. Two CPUs: the firmware's
