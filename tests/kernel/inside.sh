@@ -31,3 +31,17 @@ if wait_for /dev/gpiochip0; then
 else
   echo "KT: fail gpio no /dev/gpiochip0"
 fi
+
+# The IMU's bus: the chips' emulators behind i2c-tiny-usb, served by
+# kt_i2c_gadget through gadgetfs on dummy_hcd's second controller.
+mkdir -p /dev/gadget
+mount -t gadgetfs gadgetfs /dev/gadget
+gadget=$(ls /dev/gadget/ | head -n 1)
+KT_I2C_TRACE=1 ./kt_i2c_gadget "/dev/gadget/$gadget" 2> /tmp/gadget.err &
+if wait_for /dev/i2c-0 100; then
+  echo "KT: pass imu-adapter /dev/i2c-0: $(cat /sys/class/i2c-dev/i2c-0/name)"
+else
+  echo "KT: fail imu-adapter no /dev/i2c-0 (gadget: $(cat /tmp/gadget.err))"
+fi
+./kt_i2c /dev/i2c-0 || echo "KT: fail i2c kt_i2c exited $?"
+sed 's/^/KT: info gadget: /' /tmp/gadget.err | tail -n 12

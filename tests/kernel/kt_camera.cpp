@@ -3,6 +3,8 @@
 // (drivers/camera_watchdog), on vivid's HDMI capture, fed a recorded
 // dataset's frames through vivid's video output (tests/kernel/vivid_loop.h).
 //   kt_camera DATASET CAPTURE_DEVICE OUTPUT_DEVICE
+//   kt_camera --feed SECONDS DATASET CAPTURE_DEVICE OUTPUT_DEVICE
+// The second form only feeds the loop, for `suelo run` on the capture node.
 // Prints "KT: pass|fail camera-<check> ..." lines and every captured frame
 // as "KT: frame <phase> <id> <sequence> <timestamp_ns> <exact>".
 #include <turbojpeg.h>
@@ -10,7 +12,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -199,8 +203,16 @@ int check(const Frames& frames, const std::string& cap_dev, const std::string& o
 
 int main(int argc, char** argv) {
     using namespace suelo::kt;
+    double feed_s = 0;
+    if (argc == 6 && std::strcmp(argv[1], "--feed") == 0) {
+        feed_s = std::atof(argv[2]);
+        argv += 2;
+        argc -= 2;
+    }
     if (argc != 4) {
-        std::fprintf(stderr, "usage: kt_camera DATASET CAPTURE_DEVICE OUTPUT_DEVICE\n");
+        std::fprintf(stderr,
+                     "usage: kt_camera [--feed SECONDS] DATASET CAPTURE_DEVICE "
+                     "OUTPUT_DEVICE\n");
         return 2;
     }
     Frames frames;
@@ -221,7 +233,8 @@ int main(int argc, char** argv) {
     report(true, "setup", detail);
     std::atomic<bool> stop{false};
     std::thread feed([&] { feeder.run(stop); });
-    const int rc = check(frames, argv[2], argv[3]);
+    if (feed_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(feed_s));
+    const int rc = feed_s > 0 ? 0 : check(frames, argv[2], argv[3]);
     stop.store(true);
     feed.join();
     std::printf("KT: info camera fed %u frames, feeder reopened %u times\n", feeder.written(),

@@ -37,13 +37,15 @@ timeout 300 qemu-system-arm -M virt -cpu cortex-a15 -smp 2 -m 512 -nic none -nog
 qrc=$?
 set -e
 tr -d '\r' < "$out/console.log" | grep -a '^KT: ' > "$out/results.txt" || true
-grep -E '^KT: (pass|fail|info) ' "$out/results.txt" || true
+grep -E '^KT: (pass|fail|known|info) ' "$out/results.txt" || true
 pass=$(grep -c '^KT: pass ' "$out/results.txt" || true)
 fail=$(grep -c '^KT: fail ' "$out/results.txt" || true)
+known=$(grep -c '^KT: known ' "$out/results.txt" || true)
 if ! grep -q '^KT: done' "$out/results.txt"; then
   echo "kernel: the VM did not finish (qemu exit $qrc); its console: $out/console.log" >&2
   fail=$((fail + 1))
 fi
 echo "kernel: took $(( $(date +%s) - t0 )) s (console: $out/console.log)"
+[ "$known" -eq 0 ] || echo "kernel: $known known problems (KT: known lines above; README)"
 echo "kernel: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
