@@ -71,7 +71,7 @@ test: check-layers test-host test-san test-arm test-fuzz
 	@bash tests/probe/run.sh
 	@$(MAKE) $(BUILD_MK) VARIANT=armhf kernel-helpers
 	@bash tests/kernel/run.sh build/host/suelo build/armhf/kernel
-	@echo "make test: layers, host, sanitizer, ARM, fuzz and probe runs all passed"
+	@echo "make test: layers, host, sanitizer, ARM, fuzz, probe and kernel runs all passed"
 
 check-layers:
 	@bash toolchain/check_layers.sh

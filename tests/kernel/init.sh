@@ -1,4 +1,6 @@
 #!/bin/sh
+# busybox ash, without set -e on purpose: every check must report its
+# failure as a KT: line and the machine must still power off.
 # /init of the kernel test's initramfs (tests/kernel/build_initramfs.sh): the
 # file systems, the modules in dependency order, the USB gadgets, then
 # /test/inside.sh; every result goes to the console as a "KT:" line for

@@ -1,4 +1,6 @@
 #!/bin/sh
+# busybox ash, without set -e on purpose: every check must report its
+# failure as a KT: line and the machine must still power off.
 # The checks inside the VM (run by tests/kernel/init.sh as /test/inside.sh).
 # Each prints "KT: pass|fail <name> <detail>" lines; tests/kernel/run.sh
 # reads them off the console.
