@@ -1,0 +1,49 @@
+#!/bin/sh
+# busybox ash, without set -e on purpose: every check must report its
+# failure as a KT: line and the machine must still power off.
+# The checks inside the VM (run by tests/kernel/init.sh as /test/inside.sh).
+# Each prints "KT: pass|fail <name> <detail>" lines; tests/kernel/run.sh
+# reads them off the console.
+cd /test || exit 1
+
+wait_for() {  # PATH [TENTHS]: until the device node exists
+  i=0
+  while [ ! -e "$1" ] && [ $i -lt "${2:-50}" ]; do sleep 0.1; i=$((i + 1)); done
+  [ -e "$1" ]
+}
+
+# vivid with node_types=0x101: video0 is its capture node, video1 its output.
+if wait_for /dev/video1; then
+  ./kt_camera dataset /dev/video0 /dev/video1 || echo "KT: fail camera kt_camera exited $?"
+else
+  echo "KT: fail camera no /dev/video1 (vivid did not load)"
+fi
+
+# The ACM pair: the gadget's end and, once dummy_hcd's host side has
+# enumerated it, cdc-acm's.
+if wait_for /dev/ttyGS0 && wait_for /dev/ttyACM0; then
+  ./kt_link /dev/ttyGS0 /dev/ttyACM0 || echo "KT: fail serial kt_link exited $?"
+else
+  echo "KT: fail serial no /dev/ttyGS0 + /dev/ttyACM0 (the ACM gadget did not bind)"
+fi
+
+# The PL061: lines 0, 1, 2, 4, 5, 6 as the motor driver's IN1..IN4, ENA, ENB.
+if wait_for /dev/gpiochip0; then
+  ./kt_gpio gpiochip0 ./suelo motors.conf || echo "KT: fail gpio kt_gpio exited $?"
+else
+  echo "KT: fail gpio no /dev/gpiochip0"
+fi
+
+# The IMU's bus: the chips' emulators behind i2c-tiny-usb, served by
+# kt_i2c_gadget through gadgetfs on dummy_hcd's second controller.
+mkdir -p /dev/gadget
+mount -t gadgetfs gadgetfs /dev/gadget
+gadget=$(ls /dev/gadget/ | head -n 1)
+KT_I2C_TRACE=1 ./kt_i2c_gadget "/dev/gadget/$gadget" 2> /tmp/gadget.err &
+if wait_for /dev/i2c-0 100; then
+  echo "KT: pass imu-adapter /dev/i2c-0: $(cat /sys/class/i2c-dev/i2c-0/name)"
+else
+  echo "KT: fail imu-adapter no /dev/i2c-0 (gadget: $(cat /tmp/gadget.err))"
+fi
+./kt_i2c /dev/i2c-0 || echo "KT: fail i2c kt_i2c exited $?"
+sed 's/^/KT: info gadget: /' /tmp/gadget.err | tail -n 12
