@@ -9,6 +9,7 @@
 #include "fusion/frame_step.h"
 #include "fusion/gyro_integrator.h"
 #include "fusion/gyro_scale.h"
+#include "fusion/heading_filter.h"
 #include "fusion/heading_fusion.h"
 #include "fusion/mag_calibration.h"
 #include "fusion/mahony_ahrs.h"
@@ -199,6 +200,56 @@ static void test_heading_fusion_tracks_gyro_bias_against_vision(void**) {
     const double before = fused;
     fused += hf.step(dt, true, bias * dt, false, 0.0);
     assert_true(std::fabs(fused - before) < 0.01 * kDeg * dt);
+}
+
+// fusion/heading_filter.h: vision measures against keyframes (one every 10
+// frames here), each frame's rotation from its keyframe with its own
+// error; the gyro's bias wanders. The filter's heading follows vision
+// across keyframes, the gyro within them, and learns the bias (printed
+// beside it: the frame-by-frame blend over the same increments).
+static void test_heading_filter_follows_keyframes_and_learns_the_bias(void**) {
+    HeadingFilter filter;
+    HeadingFusion blend{HeadingFusionParams{}};
+    std::mt19937 rng(5);
+    std::normal_distribution<double> vis_noise(0.0, 0.02 * kDeg), walk(0.0, 0.002 * kDeg);
+    const double dt = 1.0 / 90;
+    double truth = 0, filtered = 0, blended = 0, gyro_only = 0, bias = 0.1 * kDeg;
+    double key_truth = 0, prev_key_yaw = 0;
+    uint64_t key = 0;
+    for (int k = 0; k < 90 * 60; ++k) {  // a minute of driving in circles
+        if (k % 10 == 0) {               // the previous frame becomes the keyframe
+            ++key;
+            key_truth = truth;
+            prev_key_yaw = 0;
+        }
+        filter.keyframe(key);
+        const double d = 20 * kDeg * std::sin(k * dt * 0.5) * dt;
+        truth += d;
+        bias += walk(rng);
+        const double g = d + bias * dt;
+        gyro_only += g;
+        const double key_yaw = truth - key_truth + vis_noise(rng);
+        const double increment = k % 10 == 0 ? key_yaw : key_yaw - prev_key_yaw;
+        prev_key_yaw = key_yaw;
+        filtered += filter.step(dt, g, true, key_yaw, 0.02 * kDeg * 0.02 * kDeg);
+        blended += blend.step(dt, true, g, true, increment);
+    }
+    std::printf(
+        "# heading error: filter %.3f deg, blend %.3f deg, gyro %.3f deg; bias %.4f "
+        "deg/s (true %.4f)\n",
+        (filtered - truth) / kDeg, (blended - truth) / kDeg, (gyro_only - truth) / kDeg,
+        filter.bias() / kDeg, bias / kDeg);
+    assert_true(std::fabs(gyro_only - truth) > 3 * kDeg);
+    // Within three of its own sigmas (0.24 deg here: the keyframes' chain),
+    // a tenth of the gyro's drift.
+    assert_true(filter.yaw_sigma() < 0.3 * kDeg);
+    assert_true(std::fabs(filtered - truth) < 3 * filter.yaw_sigma());
+    assert_true(std::fabs(filtered - truth) < 0.1 * std::fabs(gyro_only - truth));
+    assert_true(std::fabs(filter.bias() - bias) < 0.05 * kDeg);
+    // Without vision the gyro goes on alone, less the bias learned.
+    const double before = filtered;
+    filtered += filter.step(dt, bias * dt, false, 0.0, 0.0);
+    assert_true(std::fabs(filtered - before) < 0.05 * kDeg * dt);
 }
 
 static void test_planar_pose_composition(void**) {
@@ -557,6 +608,7 @@ int main() {
         cmocka_unit_test(test_constant_turn_integrates_to_the_angle),
         cmocka_unit_test(test_tilt_follows_accelerometer_without_drift),
         cmocka_unit_test(test_heading_fusion_tracks_gyro_bias_against_vision),
+        cmocka_unit_test(test_heading_filter_follows_keyframes_and_learns_the_bias),
         cmocka_unit_test(test_planar_pose_composition),
         cmocka_unit_test(test_planar_pose_velocity),
         cmocka_unit_test(test_thesis_chain_heading_and_tilt_compensation),
