@@ -39,6 +39,13 @@ void HeadingFilter::update(double z, double r) {
         hp[j] = P_[0][j] - P_[2][j];
     const double s = hp[0] - hp[2] + r;  // H P H' + R
     if (!(s > 0)) return;
+    // A rotation further than gate sigmas from the prediction is an outlier
+    // of the fit (a patch set pulled by a joint or a reflection), not
+    // information: taken, its error would also teach the bias a wrong rate.
+    if (innovation * innovation > p_.gate * p_.gate * s) {
+        ++rejected_;
+        return;
+    }
     double k[3];
     for (int i = 0; i < 3; ++i)
         k[i] = hp[i] / s;  // P H' / S (P symmetric)

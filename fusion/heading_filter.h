@@ -29,6 +29,7 @@ struct HeadingFilterParams {
     // Added to the fit's own standard deviation (its model leaves out the
     // patches' rotation and the floor's relief), rad.
     double vision_floor = 0.01 * 0.017453292519943295;
+    double gate = 3.0;  // sigmas of the innovation a vision rotation may be off
 };
 
 class HeadingFilter {
@@ -43,6 +44,7 @@ class HeadingFilter {
     double step(double dt, double gyro_dyaw, bool has_vision, double key_yaw, double key_var);
     double bias() const { return x_[1]; }
     double yaw_sigma() const;  // rad, relative to the start
+    uint64_t rejected() const { return rejected_; }  // vision rotations outside the gate
 
   private:
     void predict(double dt, double gyro_dyaw);
@@ -52,6 +54,7 @@ class HeadingFilter {
     double x_[3] = {0, 0, 0};  // yaw, bias, keyframe's yaw
     double P_[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
     uint64_t key_ = ~0ull;
+    uint64_t rejected_ = 0;
 };
 
 }  // namespace suelo::fusion

@@ -49,7 +49,8 @@ struct FrameMotion {
     bool whole_frame_alone = false;
     // The rotation from the keyframe the motion was measured against (rad),
     // and that keyframe's number (VisualOdometry::keyframes() when it was
-    // made): a new number means a new keyframe, the frame before this one.
+    // made), given for every frame after the first, measured or not: a new
+    // number means a new keyframe, the frame before this one.
     double key_yaw = 0.0;
     uint64_t keyframe = 0;
 };

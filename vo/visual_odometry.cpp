@@ -212,6 +212,7 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     const Prediction p = predict(dyaw_hint, dt);
     Se2 key_to_cur, increment;
     FrameMotion m = measure(cur, p, key_to_cur, increment);
+    m.keyframe = keyframes_;  // measured from it, valid or not (before any new one)
     if (m.valid && refused_across_gap(p, dyaw_hint, increment)) {
         ++gap_rejects_;
         m.valid = false;
@@ -224,7 +225,6 @@ FrameMotion VisualOdometry::process(const ImageView& frame, double dyaw_hint, do
     m.dy = increment.y;
     m.dyaw = increment.yaw;
     m.key_yaw = key_to_cur.yaw;
-    m.keyframe = keyframes_;
     accept(cur, m, key_to_cur, dt);
     return m;
 }
