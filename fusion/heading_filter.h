@@ -43,7 +43,7 @@ class HeadingFilter {
     // variance (rad^2). Returns the yaw increment over the frame.
     double step(double dt, double gyro_dyaw, bool has_vision, double key_yaw, double key_var);
     double bias() const { return x_[1]; }
-    double yaw_sigma() const;  // rad, relative to the start
+    double yaw_sigma() const;                        // rad, relative to the start
     uint64_t rejected() const { return rejected_; }  // vision rotations outside the gate
 
   private:
