@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "app/calibrate.h"
 #include "app/error_surface.h"
 #include "app/mosaic_runner.h"
 #include "app/optimizers.h"
@@ -824,6 +825,10 @@ int cmd_calibrate_mag(int argc, char** argv, const Command& c) {
     return kExitOk;
 }
 
+int cmd_calibrate(int argc, char** argv, const Command&) {
+    return calibrate_main(argc, argv);
+}
+
 const Command kCommands[] = {
     {"run",
      "Runs the firmware on the robot with the Linux device backends (camera, IMU, motors, "
@@ -901,6 +906,11 @@ const Command kCommands[] = {
      "DATASET --out FILE.png [--trajectory FILE.tum] [--mm-per-px MM] [--step N] "
      "[--config FILE]",
      cmd_mosaic},
+    {"calibrate",
+     "The camera's mounting yaw and offset from the rotation axis, the IMU's time offset and "
+     "the gyro's scale from a recording of straight legs and turns in place; --distance gives "
+     "the scale; replays it before and after; --save writes the configuration.",
+     "DATASET [--distance METRES] [--save FILE] [--config FILE]", cmd_calibrate},
     {"calibrate-mag", "Computes the magnetometer's hard-iron offset from a recorded turn.",
      "DATASET [--config FILE [--save]]", cmd_calibrate_mag},
     {"config", "Checks a configuration file; --print shows the effective configuration.",

@@ -311,6 +311,7 @@ int run_replay(const ReplayOptions& opt, const Config& cfg, ReplaySummary& sum) 
         return 1;
     }
     if (opt.list_problems) print_problems(ds, opt.command);
+    if (opt.camera) ds.camera = *opt.camera;
 
     PipelineParams params =
         pipeline_params(cfg, ds.camera, ds.width, ds.height, !opt.vision_only && !ds.imu.empty());

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "base/camera_model.h"
 #include "firmware/config/config.h"
 
 namespace suelo {
@@ -25,6 +26,7 @@ struct ReplayOptions {
     bool list_problems = true;       // the dataset's bad rows on stderr (a sweep lists them once)
     std::string plot;                // SVG of the trajectory (and ground truth), if set
     MapOptions map;                  // the floor map, when any of its options is given
+    const CameraGeometry* camera = nullptr;  // replaces sensor.yaml's (suelo calibrate)
 };
 
 // The frames skipped for one reason, by file, in dataset order.

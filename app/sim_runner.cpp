@@ -213,6 +213,7 @@ sim::ImuParams imu_params(const Config& cfg) {
     ip.accel_address = static_cast<uint8_t>(cfg.imu.accel_address);
     ip.mag_address = static_cast<uint8_t>(cfg.imu.mag_address);
     ip.gyro_scale_error = cfg.sim.gyro_scale_error;
+    ip.delay_ns = static_cast<hal::TimeNs>(std::llround(cfg.sim.imu_delay_ms * 1e6));
     ip.seed = static_cast<uint32_t>(cfg.sim.seed) * 17 + 5;
     return ip;
 }

@@ -186,6 +186,12 @@ const std::vector<ConfigKey> kKeys = {
      "Magnetometer hard-iron offset, y.", "calibration (0: none)"},
     {"imu", "mag_offset_z", KeyType::kDouble, FIELD(imu.mag_offset_z), -4.0, 4.0, nullptr, "gauss",
      "Magnetometer hard-iron offset, z.", "calibration (0: none)"},
+    {"imu", "time_offset_ms", KeyType::kDouble, FIELD(imu.time_offset_ms), -200.0, 200.0, nullptr,
+     "ms",
+     "The IMU's timestamps minus the camera's for the same instant (positive: the IMU is "
+     "stamped late); subtracted from every IMU sample, and a frame waits this long for the "
+     "samples that cover it (suelo calibrate).",
+     "calibration (0: none)"},
 
     {"fusion", "mode", KeyType::kChoice, FIELD(fusion.mode), 0, 0, "ahrs|thesis|gyro|vision", "",
      "Heading source. ahrs: gyro and vision rotation fused, gyro bias tracked; thesis: the "
@@ -350,6 +356,10 @@ const std::vector<ConfigKey> kKeys = {
     {"sim", "gyro_scale_error", KeyType::kDouble, FIELD(sim.gyro_scale_error), -0.1, 0.1, nullptr,
      "", "The gyro reads (1 + this) times the true rate (datasheet sensitivity tolerance).",
      "suelo"},
+    {"sim", "imu_delay_ms", KeyType::kDouble, FIELD(sim.imu_delay_ms), 0.0, 200.0, nullptr, "ms",
+     "The simulated IMU stamps each sample this much later than the motion it measured (the "
+     "truth; imu.time_offset_ms is what the firmware is told).",
+     "suelo (0: none)"},
     {"sim", "wheel_slip", KeyType::kDouble, FIELD(sim.wheel_slip), 0.0, 0.5, nullptr, "",
      "Relative wheel-speed noise (1 s correlation).", "suelo"},
     {"sim", "left_wheel_scale", KeyType::kDouble, FIELD(sim.left_wheel_scale), 0.5, 1.5, nullptr,

@@ -74,6 +74,7 @@ struct Config {
         int mag_address = 0x1e;
         int calibration_samples = 200;
         double mag_offset_x = 0.0, mag_offset_y = 0.0, mag_offset_z = 0.0;
+        double time_offset_ms = 0.0;  // IMU stamps minus camera stamps of the same instant
     } imu;
     struct Fusion {
         std::string mode = "ahrs";
@@ -149,6 +150,7 @@ struct Config {
         double grout_darkness = 0.5;
         double specular_px = 40.0;
         double gyro_scale_error = 0.0;
+        double imu_delay_ms = 0.0;  // the simulated IMU's true stamping delay
         double wheel_slip = 0.02;
         double left_wheel_scale = 1.015;
         double right_wheel_scale = 0.990;

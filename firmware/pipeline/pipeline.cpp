@@ -109,11 +109,13 @@ bool Pipeline::ImuTask::run(hal::TimeNs) {
     hal::MagSample m;
     bool have_mag = false;
     while (p_.imu_->poll_mag(m) > 0) {
-        p_.mag_ring_.push(m);  // the thesis's chain on the integrator tick
-        have_mag = true;       // the AHRS takes the newest with the next sample
+        m.t -= p_.params_.imu_time_offset;  // into the camera's time
+        p_.mag_ring_.push(m);               // the thesis's chain on the integrator tick
+        have_mag = true;                    // the AHRS takes the newest with the next sample
     }
     hal::ImuSample s;
     while (p_.imu_->poll(s) > 0) {  // a full ring counts the drop
+        s.t -= p_.params_.imu_time_offset;
         p_.tick_imu_ring_.push(s);
         p_.advance_imu(s, have_mag ? &m : nullptr);
         have_mag = false;
@@ -134,8 +136,23 @@ bool Pipeline::TickTask::run(hal::TimeNs deadline) {
     return true;
 }
 
+bool Pipeline::FrameTask::release_held(hal::TimeNs wait) {
+    if (!holding_) return true;
+    const hal::TimeNs due = held_.timestamp + p_.params_.imu_time_offset;
+    if (p_.clock_.now() < due && wait > 0) {  // threads: sleep towards it (inline: never)
+        const hal::TimeNs until = p_.clock_.now() + wait;
+        p_.clock_.sleep_until(due < until ? due : until);
+    }
+    if (p_.clock_.now() < due) return false;
+    p_.take_inertial_states();
+    holding_ = false;
+    p_.process_frame(held_);
+    return true;
+}
+
 bool Pipeline::FrameTask::run(hal::TimeNs wait) {
     p_.take_inertial_states();
+    if (!release_held(wait)) return true;  // a frame is waiting for its IMU samples
     bool any = false;
     for (;;) {
         hal::Frame f;
@@ -153,6 +170,12 @@ bool Pipeline::FrameTask::run(hal::TimeNs wait) {
                           std::strerror(-r), p_.camera_.last_error());
             LOG_WARN_RL("frame", "frame skipped: %s", p_.skip_reason_);
             continue;
+        }
+        if (p_.imu_ && p_.params_.imu_time_offset > 0 &&
+            p_.clock_.now() < f.timestamp + p_.params_.imu_time_offset) {
+            held_ = f;  // one buffer held: the camera has others
+            holding_ = true;
+            break;
         }
         p_.process_frame(f);  // gives the buffer back once decoded
     }
@@ -191,6 +214,7 @@ void Pipeline::advance_imu(const hal::ImuSample& s, const hal::MagSample* mag) {
     for (int i = 0; i < 3; ++i)
         corrected[i] = s.accel[i] - gyro_.accel_offset()[i];
     const double* acc = s.accel_valid ? corrected : nullptr;
+    if (acc && last_ahrs_t_ != 0) accel_velocity_ += corrected[0] * 1e-9 * (s.t - last_ahrs_t_);
     const double* field = mag ? mag->field : nullptr;
     if (!ahrs_.initialized()) {
         if (acc) ahrs_.init(acc, field, gyro_.bias());
@@ -205,6 +229,7 @@ void Pipeline::advance_imu(const hal::ImuSample& s, const hal::MagSample* mag) {
     st.tilt = ahrs_.initialized();
     st.roll = ahrs_.roll();
     st.pitch = ahrs_.pitch();
+    st.accel_velocity = accel_velocity_;
     state_ring_.push(st);  // a full ring counts the drop (imu_dropped)
 }
 
@@ -361,6 +386,7 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         if (flags & fusion::kPoseLowTexture) low_texture_.fetch_add(1, std::memory_order_relaxed);
         if (flags & fusion::kPoseLightStep) light_steps_.fetch_add(1, std::memory_order_relaxed);
         pose_.apply(f.timestamp, step.dx, step.dy, step.dyaw, m.inliers, m.valid, flags);
+        check_scale(f, m, step.dx);
     } else {
         pose_.start(f.timestamp);
     }
@@ -370,6 +396,24 @@ void Pipeline::track_and_compose(const hal::Frame& f, const vo::ImageView& grey)
         prev_angles_ = angles;
         have_prev_yaw_ = true;
     }
+}
+
+// The camera height against the accelerometer (measured frames only):
+// reported once when it turns out off, never applied.
+void Pipeline::check_scale(const hal::Frame& f, const vo::FrameMotion& m, double dx) {
+    if (!imu_ || !m.valid || m.predicted || m.after_gap || !gyro_.calibrated()) return;
+    const bool was_off = scale_check_.off();
+    scale_check_.add(1e-9 * static_cast<double>(f.timestamp), dx, newest_state_.accel_velocity);
+    scale_check_ppm_.store(static_cast<int>(std::lround(1e6 * (scale_check_.ratio() - 1.0))),
+                           std::memory_order_relaxed);
+    scale_judged_.store(scale_check_.judged(), std::memory_order_relaxed);
+    scale_off_.store(scale_check_.off(), std::memory_order_relaxed);
+    if (scale_check_.off() && !was_off)
+        LOG_WARN_RL("vo",
+                    "the accelerometer says vision's distances are %+.1f %% (+-%.1f) off: "
+                    "camera.height_above_floor_m (%.4f m) looks wrong; suelo calibrate --distance",
+                    100 * (scale_check_.ratio() - 1.0), 100 * scale_check_.sd(),
+                    params_.vo.camera.height_m);
 }
 
 uint8_t Pipeline::pose_flags(const vo::FrameMotion& m) const {
@@ -454,6 +498,9 @@ PipelineStats Pipeline::stats() const {
     s.light_steps = light_steps_.load();
     s.masked_cells = masked_cells_.load();
     s.gyro_scale_ppm = gyro_scale_ppm_.load();
+    s.scale_check_ppm = scale_check_ppm_.load();
+    s.scale_judged = scale_judged_.load();
+    s.scale_off = scale_off_.load();
     s.map_fed = map_fed_.load();
     s.map_dropped = map_dropped_.load();
     s.map_ns = map_ns_.load();

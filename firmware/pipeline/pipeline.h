@@ -25,6 +25,7 @@
 #include "fusion/heading_fusion.h"
 #include "fusion/mahony_ahrs.h"
 #include "fusion/planar_pose.h"
+#include "fusion/scale_check.h"
 #include "fusion/thesis_attitude.h"
 #include "hal/camera.h"
 #include "hal/imu_source.h"
@@ -45,6 +46,11 @@ struct PipelineParams {
     fusion::AhrsParams ahrs;
     bool use_imu = true;  // false: vision only, IMU samples ignored
     int calibration_samples = 200;
+    // The IMU's timestamps minus the camera's for the same instant
+    // (imu.time_offset_ms): subtracted from every IMU sample; when positive,
+    // a frame is held until the clock is this far past its exposure, so
+    // the samples that cover it have come in.
+    hal::TimeNs imu_time_offset = 0;
     double rotation_gate_dps = 3.0;  // mean model only (thesis Sec. 5.4)
     // Remove the floor shift that a tilt change of the chassis between two
     // frames causes (height * d_tilt), using the gyro's x and y rates.
@@ -110,6 +116,10 @@ struct PipelineStats {
     uint64_t light_steps = 0;  // measured across a light step
     int masked_cells = 0;      // image cells an image-fixed pattern keeps patches off (now)
     int gyro_scale_ppm = 0;    // the gyro's scale error learned against vision (now)
+    // Vision's metres per accelerometer metre (fusion/scale_check.h), ppm
+    // off 1, and whether that says the camera height is off (> 3 %).
+    int scale_check_ppm = 0;
+    bool scale_judged = false, scale_off = false;
     uint64_t map_fed = 0, map_dropped = 0;  // floor samples given to the map / dropped by it
     int64_t map_ns = 0;                     // wall time sampling the floor for it
     uint64_t imu_samples = 0;
@@ -174,8 +184,13 @@ class Pipeline {
         explicit FrameTask(Pipeline& p) : p_(p) {}
         bool run(hal::TimeNs wait) override;
         hal::TimeNs event_time() const override { return got_frame_at_; }
+        // The held frame, once the IMU samples covering it are due: true
+        // when it was processed (or there was none).
+        bool release_held(hal::TimeNs wait);
         Pipeline& p_;
         hal::TimeNs got_frame_at_ = 0;
+        hal::Frame held_;
+        bool holding_ = false;
     };
     struct TickTask : LoopTask {
         explicit TickTask(Pipeline& p) : p_(p) {}
@@ -194,6 +209,7 @@ class Pipeline {
         fusion::BodyAngles angles;
         bool tilt = false;  // roll and pitch valid (the AHRS has started)
         double roll = 0, pitch = 0;
+        double accel_velocity = 0;  // forward specific force integrated, m/s
     };
     void advance_imu(const hal::ImuSample& s, const hal::MagSample* mag);
     void publish_imu_health();
@@ -206,6 +222,7 @@ class Pipeline {
     void track_and_compose(const hal::Frame& f, const vo::ImageView& grey);
     bool raw_frame_ok(const hal::Frame& f, int bytes_per_pixel) const;
     void feed_map(const vo::ImageView& grey, fusion::PoseSample& out);
+    void check_scale(const hal::Frame& f, const vo::FrameMotion& m, double dx);
 
     PipelineParams params_;
     hal::Clock& clock_;
@@ -255,6 +272,10 @@ class Pipeline {
         predicted_{0}, after_gap_{0}, low_texture_{0}, light_steps_{0};
     std::atomic<int> masked_cells_{0};
     std::atomic<int> gyro_scale_ppm_{0};
+    fusion::ScaleCheck scale_check_;
+    double accel_velocity_ = 0;  // IMU loop's
+    std::atomic<int> scale_check_ppm_{0};
+    std::atomic<bool> scale_judged_{false}, scale_off_{false};
     std::atomic<uint64_t> decode_failures_{0};
     std::atomic<int64_t> decode_ns_{0}, vo_ns_{0};
     std::atomic<CalibrationState> calibration_{CalibrationState::kCollecting};

@@ -40,6 +40,7 @@ PipelineParams pipeline_params(const Config& cfg, const CameraGeometry& camera, 
     p.tilt_compensation = cfg.fusion.tilt_compensation;
     p.tilt_time_constant_s = cfg.fusion.tilt_time_constant_s;
     p.calibration_samples = cfg.imu.calibration_samples;
+    p.imu_time_offset = static_cast<hal::TimeNs>(std::llround(cfg.imu.time_offset_ms * 1e6));
     p.use_imu = use_imu;
     p.heading = !p.use_imu                    ? HeadingSource::kVision
                 : cfg.fusion.mode == "thesis" ? HeadingSource::kThesis

@@ -36,7 +36,7 @@ void SimImuBus::feed(hal::TimeNs now) {
     // but every due one is drawn so the noise sequence does not depend on
     // how often the firmware polls.
     while (next_gyro_ <= now) {
-        const BodyState s = world_.at(next_gyro_);
+        const BodyState s = world_.at(next_gyro_ - p_.delay_ns);
         const double w = (1.0 + p_.gyro_scale_error) * s.omega * 180.0 / M_PI;
         gyro_.sample(p_.gyro_bias_dps[0] + n(p_.gyro_noise_dps),
                      p_.gyro_bias_dps[1] + n(p_.gyro_noise_dps),
@@ -44,7 +44,7 @@ void SimImuBus::feed(hal::TimeNs now) {
         next_gyro_ += kGyroPeriod;
     }
     while (next_accel_ <= now) {
-        const BodyState s = world_.at(next_accel_);
+        const BodyState s = world_.at(next_accel_ - p_.delay_ns);
         // Specific force in the body frame (x forward, y left, z up): the
         // forward acceleration, the centripetal one, and the floor's push.
         const double ax = s.accel / kG, ay = s.v * s.omega / kG;
@@ -54,7 +54,7 @@ void SimImuBus::feed(hal::TimeNs now) {
         next_accel_ += kAccelPeriod;
     }
     while (next_mag_ <= now) {
-        const BodyState s = world_.at(next_mag_);
+        const BodyState s = world_.at(next_mag_ - p_.delay_ns);
         const double north = p_.mag_north_deg * M_PI / 180.0 - s.yaw;  // in the body frame
         const double d = p_.motor_disturbance_gauss * s.activity;
         mag_.sample(p_.mag_horizontal_gauss * std::cos(north) + p_.mag_hard_iron[0] + 0.6 * d +

@@ -22,6 +22,7 @@ struct ImuParams {
     double gyro_bias_dps[3] = {0.35, -0.25, 0.55};
     double gyro_noise_dps = 0.06;   // RMS per sample
     double gyro_scale_error = 0.0;  // reads (1 + this) times the true rate
+    hal::TimeNs delay_ns = 0;       // each sample stamped this much after what it measured
     double accel_bias_g[3] = {0.012, -0.018, 0.010};
     double accel_noise_g = 0.003;
     double mag_horizontal_gauss = 0.22;
