@@ -196,9 +196,9 @@ void apply(const CameraGeometry& yaml, Result& r) {
 void print_result(const Result& r, const CameraGeometry& yaml) {
     const fusion::MountCalibration& m = r.mount;
     std::printf(
-        "recording      %.1f s, %.3f m straight (the yaw's %.3f m), %.0f deg in %d turns "
-        "in place (fit %.2f mm RMS)\n",
-        m.duration_s, m.straight_m, m.straight_driven_m, m.turned_deg, m.turns,
+        "recording      %.1f s, %.3f m straight (the yaw's %.3f m in %d legs), %.0f deg in "
+        "%d turns in place (fit %.2f mm RMS)\n",
+        m.duration_s, m.straight_m, m.straight_driven_m, m.yaw_legs, m.turned_deg, m.turns,
         1e3 * m.turn_residual_m);
     std::printf("%-26s %12s %10s\n", "estimate", "value", "+- (1 sd)");
     std::printf("%-26s %12.3f %10.3f\n", "camera.mount_yaw_deg", r.yaw_deg, m.yaw_deg.sd);

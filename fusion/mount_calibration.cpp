@@ -40,23 +40,44 @@ Motion motion_of(const std::vector<TrackPoint>& track) {
     return m;
 }
 
+// One straight leg: its body-frame displacement summed frame by frame (the
+// heading's jitter cancels; the chassis's rocking, which moves the view
+// sideways, only at the leg's ends).
+struct Leg {
+    double fx = 0, fy = 0;  // forward and left, summed
+    int frames = 0;
+};
+
+bool straight(const Motion& m, const MountCalibrationParams& p, size_t i) {
+    return std::fabs(m.rate[i]) <= p.straight_rate_dps * kDeg && m.speed[i] >= p.min_speed_mps;
+}
+
+std::vector<Leg> straight_legs_of(const Motion& m, const MountCalibrationParams& p) {
+    std::vector<Leg> legs;
+    for (size_t i = 0; i + 1 < m.p.size(); ++i) {
+        if (!straight(m, p, i) || !straight(m, p, i + 1)) continue;
+        if (i == 0 || !straight(m, p, i - 1) || legs.empty()) legs.emplace_back();
+        const double h = 0.5 * (m.p[i].yaw + m.p[i + 1].yaw), c = std::cos(h), s = std::sin(h);
+        const double dx = m.p[i + 1].x - m.p[i].x, dy = m.p[i + 1].y - m.p[i].y;
+        Leg& l = legs.back();
+        l.fx += c * dx + s * dy;
+        l.fy += -s * dx + c * dy;
+        ++l.frames;
+    }
+    return legs;
+}
+
 // Straight driving: the direction the floor moves in against the heading,
-// over blocks of kOverlapFrames frames, taken modulo a half turn
-// (reversing is straight driving too), weighted by their length.
+// per leg (modulo a half turn: reversing is straight driving too),
+// weighted by the legs' lengths; the error from the legs' scatter.
 bool estimate_yaw(const Motion& m, const MountCalibrationParams& p, MountCalibration& out,
                   std::string& why) {
     double sw = 0, s = 0, s2 = 0;
     int n = 0;
-    const size_t step = static_cast<size_t>(kOverlapFrames);
-    for (size_t i = 0; i + step < m.p.size(); i += step) {
-        const size_t j = i + step;
-        if (std::fabs(m.rate[i]) > p.straight_rate_dps * kDeg ||
-            std::fabs(m.rate[j]) > p.straight_rate_dps * kDeg ||
-            std::min(m.speed[i], m.speed[j]) < p.min_speed_mps)
-            continue;
-        const double dx = m.p[j].x - m.p[i].x, dy = m.p[j].y - m.p[i].y;
-        const double len = std::hypot(dx, dy);
-        double a = wrap(std::atan2(dy, dx) - 0.5 * (m.p[i].yaw + m.p[j].yaw));
+    for (const Leg& l : straight_legs_of(m, p)) {
+        const double len = std::hypot(l.fx, l.fy);
+        if (len < 0.02) continue;
+        double a = std::atan2(l.fy, l.fx);
         if (a > M_PI / 2) a -= M_PI;
         if (a < -M_PI / 2) a += M_PI;
         sw += len;
@@ -65,7 +86,7 @@ bool estimate_yaw(const Motion& m, const MountCalibrationParams& p, MountCalibra
         ++n;
     }
     out.straight_driven_m = sw;
-    if (sw < p.min_straight_m || n < 5) {
+    if (sw < p.min_straight_m || n < 1) {
         char b[200];
         std::snprintf(b, sizeof b,
                       "no straight segment: %.3f m driven straight (%.2f m needed); drive "
@@ -76,7 +97,9 @@ bool estimate_yaw(const Motion& m, const MountCalibrationParams& p, MountCalibra
     }
     const double mean = s / sw, var = std::max(0.0, s2 / sw - mean * mean);
     out.yaw_deg.value = -mean / kDeg;
-    out.yaw_deg.sd = std::sqrt(var / (n - 1)) / kDeg;
+    // One leg has no scatter: its length's resolution of a 0.3 mm sideways rock.
+    out.yaw_deg.sd = (n > 1 ? std::sqrt(var / (n - 1)) : 3e-4 / sw) / kDeg;
+    out.yaw_legs = n;
     return true;
 }
 

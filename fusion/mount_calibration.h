@@ -66,6 +66,7 @@ struct MountCalibration {
     double turn_residual_m = 0;    // RMS of the turn-in-place fit
     double duration_s = 0;
     int turns = 0;
+    int yaw_legs = 0;  // straight legs the yaw came from
 };
 
 // False with `why` (what to record instead) when the recording cannot give
