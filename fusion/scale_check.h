@@ -22,7 +22,7 @@ struct ScaleCheckParams {
     double chunk_s = 0.5;
     double smooth_s = 0.1;
     double time_constant_s = 300.0;
-    double min_excitation = 0.01;  // sum of (accelerometer velocity change)^2, (m/s)^2
+    double min_excitation = 0.03;  // sum of (accelerometer velocity change)^2, (m/s)^2
     double tolerance = 0.03;
 };
 
