@@ -265,6 +265,19 @@ void test_the_accelerometer_catches_a_wrong_height(void**) {
     assert_false(few.off());
 }
 
+void test_calibrate_refuses_a_short_recording(void**) {
+    test::TempDir dir;
+    test::DriveSpec d;  // one second: too short for any of it
+    test::write_dataset(dir.path(), d);
+    const test::CommandResult r = test::run_suelo("calibrate " + dir.path());
+    assert_int_equal(r.exit_code, 1);
+    assert_true(test::contains(r.output, "recording too short"));
+    assert_true(test::contains(r.output, "straight legs, turns in place"));
+    const test::CommandResult bad = test::run_suelo("calibrate " + dir.path() + " --distance x");
+    assert_int_equal(bad.exit_code, 2);
+    assert_true(test::contains(bad.output, "--distance 'x' is not metres"));
+}
+
 }  // namespace
 
 int main() {
@@ -277,6 +290,7 @@ int main() {
         cmocka_unit_test(test_no_gyro_is_refused),
         cmocka_unit_test(test_a_late_imu_with_its_offset_replays_as_one_on_time),
         cmocka_unit_test(test_the_accelerometer_catches_a_wrong_height),
+        cmocka_unit_test(test_calibrate_refuses_a_short_recording),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
