@@ -162,6 +162,37 @@ static void test_imu_emulators_through_the_real_drivers(void**) {
     assert_true(health.mag.healthy());
 }
 
+// sim.imu_delay_ms: the chips measure the body that long before the sample
+// is stamped, so a turn shows up in the gyro that much later.
+static hal::TimeNs first_turning_sample(hal::TimeNs delay) {
+    hal::ManualClock clock(hal::kNsPerSec);
+    SimWorld world(ideal(), clock.now());
+    Bridge b(world, clock);
+    ImuParams ip;
+    ip.gyro_noise_dps = 0;
+    ip.delay_ns = delay;
+    SimImuBus bus(ip, world, clock);
+    drivers::L3gd20h gyro(bus, clock);
+    drivers::Lsm303Accel accel(bus, clock);
+    drivers::Lsm303Mag mag(bus, clock);
+    drivers::ChipImuSource imu(gyro, accel, mag, clock);
+    const hal::TimeNs turn_at = clock.now() + 500 * hal::kNsPerMs;
+    for (int i = 0; i < 200; ++i) {  // 2 s of the 100 Hz IMU loop
+        if (clock.now() >= turn_at) b.drive(-0.2, 0.2);
+        clock.advance(10 * hal::kNsPerMs);
+        hal::ImuSample x;
+        if (imu.poll(x) == 1 && x.gyro[2] > 0.5) return x.t - turn_at;
+    }
+    return -1;
+}
+
+static void test_imu_delay_stamps_the_motion_late(void**) {
+    const hal::TimeNs on_time = first_turning_sample(0);
+    const hal::TimeNs late = first_turning_sample(100 * hal::kNsPerMs);
+    assert_true(on_time > 0 && late > 0);
+    assert_in_range(late - on_time, 90 * hal::kNsPerMs, 110 * hal::kNsPerMs);
+}
+
 static void test_camera_frames(void**) {
     hal::ManualClock clock(hal::kNsPerSec);
     SimWorld world(ideal(), clock.now());
@@ -473,6 +504,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_world_follows_the_bridge_inputs),
         cmocka_unit_test(test_imu_emulators_through_the_real_drivers),
+        cmocka_unit_test(test_imu_delay_stamps_the_motion_late),
         cmocka_unit_test(test_camera_frames),
         cmocka_unit_test(test_endless_stall_never_hangs_dequeue),
         cmocka_unit_test(test_floor_tiles_and_relief),
