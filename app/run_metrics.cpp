@@ -22,6 +22,9 @@ ThesisRates thesis_rates(const PipelineStats& st, double processing_s, double co
 
 VoDegraded vo_degraded(const PipelineStats& st) {
     VoDegraded d{st.after_gap, st.low_texture, st.light_steps, st.masked_cells, st.gyro_scale_ppm};
+    d.scale_check_ppm = st.scale_check_ppm;
+    d.scale_judged = st.scale_judged;
+    d.scale_off = st.scale_off;
     d.outages = st.outages;
     d.gyro_only_poses = st.gyro_only_poses;
     d.longest_outage_s = st.longest_outage_s;
@@ -46,6 +49,12 @@ void print_vo_degraded(const VoDegraded& d, FILE* out) {
                      d.longest_outage_at_s, static_cast<unsigned long long>(d.gyro_only_poses));
     std::fprintf(out, "gyro scale    %+.2f %% of its reading (learned against vision)\n",
                  1e-4 * d.gyro_scale_ppm);
+    if (!d.scale_judged)
+        std::fprintf(out, "scale check   not judged (too little speeding up and slowing down)\n");
+    else
+        std::fprintf(out, "scale check   vision %+.1f %% against the accelerometer%s\n",
+                     1e-4 * d.scale_check_ppm,
+                     d.scale_off ? ": OFF, camera.height_above_floor_m looks wrong" : "");
 }
 
 }  // namespace suelo

@@ -35,12 +35,15 @@ struct VoDegraded {
     uint64_t after_gap = 0, low_texture = 0, light_steps = 0;
     int masked_cells = 0;    // at the end
     int gyro_scale_ppm = 0;  // at the end
+    // The accelerometer's check of vision's scale (fusion/scale_check.h), at the end.
+    int scale_check_ppm = 0;
+    bool scale_judged = false, scale_off = false;
     // Camera outages (PipelineStats: frames later than outage_frames intervals).
     uint64_t outages = 0, gyro_only_poses = 0;
     double longest_outage_s = 0, longest_outage_at_s = 0;
 };
 VoDegraded vo_degraded(const PipelineStats& st);
-// "degraded      ...", "camera gaps   ..." and "gyro scale    ..." for the
+// "degraded      ...", "camera gaps   ...", "gyro scale    ..." and "scale check   ..." for the
 // replay and sim summaries.
 void print_vo_degraded(const VoDegraded& d, FILE* out);
 
