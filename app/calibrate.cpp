@@ -232,7 +232,8 @@ void print_score(const char* name, const Score& s) {
 // The result into the configuration: the recording's camera (intrinsics,
 // the scale) and the mounting and timing found.
 void to_config(const Result& r, const hal::EurocDataset& ds, Config& cfg) {
-    auto round_to = [](double v, double q) { return std::round(v / q) * q; };
+    // Divided by a whole power of ten: the nearest double, which prints short.
+    auto round_to = [](double v, double per) { return std::round(v * per) / per; };
     Config::Camera& c = cfg.camera;
     c.width = ds.width;
     c.height = ds.height;
@@ -244,11 +245,11 @@ void to_config(const Result& r, const hal::EurocDataset& ds, Config& cfg) {
     c.k2 = r.camera.k2;
     c.p1 = r.camera.p1;
     c.p2 = r.camera.p2;
-    c.height_above_floor_m = round_to(r.camera.height_m, 1e-6);
-    c.mount_yaw_deg = round_to(r.yaw_deg, 1e-3);
-    c.offset_x_m = round_to(r.offset_x_m, 1e-5);
-    c.offset_y_m = round_to(r.offset_y_m, 1e-5);
-    cfg.imu.time_offset_ms = round_to(r.mount.time_offset_ms.value, 0.01);
+    c.height_above_floor_m = round_to(r.camera.height_m, 1e6);
+    c.mount_yaw_deg = round_to(r.yaw_deg, 1e3);
+    c.offset_x_m = round_to(r.offset_x_m, 1e5);
+    c.offset_y_m = round_to(r.offset_y_m, 1e5);
+    cfg.imu.time_offset_ms = round_to(r.mount.time_offset_ms.value, 100);
 }
 
 bool save(const std::string& path, const Config& cfg) {
