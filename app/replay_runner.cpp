@@ -314,6 +314,7 @@ bool load_recording(const ReplayOptions& opt, hal::EurocDataset& ds) {
         return false;
     }
     if (opt.list_problems) print_problems(ds, opt.command);
+    if (opt.camera) ds.camera = *opt.camera;  // suelo calibrate's replay with its result
     return true;
 }
 
