@@ -80,19 +80,34 @@ inline int box_sum4(const uint8_t* p, int stride) {
     return static_cast<int>((s & 0xffffu) + (s >> 16));
 }
 
+// The floor's grey levels start at 1: 0 is kMaskedCell.
+inline uint8_t floor_level(int v) {
+    return static_cast<uint8_t>(v < 1 ? 1 : v);
+}
+
 }  // namespace
 
-void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out) const {
+void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out,
+                          const vo::FixedPatternMap* fixed) const {
     if (box_ != 4) {
-        sample_reference(grey, out);
+        sample_reference(grey, out, fixed);
         return;
     }
     for (size_t i = 0; i < row_.size(); ++i)
-        out[i] =
-            static_cast<uint8_t>((box_sum4(grey.row(row_[i]) + col_[i], grey.stride) + 8) >> 4);
+        out[i] = floor_level((box_sum4(grey.row(row_[i]) + col_[i], grey.stride) + 8) >> 4);
+    mask(fixed, out);
 }
 
-void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out) const {
+// Cells over a flagged fixed-pattern cell out (nothing before the pattern
+// map is ready or while it flags nothing).
+void FloorSampler::mask(const vo::FixedPatternMap* fixed, uint8_t* out) const {
+    if (!fixed || !fixed->ready() || fixed->flagged() == 0) return;
+    for (size_t i = 0; i < row_.size(); ++i)
+        if (fixed->excluded(col_[i], row_[i], col_[i] + box_, row_[i] + box_)) out[i] = kMaskedCell;
+}
+
+void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out,
+                                    const vo::FixedPatternMap* fixed) const {
     const int n = box_ * box_;
     for (size_t i = 0; i < row_.size(); ++i) {
         const uint8_t* p = grey.row(row_[i]) + col_[i];
@@ -100,8 +115,9 @@ void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out) con
         for (int y = 0; y < box_; ++y, p += grey.stride)
             for (int x = 0; x < box_; ++x)
                 sum += p[x];
-        out[i] = static_cast<uint8_t>((sum + n / 2) / n);
+        out[i] = floor_level((sum + n / 2) / n);
     }
+    mask(fixed, out);
 }
 
 }  // namespace suelo::map

@@ -12,9 +12,16 @@
 #include <vector>
 
 #include "base/camera_model.h"
+#include "vo/fixed_pattern.h"
 #include "vo/image.h"
 
 namespace suelo::map {
+
+// A cell left out of the floor sample: an image-fixed pattern lies over it
+// (vo/fixed_pattern.h: an LED reflection, the chassis shadow), which would
+// sit in both images of every closure and pull the match towards the
+// camera's own pose. The floor's grey levels are stored from 1 up.
+constexpr uint8_t kMaskedCell = 0;
 
 // The grid: cells x cells, `resolution_m` apart, centred on the floor point
 // under the image centre. Cell (c, r) holds the floor point
@@ -42,16 +49,21 @@ class FloorSampler {
                  int max_cells = 128);
     const FloorGrid& grid() const { return grid_; }
     bool ok() const { return grid_.cells > 0; }
-    // The floor under one frame; out.pixels must hold cells * cells.
-    void sample(const vo::ImageView& grey, FloorImage& out) const {
-        sample(grey, out.pixels.data());
+    // The floor under one frame; out.pixels must hold cells * cells. The
+    // cells whose box touches a cell `fixed` flags are kMaskedCell.
+    void sample(const vo::ImageView& grey, FloorImage& out,
+                const vo::FixedPatternMap* fixed = nullptr) const {
+        sample(grey, out.pixels.data(), fixed);
     }
-    void sample(const vo::ImageView& grey, uint8_t* out) const;
+    void sample(const vo::ImageView& grey, uint8_t* out,
+                const vo::FixedPatternMap* fixed = nullptr) const;
     // The plain loops sample() must agree with bit for bit (tests).
-    void sample_reference(const vo::ImageView& grey, uint8_t* out) const;
+    void sample_reference(const vo::ImageView& grey, uint8_t* out,
+                          const vo::FixedPatternMap* fixed = nullptr) const;
     FloorImage make_image() const;  // start-up: a buffer of the right size
 
   private:
+    void mask(const vo::FixedPatternMap* fixed, uint8_t* out) const;
     FloorGrid grid_;
     int box_ = 4;                      // box of box x box pixels averaged per cell
     std::vector<uint16_t> row_, col_;  // per cell: the top-left pixel of its box

@@ -70,12 +70,16 @@ struct CellWarp {
     }
 };
 
-// Bilinear value and gradient (per cell) of img at (x, y); false outside.
+// Bilinear value and gradient (per cell) of img at (x, y); false outside
+// or next to a masked cell.
 bool bilinear(const FloorImage& img, int n, double x, double y, double& v, double& gx, double& gy) {
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
     if (x0 < 0 || y0 < 0 || x0 + 1 >= n || y0 + 1 >= n) return false;
     const double fx = x - x0, fy = y - y0;
     const uint8_t* p = img.pixels.data() + y0 * n + x0;
+    if (p[0] == kMaskedCell || p[1] == kMaskedCell || p[n] == kMaskedCell ||
+        p[n + 1] == kMaskedCell)
+        return false;
     const double a = p[0], b = p[1], c = p[n], d = p[n + 1];
     v = (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * c + fx * d);
     gx = (1 - fy) * (b - a) + fy * (d - c);
@@ -115,7 +119,8 @@ bool gauss_newton_step(const FloorGrid& g, const FloorImage& key, const FloorIma
         for (int c = 0; c < n; c += 2) {
             double kc, kr, v, gx, gy;
             warp(c, r, kc, kr);
-            if (bilinear(key, n, kc, kr, v, gx, gy)) s.add(v, cur.pixels[r * n + c]);
+            const uint8_t cv = cur.pixels[r * n + c];
+            if (cv != kMaskedCell && bilinear(key, n, kc, kr, v, gx, gy)) s.add(v, cv);
         }
     if (s.n < 64) return false;
     const double mk = s.k / s.n, mc = s.c / s.n;
@@ -127,7 +132,8 @@ bool gauss_newton_step(const FloorGrid& g, const FloorImage& key, const FloorIma
         for (int c = 0; c < n; c += 2) {
             double X, Y, kc, kr, v, gx, gy;
             warp(c, r, kc, kr);
-            if (!bilinear(key, n, kc, kr, v, gx, gy)) continue;
+            if (cur.pixels[r * n + c] == kMaskedCell || !bilinear(key, n, kc, kr, v, gx, gy))
+                continue;
             g.to_floor(c, r, X, Y);
             // dK/dX = -gy / res (rows run backwards in X), dK/dY = -gx / res.
             const double kx = -gy * inv_res / sk, ky = -gx * inv_res / sk;
@@ -159,13 +165,17 @@ double zncc_at(const FloorGrid& g, const FloorImage& key, const FloorImage& cur,
     const CellWarp warp(g, t);
     const int n = g.cells;
     Sums s;
+    double valid = 0;  // the current image's cells not masked
     for (int r = 0; r < n; ++r)
         for (int c = 0; c < n; ++c) {
             double kc, kr, v, gx, gy;
+            const uint8_t cv = cur.pixels[r * n + c];
+            if (cv == kMaskedCell) continue;
+            valid += 1;
             warp(c, r, kc, kr);
-            if (bilinear(key, n, kc, kr, v, gx, gy)) s.add(v, cur.pixels[r * n + c]);
+            if (bilinear(key, n, kc, kr, v, gx, gy)) s.add(v, cv);
         }
-    if (overlap) *overlap = s.n / (static_cast<double>(n) * n);
+    if (overlap) *overlap = valid > 0 ? s.n / valid : 0;
     return s.zncc();
 }
 
@@ -187,6 +197,7 @@ void FloorMatcher::coarse_yaw(const FloorImage& key, const FloorImage& cur, cons
     for (int r = 1; r < n - 1; r += kCoarseStride)
         for (int c = 1; c < n - 1; c += kCoarseStride) {
             double kc, kr;
+            if (cur.pixels[r * n + c] == kMaskedCell) continue;
             warp(c, r, kc, kr);
             samples_[3 * m] = static_cast<int>(std::lround(kc));
             samples_[3 * m + 1] = static_cast<int>(std::lround(kr));
@@ -199,8 +210,9 @@ void FloorMatcher::coarse_yaw(const FloorImage& key, const FloorImage& cur, cons
             Sums s;
             for (int i = 0; i < m; ++i) {
                 const int x = samples_[3 * i] + dc, y = samples_[3 * i + 1] + dr;
-                if (x >= 0 && y >= 0 && x < n && y < n)
-                    s.add(key.pixels[y * n + x], samples_[3 * i + 2]);
+                if (x < 0 || y < 0 || x >= n || y >= n) continue;
+                const uint8_t kv = key.pixels[y * n + x];
+                if (kv != kMaskedCell) s.add(kv, samples_[3 * i + 2]);
             }
             score[(dr + radius) * side + dc + radius] = s.zncc();
         }

@@ -42,18 +42,26 @@ void FloorRelocalizer::coarse_to_floor(double cc, double cr, double& X, double& 
     grid_.to_floor(f0 + kBox * (cc - half_), f0 + kBox * (cr - half_), X, Y);
 }
 
-// The 4 x 4 box means about the centre.
+// The 4 x 4 box means about the centre, of the cells not masked; a box
+// wholly masked takes the mean of the others (it then adds nothing to a
+// zero-mean correlation but its share of the spread).
 void FloorRelocalizer::coarse(const FloorImage& img, float* out) const {
     const int n = grid_.cells, first = n / 2 - kBox / 2 - kBox * half_;
+    double total = 0;
+    int boxes = 0;
     for (int j = 0; j < side_; ++j)
         for (int i = 0; i < side_; ++i) {
-            int sum = 0;
+            int sum = 0, count = 0;
             const uint8_t* p = img.pixels.data() + (first + kBox * j) * n + first + kBox * i;
             for (int y = 0; y < kBox; ++y)
                 for (int x = 0; x < kBox; ++x)
-                    sum += p[y * n + x];
-            out[j * side_ + i] = static_cast<float>(sum) / (kBox * kBox);
+                    if (p[y * n + x] != kMaskedCell) sum += p[y * n + x], ++count;
+            out[j * side_ + i] = count ? static_cast<float>(sum) / count : -1.0f;
+            if (count) total += out[j * side_ + i], ++boxes;
         }
+    const float mean = boxes ? static_cast<float>(total / boxes) : 0.0f;
+    for (int k = 0; k < side_ * side_; ++k)
+        if (out[k] < 0) out[k] = mean;
 }
 
 void FloorRelocalizer::add(const FloorImage& key) {

@@ -145,6 +145,105 @@ static void test_match_recovers_relative_pose(void**) {
     assert_true(std::fabs(r.key_from_current.yaw - truth.yaw) < 0.05 * kDeg);
 }
 
+// The sampler leaves out the cells under what the fixed-pattern map flags
+// (a bright spot fixed in the image, the floor moving under it), the box
+// sums still agreeing with the plain loops; without the map nothing is out.
+static void test_sampler_masks_fixed_pattern(void**) {
+    CameraGeometry cam;
+    cam.fx = cam.fy = 420;
+    cam.height_m = 0.055;
+    cam.cx = 320, cam.cy = 240;
+    FloorSampler s(cam, 640, 480);
+    assert_true(s.ok());
+    vo::FixedPatternParams fp;
+    fp.frames = 16;
+    vo::FixedPatternMap fixed(fp, 320, 240);
+    std::mt19937 rng(9);
+    std::vector<uint8_t> px(640 * 480), half(320 * 240);
+    auto frame = [&]() {  // a random floor, the spot at full-res (192..256, 96..160)
+        for (int y = 0; y < 480; ++y)
+            for (int x = 0; x < 640; ++x) {
+                const int spot = x >= 192 && x < 256 && y >= 96 && y < 160 ? 90 : 0;
+                px[y * 640 + x] =
+                    static_cast<uint8_t>(std::min<uint32_t>(255u, 60 + rng() % 100 + spot));
+            }
+        for (int y = 0; y < 240; ++y)
+            for (int x = 0; x < 320; ++x)
+                half[y * 320 + x] = px[2 * y * 640 + 2 * x];
+    };
+    for (int i = 0; i < 32; ++i) {
+        frame();
+        fixed.update(vo::ImageView{half.data(), 320, 240, 320}, 2.0);
+    }
+    assert_true(fixed.ready());
+    assert_true(fixed.flagged() > 0);
+    frame();
+    const vo::ImageView grey{px.data(), 640, 480, 640};
+    FloorImage img = s.make_image(), ref = s.make_image(), plain = s.make_image();
+    s.sample(grey, img, &fixed);
+    s.sample_reference(grey, ref.pixels.data(), &fixed);
+    s.sample(grey, plain);
+    assert_true(img.pixels == ref.pixels);
+    size_t masked = 0, plain_masked = 0;
+    for (size_t i = 0; i < img.pixels.size(); ++i) {
+        masked += img.pixels[i] == kMaskedCell;
+        plain_masked += plain.pixels[i] == kMaskedCell;
+        if (img.pixels[i] != kMaskedCell) assert_int_equal(img.pixels[i], plain.pixels[i]);
+    }
+    std::printf("# masked %zu of %zu cells\n", masked, img.pixels.size());
+    assert_int_equal(plain_masked, 0);
+    assert_true(masked >= 16 * 16 && masked < img.pixels.size() / 4);
+    // The spot's centre, full-res (224, 128), lies in a masked cell.
+    double X, Y, c, r;
+    pixel_to_floor(cam, 224, 128, X, Y);
+    s.grid().to_cell(X, Y, c, r);
+    const int n = s.grid().cells;
+    assert_int_equal(img.pixels[std::lround(r) * n + std::lround(c)], kMaskedCell);
+}
+
+// A glare fixed in the image (a bright blob at the same cells of both
+// views) pulls the match towards no motion; with its cells masked the true
+// relative pose is found again.
+static void test_match_ignores_masked_glare(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    FloorMatcher m(g, MatchParams{});
+    const Se2 key{0.020, 0.004, 0.3}, cur{0.0235, 0.002, 0.3 + 1 * kDeg};
+    FloorImage ki = view(g, f, key, 0.7), ci = view(g, f, cur, 0.7);
+    const Se2 truth = between(key, cur);
+    const Se2 pred{truth.x + 0.0015, truth.y - 0.0015, truth.yaw};
+    const int n = g.cells;
+    auto glare = [&](FloorImage& img, bool mask) {
+        for (int r = 0; r < n; ++r)
+            for (int c = 0; c < n; ++c) {
+                const double d2 = (r - 40.0) * (r - 40.0) + (c - 55.0) * (c - 55.0);
+                const double add = 160 * std::exp(-d2 / (2 * 14.0 * 14.0));
+                uint8_t& p = img.pixels[r * n + c];
+                if (mask && add > 4)
+                    p = kMaskedCell;
+                else
+                    p = static_cast<uint8_t>(std::min(255.0, p + add));
+            }
+    };
+    auto error_mm = [&](const MatchResult& r) {
+        return 1e3 * std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y);
+    };
+    FloorImage kg = ki, cg = ci;
+    glare(kg, false);
+    glare(cg, false);
+    const MatchResult bare = m.match(kg, cg, pred);
+    glare(ki, true);
+    glare(ci, true);
+    const MatchResult masked = m.match(ki, ci, pred);
+    std::printf("# glare: %s zncc %.3f error %.3f mm; masked: %s zncc %.3f error %.4f mm\n",
+                match_status_name(bare.status), bare.zncc, error_mm(bare),
+                match_status_name(masked.status), masked.zncc, error_mm(masked));
+    assert_false(bare.ok() && error_mm(bare) < 0.05);
+    assert_true(masked.ok());
+    assert_true(error_mm(masked) < 0.03);
+    assert_true(std::fabs(masked.key_from_current.yaw - truth.yaw) < 0.05 * kDeg);
+}
+
 // Unrelated floors (the same texture elsewhere) are never accepted, and a
 // floor repeating within the search is recognized as such.
 static void test_match_refuses_wrong_floors(void**) {
@@ -457,6 +556,8 @@ int main() {
         cmocka_unit_test(test_sampler_grid_fits_the_camera),
         cmocka_unit_test(test_match_recovers_relative_pose),
         cmocka_unit_test(test_match_refuses_wrong_floors),
+        cmocka_unit_test(test_sampler_masks_fixed_pattern),
+        cmocka_unit_test(test_match_ignores_masked_glare),
         cmocka_unit_test(test_pose_graph_closes_a_loop),
         cmocka_unit_test(test_map_corrects_the_second_lap),
         cmocka_unit_test(test_map_takes_no_wrong_tile),

@@ -430,7 +430,7 @@ void Pipeline::feed_map(const vo::ImageView& grey, fusion::PoseSample& out) {
         map_frame_.t_ns = out.t;
         map_frame_.odom = odom;
         map_frame_.cells = floor_sampler_.grid().cells;
-        floor_sampler_.sample(grey, map_frame_.pixels);
+        floor_sampler_.sample(grey, map_frame_.pixels, &vo_.fixed_pattern());
         map_ns_.fetch_add(wall_.now() - t0, std::memory_order_relaxed);
         (map_->floor(map_frame_) ? map_fed_ : map_dropped_).fetch_add(1, std::memory_order_relaxed);
         last_fed_ = odom;
