@@ -152,8 +152,9 @@ FloorMap taught(const FloorGrid& g, const BenchFloor& f) {
     for (double s = 0; s < 0.8 + 1e-9; s += 0.004)
         teach.add(t += 80000000, on_square(s), view(g, f, on_square(s), 2.0, rng, 2));
     FloorMap lost(g, FloorMapParams{});
-    for (const Keyframe& k : teach.keyframes())
-        lost.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(k.node), k.image);
+    for (size_t k = 0; k < teach.keyframes().size(); ++k)
+        lost.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(teach.keyframes()[k].node),
+                                FloorImage{teach.key_image(k)});
     lost.set_lost();
     return lost;
 }

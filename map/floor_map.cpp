@@ -18,6 +18,12 @@ double distance(const Se2& a, const Se2& b) {
 FloorMap::FloorMap(const FloorGrid& grid, const FloorMapParams& p)
     : grid_(grid), p_(p), matcher_(grid, p.match), relocalizer_(grid, p.relocalize) {
     keyframes_.reserve(p.max_keyframes);
+    key_scratch_.pixels.assign(static_cast<size_t>(grid.cells) * grid.cells, 0);
+}
+
+const FloorImage& FloorMap::key_image(size_t k) {
+    unpack_floor(keyframes_[k].image, key_scratch_);
+    return key_scratch_;
 }
 
 int64_t FloorMap::cell_key(double x, double y) const {
@@ -104,7 +110,8 @@ FloorMap::Located FloorMap::locate(const Se2& at, int64_t before_ns, const Floor
         near[i] = close[i];
         const Keyframe& kf = keyframes_[close[i]];
         const Se2 key_pose = graph_.node(kf.node);
-        const MatchResult m = matcher_.match(kf.image, floor, between(key_pose, at), radius);
+        const MatchResult m =
+            matcher_.match(key_image(close[i]), floor, between(key_pose, at), radius);
         if (!acceptable(m, kf)) return Located::kNoMatch;
         found[i] = compose(key_pose, m.key_from_current);
     }
@@ -207,9 +214,9 @@ FloorMap::Found FloorMap::unique_place(const FloorImage& floor, Place& out) {
     Place places[kHypotheses];
     size_t count = 0;
     for (size_t i = 0; i < n; ++i) {
-        const Keyframe& kf = keyframes_[hypotheses_[i].keyframe];
-        const MatchResult m = matcher_.match(kf.image, floor, hypotheses_[i].key_from_current,
-                                             p_.tracking_search_cells);
+        const MatchResult m =
+            matcher_.match(key_image(hypotheses_[i].keyframe), floor,
+                           hypotheses_[i].key_from_current, p_.tracking_search_cells);
         if (m.zncc <= -1) continue;
         Place c;
         c.at = compose(key_poses_[hypotheses_[i].keyframe], m.key_from_current);
@@ -251,7 +258,7 @@ bool FloorMap::repeated(size_t k) {
     if (key_repeated_[k] < 0) {
         prepare_search(k);
         Place elsewhere;
-        key_repeated_[k] = unique_place(keyframes_[k].image, elsewhere) != Found::kNone;
+        key_repeated_[k] = unique_place(FloorImage{key_image(k)}, elsewhere) != Found::kNone;
     }
     return key_repeated_[k] > 0;
 }
@@ -301,29 +308,32 @@ void FloorMap::keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor)
         ++stats_.budget_full;
         return;
     }
-    keyframes_.push_back(Keyframe{node, t_ns, floor, false});
-    index_keyframe(at);
+    keyframes_.push_back(Keyframe{node, t_ns, PackedFloor{}, false});
+    index_keyframe(at, floor);
 }
 
-// The keyframe just added: its repetition, the spatial index, the search.
-void FloorMap::index_keyframe(const Se2& at) {
+// The keyframe just added (its floor `image`, packed): its repetition, the
+// spatial index, the search; all on the floor as the map keeps it.
+void FloorMap::index_keyframe(const Se2& at, const FloorImage& image) {
     Keyframe& k = keyframes_.back();
-    mark_repetitive(k);
+    pack_floor(image, k.image);
+    const FloorImage& kept = key_image(keyframes_.size() - 1);
+    mark_repetitive(k, kept);
     index_[cell_key(at.x, at.y)].push_back(keyframes_.size() - 1);
-    relocalizer_.add(k.image);
+    relocalizer_.add(kept);
     stats_.keyframes = keyframes_.size();
-    stats_.bytes += k.image.pixels.size();
+    stats_.bytes += k.image.bytes();
 }
 
-void FloorMap::mark_repetitive(Keyframe& k) {
-    k.repetitive = matcher_.self_similarity(k.image) > p_.match.max_self_similarity;
+void FloorMap::mark_repetitive(Keyframe& k, const FloorImage& image) {
+    k.repetitive = matcher_.self_similarity(image) > p_.match.max_self_similarity;
     if (k.repetitive) ++stats_.repetitive;
 }
 
 void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image) {
     const size_t node = graph_.add_node(pose, true);
-    keyframes_.push_back(Keyframe{node, t_ns, image, false});
-    index_keyframe(pose);
+    keyframes_.push_back(Keyframe{node, t_ns, PackedFloor{}, false});
+    index_keyframe(pose, image);
 }
 
 }  // namespace suelo::map

@@ -86,7 +86,7 @@ struct MapStats {
 struct Keyframe {
     size_t node = 0;
     int64_t t_ns = 0;
-    FloorImage image;
+    PackedFloor image;        // the floor at 4 bits a cell (FloorMap::key_image())
     bool repetitive = false;  // FloorMatcher::self_similarity above the limit: always ambiguous
 };
 
@@ -101,6 +101,8 @@ class FloorMap {
     const PoseGraph& graph() const { return graph_; }
     const std::vector<Keyframe>& keyframes() const { return keyframes_; }
     const FloorGrid& grid() const { return grid_; }
+    // Keyframe k's floor unpacked (into one buffer: valid until the next call).
+    const FloorImage& key_image(size_t k);
     // A keyframe from a saved map, at its (fixed) map pose.
     void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image);
     // The robot is somewhere on the (loaded) map, where is unknown. False
@@ -131,11 +133,11 @@ class FloorMap {
     Found unique_place(const FloorImage& floor, Place& out);
     bool repeated(size_t keyframe);
     void confirm(int64_t t_ns, const Se2& odom, const FloorImage& floor);
-    void index_keyframe(const Se2& at);
+    void index_keyframe(const Se2& at, const FloorImage& image);
     bool acceptable(const MatchResult& m, const Keyframe& kf);
     std::vector<size_t> candidates(const Se2& at, int64_t before_ns) const;
     void keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor);
-    void mark_repetitive(Keyframe& k);
+    void mark_repetitive(Keyframe& k, const FloorImage& image);
     void reindex();
     int64_t cell_key(double x, double y) const;
 
@@ -158,6 +160,7 @@ class FloorMap {
     std::vector<int8_t> key_repeated_;  // -1 not yet known, 0 unique, 1 its floor is elsewhere too
     RelocalizeHypothesis hypotheses_[kHypotheses];
     MapStats stats_;
+    FloorImage key_scratch_;  // key_image()
 };
 
 }  // namespace suelo::map

@@ -244,6 +244,35 @@ static void test_match_ignores_masked_glare(void**) {
     assert_true(std::fabs(masked.key_from_current.yaw - truth.yaw) < 0.05 * kDeg);
 }
 
+// A keyframe kept at 4 bits a cell: half the bytes, its masked cells kept, and the matcher finds
+// the same pose on it.
+static void test_packed_keyframe_matches(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    const Se2 key{0.010, 0.004, 0.3}, cur{0.013, 0.001, 0.3 + 4 * kDeg};
+    FloorImage ki = view(g, f, key, 1.0, 3);
+    const FloorImage ci = view(g, f, cur, 1.3, 3);
+    ki.pixels[5] = kMaskedCell;
+    PackedFloor packed;
+    pack_floor(ki, packed);
+    assert_int_equal(packed.bytes(), ki.pixels.size() / 2 + 2);
+    FloorImage back;
+    back.pixels.assign(ki.pixels.size(), 7);
+    unpack_floor(packed, back);
+    assert_int_equal(back.pixels[5], kMaskedCell);
+    ki.pixels[5] = back.pixels[5] = 100;  // compare the floor itself
+    const double self = zncc_at(g, ki, back, Se2{});
+    std::printf("# packed: %zu of %zu bytes, ZNCC with the original %.4f\n", packed.bytes(),
+                ki.pixels.size(), self);
+    assert_true(self > 0.99);
+    FloorMatcher m(g, MatchParams{});
+    const Se2 truth = between(key, cur);
+    const Se2 pred{truth.x + 0.002, truth.y - 0.002, truth.yaw + 2 * kDeg};
+    const MatchResult r = m.match(back, ci, pred);
+    assert_true(r.ok());
+    assert_true(std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y) < 3e-5);
+}
+
 // Unrelated floors (the same texture elsewhere) are never accepted, and a
 // floor repeating within the search is recognized as such.
 static void test_match_refuses_wrong_floors(void**) {
@@ -430,8 +459,9 @@ FloorMap mapped_square(const FloorGrid& g, const Floor& f, const FloorMapParams&
             teach.add(t_ns += 100000000, truth, view(g, f, truth, 1.0, 3));
         }
     FloorMap repeat(g, p);
-    for (const Keyframe& k : teach.keyframes())
-        repeat.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(k.node), k.image);
+    for (size_t k = 0; k < teach.keyframes().size(); ++k)
+        repeat.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(teach.keyframes()[k].node),
+                                  FloorImage{teach.key_image(k)});
     assert_true(repeat.set_lost());
     return repeat;
 }
@@ -558,6 +588,7 @@ int main() {
         cmocka_unit_test(test_match_refuses_wrong_floors),
         cmocka_unit_test(test_sampler_masks_fixed_pattern),
         cmocka_unit_test(test_match_ignores_masked_glare),
+        cmocka_unit_test(test_packed_keyframe_matches),
         cmocka_unit_test(test_pose_graph_closes_a_loop),
         cmocka_unit_test(test_map_corrects_the_second_lap),
         cmocka_unit_test(test_map_takes_no_wrong_tile),
