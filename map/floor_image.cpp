@@ -149,7 +149,7 @@ void unpack_floor(const PackedFloor& in, FloorImage& out) {
     uint8_t grey[16];
     grey[0] = kMaskedCell;
     for (int q = 1; q < 16; ++q)
-        grey[q] = static_cast<uint8_t>(std::max(1L, std::lround(in.lo + (q - 1) * step)));
+        grey[q] = static_cast<uint8_t>(std::clamp(std::lround(in.lo + (q - 1) * step), 1L, 255L));
     const size_t n = std::min(out.pixels.size(), 2 * in.codes.size());
     for (size_t i = 0; i < n; ++i)
         out.pixels[i] = grey[(in.codes[i / 2] >> (4 * (i % 2))) & 15];

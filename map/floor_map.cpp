@@ -309,14 +309,14 @@ void FloorMap::keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor)
         return;
     }
     keyframes_.push_back(Keyframe{node, t_ns, PackedFloor{}, false});
-    index_keyframe(at, floor);
+    pack_floor(floor, keyframes_.back().image);
+    index_keyframe(at);
 }
 
-// The keyframe just added (its floor `image`, packed): its repetition, the
-// spatial index, the search; all on the floor as the map keeps it.
-void FloorMap::index_keyframe(const Se2& at, const FloorImage& image) {
+// The keyframe just added: its repetition, the spatial index, the search;
+// all on the floor as the map keeps it (packed).
+void FloorMap::index_keyframe(const Se2& at) {
     Keyframe& k = keyframes_.back();
-    pack_floor(image, k.image);
     const FloorImage& kept = key_image(keyframes_.size() - 1);
     mark_repetitive(k, kept);
     index_[cell_key(at.x, at.y)].push_back(keyframes_.size() - 1);
@@ -331,9 +331,15 @@ void FloorMap::mark_repetitive(Keyframe& k, const FloorImage& image) {
 }
 
 void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image) {
+    PackedFloor packed;
+    pack_floor(image, packed);
+    add_fixed_keyframe(t_ns, pose, packed);
+}
+
+void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image) {
     const size_t node = graph_.add_node(pose, true);
-    keyframes_.push_back(Keyframe{node, t_ns, PackedFloor{}, false});
-    index_keyframe(pose, image);
+    keyframes_.push_back(Keyframe{node, t_ns, image, false});
+    index_keyframe(pose);
 }
 
 }  // namespace suelo::map

@@ -105,6 +105,7 @@ class FloorMap {
     const FloorImage& key_image(size_t k);
     // A keyframe from a saved map, at its (fixed) map pose.
     void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image);
+    void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image);
     // The robot is somewhere on the (loaded) map, where is unknown. False
     // (and nothing changes) when the grid is too small to search the map.
     bool set_lost();
@@ -133,7 +134,7 @@ class FloorMap {
     Found unique_place(const FloorImage& floor, Place& out);
     bool repeated(size_t keyframe);
     void confirm(int64_t t_ns, const Se2& odom, const FloorImage& floor);
-    void index_keyframe(const Se2& at, const FloorImage& image);
+    void index_keyframe(const Se2& at);
     bool acceptable(const MatchResult& m, const Keyframe& kf);
     std::vector<size_t> candidates(const Se2& at, int64_t before_ns) const;
     void keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor);

@@ -100,12 +100,12 @@ bool read_file(const std::string& path, uint64_t max_bytes, std::vector<uint8_t>
 }
 
 // The header after the magic; false with the reason.
-bool read_header(Reader& r, SavedMap& m, uint32_t& count, uint32_t max_keyframes,
+bool read_header(Reader& r, SavedMap& m, uint32_t& version, uint32_t& count, uint32_t max_keyframes,
                  std::string& why) {
-    const uint32_t version = r.u32();
-    if (r.ok && version != kMapFileVersion) {
-        why = "map file version " + std::to_string(version) + ", this suelo reads version " +
-              std::to_string(kMapFileVersion);
+    version = r.u32();
+    if (r.ok && (version < kMapFileOldestVersion || version > kMapFileVersion)) {
+        why = "map file version " + std::to_string(version) + ", this suelo reads versions " +
+              std::to_string(kMapFileOldestVersion) + " to " + std::to_string(kMapFileVersion);
         return false;
     }
     m.grid.cells = static_cast<int>(r.u32());
@@ -142,7 +142,9 @@ int save_map(const std::string& path, const SavedMap& map, std::string& error) {
         w.f64(k.pose.x);
         w.f64(k.pose.y);
         w.f64(k.pose.yaw);
-        w.raw(k.image.pixels.data(), k.image.pixels.size());
+        w.raw(&k.image.lo, 1);
+        w.raw(&k.image.hi, 1);
+        w.raw(k.image.codes.data(), k.image.codes.size());
     }
     w.u32(crc_of(w.bytes.data(), w.bytes.size()));
     // Written to a temporary, flushed and renamed: a crash or a power cut
@@ -173,19 +175,30 @@ int load_map(const std::string& path, SavedMap& map, std::string& error, uint32_
     if (tail.u32() != crc_of(bytes.data(), body))
         return fail("checksum mismatch: corrupt or truncated");
     Reader r{bytes.data() + sizeof kMagic, body - sizeof kMagic};
-    uint32_t count = 0;
+    uint32_t version = 0, count = 0;
     std::string why;
     SavedMap m;
-    if (!read_header(r, m, count, max_keyframes, why)) return fail(why);
-    const size_t image = static_cast<size_t>(m.grid.cells) * m.grid.cells;
+    if (!read_header(r, m, version, count, max_keyframes, why)) return fail(why);
+    const size_t cells = static_cast<size_t>(m.grid.cells) * m.grid.cells;
+    const size_t image = version == 1 ? cells : 2 + (cells + 1) / 2;
     if (static_cast<uint64_t>(r.left) != static_cast<uint64_t>(count) * (32 + image))
         return fail("size does not match its keyframe count");
     m.keyframes.resize(count);
+    FloorImage grey;
     for (SavedKeyframe& k : m.keyframes) {
         k.t_ns = r.i64();
         k.pose = Se2{r.f64(), r.f64(), r.f64()};
-        k.image.pixels.resize(image);
-        r.raw(k.image.pixels.data(), image);
+        if (version == 1) {  // grey levels: packed as the map keeps them
+            grey.pixels.resize(cells);
+            r.raw(grey.pixels.data(), cells);
+            pack_floor(grey, k.image);
+        } else {
+            r.raw(&k.image.lo, 1);
+            r.raw(&k.image.hi, 1);
+            k.image.codes.resize((cells + 1) / 2);
+            r.raw(k.image.codes.data(), k.image.codes.size());
+            if (k.image.lo >= k.image.hi) return fail("a keyframe's grey range is empty");
+        }
         if (!std::isfinite(k.pose.x) || !std::isfinite(k.pose.y) || !std::isfinite(k.pose.yaw))
             return fail("a keyframe pose is not finite");
         if (std::fabs(k.pose.x) > kMaxPositionM || std::fabs(k.pose.y) > kMaxPositionM ||

@@ -4,10 +4,14 @@
 // the reason, never half-loaded; written to a new temporary (never through
 // a symlink), flushed, and renamed over the old. Little-endian, in order:
 //   "SUELOMAP"  magic, 8 bytes
-//   u32 version (1), u32 cells, f64 resolution_m, f64 centre_x, f64 centre_y
+//   u32 version (2), u32 cells, f64 resolution_m, f64 centre_x, f64 centre_y
 //   u32 keyframes, then per keyframe: i64 t_ns, f64 x, f64 y, f64 yaw,
-//       cells * cells bytes of floor image
+//       u8 lo, u8 hi (lo < hi), (cells * cells + 1) / 2 bytes of 4-bit
+//       codes (map/floor_image.h PackedFloor: the floor as the map keeps it)
 //   u32 CRC-32 (zlib) of everything before it
+// Version 1 (cells * cells grey bytes a keyframe, no lo/hi) is still read,
+// its keyframes packed as the map would have kept them; saved, it becomes
+// version 2.
 // Start-up and shut-down only (it allocates and does file I/O).
 #pragma once
 
@@ -20,12 +24,13 @@
 
 namespace suelo::map {
 
-constexpr uint32_t kMapFileVersion = 1;
+constexpr uint32_t kMapFileVersion = 2;
+constexpr uint32_t kMapFileOldestVersion = 1;
 
 struct SavedKeyframe {
     int64_t t_ns = 0;
     Se2 pose;
-    FloorImage image;
+    PackedFloor image;
 };
 
 struct SavedMap {

@@ -9,6 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
+
+#include <zlib.h>
 
 #include "map/floor_image.h"
 #include "map/floor_map.h"
@@ -88,6 +91,26 @@ FloorImage view(const FloorGrid& g, const Floor& f, const Se2& pose, double gain
                 static_cast<uint8_t>(std::clamp(gain * sum / (ss * ss) + 0.5, 0.0, 255.0));
         }
     return img;
+}
+
+// A map file as version 1 wrote it (grey bytes a keyframe), `version` in
+// its header, its checksum right.
+std::string old_map_file(const FloorGrid& g, const std::vector<FloorImage>& images,
+                         uint32_t version = 1) {
+    std::string b = "SUELOMAP";
+    auto put = [&](const void* p, size_t n) { b.append(static_cast<const char*>(p), n); };
+    const uint32_t cells = static_cast<uint32_t>(g.cells), count = images.size();
+    put(&version, 4), put(&cells, 4);
+    put(&g.resolution_m, 8), put(&g.centre_x, 8), put(&g.centre_y, 8), put(&count, 4);
+    for (size_t i = 0; i < images.size(); ++i) {
+        const int64_t t = 1000 + static_cast<int64_t>(i);
+        const double pose[3] = {0.01 * i, 0, 0};
+        put(&t, 8), put(pose, 24), put(images[i].pixels.data(), images[i].pixels.size());
+    }
+    const uint32_t crc = static_cast<uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(b.data()), b.size()));
+    put(&crc, 4);
+    return b;
 }
 
 }  // namespace
@@ -518,9 +541,10 @@ static void test_map_file_round_trip_and_refusals(void**) {
     SavedMap m;
     m.grid = test_grid();
     const Floor f;
-    for (int i = 0; i < 3; ++i)
-        m.keyframes.push_back(SavedKeyframe{1000 + i, Se2{0.01 * i, -0.002 * i, 0.1 * i},
-                                            view(m.grid, f, Se2{0.01 * i, 0, 0})});
+    for (int i = 0; i < 3; ++i) {
+        m.keyframes.push_back(SavedKeyframe{1000 + i, Se2{0.01 * i, -0.002 * i, 0.1 * i}, {}});
+        pack_floor(view(m.grid, f, Se2{0.01 * i, 0, 0}), m.keyframes.back().image);
+    }
     std::string error;
     const std::string path = dir.file("floor.map");
     assert_int_equal(save_map(path, m, error), 0);
@@ -530,7 +554,8 @@ static void test_map_file_round_trip_and_refusals(void**) {
     assert_int_equal(back.keyframes.size(), 3);
     assert_true(back.keyframes[2].pose.yaw == m.keyframes[2].pose.yaw);
     assert_true(back.keyframes[2].t_ns == 1002);
-    assert_true(back.keyframes[1].image.pixels == m.keyframes[1].image.pixels);
+    assert_true(back.keyframes[1].image.codes == m.keyframes[1].image.codes);
+    assert_true(back.keyframes[1].image.hi == m.keyframes[1].image.hi);
     assert_true(grid_mismatch(back.grid, m.grid).empty());
     FloorGrid other = m.grid;
     other.resolution_m *= 1.1;
@@ -581,6 +606,36 @@ static void test_map_file_round_trip_and_refusals(void**) {
     assert_int_equal(load_map(path, back, error), 0);
 }
 
+// A version 1 map (grey bytes) is still read, its keyframes packed as the
+// map keeps them, and saved back as version 2 at half the bytes; a newer
+// version is refused with the versions this suelo reads.
+static void test_map_file_reads_version_1(void**) {
+    const test::TempDir dir;
+    const FloorGrid g = test_grid();
+    const Floor f;
+    const std::vector<FloorImage> images = {view(g, f, Se2{}), view(g, f, Se2{0.01, 0, 0})};
+    dir.write("v1.map", old_map_file(g, images));
+    SavedMap m;
+    std::string error;
+    assert_int_equal(load_map(dir.file("v1.map"), m, error), 0);
+    assert_int_equal(m.keyframes.size(), 2);
+    PackedFloor want;
+    pack_floor(images[1], want);
+    assert_true(m.keyframes[1].image.codes == want.codes);
+    assert_int_equal(m.keyframes[1].t_ns, 1001);
+    assert_int_equal(save_map(dir.file("v2.map"), m, error), 0);
+    const size_t v1 = old_map_file(g, images).size(),
+                 v2 = test::read_file(dir.file("v2.map")).size();
+    std::printf("# map file: version 1 %zu bytes, version 2 %zu\n", v1, v2);
+    assert_true(v2 < v1 * 6 / 10);
+    SavedMap back;
+    assert_int_equal(load_map(dir.file("v2.map"), back, error), 0);
+    assert_true(back.keyframes[0].image.codes == m.keyframes[0].image.codes);
+    dir.write("v3.map", old_map_file(g, images, 3));
+    assert_int_equal(load_map(dir.file("v3.map"), back, error), -1);
+    assert_true(test::contains(error, "map file version 3, this suelo reads versions 1 to 2"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sampler_grid_fits_the_camera),
@@ -595,6 +650,7 @@ int main() {
         cmocka_unit_test(test_relocalizer_finds_any_yaw),
         cmocka_unit_test(test_map_relocalizes_from_unknown_start),
         cmocka_unit_test(test_map_file_round_trip_and_refusals),
+        cmocka_unit_test(test_map_file_reads_version_1),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <utility>
 
 #include "base/log.h"
 
@@ -68,12 +67,9 @@ int MapWorker::load(const std::string& path, std::string& error) {
 int MapWorker::save(const std::string& path, std::string& error) const {
     map::SavedMap out;
     out.grid = sampler_.grid();
-    for (const map::Keyframe& k : map_.keyframes()) {
-        map::SavedKeyframe s{k.t_ns == kSavedKeyframeTime ? 0 : k.t_ns, map_.graph().node(k.node),
-                             sampler_.make_image()};
-        map::unpack_floor(k.image, s.image);
-        out.keyframes.push_back(std::move(s));
-    }
+    for (const map::Keyframe& k : map_.keyframes())
+        out.keyframes.push_back(map::SavedKeyframe{k.t_ns == kSavedKeyframeTime ? 0 : k.t_ns,
+                                                   map_.graph().node(k.node), k.image});
     // load() refuses what no robot could localize in: not saved either.
     if (out.keyframes.size() < 2)
         return error = path + ": not saved: " + std::to_string(out.keyframes.size()) +

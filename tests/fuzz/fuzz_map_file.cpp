@@ -3,8 +3,8 @@
 // and a CRC-32 made to match, so the fuzzer reaches the header and the
 // keyframe checks behind the checksum it cannot guess.
 // Checks: a map loaded has a plausible grid, images of its cell count and
-// finite poses, and saving it writes back the input byte for byte (the
-// format has one spelling); a refused one says why, naming the file.
+// finite poses, and saving it writes back a version 2 input byte for byte
+// (the format has one spelling); a refused one says why, naming the file.
 #include <zlib.h>
 
 #include <cmath>
@@ -53,12 +53,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(m.grid.cells >= 8 && m.grid.cells <= 128);
     FUZZ_CHECK(m.grid.resolution_m > 0 && std::isfinite(m.grid.resolution_m));
     for (const map::SavedKeyframe& k : m.keyframes) {
-        FUZZ_CHECK(k.image.pixels.size() == static_cast<size_t>(m.grid.cells) * m.grid.cells);
+        FUZZ_CHECK(k.image.codes.size() ==
+                   (static_cast<size_t>(m.grid.cells) * m.grid.cells + 1) / 2);
+        FUZZ_CHECK(k.image.lo < k.image.hi);
         FUZZ_CHECK(std::isfinite(k.pose.x) && std::isfinite(k.pose.y) && std::isfinite(k.pose.yaw));
     }
     const std::string again = path + ".saved";
     FUZZ_CHECK(map::save_map(again, m, error) == 0);
-    FUZZ_CHECK(read_all(again) == bytes);
+    // A version 2 file saves back byte for byte; version 1 as version 2.
+    if (bytes[8] == map::kMapFileVersion) FUZZ_CHECK(read_all(again) == bytes);
     std::remove(again.c_str());
     return 0;
 }

@@ -316,8 +316,10 @@ void map_seeds() {
             map::SavedKeyframe kf;
             kf.t_ns = 1000000000LL * k;
             kf.pose = Se2{0.008 * k, -0.001 * k, 0.1 * k};
+            map::FloorImage grey;
             for (int i = 0; i < m.grid.cells * m.grid.cells; ++i)
-                kf.image.pixels.push_back(static_cast<uint8_t>(i * 37 + k));
+                grey.pixels.push_back(static_cast<uint8_t>(i * 37 + k));
+            map::pack_floor(grey, kf.image);
             m.keyframes.push_back(kf);
         }
         const std::string tmp = g_dir + "/map.tmp";
