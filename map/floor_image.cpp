@@ -101,9 +101,18 @@ void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out,
 // Cells over a flagged fixed-pattern cell out (nothing before the pattern
 // map is ready or while it flags nothing).
 void FloorSampler::mask(const vo::FixedPatternMap* fixed, uint8_t* out) const {
-    if (!fixed || !fixed->ready() || fixed->flagged() == 0) return;
-    for (size_t i = 0; i < row_.size(); ++i)
-        if (fixed->excluded(col_[i], row_[i], col_[i] + box_, row_[i] + box_)) out[i] = kMaskedCell;
+    if (!fixed || !fixed->ready() || fixed->flagged() == 0 || fixed->cell_px() < box_) return;
+    // A box is smaller than a pattern cell: it touches at most 2 x 2 of
+    // them (the same cells FixedPatternMap::excluded() would look at).
+    const int side = fixed->cell_px(), cmax = fixed->cols() - 1, rmax = fixed->rows() - 1;
+    for (size_t i = 0; i < row_.size(); ++i) {
+        const int c0 = std::min(cmax, col_[i] / side), r0 = std::min(rmax, row_[i] / side);
+        const int c1 = std::min(cmax, (col_[i] + box_ - 1) / side);
+        const int r1 = std::min(rmax, (row_[i] + box_ - 1) / side);
+        if (fixed->flag(c0, r0) || fixed->flag(c1, r0) || fixed->flag(c0, r1) ||
+            fixed->flag(c1, r1))
+            out[i] = kMaskedCell;
+    }
 }
 
 void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out,

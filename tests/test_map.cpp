@@ -214,6 +214,15 @@ static void test_sampler_masks_fixed_pattern(void**) {
         if (img.pixels[i] != kMaskedCell) assert_int_equal(img.pixels[i], plain.pixels[i]);
     }
     std::printf("# masked %zu of %zu cells\n", masked, img.pixels.size());
+    for (size_t i = 0; i < img.pixels.size(); ++i) {  // the cells excluded() names
+        double X, Y, u, v;
+        s.grid().to_floor(static_cast<double>(i % s.grid().cells),
+                          static_cast<double>(i / s.grid().cells), X, Y);
+        floor_to_pixel(cam, X, Y, u, v);
+        const int x0 = static_cast<int>(std::lround(u - 2)),
+                  y0 = static_cast<int>(std::lround(v - 2));
+        assert_int_equal(img.pixels[i] == kMaskedCell, fixed.excluded(x0, y0, x0 + 4, y0 + 4));
+    }
     assert_int_equal(plain_masked, 0);
     assert_true(masked >= 16 * 16 && masked < img.pixels.size() / 4);
     // The spot's centre, full-res (224, 128), lies in a masked cell.

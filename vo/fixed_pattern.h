@@ -50,7 +50,8 @@ class FixedPatternMap {
     // Whether the full-resolution rectangle [x0, x1) x [y0, y1) touches a
     // flagged cell (false until ready()).
     bool excluded(int x0, int y0, int x1, int y1) const;
-    int flagged() const { return flagged_; }  // cells flagged now
+    int flagged() const { return flagged_; }     // cells flagged now
+    int cell_px() const { return 2 * p_.cell; }  // a cell's side, full-resolution pixels
     int cols() const { return cols_; }
     int rows() const { return rows_; }
     bool flag(int c, int r) const { return flags_[static_cast<size_t>(r) * cols_ + c] != 0; }
