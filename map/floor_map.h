@@ -30,6 +30,7 @@
 #include "map/floor_image.h"
 #include "map/floor_match.h"
 #include "map/floor_relocalizer.h"
+#include "map/packed_floor.h"
 #include "map/pose_graph.h"
 
 namespace suelo::map {

@@ -21,6 +21,7 @@
 
 #include "base/se2.h"
 #include "map/floor_image.h"
+#include "map/packed_floor.h"
 
 namespace suelo::map {
 

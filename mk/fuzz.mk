@@ -42,7 +42,7 @@ SRCS_tum             := dataset/tum_file.cpp
 LIBS_tum             :=
 SRCS_mosaic_file     := station/mosaic_file.cpp station/bounded_json.cpp
 LIBS_mosaic_file     := -lpng16 -lz
-SRCS_map_file        := map/map_file.cpp
+SRCS_map_file        := map/map_file.cpp map/packed_floor.cpp
 LIBS_map_file        := -lz
 SRCS_page_message    := station/page_message.cpp station/drive_control.cpp station/bounded_json.cpp
 LIBS_page_message    :=
@@ -68,7 +68,7 @@ endif
 # The seed corpora's generator (tests/fuzz/make_seeds.cpp): a plain program.
 SEED_SRCS := tests/fuzz/make_seeds.cpp protocol/mavlink.cpp firmware/config/config.cpp hal/datagram.cpp \
              firmware/link/telemetry.cpp hal/fake/byte_pipe.cpp hal/fake/loopback_datagram.cpp \
-             map/map_file.cpp $(BASE_SRCS)
+             map/map_file.cpp map/packed_floor.cpp $(BASE_SRCS)
 SEED_LIBS := -lturbojpeg -lpng16 -lz -linih -lnettle
 
 .PHONY: all fuzz test seeds

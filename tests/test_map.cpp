@@ -18,6 +18,7 @@
 #include "map/floor_match.h"
 #include "map/floor_relocalizer.h"
 #include "map/map_file.h"
+#include "map/packed_floor.h"
 #include "map/pose_graph.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
