@@ -54,6 +54,27 @@ FloorSampler::FloorSampler(const CameraGeometry& cam, int width, int height, int
         col_.push_back(static_cast<uint16_t>(o % width));
     }
     grid_ = g;
+    index_pattern(width, height);
+}
+
+// The pattern cells of every box, for a pattern map of its default cells
+// on this image (vo/fixed_pattern.h: cells of the half-resolution image).
+void FloorSampler::index_pattern(int width, int height) {
+    pattern_px_ = 2 * vo::FixedPatternParams{}.cell;
+    pattern_cols_ = width / pattern_px_, pattern_rows_ = height / pattern_px_;
+    if (pattern_cols_ < 1 || pattern_rows_ < 1 || pattern_cols_ > 255 || pattern_rows_ > 255 ||
+        pattern_px_ < box_)
+        return;
+    pattern_.resize(row_.size());
+    const int cmax = pattern_cols_ - 1, rmax = pattern_rows_ - 1;
+    for (size_t i = 0; i < row_.size(); ++i) {
+        const int c0 = std::min(cmax, col_[i] / pattern_px_),
+                  r0 = std::min(rmax, row_[i] / pattern_px_);
+        const int c1 = std::min(cmax, (col_[i] + box_ - 1) / pattern_px_);
+        const int r1 = std::min(rmax, (row_[i] + box_ - 1) / pattern_px_);
+        pattern_[i] = PatternCell{static_cast<uint8_t>(c0), static_cast<uint8_t>(r0),
+                                  static_cast<uint8_t>(c1 - c0), static_cast<uint8_t>(r1 - r0)};
+    }
 }
 
 FloorImage FloorSampler::make_image() const {
@@ -102,15 +123,28 @@ void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out,
 // map is ready or while it flags nothing).
 void FloorSampler::mask(const vo::FixedPatternMap* fixed, uint8_t* out) const {
     if (!fixed || !fixed->ready() || fixed->flagged() == 0 || fixed->cell_px() < box_) return;
-    // A box is smaller than a pattern cell: it touches at most 2 x 2 of
-    // them (the same cells FixedPatternMap::excluded() would look at).
-    const int side = fixed->cell_px(), cmax = fixed->cols() - 1, rmax = fixed->rows() - 1;
+    if (pattern_.empty() || fixed->cell_px() != pattern_px_ || fixed->cols() != pattern_cols_ ||
+        fixed->rows() != pattern_rows_) {
+        mask_slow(*fixed, out);
+        return;
+    }
+    for (size_t i = 0; i < pattern_.size(); ++i) {
+        const PatternCell& p = pattern_[i];
+        if (fixed->flag(p.c, p.r) || (p.right && fixed->flag(p.c + 1, p.r)) ||
+            (p.down && (fixed->flag(p.c, p.r + 1) || (p.right && fixed->flag(p.c + 1, p.r + 1)))))
+            out[i] = kMaskedCell;
+    }
+}
+
+// A box is smaller than a pattern cell: it touches at most 2 x 2 of them
+// (the same cells FixedPatternMap::excluded() would look at).
+void FloorSampler::mask_slow(const vo::FixedPatternMap& fixed, uint8_t* out) const {
+    const int side = fixed.cell_px(), cmax = fixed.cols() - 1, rmax = fixed.rows() - 1;
     for (size_t i = 0; i < row_.size(); ++i) {
         const int c0 = std::min(cmax, col_[i] / side), r0 = std::min(rmax, row_[i] / side);
         const int c1 = std::min(cmax, (col_[i] + box_ - 1) / side);
         const int r1 = std::min(rmax, (row_[i] + box_ - 1) / side);
-        if (fixed->flag(c0, r0) || fixed->flag(c1, r0) || fixed->flag(c0, r1) ||
-            fixed->flag(c1, r1))
+        if (fixed.flag(c0, r0) || fixed.flag(c1, r0) || fixed.flag(c0, r1) || fixed.flag(c1, r1))
             out[i] = kMaskedCell;
     }
 }

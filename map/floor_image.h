@@ -64,9 +64,19 @@ class FloorSampler {
 
   private:
     void mask(const vo::FixedPatternMap* fixed, uint8_t* out) const;
+    void mask_slow(const vo::FixedPatternMap& fixed, uint8_t* out) const;
+    void index_pattern(int width, int height);
     FloorGrid grid_;
     int box_ = 4;                      // box of box x box pixels averaged per cell
     std::vector<uint16_t> row_, col_;  // per cell: the top-left pixel of its box
+    // Per cell: the fixed-pattern cell its box's top-left pixel lies in and
+    // whether the box reaches into the next column / row of them, for the
+    // pattern map's default geometry (pattern_ pixels a side, cols x rows).
+    struct PatternCell {
+        uint8_t c = 0, r = 0, right = 0, down = 0;
+    };
+    std::vector<PatternCell> pattern_;
+    int pattern_px_ = 0, pattern_cols_ = 0, pattern_rows_ = 0;
 };
 
 }  // namespace suelo::map

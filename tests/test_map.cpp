@@ -215,7 +215,19 @@ static void test_sampler_masks_fixed_pattern(void**) {
         if (img.pixels[i] != kMaskedCell) assert_int_equal(img.pixels[i], plain.pixels[i]);
     }
     std::printf("# masked %zu of %zu cells\n", masked, img.pixels.size());
-    for (size_t i = 0; i < img.pixels.size(); ++i) {  // the cells excluded() names
+    // The cells excluded() names, by the precomputed pattern cells (the
+    // pattern map's default cells) and without them (finer cells).
+    vo::FixedPatternParams fine = fp;
+    fine.cell = 8;
+    vo::FixedPatternMap fixed8(fine, 320, 240);
+    for (int i = 0; i < 32; ++i) {
+        frame();
+        fixed8.update(vo::ImageView{half.data(), 320, 240, 320}, 2.0);
+    }
+    FloorImage img8 = s.make_image();
+    s.sample(grey, img8, &fixed8);
+    assert_true(fixed8.flagged() > 0);
+    for (size_t i = 0; i < img.pixels.size(); ++i) {
         double X, Y, u, v;
         s.grid().to_floor(static_cast<double>(i % s.grid().cells),
                           static_cast<double>(i / s.grid().cells), X, Y);
@@ -223,6 +235,7 @@ static void test_sampler_masks_fixed_pattern(void**) {
         const int x0 = static_cast<int>(std::lround(u - 2)),
                   y0 = static_cast<int>(std::lround(v - 2));
         assert_int_equal(img.pixels[i] == kMaskedCell, fixed.excluded(x0, y0, x0 + 4, y0 + 4));
+        assert_int_equal(img8.pixels[i] == kMaskedCell, fixed8.excluded(x0, y0, x0 + 4, y0 + 4));
     }
     assert_int_equal(plain_masked, 0);
     assert_true(masked >= 16 * 16 && masked < img.pixels.size() / 4);
