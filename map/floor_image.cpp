@@ -54,6 +54,27 @@ FloorSampler::FloorSampler(const CameraGeometry& cam, int width, int height, int
         col_.push_back(static_cast<uint16_t>(o % width));
     }
     grid_ = g;
+    index_pattern(width, height);
+}
+
+// The pattern cells of every box, for a pattern map of its default cells
+// on this image (vo/fixed_pattern.h: cells of the half-resolution image).
+void FloorSampler::index_pattern(int width, int height) {
+    pattern_px_ = 2 * vo::FixedPatternParams{}.cell;
+    pattern_cols_ = width / pattern_px_, pattern_rows_ = height / pattern_px_;
+    if (pattern_cols_ < 1 || pattern_rows_ < 1 || pattern_cols_ > 255 || pattern_rows_ > 255 ||
+        pattern_px_ < box_)
+        return;
+    pattern_.resize(row_.size());
+    const int cmax = pattern_cols_ - 1, rmax = pattern_rows_ - 1;
+    for (size_t i = 0; i < row_.size(); ++i) {
+        const int c0 = std::min(cmax, col_[i] / pattern_px_),
+                  r0 = std::min(rmax, row_[i] / pattern_px_);
+        const int c1 = std::min(cmax, (col_[i] + box_ - 1) / pattern_px_);
+        const int r1 = std::min(rmax, (row_[i] + box_ - 1) / pattern_px_);
+        pattern_[i] = PatternCell{static_cast<uint8_t>(c0), static_cast<uint8_t>(r0),
+                                  static_cast<uint8_t>(c1 - c0), static_cast<uint8_t>(r1 - r0)};
+    }
 }
 
 FloorImage FloorSampler::make_image() const {
@@ -80,19 +101,56 @@ inline int box_sum4(const uint8_t* p, int stride) {
     return static_cast<int>((s & 0xffffu) + (s >> 16));
 }
 
+// The floor's grey levels start at 1: 0 is kMaskedCell.
+inline uint8_t floor_level(int v) {
+    return static_cast<uint8_t>(v < 1 ? 1 : v);
+}
+
 }  // namespace
 
-void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out) const {
+void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out,
+                          const vo::FixedPatternMap* fixed) const {
     if (box_ != 4) {
-        sample_reference(grey, out);
+        sample_reference(grey, out, fixed);
         return;
     }
     for (size_t i = 0; i < row_.size(); ++i)
-        out[i] =
-            static_cast<uint8_t>((box_sum4(grey.row(row_[i]) + col_[i], grey.stride) + 8) >> 4);
+        out[i] = floor_level((box_sum4(grey.row(row_[i]) + col_[i], grey.stride) + 8) >> 4);
+    mask(fixed, out);
 }
 
-void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out) const {
+// Cells over a flagged fixed-pattern cell out (nothing before the pattern
+// map is ready or while it flags nothing).
+void FloorSampler::mask(const vo::FixedPatternMap* fixed, uint8_t* out) const {
+    if (!fixed || !fixed->ready() || fixed->flagged() == 0 || fixed->cell_px() < box_) return;
+    if (pattern_.empty() || fixed->cell_px() != pattern_px_ || fixed->cols() != pattern_cols_ ||
+        fixed->rows() != pattern_rows_) {
+        mask_slow(*fixed, out);
+        return;
+    }
+    for (size_t i = 0; i < pattern_.size(); ++i) {
+        const PatternCell& p = pattern_[i];
+        if (fixed->flag(p.c, p.r) || (p.right && fixed->flag(p.c + 1, p.r)) ||
+            (p.down && (fixed->flag(p.c, p.r + 1) || (p.right && fixed->flag(p.c + 1, p.r + 1)))))
+            out[i] = kMaskedCell;
+    }
+}
+
+// A box is smaller than a pattern cell: it touches at most 2 x 2 of them
+// (the same cells FixedPatternMap::excluded() would look at).
+void FloorSampler::mask_slow(const vo::FixedPatternMap& fixed, uint8_t* out) const {
+    const int side = fixed.cell_px(), cmax = fixed.cols() - 1, rmax = fixed.rows() - 1;
+    for (size_t i = 0; i < row_.size(); ++i) {
+        const int c0 = std::min(cmax, col_[i] / side), r0 = std::min(rmax, row_[i] / side);
+        const int c1 = std::min(cmax, (col_[i] + box_ - 1) / side);
+        const int r1 = std::min(rmax, (row_[i] + box_ - 1) / side);
+        if (fixed.flag(c0, r0) || fixed.flag(c1, r0) || fixed.flag(c0, r1) || fixed.flag(c1, r1))
+            out[i] = kMaskedCell;
+    }
+}
+
+void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out,
+                                    const vo::FixedPatternMap* fixed) const {
     const int n = box_ * box_;
     for (size_t i = 0; i < row_.size(); ++i) {
         const uint8_t* p = grey.row(row_[i]) + col_[i];
@@ -100,8 +158,9 @@ void FloorSampler::sample_reference(const vo::ImageView& grey, uint8_t* out) con
         for (int y = 0; y < box_; ++y, p += grey.stride)
             for (int x = 0; x < box_; ++x)
                 sum += p[x];
-        out[i] = static_cast<uint8_t>((sum + n / 2) / n);
+        out[i] = floor_level((sum + n / 2) / n);
     }
+    mask(fixed, out);
 }
 
 }  // namespace suelo::map

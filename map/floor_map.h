@@ -30,6 +30,7 @@
 #include "map/floor_image.h"
 #include "map/floor_match.h"
 #include "map/floor_relocalizer.h"
+#include "map/packed_floor.h"
 #include "map/pose_graph.h"
 
 namespace suelo::map {
@@ -86,7 +87,7 @@ struct MapStats {
 struct Keyframe {
     size_t node = 0;
     int64_t t_ns = 0;
-    FloorImage image;
+    PackedFloor image;        // the floor at 4 bits a cell (FloorMap::key_image())
     bool repetitive = false;  // FloorMatcher::self_similarity above the limit: always ambiguous
 };
 
@@ -101,8 +102,11 @@ class FloorMap {
     const PoseGraph& graph() const { return graph_; }
     const std::vector<Keyframe>& keyframes() const { return keyframes_; }
     const FloorGrid& grid() const { return grid_; }
+    // Keyframe k's floor unpacked (into one buffer: valid until the next call).
+    const FloorImage& key_image(size_t k);
     // A keyframe from a saved map, at its (fixed) map pose.
     void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image);
+    void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image);
     // The robot is somewhere on the (loaded) map, where is unknown. False
     // (and nothing changes) when the grid is too small to search the map.
     bool set_lost();
@@ -135,7 +139,7 @@ class FloorMap {
     bool acceptable(const MatchResult& m, const Keyframe& kf);
     std::vector<size_t> candidates(const Se2& at, int64_t before_ns) const;
     void keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor);
-    void mark_repetitive(Keyframe& k);
+    void mark_repetitive(Keyframe& k, const FloorImage& image);
     void reindex();
     int64_t cell_key(double x, double y) const;
 
@@ -158,6 +162,7 @@ class FloorMap {
     std::vector<int8_t> key_repeated_;  // -1 not yet known, 0 unique, 1 its floor is elsewhere too
     RelocalizeHypothesis hypotheses_[kHypotheses];
     MapStats stats_;
+    FloorImage key_scratch_;  // key_image()
 };
 
 }  // namespace suelo::map

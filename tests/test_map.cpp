@@ -9,12 +9,16 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
+
+#include <zlib.h>
 
 #include "map/floor_image.h"
 #include "map/floor_map.h"
 #include "map/floor_match.h"
 #include "map/floor_relocalizer.h"
 #include "map/map_file.h"
+#include "map/packed_floor.h"
 #include "map/pose_graph.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"
@@ -90,6 +94,26 @@ FloorImage view(const FloorGrid& g, const Floor& f, const Se2& pose, double gain
     return img;
 }
 
+// A map file as version 1 wrote it (grey bytes a keyframe), `version` in
+// its header, its checksum right.
+std::string old_map_file(const FloorGrid& g, const std::vector<FloorImage>& images,
+                         uint32_t version = 1) {
+    std::string b = "SUELOMAP";
+    auto put = [&](const void* p, size_t n) { b.append(static_cast<const char*>(p), n); };
+    const uint32_t cells = static_cast<uint32_t>(g.cells), count = images.size();
+    put(&version, 4), put(&cells, 4);
+    put(&g.resolution_m, 8), put(&g.centre_x, 8), put(&g.centre_y, 8), put(&count, 4);
+    for (size_t i = 0; i < images.size(); ++i) {
+        const int64_t t = 1000 + static_cast<int64_t>(i);
+        const double pose[3] = {0.01 * i, 0, 0};
+        put(&t, 8), put(pose, 24), put(images[i].pixels.data(), images[i].pixels.size());
+    }
+    const uint32_t crc = static_cast<uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(b.data()), b.size()));
+    put(&crc, 4);
+    return b;
+}
+
 }  // namespace
 
 static void test_sampler_grid_fits_the_camera(void**) {
@@ -143,6 +167,156 @@ static void test_match_recovers_relative_pose(void**) {
     assert_true(r.ok());
     assert_true(std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y) < 3e-5);
     assert_true(std::fabs(r.key_from_current.yaw - truth.yaw) < 0.05 * kDeg);
+}
+
+// The sampler leaves out the cells under what the fixed-pattern map flags
+// (a bright spot fixed in the image, the floor moving under it), the box
+// sums still agreeing with the plain loops; without the map nothing is out.
+static void test_sampler_masks_fixed_pattern(void**) {
+    CameraGeometry cam;
+    cam.fx = cam.fy = 420;
+    cam.height_m = 0.055;
+    cam.cx = 320, cam.cy = 240;
+    FloorSampler s(cam, 640, 480);
+    assert_true(s.ok());
+    vo::FixedPatternParams fp;
+    fp.frames = 16;
+    vo::FixedPatternMap fixed(fp, 320, 240);
+    std::mt19937 rng(9);
+    std::vector<uint8_t> px(640 * 480), half(320 * 240);
+    auto frame = [&]() {  // a random floor, the spot at full-res (192..256, 96..160)
+        for (int y = 0; y < 480; ++y)
+            for (int x = 0; x < 640; ++x) {
+                const int spot = x >= 192 && x < 256 && y >= 96 && y < 160 ? 90 : 0;
+                px[y * 640 + x] =
+                    static_cast<uint8_t>(std::min<uint32_t>(255u, 60 + rng() % 100 + spot));
+            }
+        for (int y = 0; y < 240; ++y)
+            for (int x = 0; x < 320; ++x)
+                half[y * 320 + x] = px[2 * y * 640 + 2 * x];
+    };
+    for (int i = 0; i < 32; ++i) {
+        frame();
+        fixed.update(vo::ImageView{half.data(), 320, 240, 320}, 2.0);
+    }
+    assert_true(fixed.ready());
+    assert_true(fixed.flagged() > 0);
+    frame();
+    const vo::ImageView grey{px.data(), 640, 480, 640};
+    FloorImage img = s.make_image(), ref = s.make_image(), plain = s.make_image();
+    s.sample(grey, img, &fixed);
+    s.sample_reference(grey, ref.pixels.data(), &fixed);
+    s.sample(grey, plain);
+    assert_true(img.pixels == ref.pixels);
+    size_t masked = 0, plain_masked = 0;
+    for (size_t i = 0; i < img.pixels.size(); ++i) {
+        masked += img.pixels[i] == kMaskedCell;
+        plain_masked += plain.pixels[i] == kMaskedCell;
+        if (img.pixels[i] != kMaskedCell) assert_int_equal(img.pixels[i], plain.pixels[i]);
+    }
+    std::printf("# masked %zu of %zu cells\n", masked, img.pixels.size());
+    // The cells excluded() names, by the precomputed pattern cells (the
+    // pattern map's default cells) and without them (finer cells).
+    vo::FixedPatternParams fine = fp;
+    fine.cell = 8;
+    vo::FixedPatternMap fixed8(fine, 320, 240);
+    for (int i = 0; i < 32; ++i) {
+        frame();
+        fixed8.update(vo::ImageView{half.data(), 320, 240, 320}, 2.0);
+    }
+    FloorImage img8 = s.make_image();
+    s.sample(grey, img8, &fixed8);
+    assert_true(fixed8.flagged() > 0);
+    for (size_t i = 0; i < img.pixels.size(); ++i) {
+        double X, Y, u, v;
+        s.grid().to_floor(static_cast<double>(i % s.grid().cells),
+                          static_cast<double>(i / s.grid().cells), X, Y);
+        floor_to_pixel(cam, X, Y, u, v);
+        const int x0 = static_cast<int>(std::lround(u - 2)),
+                  y0 = static_cast<int>(std::lround(v - 2));
+        assert_int_equal(img.pixels[i] == kMaskedCell, fixed.excluded(x0, y0, x0 + 4, y0 + 4));
+        assert_int_equal(img8.pixels[i] == kMaskedCell, fixed8.excluded(x0, y0, x0 + 4, y0 + 4));
+    }
+    assert_int_equal(plain_masked, 0);
+    assert_true(masked >= 16 * 16 && masked < img.pixels.size() / 4);
+    // The spot's centre, full-res (224, 128), lies in a masked cell.
+    double X, Y, c, r;
+    pixel_to_floor(cam, 224, 128, X, Y);
+    s.grid().to_cell(X, Y, c, r);
+    const int n = s.grid().cells;
+    assert_int_equal(img.pixels[std::lround(r) * n + std::lround(c)], kMaskedCell);
+}
+
+// A glare fixed in the image (a bright blob at the same cells of both
+// views) pulls the match towards no motion; with its cells masked the true
+// relative pose is found again.
+static void test_match_ignores_masked_glare(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    FloorMatcher m(g, MatchParams{});
+    const Se2 key{0.020, 0.004, 0.3}, cur{0.0235, 0.002, 0.3 + 1 * kDeg};
+    FloorImage ki = view(g, f, key, 0.7), ci = view(g, f, cur, 0.7);
+    const Se2 truth = between(key, cur);
+    const Se2 pred{truth.x + 0.0015, truth.y - 0.0015, truth.yaw};
+    const int n = g.cells;
+    auto glare = [&](FloorImage& img, bool mask) {
+        for (int r = 0; r < n; ++r)
+            for (int c = 0; c < n; ++c) {
+                const double d2 = (r - 40.0) * (r - 40.0) + (c - 55.0) * (c - 55.0);
+                const double add = 160 * std::exp(-d2 / (2 * 14.0 * 14.0));
+                uint8_t& p = img.pixels[r * n + c];
+                if (mask && add > 4)
+                    p = kMaskedCell;
+                else
+                    p = static_cast<uint8_t>(std::min(255.0, p + add));
+            }
+    };
+    auto error_mm = [&](const MatchResult& r) {
+        return 1e3 * std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y);
+    };
+    FloorImage kg = ki, cg = ci;
+    glare(kg, false);
+    glare(cg, false);
+    const MatchResult bare = m.match(kg, cg, pred);
+    glare(ki, true);
+    glare(ci, true);
+    const MatchResult masked = m.match(ki, ci, pred);
+    std::printf("# glare: %s zncc %.3f error %.3f mm; masked: %s zncc %.3f error %.4f mm\n",
+                match_status_name(bare.status), bare.zncc, error_mm(bare),
+                match_status_name(masked.status), masked.zncc, error_mm(masked));
+    assert_false(bare.ok() && error_mm(bare) < 0.05);
+    assert_true(masked.ok());
+    assert_true(error_mm(masked) < 0.03);
+    assert_true(std::fabs(masked.key_from_current.yaw - truth.yaw) < 0.05 * kDeg);
+}
+
+// A keyframe kept at 4 bits a cell: half the bytes, its masked cells kept, and the matcher finds
+// the same pose on it.
+static void test_packed_keyframe_matches(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    const Se2 key{0.010, 0.004, 0.3}, cur{0.013, 0.001, 0.3 + 4 * kDeg};
+    FloorImage ki = view(g, f, key, 1.0, 3);
+    const FloorImage ci = view(g, f, cur, 1.3, 3);
+    ki.pixels[5] = kMaskedCell;
+    PackedFloor packed;
+    pack_floor(ki, packed);
+    assert_int_equal(packed.bytes(), ki.pixels.size() / 2 + 2);
+    FloorImage back;
+    back.pixels.assign(ki.pixels.size(), 7);
+    unpack_floor(packed, back);
+    assert_int_equal(back.pixels[5], kMaskedCell);
+    ki.pixels[5] = back.pixels[5] = 100;  // compare the floor itself
+    const double self = zncc_at(g, ki, back, Se2{});
+    std::printf("# packed: %zu of %zu bytes, ZNCC with the original %.4f\n", packed.bytes(),
+                ki.pixels.size(), self);
+    assert_true(self > 0.99);
+    FloorMatcher m(g, MatchParams{});
+    const Se2 truth = between(key, cur);
+    const Se2 pred{truth.x + 0.002, truth.y - 0.002, truth.yaw + 2 * kDeg};
+    const MatchResult r = m.match(back, ci, pred);
+    assert_true(r.ok());
+    assert_true(std::hypot(r.key_from_current.x - truth.x, r.key_from_current.y - truth.y) < 3e-5);
 }
 
 // Unrelated floors (the same texture elsewhere) are never accepted, and a
@@ -331,8 +505,9 @@ FloorMap mapped_square(const FloorGrid& g, const Floor& f, const FloorMapParams&
             teach.add(t_ns += 100000000, truth, view(g, f, truth, 1.0, 3));
         }
     FloorMap repeat(g, p);
-    for (const Keyframe& k : teach.keyframes())
-        repeat.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(k.node), k.image);
+    for (size_t k = 0; k < teach.keyframes().size(); ++k)
+        repeat.add_fixed_keyframe(INT64_MIN / 4, teach.graph().node(teach.keyframes()[k].node),
+                                  FloorImage{teach.key_image(k)});
     assert_true(repeat.set_lost());
     return repeat;
 }
@@ -389,9 +564,10 @@ static void test_map_file_round_trip_and_refusals(void**) {
     SavedMap m;
     m.grid = test_grid();
     const Floor f;
-    for (int i = 0; i < 3; ++i)
-        m.keyframes.push_back(SavedKeyframe{1000 + i, Se2{0.01 * i, -0.002 * i, 0.1 * i},
-                                            view(m.grid, f, Se2{0.01 * i, 0, 0})});
+    for (int i = 0; i < 3; ++i) {
+        m.keyframes.push_back(SavedKeyframe{1000 + i, Se2{0.01 * i, -0.002 * i, 0.1 * i}, {}});
+        pack_floor(view(m.grid, f, Se2{0.01 * i, 0, 0}), m.keyframes.back().image);
+    }
     std::string error;
     const std::string path = dir.file("floor.map");
     assert_int_equal(save_map(path, m, error), 0);
@@ -401,7 +577,8 @@ static void test_map_file_round_trip_and_refusals(void**) {
     assert_int_equal(back.keyframes.size(), 3);
     assert_true(back.keyframes[2].pose.yaw == m.keyframes[2].pose.yaw);
     assert_true(back.keyframes[2].t_ns == 1002);
-    assert_true(back.keyframes[1].image.pixels == m.keyframes[1].image.pixels);
+    assert_true(back.keyframes[1].image.codes == m.keyframes[1].image.codes);
+    assert_true(back.keyframes[1].image.hi == m.keyframes[1].image.hi);
     assert_true(grid_mismatch(back.grid, m.grid).empty());
     FloorGrid other = m.grid;
     other.resolution_m *= 1.1;
@@ -452,17 +629,51 @@ static void test_map_file_round_trip_and_refusals(void**) {
     assert_int_equal(load_map(path, back, error), 0);
 }
 
+// A version 1 map (grey bytes) is still read, its keyframes packed as the
+// map keeps them, and saved back as version 2 at half the bytes; a newer
+// version is refused with the versions this suelo reads.
+static void test_map_file_reads_version_1(void**) {
+    const test::TempDir dir;
+    const FloorGrid g = test_grid();
+    const Floor f;
+    const std::vector<FloorImage> images = {view(g, f, Se2{}), view(g, f, Se2{0.01, 0, 0})};
+    dir.write("v1.map", old_map_file(g, images));
+    SavedMap m;
+    std::string error;
+    assert_int_equal(load_map(dir.file("v1.map"), m, error), 0);
+    assert_int_equal(m.keyframes.size(), 2);
+    PackedFloor want;
+    pack_floor(images[1], want);
+    assert_true(m.keyframes[1].image.codes == want.codes);
+    assert_int_equal(m.keyframes[1].t_ns, 1001);
+    assert_int_equal(save_map(dir.file("v2.map"), m, error), 0);
+    const size_t v1 = old_map_file(g, images).size(),
+                 v2 = test::read_file(dir.file("v2.map")).size();
+    std::printf("# map file: version 1 %zu bytes, version 2 %zu\n", v1, v2);
+    assert_true(v2 < v1 * 6 / 10);
+    SavedMap back;
+    assert_int_equal(load_map(dir.file("v2.map"), back, error), 0);
+    assert_true(back.keyframes[0].image.codes == m.keyframes[0].image.codes);
+    dir.write("v3.map", old_map_file(g, images, 3));
+    assert_int_equal(load_map(dir.file("v3.map"), back, error), -1);
+    assert_true(test::contains(error, "map file version 3, this suelo reads versions 1 to 2"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sampler_grid_fits_the_camera),
         cmocka_unit_test(test_match_recovers_relative_pose),
         cmocka_unit_test(test_match_refuses_wrong_floors),
+        cmocka_unit_test(test_sampler_masks_fixed_pattern),
+        cmocka_unit_test(test_match_ignores_masked_glare),
+        cmocka_unit_test(test_packed_keyframe_matches),
         cmocka_unit_test(test_pose_graph_closes_a_loop),
         cmocka_unit_test(test_map_corrects_the_second_lap),
         cmocka_unit_test(test_map_takes_no_wrong_tile),
         cmocka_unit_test(test_relocalizer_finds_any_yaw),
         cmocka_unit_test(test_map_relocalizes_from_unknown_start),
         cmocka_unit_test(test_map_file_round_trip_and_refusals),
+        cmocka_unit_test(test_map_file_reads_version_1),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
