@@ -53,10 +53,9 @@ class HeadingFusion {
     double bias() const { return bias_; }
     double straight_bias() const { return straight_bias_; }  // what bridges a gap
     double gyro_scale() const { return scale_.scale(); }     // s' (GyroScale)
-    const HeadingFilter& filter() const { return filter_; }
 
   private:
-    void learn_straight_bias(double dt, double g, double v);
+    double learn(double dt, double raw_g, bool has_vision, double v);
 
     HeadingFusionParams p_;
     double bias_ = 0.0;           // residual gyro bias, rad/s
