@@ -120,9 +120,9 @@ void FloorSampler::sample(const vo::ImageView& grey, uint8_t* out,
 }
 
 // Cells over a flagged fixed-pattern cell out (nothing before the pattern
-// map is ready or while it flags nothing).
+// map is active or while it flags nothing).
 void FloorSampler::mask(const vo::FixedPatternMap* fixed, uint8_t* out) const {
-    if (!fixed || !fixed->ready() || fixed->flagged() == 0 || fixed->cell_px() < box_) return;
+    if (!fixed || !fixed->active() || fixed->flagged() == 0 || fixed->cell_px() < box_) return;
     if (pattern_.empty() || fixed->cell_px() != pattern_px_ || fixed->cols() != pattern_cols_ ||
         fixed->rows() != pattern_rows_) {
         mask_slow(*fixed, out);

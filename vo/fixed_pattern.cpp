@@ -18,10 +18,13 @@ FixedPatternMap::FixedPatternMap(const FixedPatternParams& p, int w, int h)
       rows_(p.cell > 0 ? h / p.cell : 0),
       sums_(static_cast<size_t>(cols_) * rows_),
       average_(sums_.size()),
-      flags_(sums_.size()) {
+      flags_(sums_.size()),
+      grown_(sums_.size()) {
     while ((2 << shift_) <= p.frames && shift_ < 20)
         ++shift_;
     frames_ = 1 << shift_;  // frames, to a power of two below
+    const double early = std::ceil(std::clamp(p.early, 0.0, 1.0) * frames_);
+    early_frames_ = std::max<int64_t>(1, static_cast<int64_t>(early));
 }
 
 uint64_t FixedPatternMap::update(const ImageView& l1, double moved_px) {
@@ -48,33 +51,40 @@ uint64_t FixedPatternMap::update(const ImageView& l1, double moved_px) {
     // The first `frames` frames of motion summed, then averaged once; from
     // there an exponential average over 2^shift_ frames (shifts, no
     // divisions: an int64 division is a library call on the A17).
+    // The flags are refreshed every 32 frames of motion: a keyframe's
+    // selection needs no fresher map.
     if (learned_ < frames_) {
         for (size_t i = 0; i < sums_.size(); ++i)
             average_[i] += static_cast<int64_t>(sums_[i]) << 16;
         if (++learned_ == frames_) {
             for (int64_t& a : average_)
                 a /= frames_;
-            reflag();
+            reflag(1);
+        } else if (learned_ >= early_frames_ && learned_ % 32 == 0) {
+            reflag(learned_);
         }
         return light;
     }
     for (size_t i = 0; i < sums_.size(); ++i)
         average_[i] += ((static_cast<int64_t>(sums_[i]) << 16) - average_[i]) >> shift_;
-    if (++learned_ % 32 == 0) reflag();  // a keyframe's selection needs no fresher map
+    if (++learned_ % 32 == 0) reflag(1);
     return light;
 }
 
-void FixedPatternMap::reflag() {
+void FixedPatternMap::reflag(int64_t seen) {
     // A differential-drive robot moves the floor through the image along
     // the columns (driving) or round the centre (turning): a floor stripe
     // along the direction of travel never averages out, but it is the same
     // all down its column. What stands out from its column's own average
     // does not come from the floor: a reflection, a shadow's band, a smudge.
+    // average_ holds sums over `seen` frames (1: averaged already); the
+    // threshold is relative, so the sums compare as they are.
     int64_t total = 0;
     for (int64_t a : average_)
         total += a;
     const double mean = static_cast<double>(total) / static_cast<double>(average_.size());
-    const double limit = p_.threshold * mean;
+    const int64_t span = seen > 1 ? frames_ : 1;
+    const double limit = p_.threshold * std::sqrt(static_cast<double>(span) / seen) * mean;
     flagged_ = 0;
     for (int c = 0; c < cols_; ++c) {
         int64_t col = 0;
@@ -93,10 +103,27 @@ void FixedPatternMap::reflag() {
         std::fill(flags_.begin(), flags_.end(), 0);
         flagged_ = 0;
     }
+    for (int k = 0; k < p_.grow && flagged_ > 0; ++k)
+        grow();
+}
+
+// Every cell with a flagged neighbour (8-connected) flagged too.
+void FixedPatternMap::grow() {
+    grown_ = flags_;
+    flagged_ = 0;
+    for (int r = 0; r < rows_; ++r)
+        for (int c = 0; c < cols_; ++c) {
+            uint8_t any = 0;
+            for (int rr = std::max(0, r - 1); rr <= std::min(rows_ - 1, r + 1); ++rr)
+                for (int cc = std::max(0, c - 1); cc <= std::min(cols_ - 1, c + 1); ++cc)
+                    any |= grown_[static_cast<size_t>(rr) * cols_ + cc];
+            flags_[static_cast<size_t>(r) * cols_ + c] = any;
+            flagged_ += any;
+        }
 }
 
 bool FixedPatternMap::excluded(int x0, int y0, int x1, int y1) const {
-    if (!ready() || flagged_ == 0) return false;
+    if (!active() || flagged_ == 0) return false;
     const int side = 2 * p_.cell;  // full resolution
     const int c0 = std::max(0, x0 / side), c1 = std::min(cols_ - 1, (x1 - 1) / side);
     const int r0 = std::max(0, y0 / side), r1 = std::min(rows_ - 1, (y1 - 1) / side);

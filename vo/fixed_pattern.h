@@ -26,6 +26,15 @@ struct FixedPatternParams {
     double min_px = 0.25;       // a frame moved at least this much (full-res px) counts
     double threshold = 0.12;    // a cell this far from the average (fraction) is flagged...
     double max_flagged = 0.35;  // ...unless more than this share would be: then none
+    // Cells next to a flagged one are flagged too, `grow` deep: a pattern
+    // pulls an alignment through its gradient, and a reflection's flanks
+    // reach past where its level stands out.
+    int grow = 1;
+    // Flags from this share of the span on (until then none), the threshold
+    // raised by sqrt(span / frames seen): the floor's texture left in a
+    // shorter average is larger by that much, and a lamp's reflection stands
+    // out long before the span is full.
+    double early = 0.125;
 };
 
 // The average's span, seconds of motion: 1024 frames at 90 fps.
@@ -45,10 +54,12 @@ class FixedPatternMap {
     // average learns only from a moving floor).
     uint64_t update(const ImageView& l1, double moved_px);
 
-    // Whether the map has seen enough motion to say anything.
+    // Whether the average spans its whole span of motion.
     bool ready() const { return learned_ >= frames_; }
+    // Whether the flags are in use: from the early share of the span on.
+    bool active() const { return learned_ >= early_frames_; }
     // Whether the full-resolution rectangle [x0, x1) x [y0, y1) touches a
-    // flagged cell (false until ready()).
+    // flagged cell (false until active()).
     bool excluded(int x0, int y0, int x1, int y1) const;
     int flagged() const { return flagged_; }     // cells flagged now
     int cell_px() const { return 2 * p_.cell; }  // a cell's side, full-resolution pixels
@@ -57,15 +68,18 @@ class FixedPatternMap {
     bool flag(int c, int r) const { return flags_[static_cast<size_t>(r) * cols_ + c] != 0; }
 
   private:
-    void reflag();
+    // Flags from the average over `seen` frames of motion.
+    void reflag(int64_t seen);
+    void grow();
 
     FixedPatternParams p_;
     int cols_, rows_;
-    std::vector<uint32_t> sums_;    // this frame, per cell
-    std::vector<int64_t> average_;  // per cell, Q16 grey-level sums
-    std::vector<uint8_t> flags_;
-    int shift_ = 0, frames_ = 1;  // frames_ = 2^shift_ <= p.frames
-    int64_t learned_ = 0;         // frames of motion seen
+    std::vector<uint32_t> sums_;          // this frame, per cell
+    std::vector<int64_t> average_;        // per cell, Q16 grey-level sums
+    std::vector<uint8_t> flags_, grown_;  // grown_: grow()'s scratch
+    int shift_ = 0, frames_ = 1;          // frames_ = 2^shift_ <= p.frames
+    int64_t early_frames_ = 1;            // active() from here
+    int64_t learned_ = 0;                 // frames of motion seen
     int flagged_ = 0;
 };
 
