@@ -15,7 +15,7 @@ file -b "$busybox" | grep -q 'ARM.*statically linked' ||
   { echo "build_initramfs: $busybox is not busybox-static:armhf" >&2; exit 1; }
 
 # The drivers the test talks to; the rest comes in as their dependencies.
-modules=(vivid dummy_hcd libcomposite usb_f_acm cdc-acm i2c-dev gadgetfs i2c-tiny-usb)
+modules=(vivid dummy_hcd libcomposite usb_f_acm cdc-acm i2c-dev gadgetfs i2c-diolan-u2c)
 
 root=$(mktemp -d)
 trap 'rm -rf "$root"' EXIT

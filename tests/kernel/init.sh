@@ -19,7 +19,7 @@ params() {
   case $1 in
     # A video capture node and a video output node (vivid's node_types bits 0 and 8).
     vivid.ko) echo "n_devs=1 node_types=0x101" ;;
-    # Two UDCs: the ACM gadget's and the IMU bridge's (gadgetfs).
+    # Two UDCs: the ACM gadget's and the IMU bridge's (gadgetfs, bulk).
     dummy_hcd.ko) echo "num=2" ;;
   esac
 }

@@ -3,8 +3,10 @@
 // (drivers/camera_watchdog), on vivid's HDMI capture, fed a recorded
 // dataset's frames through vivid's video output (tests/kernel/vivid_loop.h).
 //   kt_camera DATASET CAPTURE_DEVICE OUTPUT_DEVICE
-//   kt_camera --feed SECONDS DATASET CAPTURE_DEVICE OUTPUT_DEVICE
-// The second form only feeds the loop, for `suelo run` on the capture node.
+//   kt_camera --feed SECONDS [--once HOLD_S REPEAT] DATASET CAPTURE_DEVICE OUTPUT_DEVICE
+// The second form only feeds the loop, for `suelo run` on the capture node;
+// with --once, the first frame for HOLD_S seconds, then the dataset once,
+// each frame REPEAT times (LoopFeeder::play_once), then its last frame.
 // Prints "KT: pass|fail camera-<check> ..." lines and every captured frame
 // as "KT: frame <phase> <id> <sequence> <timestamp_ns> <exact>".
 #include <turbojpeg.h>
@@ -203,16 +205,23 @@ int check(const Frames& frames, const std::string& cap_dev, const std::string& o
 
 int main(int argc, char** argv) {
     using namespace suelo::kt;
-    double feed_s = 0;
-    if (argc == 6 && std::strcmp(argv[1], "--feed") == 0) {
+    double feed_s = 0, hold_s = -1;
+    int repeat = 1;
+    if (argc >= 6 && std::strcmp(argv[1], "--feed") == 0) {
         feed_s = std::atof(argv[2]);
         argv += 2;
         argc -= 2;
     }
+    if (feed_s > 0 && argc == 7 && std::strcmp(argv[1], "--once") == 0) {
+        hold_s = std::atof(argv[2]);
+        repeat = std::atoi(argv[3]);
+        argv += 3;
+        argc -= 3;
+    }
     if (argc != 4) {
         std::fprintf(stderr,
-                     "usage: kt_camera [--feed SECONDS] DATASET CAPTURE_DEVICE "
-                     "OUTPUT_DEVICE\n");
+                     "usage: kt_camera [--feed SECONDS [--once HOLD_S REPEAT]] DATASET "
+                     "CAPTURE_DEVICE OUTPUT_DEVICE\n");
         return 2;
     }
     Frames frames;
@@ -223,6 +232,7 @@ int main(int argc, char** argv) {
         return 1;
     }
     LoopFeeder feeder(argv[3], frames);
+    if (hold_s >= 0) feeder.play_once(static_cast<uint32_t>(hold_s * rate + 0.5), repeat);
     if (feeder.open(error) < 0) {
         report(false, "setup", error);
         return 1;

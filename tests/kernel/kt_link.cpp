@@ -5,6 +5,10 @@
 // HEARTBEAT frames, go out through the backend and are decoded at the other
 // end (the format `serial_format = both` sends); bytes the other way too.
 //   kt_link GADGET_TTY HOST_TTY
+//   kt_link --listen HOST_TTY SECONDS
+// The second form is the station's end while `suelo run` streams MAVLink on
+// the gadget's: every ODOMETRY frame printed as "KT: odom TIME_US X Y YAW_DEG
+// QUALITY", then a count.
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
@@ -14,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
@@ -186,12 +191,59 @@ int check(const char* gadget_tty, const char* host_tty) {
     return 0;
 }
 
+void print_odometry(const mavlink::Frame& f) {
+    mavlink::Odometry o;
+    mavlink::decode_odometry(f.payload, o);
+    const double yaw = std::atan2(2.0 * (o.q[0] * o.q[3] + o.q[1] * o.q[2]),
+                                  1.0 - 2.0 * (o.q[2] * o.q[2] + o.q[3] * o.q[3]));
+    std::printf("KT: odom %llu %.6f %.6f %.4f %d\n", static_cast<unsigned long long>(o.time_usec),
+                o.x, o.y, yaw * 180.0 / M_PI, o.quality);
+}
+
+// The station's end of a running firmware: what arrives in `seconds`.
+int listen(const char* host_tty, double seconds) {
+    const int fd = open_raw(host_tty);
+    if (fd < 0) return report(false, "run-open", std::strerror(-fd)), 1;
+    mavlink::Parser parser;
+    mavlink::Frame f;
+    uint64_t odometry = 0, heartbeats = 0, others = 0, bytes = 0;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    uint8_t buf[4096];
+    while (std::chrono::steady_clock::now() < end) {
+        pollfd p{fd, POLLIN, 0};
+        if (poll(&p, 1, 100) <= 0) continue;
+        const ssize_t r = ::read(fd, buf, sizeof buf);
+        for (ssize_t k = 0; k < r; ++k) {
+            if (!parser.push(buf[k], f)) continue;
+            if (f.msgid == 331)
+                print_odometry(f), ++odometry;
+            else if (f.msgid == 0)
+                ++heartbeats;
+            else
+                ++others;
+        }
+        bytes += r > 0 ? static_cast<uint64_t>(r) : 0;
+    }
+    ::close(fd);
+    char detail[160];
+    std::snprintf(detail, sizeof detail,
+                  "%llu ODOMETRY, %llu HEARTBEAT, %llu other frames in %llu bytes, bad_crc=%llu",
+                  static_cast<unsigned long long>(odometry),
+                  static_cast<unsigned long long>(heartbeats),
+                  static_cast<unsigned long long>(others), static_cast<unsigned long long>(bytes),
+                  static_cast<unsigned long long>(parser.stats().bad_crc));
+    report(odometry > 0 && parser.stats().bad_crc == 0, "run-mavlink", detail);
+    return 0;
+}
+
 }  // namespace
 }  // namespace suelo::kt
 
 int main(int argc, char** argv) {
+    if (argc == 4 && std::strcmp(argv[1], "--listen") == 0)
+        return suelo::kt::listen(argv[2], std::atof(argv[3]));
     if (argc != 3) {
-        std::fprintf(stderr, "usage: kt_link GADGET_TTY HOST_TTY\n");
+        std::fprintf(stderr, "usage: kt_link GADGET_TTY HOST_TTY | --listen HOST_TTY SECONDS\n");
         return 2;
     }
     return suelo::kt::check(argv[1], argv[2]);

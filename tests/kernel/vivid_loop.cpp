@@ -198,10 +198,17 @@ int LoopFeeder::map_and_queue(std::string& error) {
     return r;
 }
 
+// The dataset frame that frame `id` out shows.
+size_t LoopFeeder::content(uint32_t id) const {
+    if (!once_) return id % frames_.size();
+    if (id < hold_first_) return 0;
+    return std::min<size_t>((id - hold_first_) / repeat_, frames_.size() - 1);
+}
+
 int LoopFeeder::queue(uint32_t index) {
     const uint32_t id = next_id_.load();
     Buffer& buf = buffers_[index];
-    const std::vector<uint8_t>& src = frames_[id % frames_.size()];
+    const std::vector<uint8_t>& src = frames_[content(id)];
     std::memcpy(buf.addr, src.data(), std::min(buf.length, src.size()));
     stamp_id(static_cast<uint8_t*>(buf.addr), id);
     v4l2_buffer b{};

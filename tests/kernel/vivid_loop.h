@@ -45,6 +45,14 @@ class LoopFeeder {
     LoopFeeder(const LoopFeeder&) = delete;
     LoopFeeder& operator=(const LoopFeeder&) = delete;
     int open(std::string& error);  // 0 or a negative errno
+    // Instead of the loop: frame 0 for the first `hold_first` frames out,
+    // then each frame `repeat` times in order, then the last one for good
+    // (the dataset driven once, for `suelo run`). Before run().
+    void play_once(uint32_t hold_first, uint32_t repeat) {
+        once_ = true;
+        hold_first_ = hold_first;
+        repeat_ = repeat > 0 ? repeat : 1;
+    }
     void run(const std::atomic<bool>& stop);
     uint32_t written() const { return next_id_.load(); }
     uint32_t reopens() const { return reopens_.load(); }
@@ -53,6 +61,7 @@ class LoopFeeder {
     int map_and_queue(std::string& error);
     int queue(uint32_t index);
     int feed_one();
+    size_t content(uint32_t id) const;
     void close();
     std::string device_;
     const std::vector<std::vector<uint8_t>>& frames_;
@@ -64,6 +73,8 @@ class LoopFeeder {
     std::vector<Buffer> buffers_;
     std::atomic<uint32_t> next_id_{0};
     std::atomic<uint32_t> reopens_{0};
+    bool once_ = false;
+    uint32_t hold_first_ = 0, repeat_ = 1;
 };
 
 }  // namespace suelo::kt
