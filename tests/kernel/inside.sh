@@ -49,11 +49,24 @@ fi
 mkdir -p /dev/gadget
 mount -t gadgetfs gadgetfs /dev/gadget
 gadget=$(ls /dev/gadget/ | head -n 1)
-./kt_i2c_gadget "/dev/gadget/$gadget" 2> /tmp/gadget.err &
-if wait_for /dev/i2c-0 100; then
-  echo "KT: pass imu-adapter /dev/i2c-0: $(cat /sys/class/i2c-dev/i2c-0/name)"
+# The driver's probe gives up when one answer takes over 100 ms (qemu
+# descheduled at boot): then the gadget is closed (the device unplugs) and
+# started again, at most three times.
+attempt=1
+while :; do
+  ./kt_i2c_gadget "/dev/gadget/$gadget" 2>> /tmp/gadget.err &
+  gadget_pid=$!
+  wait_for /dev/i2c-0 150 && break
+  [ $attempt -ge 3 ] && break
+  kill $gadget_pid
+  wait $gadget_pid 2>/dev/null
+  attempt=$((attempt + 1))
+  sleep 1
+done
+if [ -e /dev/i2c-0 ]; then
+  echo "KT: pass imu-adapter /dev/i2c-0: $(cat /sys/class/i2c-dev/i2c-0/name) (probe attempts: $attempt)"
 else
-  echo "KT: fail imu-adapter no /dev/i2c-0 (gadget: $(cat /tmp/gadget.err))"
+  echo "KT: fail imu-adapter no /dev/i2c-0 after $attempt attempts (gadget: $(cat /tmp/gadget.err))"
 fi
 part i2c && { ./kt_i2c /dev/i2c-0 "${KT_I2C_READS:-200}" || echo "KT: fail i2c kt_i2c exited $?"; }
 sed 's/^/KT: info gadget: /' /tmp/gadget.err | tail -n 12
