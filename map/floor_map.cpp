@@ -16,7 +16,12 @@ double distance(const Se2& a, const Se2& b) {
 }  // namespace
 
 FloorMap::FloorMap(const FloorGrid& grid, const FloorMapParams& p)
-    : grid_(grid), p_(p), matcher_(grid, p.match), relocalizer_(grid, p.relocalize) {
+    : grid_(grid),
+      p_(p),
+      matcher_(grid, p.match),
+      relocalizer_(grid, p.relocalize),
+      place_index_(grid, p.index),
+      shortlist_(p.index_candidates) {
     keyframes_.reserve(p.max_keyframes);
     key_scratch_.pixels.assign(static_cast<size_t>(grid.cells) * grid.cells, 0);
 }
@@ -153,7 +158,7 @@ bool FloorMap::try_closure(int64_t t_ns, size_t node, const FloorImage& floor, S
 }
 
 bool FloorMap::set_lost() {
-    if (!relocalizer_.usable()) return false;
+    if (!relocalizer_.usable() || !place_index_.usable() || shortlist_.empty()) return false;
     state_ = State::kLost;
     have_node_ = false;
     // No prediction to rule a repeating floor's other periods out: its
@@ -209,8 +214,7 @@ void FloorMap::prepare_search(size_t exclude_around) {
 // verified place whose match beats every other place's by the
 // distinctness the matcher asks of a peak, or none, or ambiguous.
 FloorMap::Found FloorMap::unique_place(const FloorImage& floor, Place& out) {
-    const size_t n =
-        relocalizer_.search(floor, key_poses_.data(), key_skip_.data(), hypotheses_, kHypotheses);
+    const size_t n = shortlist(floor);
     Place places[kHypotheses];
     size_t count = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -249,6 +253,21 @@ FloorMap::Found FloorMap::unique_place(const FloorImage& floor, Place& out) {
     if (1 - other < p_.match.min_distinctness * (1 - places[best].zncc)) return Found::kAmbiguous;
     out = places[best];
     return Found::kOne;
+}
+
+// The index's candidates searched at any yaw: hypotheses_, best first.
+size_t FloorMap::shortlist(const FloorImage& floor) {
+    const size_t n =
+        place_index_.search(floor, key_skip_.data(), shortlist_.data(), shortlist_.size());
+    relocalizer_.prepare(floor);
+    size_t found = 0;
+    for (size_t i = 0; i < n; ++i) {
+        RelocalizeHypothesis h;
+        const size_t k = shortlist_[i].keyframe;
+        if (relocalizer_.peak(key_image(k), k, h))
+            found = relocalizer_.keep(h, key_poses_.data(), hypotheses_, found, kHypotheses);
+    }
+    return found;
 }
 
 // Whether keyframe k's floor verifies somewhere else on the map (a search
@@ -308,21 +327,30 @@ void FloorMap::keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor)
         ++stats_.budget_full;
         return;
     }
-    keyframes_.push_back(Keyframe{node, t_ns, PackedFloor{}, false});
+    keyframes_.push_back(Keyframe{node, t_ns, PackedFloor{}, false, {}});
     pack_floor(floor, keyframes_.back().image);
-    index_keyframe(at);
+    index_keyframe(at, nullptr);
 }
 
-// The keyframe just added: its repetition, the spatial index, the search;
-// all on the floor as the map keeps it (packed).
-void FloorMap::index_keyframe(const Se2& at) {
+// The keyframe just added: its repetition and descriptor (worked out on
+// the floor as the map keeps it, packed, unless `known`), the spatial
+// index and the place index.
+void FloorMap::index_keyframe(const Se2& at, const Keyframe* known) {
     Keyframe& k = keyframes_.back();
-    const FloorImage& kept = key_image(keyframes_.size() - 1);
-    mark_repetitive(k, kept);
+    if (known) {
+        k.repetitive = known->repetitive;
+        k.descriptor = known->descriptor;
+        stats_.repetitive += k.repetitive;
+    } else {
+        const FloorImage& kept = key_image(keyframes_.size() - 1);
+        mark_repetitive(k, kept);
+        place_index_.describe(kept, k.descriptor);
+    }
     index_[cell_key(at.x, at.y)].push_back(keyframes_.size() - 1);
-    relocalizer_.add(kept);
+    place_index_.add(k.descriptor);
     stats_.keyframes = keyframes_.size();
     stats_.bytes += k.image.bytes();
+    stats_.index_bytes = place_index_.bytes();
 }
 
 void FloorMap::mark_repetitive(Keyframe& k, const FloorImage& image) {
@@ -338,8 +366,15 @@ void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImag
 
 void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image) {
     const size_t node = graph_.add_node(pose, true);
-    keyframes_.push_back(Keyframe{node, t_ns, image, false});
-    index_keyframe(pose);
+    keyframes_.push_back(Keyframe{node, t_ns, image, false, {}});
+    index_keyframe(pose, nullptr);
+}
+
+void FloorMap::add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image,
+                                  const FloorDescriptor& descriptor, bool repetitive) {
+    const size_t node = graph_.add_node(pose, true);
+    keyframes_.push_back(Keyframe{node, t_ns, image, repetitive, descriptor});
+    index_keyframe(pose, &keyframes_.back());
 }
 
 }  // namespace suelo::map

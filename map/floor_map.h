@@ -12,8 +12,10 @@
 //    adds nothing, so memory grows with the floor covered, not the time.
 // The map-corrected pose of any odometry pose is correction() * odometry.
 // In a saved map from an unknown start (set_lost()), it first finds where
-// it is: a search over every keyframe at any yaw (map/floor_relocalizer.h)
-// for hypotheses, each verified like a closure (two keyframes agree); when
+// it is: the index (map/floor_index.h: a descriptor per keyframe) gives a
+// few candidate keyframes, a search over them at any yaw
+// (map/floor_relocalizer.h) hypotheses, each verified like a closure (two
+// keyframes agree); a candidate that does not verify is never taken. When
 // exactly one place passes (two: the floor repeats far apart, no telling)
 // it is confirmed by confirm_closures more on the frames that follow
 // (confirm_failures failures in a row first: lost again, search on).
@@ -28,6 +30,7 @@
 
 #include "base/se2.h"
 #include "map/floor_image.h"
+#include "map/floor_index.h"
 #include "map/floor_match.h"
 #include "map/floor_relocalizer.h"
 #include "map/packed_floor.h"
@@ -60,6 +63,8 @@ struct FloorMapParams {
     double solve_m = 1e-4, solve_rad = 5e-4;  // a closure's sigma (0.1 mm), half its yaw one
     // An unknown start: the global search, and how a found place is confirmed.
     RelocalizeParams relocalize;
+    IndexParams index;
+    size_t index_candidates = 12;  // keyframes the index shortlists for the search
     int confirm_closures = 3, confirm_failures = 3;
     // A keyframe's floor is looked for elsewhere on the map this far from
     // it (a floor that repeats far apart must not be localized on).
@@ -76,7 +81,8 @@ struct MapStats {
         0;                // closures on such a floor, the prediction ruling the other peak out
     uint64_t solves = 0;  // graph optimizations (closures that moved the estimate)
     size_t keyframes = 0, nodes = 0;
-    size_t bytes = 0;  // keyframe images
+    size_t bytes = 0;        // keyframe images
+    size_t index_bytes = 0;  // their descriptors (map/floor_index.h)
     // An unknown start: global searches run, places they found that a
     // closure verified, confirmed (localized), refuted by what followed, and
     // searches where two places verified (a floor repeating far apart).
@@ -89,6 +95,7 @@ struct Keyframe {
     int64_t t_ns = 0;
     PackedFloor image;        // the floor at 4 bits a cell (FloorMap::key_image())
     bool repetitive = false;  // FloorMatcher::self_similarity above the limit: always ambiguous
+    FloorDescriptor descriptor{};  // the index's, of `image`
 };
 
 class FloorMap {
@@ -107,6 +114,10 @@ class FloorMap {
     // A keyframe from a saved map, at its (fixed) map pose.
     void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const FloorImage& image);
     void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image);
+    // ...with what the map worked out when it made the keyframe (a map file
+    // of version 3 on: map/map_file.h), not worked out again.
+    void add_fixed_keyframe(int64_t t_ns, const Se2& pose, const PackedFloor& image,
+                            const FloorDescriptor& descriptor, bool repetitive);
     // The robot is somewhere on the (loaded) map, where is unknown. False
     // (and nothing changes) when the grid is too small to search the map.
     bool set_lost();
@@ -135,7 +146,8 @@ class FloorMap {
     Found unique_place(const FloorImage& floor, Place& out);
     bool repeated(size_t keyframe);
     void confirm(int64_t t_ns, const Se2& odom, const FloorImage& floor);
-    void index_keyframe(const Se2& at);
+    void index_keyframe(const Se2& at, const Keyframe* known);
+    size_t shortlist(const FloorImage& floor);
     bool acceptable(const MatchResult& m, const Keyframe& kf);
     std::vector<size_t> candidates(const Se2& at, int64_t before_ns) const;
     void keep_keyframe(int64_t t_ns, size_t node, const FloorImage& floor);
@@ -147,6 +159,8 @@ class FloorMap {
     FloorMapParams p_;
     FloorMatcher matcher_;
     FloorRelocalizer relocalizer_;
+    FloorIndex place_index_;
+    std::vector<IndexCandidate> shortlist_;  // index_candidates
     PoseGraph graph_;
     std::vector<Keyframe> keyframes_;
     std::unordered_map<int64_t, std::vector<size_t>> index_;  // coarse cell -> keyframes

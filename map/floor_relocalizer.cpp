@@ -29,6 +29,9 @@ FloorRelocalizer::FloorRelocalizer(const FloorGrid& grid, const RelocalizeParams
     yaws_ = static_cast<size_t>(std::lround(360.0 / p.yaw_step_deg));
     templates_.assign(yaws_ * samples_, 0.0f);
     cur_coarse_.assign(static_cast<size_t>(side_) * side_, 0.0f);
+    one_key_.assign(static_cast<size_t>(side_) * side_ + kLanes, 0.0f);
+    const size_t shifts = static_cast<size_t>(2 * p.shift_cells + 1);
+    one_inv_norm_.assign(shifts * shifts, 0.0f);
 }
 
 int FloorRelocalizer::min_cells(const RelocalizeParams& p) {
@@ -64,14 +67,8 @@ void FloorRelocalizer::coarse(const FloorImage& img, float* out) const {
         if (out[k] < 0) out[k] = mean;
 }
 
-void FloorRelocalizer::add(const FloorImage& key) {
-    if (!usable_) return;
-    const size_t img = static_cast<size_t>(side_) * side_;
-    // kLanes more: the lanes past the last shift read beyond a row's end
-    // (into the next row, never used), and past the last image's.
-    key_images_.resize((keys_ + 1) * img + kLanes);
-    float* k = &key_images_[keys_ * img];
-    coarse(key, k);
+// Per shift of the search: 1 / |key - mean| over the disc there.
+void FloorRelocalizer::shift_norms(const float* k, float* out) const {
     const int s = p_.shift_cells;
     for (int dr = -s; dr <= s; ++dr)
         for (int dc = -s; dc <= s; ++dc) {
@@ -82,9 +79,32 @@ void FloorRelocalizer::add(const FloorImage& key) {
                     sum += row[i], sq += static_cast<double>(row[i]) * row[i];
             }
             const double var = sq - sum * sum / static_cast<double>(samples_);
-            key_inv_norm_.push_back(var > 1e-6 ? static_cast<float>(1.0 / std::sqrt(var)) : 0.0f);
+            *out++ = var > 1e-6 ? static_cast<float>(1.0 / std::sqrt(var)) : 0.0f;
         }
+}
+
+void FloorRelocalizer::add(const FloorImage& key) {
+    if (!usable_) return;
+    const size_t img = static_cast<size_t>(side_) * side_;
+    const size_t shifts = static_cast<size_t>(2 * p_.shift_cells + 1) * (2 * p_.shift_cells + 1);
+    // kLanes more: the lanes past the last shift read beyond a row's end
+    // (into the next row, never used), and past the last image's.
+    key_images_.resize((keys_ + 1) * img + kLanes);
+    key_inv_norm_.resize((keys_ + 1) * shifts);
+    float* k = &key_images_[keys_ * img];
+    coarse(key, k);
+    shift_norms(k, &key_inv_norm_[keys_ * shifts]);
     ++keys_;
+}
+
+bool FloorRelocalizer::peak(const FloorImage& key, size_t k, RelocalizeHypothesis& out) {
+    if (!usable_) return false;
+    coarse(key, one_key_.data());
+    shift_norms(one_key_.data(), one_inv_norm_.data());
+    const Peak pk = best_peak(one_key_.data(), one_inv_norm_.data());
+    if (pk.score < p_.min_score) return false;
+    out = RelocalizeHypothesis{k, key_from_current(pk), pk.score};
+    return true;
 }
 
 // One template per yaw: the current floor at the disc's points seen from a

@@ -15,8 +15,10 @@
 //    the fine matcher (map/floor_match.h) and by a second keyframe
 //    (map/floor_map.h): the coarse peak is a prediction, never a verdict.
 // 1.9 M multiply-adds per keyframe at the defaults (120 yaws x 49 shifts x
-// 317 samples), in contiguous rows. Pure computation: search() allocates
-// nothing once the keyframes are in (add() allocates, at load).
+// 317 samples), in contiguous rows. The floor map runs it over the few
+// keyframes its index shortlists (prepare(), peak()), not over every one.
+// Pure computation: search() and peak() allocate nothing once the
+// keyframes are in (add() allocates, at load).
 #pragma once
 
 #include <cstddef>
@@ -60,6 +62,16 @@ class FloorRelocalizer {
     // poses). Returns how many were written.
     size_t search(const FloorImage& cur, const Se2* key_pose, const uint8_t* skip,
                   RelocalizeHypothesis* out, size_t max);
+    // The search over chosen keyframes (the index's candidates,
+    // map/floor_index.h), none added: the current floor first, then each
+    // keyframe's best peak, kept in the list like search()'s (keep()).
+    void prepare(const FloorImage& cur) { build_templates(cur); }
+    // False when keyframe `key` (numbered k) has no peak of min_score.
+    bool peak(const FloorImage& key, size_t k, RelocalizeHypothesis& out);
+    size_t keep(const RelocalizeHypothesis& h, const Se2* key_pose, RelocalizeHypothesis* out,
+                size_t found, size_t max) const {
+        return insert(h, key_pose, out, found, max);
+    }
     // Two map poses within same_place_m and same_place_deg.
     bool same_place(const Se2& a, const Se2& b) const;
     size_t yaws() const { return yaws_; }
@@ -75,6 +87,7 @@ class FloorRelocalizer {
     };
     void coarse(const FloorImage& img, float* out) const;
     void build_templates(const FloorImage& cur);
+    void shift_norms(const float* key, float* out) const;
     Peak best_peak(const float* key, const float* inv_norm) const;
     Se2 key_from_current(const Peak& p) const;
     void coarse_to_floor(double cc, double cr, double& X, double& Y) const;
@@ -91,6 +104,7 @@ class FloorRelocalizer {
     std::vector<float> key_inv_norm_;  // per keyframe per shift: 1 / |key - mean| over the disc
     std::vector<float> templates_;     // yaws x samples, zero mean, unit norm
     std::vector<float> cur_coarse_;    // side^2
+    std::vector<float> one_key_, one_inv_norm_;  // peak()'s keyframe
 };
 
 }  // namespace suelo::map

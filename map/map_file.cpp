@@ -22,6 +22,10 @@ constexpr char kMagic[8] = {'S', 'U', 'E', 'L', 'O', 'M', 'A', 'P'};
 constexpr uint32_t kMaxKeyframes = 1u << 20;
 constexpr size_t kHeaderBytes = 8 + 4 + 4 + 3 * 8 + 4;  // magic .. keyframe count
 constexpr size_t kMaxCells = 128;
+constexpr uint8_t kRepetitive = 1, kDescribed = 2;  // the flags' bits
+// Per keyframe beyond its floor: t_ns, the pose; from version 3 the flags
+// and the descriptor.
+constexpr size_t kKeyframeFixed = 32, kKeyframeFacts = 1 + kDescriptorBytes;
 // A keyframe pose beyond this (m, rad) is no robot's: refused (it would
 // also overflow the map's integer spatial index).
 constexpr double kMaxPositionM = 1e6, kMaxYawRad = 1e9;
@@ -126,6 +130,50 @@ bool read_header(Reader& r, SavedMap& m, uint32_t& version, uint32_t& count, uin
     return true;
 }
 
+// Version 3's flags and descriptor; false on a flag this suelo does not
+// know or a component beyond kDescriptorMax.
+bool read_facts(Reader& r, SavedKeyframe& k) {
+    uint8_t flags = 0;
+    r.raw(&flags, 1);
+    r.raw(k.descriptor.data(), k.descriptor.size());
+    k.repetitive = (flags & kRepetitive) != 0;
+    k.described = (flags & kDescribed) != 0;
+    bool zero = true;
+    for (const int8_t v : k.descriptor) {
+        if (v < -kDescriptorMax || v > kDescriptorMax) return false;
+        zero = zero && v == 0;
+    }
+    // Not described (an older map saved again): nothing else said.
+    if (!k.described && (k.repetitive || !zero)) return false;
+    return (flags & ~(kRepetitive | kDescribed)) == 0;
+}
+
+// One keyframe; false with the reason. `grey`: version 1's scratch.
+bool read_keyframe(Reader& r, uint32_t version, size_t cells, FloorImage& grey, SavedKeyframe& k,
+                   std::string& why) {
+    k.t_ns = r.i64();
+    k.pose = Se2{r.f64(), r.f64(), r.f64()};
+    if (version == 1) {  // grey levels: packed as the map keeps them
+        grey.pixels.resize(cells);
+        r.raw(grey.pixels.data(), cells);
+        pack_floor(grey, k.image);
+    } else {
+        r.raw(&k.image.lo, 1);
+        r.raw(&k.image.hi, 1);
+        k.image.codes.resize((cells + 1) / 2);
+        r.raw(k.image.codes.data(), k.image.codes.size());
+        if (k.image.lo >= k.image.hi) return why = "a keyframe's grey range is empty", false;
+    }
+    if (version >= 3 && !read_facts(r, k))
+        return why = "a keyframe's flags or descriptor out of range", false;
+    if (!std::isfinite(k.pose.x) || !std::isfinite(k.pose.y) || !std::isfinite(k.pose.yaw))
+        return why = "a keyframe pose is not finite", false;
+    if (std::fabs(k.pose.x) > kMaxPositionM || std::fabs(k.pose.y) > kMaxPositionM ||
+        std::fabs(k.pose.yaw) > kMaxYawRad)
+        return why = "a keyframe pose is implausible (beyond 1000 km or 1e9 rad)", false;
+    return true;
+}
+
 }  // namespace
 
 int save_map(const std::string& path, const SavedMap& map, std::string& error) {
@@ -145,6 +193,10 @@ int save_map(const std::string& path, const SavedMap& map, std::string& error) {
         w.raw(&k.image.lo, 1);
         w.raw(&k.image.hi, 1);
         w.raw(k.image.codes.data(), k.image.codes.size());
+        const uint8_t flags = k.described ? (kDescribed | (k.repetitive ? kRepetitive : 0)) : 0;
+        w.raw(&flags, 1);
+        const FloorDescriptor none{};
+        w.raw(k.described ? k.descriptor.data() : none.data(), none.size());
     }
     w.u32(crc_of(w.bytes.data(), w.bytes.size()));
     // Written to a temporary, flushed and renamed: a crash or a power cut
@@ -160,7 +212,7 @@ int load_map(const std::string& path, SavedMap& map, std::string& error, uint32_
     max_keyframes = std::min(max_keyframes, kMaxKeyframes);
     // 64-bit: 2^20 keyframes of 128^2 cells overflow a 32-bit size_t.
     const uint64_t max_bytes =
-        kHeaderBytes + 4 + uint64_t{max_keyframes} * (32 + kMaxCells * kMaxCells);
+        kHeaderBytes + 4 + uint64_t{max_keyframes} * (kKeyframeFixed + kMaxCells * kMaxCells);
     std::vector<uint8_t> bytes;
     if (!read_file(path, max_bytes, bytes, error)) return -1;
     auto fail = [&](const std::string& why) {
@@ -181,30 +233,14 @@ int load_map(const std::string& path, SavedMap& map, std::string& error, uint32_
     if (!read_header(r, m, version, count, max_keyframes, why)) return fail(why);
     const size_t cells = static_cast<size_t>(m.grid.cells) * m.grid.cells;
     const size_t image = version == 1 ? cells : 2 + (cells + 1) / 2;
-    if (static_cast<uint64_t>(r.left) != static_cast<uint64_t>(count) * (32 + image))
+    const size_t facts = version >= 3 ? kKeyframeFacts : 0;
+    if (static_cast<uint64_t>(r.left) !=
+        static_cast<uint64_t>(count) * (kKeyframeFixed + image + facts))
         return fail("size does not match its keyframe count");
     m.keyframes.resize(count);
     FloorImage grey;
-    for (SavedKeyframe& k : m.keyframes) {
-        k.t_ns = r.i64();
-        k.pose = Se2{r.f64(), r.f64(), r.f64()};
-        if (version == 1) {  // grey levels: packed as the map keeps them
-            grey.pixels.resize(cells);
-            r.raw(grey.pixels.data(), cells);
-            pack_floor(grey, k.image);
-        } else {
-            r.raw(&k.image.lo, 1);
-            r.raw(&k.image.hi, 1);
-            k.image.codes.resize((cells + 1) / 2);
-            r.raw(k.image.codes.data(), k.image.codes.size());
-            if (k.image.lo >= k.image.hi) return fail("a keyframe's grey range is empty");
-        }
-        if (!std::isfinite(k.pose.x) || !std::isfinite(k.pose.y) || !std::isfinite(k.pose.yaw))
-            return fail("a keyframe pose is not finite");
-        if (std::fabs(k.pose.x) > kMaxPositionM || std::fabs(k.pose.y) > kMaxPositionM ||
-            std::fabs(k.pose.yaw) > kMaxYawRad)
-            return fail("a keyframe pose is implausible (beyond 1000 km or 1e9 rad)");
-    }
+    for (SavedKeyframe& k : m.keyframes)
+        if (!read_keyframe(r, version, cells, grey, k, why)) return fail(why);
     map = std::move(m);
     return 0;
 }

@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <string>
 
 #include <zlib.h>
 
 #include "map/floor_image.h"
+#include "map/floor_index.h"
 #include "map/floor_map.h"
 #include "map/floor_match.h"
 #include "map/floor_relocalizer.h"
@@ -112,6 +114,35 @@ std::string old_map_file(const FloorGrid& g, const std::vector<FloorImage>& imag
         crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(b.data()), b.size()));
     put(&crc, 4);
     return b;
+}
+
+// Version 2 of the map file (packed floors, no flags, no descriptors).
+std::string v2_map_file(const FloorGrid& g, const std::vector<PackedFloor>& images) {
+    std::string b = "SUELOMAP";
+    auto put = [&](const void* p, size_t n) { b.append(static_cast<const char*>(p), n); };
+    const uint32_t version = 2, cells = static_cast<uint32_t>(g.cells), count = images.size();
+    put(&version, 4), put(&cells, 4);
+    put(&g.resolution_m, 8), put(&g.centre_x, 8), put(&g.centre_y, 8), put(&count, 4);
+    for (size_t i = 0; i < images.size(); ++i) {
+        const int64_t t = 2000 + static_cast<int64_t>(i);
+        const double pose[3] = {0.008 * i, 0, 0};
+        put(&t, 8), put(pose, 24), put(&images[i].lo, 1), put(&images[i].hi, 1);
+        put(images[i].codes.data(), images[i].codes.size());
+    }
+    const uint32_t crc = static_cast<uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(b.data()), b.size()));
+    put(&crc, 4);
+    return b;
+}
+
+// A floor mapped along `lines` parallel lines of `length_m`, 10 cm apart
+// (no view overlaps another line's), a keyframe every 8 mm.
+std::vector<Se2> mapped_lines(int lines, double length_m) {
+    std::vector<Se2> poses;
+    for (int l = 0; l < lines; ++l)
+        for (double s = 0; s < length_m; s += 0.008)
+            poses.push_back(Se2{s, 0.1 * l, l % 2 ? M_PI : 0.0});
+    return poses;
 }
 
 }  // namespace
@@ -557,6 +588,57 @@ static void test_map_relocalizes_from_unknown_start(void**) {
     }
 }
 
+// An index of a thousand keyframes; the robot put down near one of them,
+// turned any way: a keyframe under it (within 6 mm) is among the few
+// candidates, most often the first. A floor the map never saw is
+// nevertheless given candidates, some scoring above true ones: the index
+// ranks, it never decides.
+static void test_index_finds_the_keyframe_among_many(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    Floor stranger;
+    stranger.seed = 23;
+    FloorIndex index(g, IndexParams{});
+    assert_true(index.usable());
+    const std::vector<Se2> poses = mapped_lines(8, 1.0);
+    FloorDescriptor d;
+    for (const Se2& p : poses) {
+        index.describe(view(g, f, p, 1.0, 2), d);
+        index.add(d);
+    }
+    assert_int_equal(index.size(), poses.size());
+    assert_int_equal(index.bytes(), poses.size() * kDescriptorBytes);
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    IndexCandidate c[12];
+    int found = 0, first = 0;
+    const int trials = 24;
+    int32_t worst_true = INT32_MAX, best_stranger = INT32_MIN;
+    for (int t = 0; t < trials; ++t) {
+        const size_t k = static_cast<size_t>(unit(rng) * poses.size()) % poses.size();
+        const Se2 at = compose(poses[k], Se2{0.008 * (unit(rng) - 0.5), 0.004 * (unit(rng) - 0.5),
+                                             2 * M_PI * unit(rng)});
+        const size_t n = index.search(view(g, f, at, 1.1, 2), nullptr, c, 12);
+        assert_int_equal(n, 12);
+        for (size_t i = 0; i + 1 < n; ++i)
+            assert_true(c[i].score >= c[i + 1].score);
+        for (size_t i = 0; i < n; ++i)
+            if (std::hypot(poses[c[i].keyframe].x - at.x, poses[c[i].keyframe].y - at.y) < 0.006) {
+                ++found, first += i == 0;
+                worst_true = std::min(worst_true, c[i].score);
+                break;
+            }
+        index.search(view(g, stranger, at, 1.0, 2), nullptr, c, 12);
+        best_stranger = std::max(best_stranger, c[0].score);
+    }
+    std::printf(
+        "# index: %zu keyframes, %zu bytes; the keyframe under the robot among 12 candidates "
+        "%d of %d (first %d); its worst score %d, a stranger floor's best %d\n",
+        index.size(), index.bytes(), found, trials, first, worst_true, best_stranger);
+    assert_true(found >= trials * 5 / 6);  // the next frame searches again
+    assert_true(first >= trials * 3 / 4);
+}
+
 // A saved map reads back bit for bit; a truncated, corrupted, foreign or
 // newer file is refused with the reason.
 static void test_map_file_round_trip_and_refusals(void**) {
@@ -630,7 +712,7 @@ static void test_map_file_round_trip_and_refusals(void**) {
 }
 
 // A version 1 map (grey bytes) is still read, its keyframes packed as the
-// map keeps them, and saved back as version 2 at half the bytes; a newer
+// map keeps them, and saved back as version 3 at half the bytes; a newer
 // version is refused with the versions this suelo reads.
 static void test_map_file_reads_version_1(void**) {
     const test::TempDir dir;
@@ -649,14 +731,132 @@ static void test_map_file_reads_version_1(void**) {
     assert_int_equal(save_map(dir.file("v2.map"), m, error), 0);
     const size_t v1 = old_map_file(g, images).size(),
                  v2 = test::read_file(dir.file("v2.map")).size();
-    std::printf("# map file: version 1 %zu bytes, version 2 %zu\n", v1, v2);
+    std::printf("# map file: version 1 %zu bytes, version 3 %zu\n", v1, v2);
     assert_true(v2 < v1 * 6 / 10);
     SavedMap back;
     assert_int_equal(load_map(dir.file("v2.map"), back, error), 0);
     assert_true(back.keyframes[0].image.codes == m.keyframes[0].image.codes);
-    dir.write("v3.map", old_map_file(g, images, 3));
-    assert_int_equal(load_map(dir.file("v3.map"), back, error), -1);
-    assert_true(test::contains(error, "map file version 3, this suelo reads versions 1 to 2"));
+    dir.write("v4.map", old_map_file(g, images, 4));
+    assert_int_equal(load_map(dir.file("v4.map"), back, error), -1);
+    assert_true(test::contains(error, "map file version 4, this suelo reads versions 1 to 3"));
+}
+
+// A version 2 map (no descriptors) is read; the map works its descriptors
+// out as it takes the keyframes in, the same as a keyframe made now, and
+// saved as version 3 they are read back with it, not worked out again.
+static void test_map_file_reads_version_2(void**) {
+    const test::TempDir dir;
+    const FloorGrid g = test_grid();
+    const Floor f;
+    std::vector<PackedFloor> images(3);
+    for (size_t i = 0; i < images.size(); ++i)
+        pack_floor(view(g, f, Se2{0.008 * i, 0, 0.2}), images[i]);
+    dir.write("v2.map", v2_map_file(g, images));
+    SavedMap m;
+    std::string error;
+    assert_int_equal(load_map(dir.file("v2.map"), m, error), 0);
+    assert_int_equal(m.keyframes.size(), 3);
+    assert_false(m.keyframes[2].described);
+    assert_true(m.keyframes[2].image.codes == images[2].codes);
+    FloorMap fm(g, FloorMapParams{});
+    for (const SavedKeyframe& k : m.keyframes)
+        fm.add_fixed_keyframe(k.t_ns, k.pose, k.image);
+    FloorIndex index(g, IndexParams{});
+    FloorImage unpacked{std::vector<uint8_t>(g.cells * g.cells)};
+    FloorDescriptor want;
+    unpack_floor(images[2], unpacked);
+    index.describe(unpacked, want);
+    assert_true(fm.keyframes()[2].descriptor == want);
+    assert_int_equal(fm.stats().index_bytes, 3 * kDescriptorBytes);
+    for (size_t i = 0; i < 3; ++i) {
+        m.keyframes[i].described = true;
+        m.keyframes[i].descriptor = fm.keyframes()[i].descriptor;
+    }
+    m.keyframes[1].repetitive = true;
+    assert_int_equal(save_map(dir.file("v3.map"), m, error), 0);
+    SavedMap back;
+    assert_int_equal(load_map(dir.file("v3.map"), back, error), 0);
+    assert_true(back.keyframes[2].described);
+    assert_true(back.keyframes[2].descriptor == want);
+    assert_true(back.keyframes[1].repetitive && !back.keyframes[0].repetitive);
+    FloorMap again(g, FloorMapParams{});
+    for (const SavedKeyframe& k : back.keyframes)
+        again.add_fixed_keyframe(k.t_ns, k.pose, k.image, k.descriptor, k.repetitive);
+    assert_true(again.keyframes()[2].descriptor == want);
+    assert_int_equal(again.stats().repetitive, 1);
+    // A component beyond the scan's range, a flag this suelo does not know.
+    back.keyframes[0].descriptor[5] = kDescriptorMax + 1;
+    assert_int_equal(save_map(dir.file("bad.map"), back, error), 0);
+    assert_int_equal(load_map(dir.file("bad.map"), m, error), -1);
+    assert_true(test::contains(error, "a keyframe's flags or descriptor out of range"));
+    std::string bytes = test::read_file(dir.file("v3.map"));
+    const size_t flags = 8 + 4 + 4 + 24 + 4 + 32 + 2 + (g.cells * g.cells + 1) / 2;
+    bytes[flags] = 4;
+    const uint32_t crc = static_cast<uint32_t>(crc32(
+        crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(bytes.data()), bytes.size() - 4));
+    std::memcpy(&bytes[bytes.size() - 4], &crc, 4);
+    dir.write("flags.map", bytes);
+    assert_int_equal(load_map(dir.file("flags.map"), m, error), -1);
+    assert_true(test::contains(error, "a keyframe's flags or descriptor out of range"));
+}
+
+// A map of eight lines of a metre (a thousand keyframes), the robot put
+// down on one of them, turned: the index shortlists, the verification
+// confirms, localized within a few frames to a fraction of a millimetre.
+// On a floor the map never saw, the index still shortlists keyframes: none
+// verifies, and the robot is never localized.
+static void test_map_localizes_among_many_keyframes(void**) {
+    const FloorGrid g = test_grid();
+    const Floor f;
+    Floor stranger;
+    stranger.seed = 29;
+    const std::vector<Se2> poses = mapped_lines(8, 1.0);
+    FloorIndex index(g, IndexParams{});
+    FloorMap proto(g, FloorMapParams{});
+    FloorDescriptor d;
+    for (const Se2& p : poses) {
+        const FloorImage img = view(g, f, p, 1.0, 2);
+        PackedFloor packed;
+        pack_floor(img, packed);
+        FloorImage kept{img};
+        unpack_floor(packed, kept);
+        index.describe(kept, d);
+        proto.add_fixed_keyframe(INT64_MIN / 4, p, packed, d, false);
+    }
+    assert_true(proto.set_lost());
+    const Floor* floors[] = {&f, &stranger};
+    for (const Floor* floor : floors) {
+        FloorMap fm = proto;
+        const Se2 start{0.4123, 0.5 - 0.0017, 2.1};  // line 5, a little off, turned
+        Se2 odom;
+        int localized_at = -1;
+        double worst = 0;
+        for (int k = 0; k < 12; ++k) {
+            const Se2 truth = compose(start, Se2{0.004 * k, 0, 0});
+            odom = Se2{0.004 * k * 1.002, 0, 0};
+            fm.add(int64_t{1000000000} + k * int64_t{100000000}, odom,
+                   view(g, *floor, truth, 0.95, 2));
+            if (!fm.localized()) continue;
+            if (localized_at < 0) localized_at = k + 1;
+            const Se2 m = compose(fm.correction(), odom);
+            worst = std::max(worst, std::hypot(m.x - truth.x, m.y - truth.y));
+        }
+        const MapStats& s = fm.stats();
+        std::printf(
+            "# %zu keyframes (%s): localized after %d frames, %llu searches, %llu found; within "
+            "%.3f mm\n",
+            poses.size(), floor == &f ? "mapped floor" : "a stranger floor", localized_at,
+            static_cast<unsigned long long>(s.searches), static_cast<unsigned long long>(s.found),
+            1e3 * worst);
+        if (floor == &f) {
+            assert_true(localized_at > 0 && localized_at <= 8);
+            assert_true(worst < 3e-4);
+        } else {
+            assert_int_equal(localized_at, -1);
+            assert_int_equal(s.found, 0);
+            assert_int_equal(s.searches, 12);
+        }
+    }
 }
 
 int main() {
@@ -671,9 +871,12 @@ int main() {
         cmocka_unit_test(test_map_corrects_the_second_lap),
         cmocka_unit_test(test_map_takes_no_wrong_tile),
         cmocka_unit_test(test_relocalizer_finds_any_yaw),
+        cmocka_unit_test(test_index_finds_the_keyframe_among_many),
         cmocka_unit_test(test_map_relocalizes_from_unknown_start),
         cmocka_unit_test(test_map_file_round_trip_and_refusals),
         cmocka_unit_test(test_map_file_reads_version_1),
+        cmocka_unit_test(test_map_file_reads_version_2),
+        cmocka_unit_test(test_map_localizes_among_many_keyframes),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -52,7 +52,11 @@ int MapWorker::load(const std::string& path, std::string& error) {
     const std::string mismatch = map::grid_mismatch(saved.grid, sampler_.grid());
     if (!mismatch.empty()) return error = path + ": " + mismatch, -1;
     for (const map::SavedKeyframe& k : saved.keyframes)
-        map_.add_fixed_keyframe(kSavedKeyframeTime, k.pose, k.image);
+        if (k.described)
+            map_.add_fixed_keyframe(kSavedKeyframeTime, k.pose, k.image, k.descriptor,
+                                    k.repetitive);
+        else  // an older map file: worked out now
+            map_.add_fixed_keyframe(kSavedKeyframeTime, k.pose, k.image);
     if (!p_.start_known && !map_.set_lost())
         return error = "map.start = unknown: the camera's floor grid (" +
                        std::to_string(sampler_.grid().cells) +
@@ -69,7 +73,8 @@ int MapWorker::save(const std::string& path, std::string& error) const {
     out.grid = sampler_.grid();
     for (const map::Keyframe& k : map_.keyframes())
         out.keyframes.push_back(map::SavedKeyframe{k.t_ns == kSavedKeyframeTime ? 0 : k.t_ns,
-                                                   map_.graph().node(k.node), k.image});
+                                                   map_.graph().node(k.node), k.image, true,
+                                                   k.repetitive, k.descriptor});
     // load() refuses what no robot could localize in: not saved either.
     if (out.keyframes.size() < 2)
         return error = path + ": not saved: " + std::to_string(out.keyframes.size()) +

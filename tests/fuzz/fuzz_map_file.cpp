@@ -2,9 +2,11 @@
 // from a file the target writes. Half the inputs get the SUELOMAP magic
 // and a CRC-32 made to match, so the fuzzer reaches the header and the
 // keyframe checks behind the checksum it cannot guess.
-// Checks: a map loaded has a plausible grid, images of its cell count and
-// finite poses, and saving it writes back a version 2 input byte for byte
-// (the format has one spelling); a refused one says why, naming the file.
+// Checks: a map loaded has a plausible grid, images of its cell count,
+// finite poses and descriptors in range (none, and no flag, on a keyframe
+// not described), and saving it writes back a version 3 input byte for
+// byte (the format has one spelling); a refused one says why, naming the
+// file.
 #include <zlib.h>
 
 #include <cmath>
@@ -57,10 +59,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                    (static_cast<size_t>(m.grid.cells) * m.grid.cells + 1) / 2);
         FUZZ_CHECK(k.image.lo < k.image.hi);
         FUZZ_CHECK(std::isfinite(k.pose.x) && std::isfinite(k.pose.y) && std::isfinite(k.pose.yaw));
+        for (const int8_t v : k.descriptor)
+            FUZZ_CHECK(v >= -map::kDescriptorMax && v <= map::kDescriptorMax &&
+                       (k.described || v == 0));
+        FUZZ_CHECK(k.described || !k.repetitive);
     }
     const std::string again = path + ".saved";
     FUZZ_CHECK(map::save_map(again, m, error) == 0);
-    // A version 2 file saves back byte for byte; version 1 as version 2.
+    // A version 3 file saves back byte for byte; versions 1 and 2 as version 3.
     if (bytes[8] == map::kMapFileVersion) FUZZ_CHECK(read_all(again) == bytes);
     std::remove(again.c_str());
     return 0;

@@ -304,7 +304,8 @@ void file_seeds() {
 }
 
 // Floor maps as save_map writes them: one keyframe of the smallest grid,
-// and three of a larger one.
+// not described (an older map saved again), and three of a larger one,
+// described (one repeating).
 void map_seeds() {
     const char* names[] = {"one-keyframe", "three-keyframes"};
     for (int v = 0; v < 2; ++v) {
@@ -320,6 +321,10 @@ void map_seeds() {
             for (int i = 0; i < m.grid.cells * m.grid.cells; ++i)
                 grey.pixels.push_back(static_cast<uint8_t>(i * 37 + k));
             map::pack_floor(grey, kf.image);
+            kf.described = v == 1;
+            kf.repetitive = v == 1 && k == 1;
+            for (size_t i = 0; kf.described && i < kf.descriptor.size(); ++i)
+                kf.descriptor[i] = static_cast<int8_t>(static_cast<int>(i * 11 + k) % 127 - 63);
             m.keyframes.push_back(kf);
         }
         const std::string tmp = g_dir + "/map.tmp";
