@@ -14,8 +14,8 @@
 //    about its own, since the nearest keyframe lies a few millimetres away.
 //    The search scores every keyframe against every one of them.
 // The search is a scan of the descriptors (48 multiply-adds a keyframe per
-// centre), 5000 times cheaper per keyframe than the coarse search it
-// replaces, with no float copy of the keyframes in memory.
+// centre, 3900 a keyframe: 500 times fewer than the search at any yaw it
+// spares), with no float copy of the keyframes in memory.
 // Pure computation: search() and describe() allocate nothing; add()
 // allocates (a keyframe made, or loaded).
 #pragma once
