@@ -399,16 +399,14 @@ void index_table(const FloorGrid& g, const sim::FloorTexture& tex, int n, double
         if (length_m <= max_m) index_at_size(g, tex, length_m, n);
 }
 
-// The unknown start counted in ARM instructions (bench/arm_budget/
-// map_search.sh): `bench_map --arm-prepare DIR` renders (on the host: it
-// is most of the work, and slow under qemu) 1 m of mapped path and 16
-// views of floor never driven into DIR/trial.map, and the frames of a
-// robot put down on the path into DIR/frames; `bench_map --arm-trial DIR
-// KEYFRAMES` loads them, fills the map up to KEYFRAMES keyframes with the
-// unseen views in turn, each given a descriptor at random (the scan costs
-// the same as a real map's, and any filler the index shortlists costs the
-// search at any yaw a wrong candidate does), and localizes:
-// ArmTrial::run, what the map does until localized, is what is counted.
+// The unknown start on a map of any size, cheap to run under qemu (to be
+// counted in ARM instructions; not yet done): `bench_map --arm-prepare DIR` renders (on the host:
+// it is most of the work, and slow under qemu) 1 m of mapped path and 16 views of floor never
+// driven into DIR/trial.map, and the frames of a robot put down on the path into DIR/frames;
+// `bench_map --arm-trial DIR KEYFRAMES` loads them, fills the map up to KEYFRAMES keyframes with
+// the unseen views in turn, each given a descriptor at random (the scan costs the same as a real
+// map's, and any filler the index shortlists costs the search at any yaw a wrong candidate does),
+// and localizes: ArmTrial::run, what the map does until localized, is what is counted.
 constexpr double kArmStart = 0.6345, kArmOff = 0.0013;
 constexpr int kArmFrames = 20, kArmUnseen = 16;
 
