@@ -82,6 +82,14 @@ const std::vector<ConfigKey> kKeys = {
      "Camera turned about its optical axis, counter-clockwise seen from above "
      "(0: image up = robot forward, image right = robot right).",
      "robot mounting"},
+    {"camera", "mount_pitch_deg", KeyType::kDouble, FIELD(camera.mount_pitch_deg), -30.0, 30.0,
+     nullptr, "deg",
+     "Camera tilted about the body y axis (positive: the optical axis leans backwards), "
+     "applied after the roll and before the yaw (R = Rz(yaw) Ry(pitch) Rx(roll)).",
+     "robot mounting: 0 (suelo calibrate --squares measures it)"},
+    {"camera", "mount_roll_deg", KeyType::kDouble, FIELD(camera.mount_roll_deg), -30.0, 30.0,
+     nullptr, "deg", "Camera tilted about the body x axis (positive: leans to the left).",
+     "robot mounting: 0 (suelo calibrate --squares measures it)"},
     {"camera", "offset_x_m", KeyType::kDouble, FIELD(camera.offset_x_m), -1.0, 1.0, nullptr, "m",
      "Camera ahead of the rotation axis.", "robot mounting (on the axis)"},
     {"camera", "offset_y_m", KeyType::kDouble, FIELD(camera.offset_y_m), -1.0, 1.0, nullptr, "m",

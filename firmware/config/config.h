@@ -38,6 +38,7 @@ struct Config {
         double fx = 420.0, fy = 420.0, cx = 319.5, cy = 239.5;
         double k1 = 0.0, k2 = 0.0, p1 = 0.0, p2 = 0.0;
         double mount_yaw_deg = 0.0;
+        double mount_pitch_deg = 0.0, mount_roll_deg = 0.0;  // tilt off straight down
         double offset_x_m = 0.0, offset_y_m = 0.0;
         double vignetting_exponent = 2.0;
         bool jpeg_fast_idct = false;
