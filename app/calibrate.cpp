@@ -3,6 +3,7 @@
 #include <getopt.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -11,12 +12,16 @@
 #include <string>
 #include <vector>
 
+#include "app/board_calibration.h"
+#include "app/dataset_frames.h"
 #include "app/replay_runner.h"
 #include "base/durable_file.h"
 #include "dataset/euroc_dataset.h"
 #include "dataset/tum_file.h"
 #include "firmware/config/config.h"
 #include "fusion/mount_calibration.h"
+#include "vo/flat_field.h"
+#include "vo/image.h"
 
 namespace suelo {
 namespace {
@@ -24,18 +29,42 @@ namespace {
 constexpr const char* kCmd = "suelo calibrate";
 constexpr const char* kUsage =
     "usage: suelo calibrate DATASET [--distance METRES] [--save FILE] [--config FILE]\n"
+    "       suelo calibrate DATASET --squares NxM --square-mm S [--save FILE] [--config FILE]\n"
+    "       suelo calibrate --board-svg FILE [--squares NxM] [--square-mm S]\n"
     "  From a recording (suelo record) of: 3 s at rest, straight legs, turns in place\n"
     "  (README, Calibration): the camera's mounting yaw, its offset from the rotation\n"
     "  axis, the IMU's time offset to the camera and the gyro's scale, each with its\n"
     "  standard error; --distance: the metres driven straight (summed over the legs\n"
     "  between turns; one straight drive between two marks: their distance) gives the\n"
     "  scale (camera.height_above_floor_m). The recording is replayed before and after;\n"
-    "  --save writes the configuration (--config's, or the defaults, with the result).\n";
+    "  --save writes the configuration (--config's, or the defaults, with the result).\n"
+    "  --squares/--square-mm: the camera from a printed checkerboard (NxM squares of S mm,\n"
+    "  default 8x6 of 4 mm) on the floor, the robot driven over it and turned on it: the\n"
+    "  principal point, the distortion, the height (m/px at the nominal focal length) and\n"
+    "  the tilt (camera.mount_pitch_deg, mount_roll_deg). --board-svg writes the board.\n";
 
 struct CalibrateOptions {
-    std::string dataset, config, save;
+    std::string dataset, config, save, board_svg;
     double distance_m = 0;
+    bool board = false;  // --squares or --square-mm given
+    BoardSpec squares;
 };
+
+// --squares / --square-mm; false (usage) when malformed.
+bool board_option(int ch, const char* arg, CalibrateOptions& o) {
+    o.board = true;
+    if (ch == 'q') {
+        if (parse_squares(arg, o.squares)) return true;
+        std::fprintf(stderr, "%s: --squares '%s' is not NxM squares (3..40 each)\n", kCmd, arg);
+        return false;
+    }
+    char* end = nullptr;
+    o.squares.square_mm = std::strtod(arg, &end);
+    if (*arg != '\0' && *end == '\0' && o.squares.square_mm >= 1 && o.squares.square_mm <= 100)
+        return true;
+    std::fprintf(stderr, "%s: --square-mm '%s' is not millimetres 1..100\n", kCmd, arg);
+    return false;
+}
 
 // 0 to go on, else the exit code.
 int parse(int argc, char** argv, CalibrateOptions& o) {
@@ -43,16 +72,23 @@ int parse(int argc, char** argv, CalibrateOptions& o) {
                                    {"config", required_argument, nullptr, 'c'},
                                    {"save", required_argument, nullptr, 's'},
                                    {"distance", required_argument, nullptr, 'd'},
+                                   {"squares", required_argument, nullptr, 'q'},
+                                   {"square-mm", required_argument, nullptr, 'm'},
+                                   {"board-svg", required_argument, nullptr, 'b'},
                                    {nullptr, 0, nullptr, 0}};
     optind = 1;
     opterr = 0;
-    for (int ch; (ch = getopt_long(argc, argv, ":hc:s:d:", kLong, nullptr)) != -1;) {
+    for (int ch; (ch = getopt_long(argc, argv, ":hc:s:d:q:m:b:", kLong, nullptr)) != -1;) {
         char* end = nullptr;
         if (ch == 'h') {
             std::fputs(kUsage, stdout);
             return 3;
         } else if (ch == 'c') {
             o.config = optarg;
+        } else if (ch == 'q' || ch == 'm') {
+            if (!board_option(ch, optarg, o)) return 2;
+        } else if (ch == 'b') {
+            o.board_svg = optarg;
         } else if (ch == 's') {
             o.save = optarg;
         } else if (ch == 'd') {
@@ -66,8 +102,10 @@ int parse(int argc, char** argv, CalibrateOptions& o) {
             return 2;
         }
     }
-    if (argc - optind != 1) {
-        std::fprintf(stderr, "%s: expects one DATASET directory\n%s", kCmd, kUsage);
+    if (!o.board_svg.empty() && argc == optind) return 0;
+    if (argc - optind != 1 || !o.board_svg.empty()) {
+        std::fprintf(stderr, "%s: expects one DATASET directory (--board-svg: none)\n%s", kCmd,
+                     kUsage);
         return 2;
     }
     o.dataset = argv[optind];
@@ -331,11 +369,106 @@ int run(const CalibrateOptions& o, const Config& cfg, const hal::EurocDataset& d
     return o.save.empty() || save(o.save, cal) ? 0 : 1;
 }
 
+#ifdef SUELO_HAVE_OPENCV
+// Up to 240 of the recording's frames, evenly spread, decoded to grey.
+bool board_frames(const hal::EurocDataset& ds, std::vector<vo::Image>& images) {
+    drivers::MjpegDecoder dec(ds.width, ds.height);
+    const vo::FlatField flat(ds.camera, ds.width, ds.height, 0.0);
+    const size_t step = std::max<size_t>(1, ds.frames.size() / 240);
+    for (size_t k = 0; k < ds.frames.size(); k += step) {
+        images.emplace_back(ds.width, ds.height);
+        if (!load_dataset_frame(ds, k, dec, flat, images.back(), "calibrate")) return false;
+    }
+    return true;
+}
+
+void print_board(const BoardCalibration& b, const CameraGeometry& yaml) {
+    std::printf("board          found in %d of %d frames searched, reprojection %.3f px RMS\n",
+                b.views, b.frames, b.rms_px);
+    std::printf("%-30s %12s %10s %12s\n", "estimate", "value", "+- (1 sd)", "was");
+    std::printf("%-30s %12.6f %10.6f %12.6f\n", "camera.height_above_floor_m", b.height_m,
+                b.height_sd, yaml.height_m);
+    std::printf("%-30s %12.4e %10.1e %12.4e  (at the nominal fx %.1f, fy %.1f)\n",
+                "metres per pixel", b.camera.metres_per_pixel(),
+                b.height_sd * 2 / (yaml.fx + yaml.fy), yaml.metres_per_pixel(), yaml.fx, yaml.fy);
+    std::printf("%-30s %12.2f %10s %12.2f\n", "camera.cx", b.camera.cx, "-", yaml.cx);
+    std::printf("%-30s %12.2f %10s %12.2f\n", "camera.cy", b.camera.cy, "-", yaml.cy);
+    std::printf("%-30s %12.4f %10s %12.4f\n", "camera.k1", b.camera.k1, "-", yaml.k1);
+    std::printf("%-30s %12.4f %10s %12.4f\n", "camera.k2", b.camera.k2, "-", yaml.k2);
+    std::printf("%-30s %12.3f %10.3f\n", "camera.mount_pitch_deg", b.pitch_deg, b.pitch_sd);
+    std::printf("%-30s %12.3f %10.3f\n", "camera.mount_roll_deg", b.roll_deg, b.roll_sd);
+    std::printf(
+        "(the mounting yaw and offset: suelo calibrate DATASET on a textured-floor drive)\n");
+}
+
+void board_to_config(const BoardCalibration& b, const hal::EurocDataset& ds, Config& cfg) {
+    auto round_to = [](double v, double per) { return std::round(v * per) / per; };
+    Config::Camera& c = cfg.camera;
+    c.width = ds.width;
+    c.height = ds.height;
+    c.fx = b.camera.fx;
+    c.fy = b.camera.fy;
+    c.cx = round_to(b.camera.cx, 1e3);
+    c.cy = round_to(b.camera.cy, 1e3);
+    c.k1 = round_to(b.camera.k1, 1e5);
+    c.k2 = round_to(b.camera.k2, 1e5);
+    c.p1 = c.p2 = 0;
+    c.height_above_floor_m = round_to(b.height_m, 1e6);
+    c.mount_pitch_deg = round_to(b.pitch_deg, 1e3);
+    c.mount_roll_deg = round_to(b.roll_deg, 1e3);
+}
+
+int run_board(const CalibrateOptions& o, const Config& cfg, const hal::EurocDataset& ds) {
+    std::vector<vo::Image> images;
+    if (!board_frames(ds, images)) return 1;
+    std::vector<GreyFrame> frames;
+    for (const auto& im : images)
+        frames.push_back({im.view().data});
+    BoardCalibration b;
+    std::string why;
+    if (!calibrate_board(frames, ds.width, ds.height, o.squares, ds.camera, b, why)) {
+        std::fprintf(stderr, "%s: %s: %s\n", kCmd, o.dataset.c_str(), why.c_str());
+        return 1;
+    }
+    print_board(b, ds.camera);
+    Config cal = cfg;
+    board_to_config(b, ds, cal);
+    return o.save.empty() || save(o.save, cal) ? 0 : 1;
+}
+
+int write_board_svg(const CalibrateOptions& o) {
+    DurableFile f;
+    std::string error;
+    if (f.open(o.board_svg, error)) std::fputs(board_svg(o.squares).c_str(), f.stream());
+    if (!f.stream() || !f.commit(error)) {
+        std::fprintf(stderr, "%s: %s\n", kCmd, error.c_str());
+        return 1;
+    }
+    std::printf("wrote %s: %dx%d squares of %g mm\n", o.board_svg.c_str(), o.squares.cols,
+                o.squares.rows, o.squares.square_mm);
+    return 0;
+}
+#else
+int run_board(const CalibrateOptions&, const Config&, const hal::EurocDataset&) {
+    std::fprintf(stderr, "%s: --squares: this build has no OpenCV (host builds only)\n", kCmd);
+    return 1;
+}
+int write_board_svg(const CalibrateOptions&) {
+    std::fprintf(stderr, "%s: --board-svg: this build has no OpenCV (host builds only)\n", kCmd);
+    return 1;
+}
+#endif
+
 }  // namespace
 
 int calibrate_main(int argc, char** argv) {
     CalibrateOptions o;
     if (const int r = parse(argc, argv, o); r != 0) return r == 3 ? 0 : r;
+    if (!o.board_svg.empty()) return write_board_svg(o);
+    if (o.board && o.distance_m > 0) {
+        std::fprintf(stderr, "%s: --distance is for a textured-floor drive, not --squares\n", kCmd);
+        return 2;
+    }
     Config cfg;
     if (!load_cfg(o.config, cfg)) return 1;
     std::string error;
@@ -348,6 +481,7 @@ int calibrate_main(int argc, char** argv) {
         std::fprintf(stderr, "%s: %s\n", kCmd, error.c_str());
         return 1;
     }
+    if (o.board) return run_board(o, cfg, ds);
     if (ds.imu.empty()) {
         std::fprintf(stderr, "%s: %s has no IMU samples: record with the IMU connected\n", kCmd,
                      o.dataset.c_str());

@@ -42,6 +42,17 @@ CPPFLAGS += -DSUELO_HAVE_STATION
 LIBS     += -lwebsockets
 endif
 
+# The board calibration (suelo calibrate --squares) links OpenCV: host
+# builds only, never the robot's static ARM binary.
+ifneq ($(VARIANT),armhf)
+CPPFLAGS += -DSUELO_HAVE_OPENCV
+LIBS     += -lopencv_calib3d -lopencv_imgproc -lopencv_core
+$(BUILD)/obj/app/board_calibration.o: CPPFLAGS += -isystem /usr/include/opencv4
+else
+LIB_SRCS := $(filter-out app/board_calibration.cpp,$(LIB_SRCS))
+LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
+endif
+
 # The tests' emulated kernel, camera and links (hal/fake) are theirs alone.
 TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp hal/fake/*.cpp)
 TEST_SUPPORT_OBJS := $(TEST_SUPPORT_SRCS:%.cpp=$(BUILD)/obj/%.o)
