@@ -58,7 +58,7 @@ TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp hal/fake/*.cpp)
 TEST_SUPPORT_OBJS := $(TEST_SUPPORT_SRCS:%.cpp=$(BUILD)/obj/%.o)
 TEST_SRCS := $(wildcard tests/test_*.cpp)
 ifeq ($(VARIANT),armhf)
-TEST_SRCS := $(filter-out tests/test_station.cpp tests/test_station_reader.cpp,$(TEST_SRCS))
+TEST_SRCS := $(filter-out tests/test_station.cpp tests/test_station_reader.cpp tests/test_calibrate_board.cpp,$(TEST_SRCS))
 endif
 TEST_BINS := $(TEST_SRCS:tests/%.cpp=$(BUILD)/tests/%)
 
