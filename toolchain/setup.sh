@@ -11,12 +11,12 @@ profile=${1:-all}
 build_pkgs=(make g++ pkg-config file
             libturbojpeg0-dev libgpiod-dev libinih-dev libcmocka-dev
             libeigen3-dev nettle-dev libpng-dev zlib1g-dev
-            libwebsockets-dev nlohmann-json3-dev)
+            libwebsockets-dev nlohmann-json3-dev
+            libopencv-dev)  # suelo calibrate --squares (host builds only; the ARM robot binary never) and bench_orb
 # The rest of make test and make arm: the cross build and qemu, the
 # station's browser test, the fuzz targets, bench_orb.
 test_pkgs=(qemu-user-static clang-format
            g++-arm-linux-gnueabihf libc6-dev-armhf-cross chromium
-           libopencv-dev  # bench_orb alone: selection against ORB (thesis Table 6.1)
            clang-14 libclang-rt-14-dev llvm-14  # the fuzz targets: clang, libFuzzer, llvm-symbolizer
            qemu-system-arm cpio kmod)  # make test-kernel: the VM, its initramfs, depmod/modprobe
 arm_pkgs=(busybox-static:armhf  # make test-kernel: the VM's shell and tools
