@@ -17,6 +17,8 @@
 #include "firmware/config/camera_config.h"
 #include "firmware/config/config.h"
 #include "tests/support/cmocka.h"
+#include "tests/support/dataset.h"
+#include "tests/support/util.h"
 
 using namespace suelo;
 
@@ -173,6 +175,20 @@ void test_the_board_to_print_states_its_size(void**) {
     assert_false(parse_squares("9x7mm", parsed));
 }
 
+// The command: --board-svg writes the board, bad --squares is usage.
+void test_the_command_writes_the_board(void**) {
+    test::TempDir dir;
+    const std::string svg = dir.file("board.svg");
+    const test::CommandResult r =
+        test::run_suelo("calibrate --board-svg " + svg + " --squares 9x7 --square-mm 3.5");
+    assert_int_equal(r.exit_code, 0);
+    assert_true(test::contains(test::read_file(svg), "9 x 7 squares of 3.5 mm (31.5 x 24.5 mm)"));
+    const test::CommandResult bad =
+        test::run_suelo("calibrate --board-svg " + svg + " --squares 9");
+    assert_int_equal(bad.exit_code, 2);
+    assert_true(test::contains(bad.output, "--squares '9' is not NxM"));
+}
+
 }  // namespace
 
 int main() {
@@ -182,6 +198,7 @@ int main() {
         cmocka_unit_test(test_a_board_of_another_size_is_refused),
         cmocka_unit_test(test_too_few_views_are_refused),
         cmocka_unit_test(test_the_board_to_print_states_its_size),
+        cmocka_unit_test(test_the_command_writes_the_board),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
