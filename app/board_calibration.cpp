@@ -52,7 +52,11 @@ std::string size_text(cv::Size s) {
     return std::to_string(s.width) + "x" + std::to_string(s.height);
 }
 
+// `seen` is in whichever orientation the board lay: turned to the way the
+// user counts (the longer side first when they gave it first).
 std::string wrong_size(cv::Size seen, const BoardSpec& b) {
+    if ((seen.width > seen.height) != (b.cols > b.rows) && b.cols != b.rows)
+        std::swap(seen.width, seen.height);
     return "the board in view has " + size_text(seen) + " squares, not " +
            size_text({b.cols, b.rows}) + ": give --squares " + size_text(seen) +
            " or print the board that suelo calibrate --board-svg writes";
@@ -135,15 +139,36 @@ void poses(const std::vector<cv::Mat>& rvecs, const std::vector<cv::Mat>& tvecs,
     out.roll_deg = roll.mean(), out.roll_sd = roll.sd_of_mean();
 }
 
+// OpenCV's fit from K and D as the first guess; the RMS reprojection error.
+double fit(const Views& v, int w, int h, int flags, cv::Mat& K, cv::Mat& D,
+           std::vector<cv::Mat>& rvecs, std::vector<cv::Mat>& tvecs) {
+    flags |= cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K3;
+    return cv::calibrateCamera(v.object, v.image, {w, h}, K, D, rvecs, tvecs, flags);
+}
+
+// First the aspect ratio fy / fx, the focal length free, on up to 30 views;
+// then everything else at the nominal focal length (their mean) with that
+// aspect.
 void calibrate(const Views& v, int w, int h, const CameraGeometry& nominal, BoardCalibration& out) {
     cv::Mat K =
         (cv::Mat_<double>(3, 3) << nominal.fx, 0, nominal.cx, 0, nominal.fy, nominal.cy, 0, 0, 1);
     cv::Mat D = (cv::Mat_<double>(1, 5) << nominal.k1, nominal.k2, 0, 0, 0);
     std::vector<cv::Mat> rvecs, tvecs;
-    const int flags = cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_FIX_FOCAL_LENGTH |
-                      cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K3;
-    out.rms_px = cv::calibrateCamera(v.object, v.image, {w, h}, K, D, rvecs, tvecs, flags);
+    Views few;
+    for (size_t k = 0; k < v.image.size(); k += std::max<size_t>(1, v.image.size() / 30)) {
+        few.object.push_back(v.object[k]);
+        few.image.push_back(v.image[k]);
+    }
+    cv::Mat K1 = K.clone(), D1 = D.clone();
+    fit(few, w, h, 0, K1, D1, rvecs, tvecs);
+    const double aspect = K1.at<double>(1, 1) / K1.at<double>(0, 0),
+                 f = 0.5 * (nominal.fx + nominal.fy);
+    K.at<double>(0, 0) = 2 * f / (1 + aspect);
+    K.at<double>(1, 1) = 2 * f * aspect / (1 + aspect);
+    out.rms_px = fit(v, w, h, cv::CALIB_FIX_FOCAL_LENGTH, K, D, rvecs, tvecs);
     out.camera = nominal;
+    out.camera.fx = K.at<double>(0, 0);
+    out.camera.fy = K.at<double>(1, 1);
     out.camera.cx = K.at<double>(0, 2);
     out.camera.cy = K.at<double>(1, 2);
     out.camera.k1 = D.at<double>(0);

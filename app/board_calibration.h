@@ -12,8 +12,10 @@
 // configuration) and the height is fitted: height / focal length, the
 // metres per pixel the odometry needs, comes out right whatever the true
 // focal length is; the tilt then scales with the focal length's error
-// (3 % off: 1.5 deg read as 1.455). The aspect ratio and the tangential
-// distortion are held too (fx / fy as nominal, p1 = p2 = 0).
+// (3 % off: 1.5 deg read as 1.455). The aspect ratio fy / fx is fitted
+// first, on up to 30 views with the focal length free; then fx and fy are
+// held at the nominal mean with that aspect. Tangential distortion and k3
+// are held at 0.
 //
 // Host only: OpenCV is linked into the host build, never into the robot's
 // static ARM binary (README, Calibration).
@@ -38,7 +40,7 @@ struct GreyFrame {
 };
 
 struct BoardCalibration {
-    CameraGeometry camera;  // the nominal one with cx, cy, k1, k2, the height and the tilt fitted
+    CameraGeometry camera;  // the nominal one with fx : fy, cx, cy, k1, k2 and the height fitted
     double height_m = 0, height_sd = 0;
     double pitch_deg = 0, pitch_sd = 0;  // camera.mount_pitch_deg / mount_roll_deg
     double roll_deg = 0, roll_sd = 0;

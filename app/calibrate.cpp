@@ -388,9 +388,12 @@ void print_board(const BoardCalibration& b, const CameraGeometry& yaml) {
     std::printf("%-30s %12s %10s %12s\n", "estimate", "value", "+- (1 sd)", "was");
     std::printf("%-30s %12.6f %10.6f %12.6f\n", "camera.height_above_floor_m", b.height_m,
                 b.height_sd, yaml.height_m);
-    std::printf("%-30s %12.4e %10.1e %12.4e  (at the nominal fx %.1f, fy %.1f)\n",
+    std::printf("%-30s %12.4e %10.1e %12.4e  (at the nominal mean focal length %.1f px)\n",
                 "metres per pixel", b.camera.metres_per_pixel(),
-                b.height_sd * 2 / (yaml.fx + yaml.fy), yaml.metres_per_pixel(), yaml.fx, yaml.fy);
+                b.height_sd * 2 / (yaml.fx + yaml.fy), yaml.metres_per_pixel(),
+                0.5 * (yaml.fx + yaml.fy));
+    std::printf("%-30s %12.2f %10s %12.2f\n", "camera.fx", b.camera.fx, "-", yaml.fx);
+    std::printf("%-30s %12.2f %10s %12.2f\n", "camera.fy", b.camera.fy, "-", yaml.fy);
     std::printf("%-30s %12.2f %10s %12.2f\n", "camera.cx", b.camera.cx, "-", yaml.cx);
     std::printf("%-30s %12.2f %10s %12.2f\n", "camera.cy", b.camera.cy, "-", yaml.cy);
     std::printf("%-30s %12.4f %10s %12.4f\n", "camera.k1", b.camera.k1, "-", yaml.k1);
@@ -406,8 +409,8 @@ void board_to_config(const BoardCalibration& b, const hal::EurocDataset& ds, Con
     Config::Camera& c = cfg.camera;
     c.width = ds.width;
     c.height = ds.height;
-    c.fx = b.camera.fx;
-    c.fy = b.camera.fy;
+    c.fx = round_to(b.camera.fx, 1e3);
+    c.fy = round_to(b.camera.fy, 1e3);
     c.cx = round_to(b.camera.cx, 1e3);
     c.cy = round_to(b.camera.cy, 1e3);
     c.k1 = round_to(b.camera.k1, 1e5);

@@ -27,12 +27,13 @@ namespace {
 constexpr int kW = 320, kH = 240;
 constexpr double kPitch = 1.2, kRoll = -0.7;  // deg, the true tilt
 
-// The true camera: 210 px focal length 52 mm up, where the nominal file
-// says 205 px and 50 mm.
+// The true camera: 210 x 211.5 px focal length 52 mm up, where the nominal
+// file says 205 px and 50 mm.
 CameraGeometry true_camera() {
     Config cfg;
     Config::Camera& c = cfg.camera;
-    c.fx = c.fy = 210.0;
+    c.fx = 210.0;
+    c.fy = 211.5;
     c.cx = 161.3;
     c.cy = 118.2;
     c.k1 = -0.07;
@@ -119,10 +120,11 @@ void test_the_board_gives_scale_and_tilt(void**) {
     std::string why;
     assert_true(calibrate(turn_on(&b, 24), b, cal, why));
     assert_int_equal(cal.views, 24);
-    const double truth = 0.052 / 210.0, mpp = cal.camera.metres_per_pixel();
+    const double truth = 0.052 * 2 / (210.0 + 211.5), mpp = cal.camera.metres_per_pixel();
     assert_true(std::fabs(mpp / truth - 1) < 0.003);
     // The height itself is the nominal focal length's: f / h is what is seen.
-    assert_true(std::fabs(cal.height_m - 0.052 * 205.0 / 210.0) < 0.0003);
+    assert_true(std::fabs(cal.height_m - 0.052 * 205.0 / 210.75) < 0.0003);
+    assert_true(std::fabs(cal.camera.fy / cal.camera.fx - 211.5 / 210.0) < 0.002);
     assert_true(std::fabs(cal.pitch_deg - kPitch) < 0.3);
     assert_true(std::fabs(cal.roll_deg - kRoll) < 0.3);
     assert_true(std::fabs(cal.camera.cx - 161.3) < 3 && std::fabs(cal.camera.cy - 118.2) < 3);
