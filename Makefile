@@ -1,7 +1,8 @@
 # suelo - visual-inertial odometry firmware for small ground robots.
 #
-#   make            host build: build/host/suelo (replay, sim, tools)
-#   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON)
+#   make            host build: build/host/suelo (every command: replay, sim, tools)
+#   make arm        the robot's binary: build/armhf/suelo (static, ARMv7-A NEON;
+#                   the robot's commands, no simulator, sweep or mosaic)
 #   make test       every test: host, ASan+UBSan, ARM under qemu-arm-static, and a
 #                   short, seeded run of each libFuzzer target (tests/fuzz/)
 #   make check-layers   fails on an #include that points up (README, Layout)

@@ -26,21 +26,40 @@ CXXFLAGS := -std=c++17 $(OPT) $(ARCH_FLAGS) -ffp-contract=off -Wall -Wextra -Wer
 LDFLAGS  := -pthread $(SAN_LDFLAGS)
 LIBS     := -lgpiod -lturbojpeg -lpng16 -lz -linih -lnettle -lm
 
-# Library: everything but main, the tests and their fakes (README, Layout:
-# the folders and the direction of their includes).
-LIB_DIRS := base vo fusion map mosaic protocol hal hal/linux hal/emu hal/sim drivers dataset \
-            firmware/config firmware/runtime firmware/pipeline firmware/mapping firmware/link firmware/robot app
-LIB_SRCS := $(filter-out app/main.cpp,$(foreach d,$(LIB_DIRS),$(wildcard $(d)/*.cpp)))
-LIB_OBJS := $(LIB_SRCS:%.cpp=$(BUILD)/obj/%.o)
-LIB      := $(BUILD)/libsuelo.a
+# One static library per layer (toolchain/check_layers.sh, the table the
+# includes are checked against; README, Layout): build/VARIANT/lib/libL.a
+# of the layer's folder's own sources (folder/*.cpp). LAYERS is bottom up,
+# LAYER_USES_L the layers L may use, top down: linked after L and in that
+# order, never grouped, so the linker resolves calls downwards only.
+$(BUILD)/layers.mk: toolchain/check_layers.sh
+	@mkdir -p $(@D)
+	$(Q)bash toolchain/check_layers.sh --make > $@.tmp && mv $@.tmp $@
+include $(BUILD)/layers.mk
 
 # The station (suelo station) is a laptop tool: host builds only, with
 # libwebsockets and the page embedded from station/page.html.
-ifneq ($(VARIANT),armhf)
-LIB_OBJS += $(patsubst %.cpp,$(BUILD)/obj/%.o,$(wildcard station/*.cpp)) $(BUILD)/obj/gen/station_page.o
+ifeq ($(VARIANT),armhf)
+LAYERS := $(filter-out station,$(LAYERS))
+else
 CPPFLAGS += -DSUELO_HAVE_STATION
 LIBS     += -lwebsockets
 endif
+lib_of      = $(BUILD)/lib/lib$(subst /,_,$(1)).a
+# Layer L's library and those it uses, in link order.
+libs_from   = $(call lib_of,$(1)) $(foreach u,$(filter $(LAYERS),$(LAYER_USES_$(1))),$(call lib_of,$(u)))
+MAINS       := app/main.cpp app/laptop/main.cpp
+layer_objs  = $(patsubst %.cpp,$(BUILD)/obj/%.o,$(filter-out $(MAINS),$(wildcard $(1)/*.cpp)))
+$(foreach l,$(LAYERS),$(eval $(call lib_of,$(l)): $(call layer_objs,$(l))))
+$(call lib_of,station): $(BUILD)/obj/gen/station_page.o
+# Everything, top down: what the tests, benchmarks and the laptop's suelo link.
+ALL_LIBS    := $(call libs_from,app/laptop)
+ROBOT_LIBS  := $(call libs_from,app)
+
+# The linker's own check of the layers: each library whole, with only the
+# layers below that it may use (and theirs). A call upwards is an undefined
+# reference there, whether or not the program's link happens to pull the
+# callee in for another caller.
+LAYER_CHECKS := $(LAYERS:%=$(BUILD)/layers/%.ok)
 
 # The tests' emulated kernel, camera and links (hal/fake) are theirs alone.
 TEST_SUPPORT_SRCS := $(wildcard tests/support/*.cpp hal/fake/*.cpp)
@@ -62,7 +81,16 @@ BENCH_BINS := $(BENCH_SRCS:bench/%.cpp=$(BUILD)/bench/%)
 $(BUILD)/obj/bench/bench_orb.o: CPPFLAGS += -isystem /usr/include/opencv4
 $(BUILD)/bench/bench_orb: BENCH_LIBS := -lopencv_features2d -lopencv_imgproc -lopencv_core
 
+# The robot's suelo (app/main.cpp: no simulator, sweep, mosaic or benchmark
+# code) on armhf, the one deployed; the laptop's (app/laptop/main.cpp: every
+# command) on the host. The ARM tests run the laptop's commands under qemu
+# from build/armhf/tests/suelo.
 MAIN := $(BUILD)/suelo
+ifeq ($(VARIANT),armhf)
+TEST_MAIN := $(BUILD)/tests/suelo
+else
+TEST_MAIN := $(MAIN)
+endif
 
 # Host tools: the ARM instruction counter (make bench-arm-budget).
 TOOL_BINS := $(if $(filter host,$(VARIANT)),$(BUILD)/tools/qemu_icount)
@@ -82,11 +110,12 @@ Q := @
 msg = @printf '  %-6s %s\n' $(1) $(2)
 endif
 
-.PHONY: all main tests benches tools test bench kernel-helpers
+.PHONY: all main tests benches tools test bench kernel-helpers layers
 .SECONDARY:
-all: main tests benches tools
+all: main tests benches tools layers
 main: $(MAIN)
-tests: $(TEST_BINS)
+layers: $(LAYER_CHECKS)
+tests: $(TEST_BINS) $(TEST_MAIN)
 benches: $(BENCH_BINS)
 tools: $(TOOL_BINS)
 
@@ -119,23 +148,46 @@ $(BUILD)/obj/gen/station_page.o: $(BUILD)/gen/station_page.cpp
 	$(call msg,CXX,$(VARIANT)/gen/station_page.cpp)
 	$(Q)$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
 
-$(LIB): $(LIB_OBJS)
+$(BUILD)/lib/%.a:
 	@mkdir -p $(@D)
 	$(call msg,AR,$@)
 	$(Q)rm -f $@ && $(AR) rcs $@ $^
 
-$(MAIN): $(BUILD)/obj/app/main.o $(LIB)
+# The linker's layer check (LAYER_CHECKS): a program of nothing but the
+# layer's whole library and what it may use, linked and thrown away.
+$(foreach l,$(LAYERS),$(eval $(BUILD)/layers/$(l).ok: $(BUILD)/obj/toolchain/layer_stub.o $(call libs_from,$(l))))
+$(BUILD)/layers/%.ok:
+	@mkdir -p $(@D)
+	$(call msg,LAYER,$*)
+	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $< -Wl,--whole-archive $(call lib_of,$*) -Wl,--no-whole-archive \
+	    $(wordlist 2,999,$(call libs_from,$*)) $(LIBS) -o $(@:.ok=.exe) && rm -f $(@:.ok=.exe) && touch $@
+
+$(BUILD)/obj/toolchain/layer_stub.o:
+	@mkdir -p $(@D)
+	$(Q)echo 'int main() { return 0; }' | $(CXX) $(CXXFLAGS) -x c++ -c - -o $@
+
+ifeq ($(VARIANT),armhf)
+$(MAIN): $(BUILD)/obj/app/main.o $(ROBOT_LIBS)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+$(TEST_MAIN): $(BUILD)/obj/app/laptop/main.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+else
+$(MAIN): $(BUILD)/obj/app/laptop/main.o $(ALL_LIBS)
+	$(call msg,LINK,$@)
+	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
+endif
 
-$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(LIB)
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(TEST_SUPPORT_OBJS) $(ALL_LIBS)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(LDFLAGS) $^ $(LIBS) -lcmocka -lutil -o $@
 
 # Static on ARM like the firmware: the instruction counter maps the guest's
 # addresses to the symbol table, which a loaded PIE would offset.
-$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(LIB)
+$(BUILD)/bench/%: $(BUILD)/obj/bench/%.o $(ALL_LIBS)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) $(BENCH_LIBS) -o $@
@@ -147,14 +199,14 @@ $(BUILD)/tools/qemu_icount: $(BUILD)/obj/bench/arm_budget/qemu_icount.o
 
 kernel-helpers: $(KT_BINS)
 
-$(BUILD)/kernel/%: $(BUILD)/obj/tests/kernel/%.o $(KT_SUPPORT_OBJS) $(LIB)
+$(BUILD)/kernel/%: $(BUILD)/obj/tests/kernel/%.o $(KT_SUPPORT_OBJS) $(ALL_LIBS)
 	@mkdir -p $(@D)
 	$(call msg,LINK,$@)
 	$(Q)$(CXX) $(CXXFLAGS) $(MAIN_LDFLAGS) $(LDFLAGS) $^ $(LIBS) -o $@
 
 # The test runner needs the main binary too (CLI tests run it).
-test: $(TEST_BINS) $(MAIN)
-	@SUELO_CMD="$(RUN_WRAPPER) $(abspath $(MAIN))" SUELO_ARM_BIN="$(abspath build/armhf/suelo)" \
+test: $(TEST_BINS) $(TEST_MAIN) $(MAIN)
+	@SUELO_CMD="$(RUN_WRAPPER) $(abspath $(TEST_MAIN))" SUELO_ARM_BIN="$(abspath build/armhf/suelo)" \
 	    tests/run.sh "$(VARIANT)" "$(RUN_WRAPPER)" $(TEST_BINS)
 
 bench: $(BENCH_BINS)

@@ -131,9 +131,44 @@ static void test_deploy_into_a_root_file_system(void**) {
     assert_true(contains(r.out, "is not the robot's static ARM binary"));
 }
 
+// The binary deployed is the robot's (app/main.cpp): none of the
+// simulator's, the sweep's, the mosaic's or the aligner benchmark's code is
+// linked in, and their commands are refused by name, pointing to the
+// laptop's build, which has them.
+static void test_the_robot_binary_has_the_robots_commands_alone(void**) {
+    const char* arm = getenv("SUELO_ARM_BIN");
+    const char* host = getenv("SUELO_CMD");
+    assert_non_null(arm);
+    assert_non_null(host);
+    Shell r = sh(std::string("arm-linux-gnueabihf-nm -C ") + arm + " | grep -c ' suelo::'");
+    assert_int_equal(r.code, 0);
+    assert_true(std::atoi(r.out.c_str()) > 1000);  // symbols there to look at
+    r = sh(std::string("arm-linux-gnueabihf-nm -C ") + arm +
+           " | grep -E ' "
+           "suelo::(sim::|mosaic::|run_sim\\(|run_sweep\\(|run_mosaic\\(|run_optimizers\\(|"
+           "run_error_surface\\()' | head -3");
+    std::printf("# laptop symbols in the robot's binary: '%s'\n", r.out.c_str());
+    assert_string_equal(r.out.c_str(), "");
+    r = sh(std::string("arm-linux-gnueabihf-nm -C ") + arm + " | grep -c ' suelo::run_robot('");
+    assert_string_equal(r.out.c_str(), "1\n");
+    const std::string qemu = std::string("qemu-arm-static -L / ") + arm;
+    for (const char* name : {"sim", "sweep", "mosaic", "error-surface", "optimizers", "station"}) {
+        r = sh(qemu + " " + name + " --help");
+        assert_int_equal(r.code, 2);
+        assert_true(contains(r.out, std::string("suelo ") + name +
+                                        ": a laptop command, not in this build (the robot's"));
+        assert_int_equal(sh(std::string(host) + " " + name + " --help").code, 0);
+    }
+    r = sh(qemu + " --version");
+    assert_true(contains(r.out, "(armhf build, the robot's commands)"));
+    assert_int_equal(sh(qemu + " run --help").code, 0);
+    assert_int_equal(sh(qemu + " replay --help").code, 0);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_deploy_into_a_root_file_system),
+        cmocka_unit_test(test_the_robot_binary_has_the_robots_commands_alone),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

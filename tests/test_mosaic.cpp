@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "app/mosaic_runner.h"
+#include "app/laptop/mosaic_runner.h"
 #include "firmware/config/config.h"
 #include "mosaic/floor_mosaic.h"
 #include "mosaic/pose_track.h"

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "app/laptop/sim_runner.h"
 #include "app/replay_runner.h"
-#include "app/sim_runner.h"
 #include "dataset/recorder.h"
 #include "drivers/chip_imu_source.h"
 #include "drivers/imu_chips.h"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "app/png_writer.h"
+#include "app/laptop/png_writer.h"
 #include "firmware/link/telemetry.h"
 #include "station/drive_control.h"
 #include "station/mosaic_file.h"

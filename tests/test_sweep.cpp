@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "app/parallel_jobs.h"
-#include "app/sim_runner.h"
-#include "app/sweep.h"
-#include "app/sweep_grid.h"
-#include "app/sweep_report.h"
+#include "app/laptop/parallel_jobs.h"
+#include "app/laptop/sim_runner.h"
+#include "app/laptop/sweep.h"
+#include "app/laptop/sweep_grid.h"
+#include "app/laptop/sweep_report.h"
 #include "firmware/config/config.h"
 #include "tests/support/cmocka.h"
 #include "tests/support/dataset.h"

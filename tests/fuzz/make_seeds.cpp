@@ -337,7 +337,7 @@ void map_seeds() {
 }
 
 // The station's page frames as page.html sends them, and the mosaic's
-// placement chunk as suelo mosaic writes it (app/mosaic_runner.cpp), for
+// placement chunk as suelo mosaic writes it (app/laptop/mosaic_runner.cpp), for
 // an image of 335 x 289 px (the size in the input's first four bytes).
 void station_seeds() {
     write("page_message", "drive", text(R"({"type":"drive","x":0.5,"r":0})"));

@@ -1,4 +1,4 @@
-#include "app/sweep_report.h"
+#include "app/laptop/sweep_report.h"
 
 #include <algorithm>
 #include <cerrno>

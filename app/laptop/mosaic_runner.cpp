@@ -1,4 +1,4 @@
-#include "app/mosaic_runner.h"
+#include "app/laptop/mosaic_runner.h"
 
 #include <unistd.h>
 
@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "app/png_writer.h"
+#include "app/laptop/png_writer.h"
 #include "app/replay_runner.h"
 #include "base/durable_file.h"
 #include "base/input_file.h"

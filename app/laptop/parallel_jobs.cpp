@@ -1,4 +1,4 @@
-#include "app/parallel_jobs.h"
+#include "app/laptop/parallel_jobs.h"
 
 #include <poll.h>
 #include <sys/prctl.h>

@@ -1,4 +1,4 @@
-#include "app/sim_runner.h"
+#include "app/laptop/sim_runner.h"
 
 #include <signal.h>
 #include <time.h>

@@ -1,4 +1,4 @@
-#include "app/png_writer.h"
+#include "app/laptop/png_writer.h"
 
 #include <png.h>
 

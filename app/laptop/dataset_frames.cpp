@@ -1,4 +1,4 @@
-#include "app/dataset_frames.h"
+#include "app/laptop/dataset_frames.h"
 
 #include "base/input_file.h"
 

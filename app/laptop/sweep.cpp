@@ -1,4 +1,4 @@
-#include "app/sweep.h"
+#include "app/laptop/sweep.h"
 
 #include <sys/stat.h>
 
@@ -8,9 +8,9 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "app/parallel_jobs.h"
+#include "app/laptop/parallel_jobs.h"
+#include "app/laptop/sweep_report.h"
 #include "app/replay_runner.h"
-#include "app/sweep_report.h"
 #include "dataset/euroc_dataset.h"
 #include "hal/linux/clock_linux.h"
 

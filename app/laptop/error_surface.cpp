@@ -1,4 +1,4 @@
-#include "app/error_surface.h"
+#include "app/laptop/error_surface.h"
 
 #include <cerrno>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "app/dataset_frames.h"
+#include "app/laptop/dataset_frames.h"
 #include "app/svg_plot.h"
 #include "dataset/euroc_dataset.h"
 #include "drivers/mjpeg_decoder.h"

@@ -1,4 +1,4 @@
-#include "app/optimizers.h"
+#include "app/laptop/optimizers.h"
 
 #include <time.h>
 #include <unistd.h>
@@ -13,7 +13,7 @@
 #include <random>
 #include <vector>
 
-#include "app/dataset_frames.h"
+#include "app/laptop/dataset_frames.h"
 #include "app/svg_plot.h"
 #include "base/durable_file.h"
 #include "firmware/robot/pipeline_config.h"

@@ -1,6 +1,6 @@
 // `suelo sweep DATASET...`: the thesis's parameter study (Tables 6.2-6.6,
 // Figs. 6.22-6.25) on any datasets: every cell of a grid of configuration
-// values (app/sweep_grid.h) replayed on every dataset, in parallel child
+// values (app/laptop/sweep_grid.h) replayed on every dataset, in parallel child
 // processes, each scored by its loop error (Eq. 6.1), frames/s (Eq. 6.2)
 // and real-time ratio (Eq. 6.3); the tables on stdout, the best cell
 // marked, and with --out the CSV, the plots and the trajectories.
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "app/sweep_grid.h"
+#include "app/laptop/sweep_grid.h"
 #include "firmware/config/config.h"
 
 namespace suelo {

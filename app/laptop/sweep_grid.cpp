@@ -1,4 +1,4 @@
-#include "app/sweep_grid.h"
+#include "app/laptop/sweep_grid.h"
 
 #include <set>
 

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <string>
 
-#include "app/sweep.h"
+#include "app/laptop/sweep.h"
 
 namespace suelo {
 
