@@ -157,6 +157,9 @@ static void test_the_robot_binary_has_the_robots_commands_alone(void**) {
         assert_int_equal(r.code, 2);
         assert_true(contains(r.out, std::string("suelo ") + name +
                                         ": a laptop command, not in this build (the robot's"));
+#ifndef SUELO_HAVE_STATION
+        if (std::string(name) == "station") continue;  // the ARM tests' laptop build has none
+#endif
         assert_int_equal(sh(std::string(host) + " " + name + " --help").code, 0);
     }
     r = sh(qemu + " --version");
