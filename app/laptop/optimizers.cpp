@@ -1,4 +1,4 @@
-#include "app/optimizers.h"
+#include "app/laptop/optimizers.h"
 
 #include <time.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "app/error_surface.h"
+#include "app/laptop/error_surface.h"
 
 #include <cerrno>
 #include <cmath>
