@@ -108,7 +108,7 @@ bench_one() { # name -> one table row on stdout
   "$suelo" replay "$ds" --trajectory "$work/v.tum" "${config[@]}" --vision-only >/dev/null 2>&1 || true
   "$suelo" replay "$ds" --trajectory "$work/g.tum" --config "$gyro_ini" >/dev/null 2>&1 || true
   s=$(score "$ds" "$work/s.tum"); v=$(score "$ds" "$work/v.tum"); g=$(score "$ds" "$work/g.tum")
-  row="$1 $frames $s $v"
+  row="$(basename "$ds") $frames $s $v"
   for m in lk lk-gyro phasecorr; do row="$row $(score "$ds" "$cache/$m.tum")"; done
   echo "$row $g"
 }
