@@ -59,32 +59,33 @@ uint64_t FixedPatternMap::update(const ImageView& l1, double moved_px) {
         if (++learned_ == frames_) {
             for (int64_t& a : average_)
                 a /= frames_;
-            reflag(1);
+            reflag(1.0);
         } else if (learned_ >= early_frames_ && learned_ % 32 == 0) {
-            reflag(learned_);
+            // The floor's texture left in a shorter average is larger by
+            // sqrt(span / frames seen): the threshold is raised as much.
+            reflag(std::sqrt(static_cast<double>(frames_) / static_cast<double>(learned_)));
         }
         return light;
     }
     for (size_t i = 0; i < sums_.size(); ++i)
         average_[i] += ((static_cast<int64_t>(sums_[i]) << 16) - average_[i]) >> shift_;
-    if (++learned_ % 32 == 0) reflag(1);
+    if (++learned_ % 32 == 0) reflag(1.0);
     return light;
 }
 
-void FixedPatternMap::reflag(int64_t seen) {
+void FixedPatternMap::reflag(double raise) {
     // A differential-drive robot moves the floor through the image along
     // the columns (driving) or round the centre (turning): a floor stripe
     // along the direction of travel never averages out, but it is the same
     // all down its column. What stands out from its column's own average
     // does not come from the floor: a reflection, a shadow's band, a smudge.
-    // average_ holds sums over `seen` frames (1: averaged already); the
-    // threshold is relative, so the sums compare as they are.
+    // While learning, average_ holds sums, not averages: the threshold is
+    // relative to their mean, so they compare as they are.
     int64_t total = 0;
     for (int64_t a : average_)
         total += a;
     const double mean = static_cast<double>(total) / static_cast<double>(average_.size());
-    const int64_t span = seen > 1 ? frames_ : 1;
-    const double limit = p_.threshold * std::sqrt(static_cast<double>(span) / seen) * mean;
+    const double limit = p_.threshold * raise * mean;
     flagged_ = 0;
     for (int c = 0; c < cols_; ++c) {
         int64_t col = 0;

@@ -68,8 +68,9 @@ class FixedPatternMap {
     bool flag(int c, int r) const { return flags_[static_cast<size_t>(r) * cols_ + c] != 0; }
 
   private:
-    // Flags from the average over `seen` frames of motion.
-    void reflag(int64_t seen);
+    // Flags from the average, the threshold raised by `raise` (1 once the
+    // average spans its whole span).
+    void reflag(double raise);
     void grow();
 
     FixedPatternParams p_;
